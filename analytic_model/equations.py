@@ -1,0 +1,206 @@
+"""Force laws and equations of motion of the half-vehicle (spec sections 1-4).
+
+State vector y = [x_m, phi, x_f, x_r, x_m', phi', x_f', x_r'].
+
+The functions are compiled with numba (scalar code, no allocation in the
+right-hand side) so that scipy's integrators, the energy check and the fast
+batch integrator all evaluate the very same equations.  Parameters travel as one
+float64 vector built by `pack()`; its layout is the `P_*` indices below.
+
+Kinematics
+  small-angle (the paper's):  D_sf = x_m - x_f - a*phi, moment a*F_sf
+  exact (rigid body, forces vertical, what a body-fixed marker gives):
+                              D_sf = x_m - x_f - a*sin(phi), moment a*cos(phi)*F_sf
+Gravity with static pre-load (option): the reference configuration is the truck
+at rest, level, on a flat road under gravity; each spring carries its static
+share of the weight, so its force is evaluated at D0 + D with D0 < 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .parameters import ParameterSet
+
+G = 9.81  # m/s^2
+
+KINEMATICS = ("small-angle", "exact")
+REAR_ROAD = ("as-written", "zero-before-delay")
+
+# Layout of the packed parameter vector.
+(P_M, P_J, P_MF, P_MR, P_KFS, P_KRS, P_KFT, P_KRT, P_CFS, P_CRS, P_CFT, P_CRT,
+ P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
+ P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED) = range(30)
+N_PACKED = 30
+
+
+def static_deflections(p: ParameterSet) -> tuple[float, float, float, float]:
+    """Deflections (D_sf, D_sr, D_tf, D_tr) that carry the weight at rest, level (all < 0)."""
+    F_sf = -p.m * G * p.b / p.L
+    F_sr = -p.m * G * p.a / p.L
+    F_tf = F_sf - p.m_f * G
+    F_tr = F_sr - p.m_r * G
+
+    def invert(F, k, n):  # spring(k, n, D) = F  ->  D
+        return math.copysign((abs(F) / k) ** (1.0 / n), F)
+
+    return (invert(F_sf, p.k_fs, p.s_fs), invert(F_sr, p.k_rs, p.s_rs),
+            invert(F_tf, p.k_ft, p.s_ft), invert(F_tr, p.k_rt, p.s_rt))
+
+
+def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
+         rear_road: str = "as-written") -> np.ndarray:
+    """The float64 parameter vector the compiled equations read."""
+    if kinematics not in KINEMATICS:
+        raise ValueError(f"kinematics {kinematics!r} is not one of {', '.join(KINEMATICS)}")
+    if rear_road not in REAR_ROAD:
+        raise ValueError(f"rear_road {rear_road!r} is not one of {', '.join(REAR_ROAD)}")
+    q = np.zeros(N_PACKED)
+    q[:20] = [p[n] for n in ("m", "J", "m_f", "m_r", "k_fs", "k_rs", "k_ft", "k_rt",
+                             "c_fs", "c_rs", "c_ft", "c_rt", "a", "b",
+                             "s_fs", "s_rs", "d_fs", "d_rs", "s_ft", "s_rt")]
+    q[P_AMP] = p.A
+    q[P_OMEGA] = 2.0 * math.pi * p.v_ms / p["lambda"]
+    q[P_TD] = p.L / p.v_ms
+    q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
+    if gravity:
+        q[P_G] = G
+        q[P_D0SF:P_D0TR + 1] = static_deflections(p)
+    q[P_REAR_DELAYED] = 1.0 if rear_road == "zero-before-delay" else 0.0
+    return q
+
+
+@njit(cache=True)
+def power_law(k, n, D):
+    """k * sgn(D) * |D|**n : the spring law, and the damper law on the rate."""
+    if D == 0.0:
+        return 0.0
+    return k * math.copysign(abs(D) ** n, D)
+
+
+@njit(cache=True)
+def power_law_energy(k, n, D):
+    """Energy stored in a power-law spring: k |D|**(n+1) / (n+1)."""
+    return k * abs(D) ** (n + 1.0) / (n + 1.0)
+
+
+@njit(cache=True)
+def road(t, q):
+    """Road heights and rates under the front and rear tire: (u_f, u_f', u_r, u_r')."""
+    A = q[P_AMP]
+    w = q[P_OMEGA]
+    tr = t - q[P_TD]
+    u_f = A * math.sin(w * t)
+    du_f = A * w * math.cos(w * t)
+    if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:
+        return u_f, du_f, 0.0, 0.0
+    return u_f, du_f, A * math.sin(w * tr), A * w * math.cos(w * tr)
+
+
+@njit(cache=True)
+def deflections(t, y, q):
+    """Deflections and their rates (D_sf, D_sr, D_tf, D_tr, D_sf', D_sr', D_tf', D_tr'), plus cos(phi) factor."""
+    x_m, phi, x_f, x_r, v_m, w_phi, v_f, v_r = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
+    a = q[P_A_ARM]
+    b = q[P_B_ARM]
+    if q[P_EXACT] != 0.0:
+        s = math.sin(phi)
+        c = math.cos(phi)
+    else:
+        s = phi
+        c = 1.0
+    u_f, du_f, u_r, du_r = road(t, q)
+    D_sf = q[P_D0SF] + x_m - x_f - a * s
+    D_sr = q[P_D0SR] + x_m - x_r + b * s
+    D_tf = q[P_D0TF] + x_f - u_f
+    D_tr = q[P_D0TR] + x_r - u_r
+    dD_sf = v_m - v_f - a * c * w_phi
+    dD_sr = v_m - v_r + b * c * w_phi
+    dD_tf = v_f - du_f
+    dD_tr = v_r - du_r
+    return D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c
+
+
+@njit(cache=True)
+def forces(t, y, q):
+    """Connector forces (F_sf, F_sr, F_tf, F_tr) of spec section 2, and cos(phi) factor."""
+    D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
+    F_sf = power_law(q[P_KFS], q[P_SFS], D_sf) + power_law(q[P_CFS], q[P_DFS], dD_sf)
+    F_sr = power_law(q[P_KRS], q[P_SRS], D_sr) + power_law(q[P_CRS], q[P_DRS], dD_sr)
+    F_tf = power_law(q[P_KFT], q[P_SFT], D_tf) + q[P_CFT] * dD_tf
+    F_tr = power_law(q[P_KRT], q[P_SRT], D_tr) + q[P_CRT] * dD_tr
+    return F_sf, F_sr, F_tf, F_tr, c
+
+
+@njit(cache=True)
+def accelerations(t, y, q):
+    """(x_m'', phi'', x_f'', x_r'') from the equations of motion (spec section 3)."""
+    F_sf, F_sr, F_tf, F_tr, c = forces(t, y, q)
+    g = q[P_G]
+    acc_m = (-F_sf - F_sr) / q[P_M] - g
+    acc_phi = c * (q[P_A_ARM] * F_sf - q[P_B_ARM] * F_sr) / q[P_J]
+    acc_f = (F_sf - F_tf) / q[P_MF] - g
+    acc_r = (F_sr - F_tr) / q[P_MR] - g
+    return acc_m, acc_phi, acc_f, acc_r
+
+
+@njit(cache=True)
+def rhs_into(t, y, q, dy):
+    """First-order form, written into dy (no allocation)."""
+    acc_m, acc_phi, acc_f, acc_r = accelerations(t, y, q)
+    dy[0] = y[4]
+    dy[1] = y[5]
+    dy[2] = y[6]
+    dy[3] = y[7]
+    dy[4] = acc_m
+    dy[5] = acc_phi
+    dy[6] = acc_f
+    dy[7] = acc_r
+
+
+@njit(cache=True)
+def rhs(t, y, q):
+    dy = np.empty(8)
+    rhs_into(t, y, q, dy)
+    return dy
+
+
+@njit(cache=True)
+def body_acceleration_series(t, Y, q):
+    """x_m'' at each sample, from the equations (not by differencing). Y has shape (n, 8)."""
+    out = np.empty(t.shape[0])
+    for i in range(t.shape[0]):
+        out[i] = accelerations(t[i], Y[i], q)[0]
+    return out
+
+
+@njit(cache=True)
+def energy_rhs(t, z, q):
+    """State plus two accumulators: z[8] = energy dissipated, z[9] = work done by the road."""
+    dz = np.empty(10)
+    rhs_into(t, z[:8], q, dz[:8])
+    D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, z[:8], q)
+    diss = (power_law(q[P_CFS], q[P_DFS], dD_sf) * dD_sf
+            + power_law(q[P_CRS], q[P_DRS], dD_sr) * dD_sr
+            + q[P_CFT] * dD_tf * dD_tf + q[P_CRT] * dD_tr * dD_tr)
+    F_sf, F_sr, F_tf, F_tr, c = forces(t, z[:8], q)
+    u_f, du_f, u_r, du_r = road(t, q)
+    dz[8] = diss
+    # The road pushes the tire with -F_t (F_t > 0 is tension) and moves with u'.
+    dz[9] = -F_tf * du_f - F_tr * du_r
+    return dz
+
+
+@njit(cache=True)
+def mechanical_energy(t, y, q):
+    """Kinetic + spring + gravity energy, springs measured from their static deflection."""
+    D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
+    kinetic = 0.5 * (q[P_M] * y[4] ** 2 + q[P_J] * y[5] ** 2
+                     + q[P_MF] * y[6] ** 2 + q[P_MR] * y[7] ** 2)
+    stored = (power_law_energy(q[P_KFS], q[P_SFS], D_sf) + power_law_energy(q[P_KRS], q[P_SRS], D_sr)
+              + power_law_energy(q[P_KFT], q[P_SFT], D_tf) + power_law_energy(q[P_KRT], q[P_SRT], D_tr))
+    potential = q[P_G] * (q[P_M] * y[0] + q[P_MF] * y[2] + q[P_MR] * y[3])
+    return kinetic + stored + potential

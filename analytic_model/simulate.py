@@ -1,0 +1,132 @@
+"""Simulation of the reference ODE with scipy's integrators."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
+
+from . import equations
+from .parameters import ParameterSet
+from .response import OutputGrid, Response, SolverStats, failed, rms
+
+METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
+           "LSODA": LSODA}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What to simulate and how.
+
+    Model options: `kinematics` ("small-angle", the paper's, or "exact"),
+    `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
+    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
+    RMS; 0 = the spec's whole record).
+    Solver: scipy method and tolerances, and the budgets that stop a run that
+    crawls (`max_steps`, `max_wall_s`).
+    """
+
+    kinematics: str = "small-angle"
+    gravity: bool = False
+    rear_road: str = "as-written"
+    grid: OutputGrid = field(default_factory=OutputGrid)
+    rms_t_start: float = 0.0
+    method: str = "DOP853"
+    rtol: float = 1e-9
+    atol: float = 1e-12
+    max_steps: int = 2_000_000
+    max_wall_s: float = 600.0
+
+    def __post_init__(self):
+        if self.kinematics not in equations.KINEMATICS:
+            raise ValueError(f"kinematics {self.kinematics!r} is not one of "
+                             f"{', '.join(equations.KINEMATICS)}")
+        if self.rear_road not in equations.REAR_ROAD:
+            raise ValueError(f"rear_road {self.rear_road!r} is not one of "
+                             f"{', '.join(equations.REAR_ROAD)}")
+        if self.method not in METHODS:
+            raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)}")
+        for name in ("rtol", "atol", "max_wall_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0")
+        if not (0 <= self.rms_t_start < self.grid.t_end):
+            raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in [0, t_end)")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps = {self.max_steps!r} must be >= 1")
+
+    def solver_record(self) -> dict:
+        """The solver part of a result's provenance."""
+        return {"library": "scipy", "method": self.method, "rtol": self.rtol, "atol": self.atol,
+                "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
+                "gravity": self.gravity, "rear_road": self.rear_road,
+                "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
+
+
+def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
+    """RMS of the samples at t >= t_start (all of them for t_start = 0)."""
+    keep = time_s >= t_start - 1e-9
+    return rms(acceleration[keep])
+
+
+def integrate(params: ParameterSet, settings: Settings):
+    """Solve the ODE onto the output grid (dense output at each grid time).
+
+    Returns (times, states, stats, reason); reason is "" on success.
+    """
+    q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road)
+    t_grid = settings.grid.times()
+    y0 = np.zeros(8)
+    Y = np.empty((t_grid.size, 8))
+    Y[0] = y0
+    stats = SolverStats()
+    start = time.perf_counter()
+    solver = METHODS[settings.method](lambda t, y: equations.rhs(t, y, q), 0.0, y0,
+                                      t_grid[-1], rtol=settings.rtol, atol=settings.atol)
+    filled = 1
+    reason = ""
+    while solver.status == "running":
+        message = solver.step()
+        stats.steps += 1
+        if solver.status == "failed":
+            reason = f"{settings.method} failed at t = {solver.t:.6g} s: {message}"
+            break
+        if not np.all(np.isfinite(solver.y)):
+            reason = f"non-finite state at t = {solver.t:.6g} s"
+            break
+        # Grid points passed in this step: evaluate the step's dense output there.
+        last = np.searchsorted(t_grid, solver.t, side="right")
+        if last > filled:
+            Y[filled:last] = solver.dense_output()(t_grid[filled:last]).T
+            filled = last
+        if stats.steps >= settings.max_steps:
+            reason = f"step budget exceeded: {stats.steps} steps by t = {solver.t:.6g} s"
+            break
+        if stats.steps % 256 == 0 and time.perf_counter() - start > settings.max_wall_s:
+            reason = (f"wall-time budget exceeded: {settings.max_wall_s:g} s "
+                      f"by t = {solver.t:.6g} s")
+            break
+    stats.function_evaluations = int(solver.nfev)
+    stats.wall_s = time.perf_counter() - start
+    if not reason and filled < t_grid.size:
+        reason = f"solver stopped at t = {solver.t:.6g} s before the end of the grid"
+    return t_grid, Y, stats, reason, q
+
+
+def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
+    """Simulate the reference ODE; see `Settings` for the options."""
+    settings = settings or Settings()
+    t_grid, Y, stats, reason, q = integrate(params, settings)
+    solver = settings.solver_record()
+    if reason:
+        return failed("analytic", settings.kinematics, params, solver, reason, stats)
+    acc = equations.body_acceleration_series(t_grid, Y, q)
+    if not np.all(np.isfinite(acc)):
+        return failed("analytic", settings.kinematics, params, solver,
+                      "non-finite body acceleration", stats)
+    return Response(model="analytic", kinematics=settings.kinematics, params=params,
+                    solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
+                    rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats)

@@ -1,0 +1,1 @@
+"""The sweep engine and command line of the fire-truck OAT study."""

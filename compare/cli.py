@@ -1,0 +1,128 @@
+"""Command line: python -m compare simulate ...
+
+Exit codes: 0 ok, 1 the solve failed, 2 bad input (the message names what is wrong).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from analytic_model.parameters import ParameterSet, nominal, validate_value
+
+from . import models
+from .provenance import versions
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: one line, exit 2, no traceback
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """'k_fs=3e5' -> ('k_fs', 300000.0), validated."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
+    try:
+        return name, validate_value(name, value.strip())
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def base_parameters(params_file: str | None, assignments: list[str]) -> ParameterSet:
+    """The parameter set a command runs on: nominal, or FILE.toml over nominal, then --set."""
+    try:
+        base = ParameterSet.load(params_file, base=nominal()) if params_file else nominal()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    changes: dict[str, float] = {}
+    for text in assignments:
+        name, value = parse_assignment(text)
+        if name in changes:
+            raise UsageError(f"parameter {name!r} is set twice with --set")
+        changes[name] = value
+    return base.replace(changes) if changes else base
+
+
+def add_parameter_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", dest="assignments", action="append", default=[],
+                   metavar="NAME=VALUE", help="change one parameter (v in km/h); repeatable")
+    p.add_argument("--params", dest="params_file", metavar="FILE.toml",
+                   help="parameter set file ([parameters] table; missing names stay nominal)")
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--kinematics", choices=("small-angle", "exact"),
+                   help="analytic: small-angle (default, the paper's) or exact; mbs: exact only")
+    p.add_argument("--gravity", action="store_true", default=None,
+                   help="gravity with static pre-load (off by default, as in the paper)")
+    p.add_argument("--rear-road", choices=("as-written", "zero-before-delay"),
+                   help="rear road input before the wheelbase delay (default as-written)")
+    p.add_argument("--rms-t-start", type=float, metavar="SECONDS",
+                   help="discard the first SECONDS from the RMS (default 0)")
+    p.add_argument("--method", help="solver method (analytic: a scipy method, default DOP853)")
+    p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
+    p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
+    p.add_argument("--max-steps", type=int, help="per-run step budget; exceeded = failed")
+    p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
+
+
+def model_settings(model: str, args) -> object:
+    try:
+        return models.make_settings(model, args.kinematics, gravity=args.gravity,
+                                    rear_road=args.rear_road, rms_t_start=args.rms_t_start,
+                                    method=args.method, rtol=args.rtol, atol=args.atol,
+                                    max_steps=args.max_steps, max_wall_s=args.max_wall_s)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def cmd_simulate(args) -> int:
+    params = base_parameters(args.params_file, args.assignments)
+    settings = model_settings(args.model, args)
+    response = models.simulate(args.model, params, settings)
+    if args.json:
+        print(json.dumps({**response.summary(), "versions": versions(args.model)}))
+    else:
+        print(f"model {response.model} ({response.kinematics} kinematics), "
+              f"parameter set {params.name}")
+        if response.ok:
+            print(f"RMS of body acceleration: {response.rms:.9g} m/s^2")
+        else:
+            print(f"FAILED: {response.reason}")
+        s = response.stats
+        print(f"solver {response.solver.get('method')}: {s.steps} steps, "
+              f"{s.function_evaluations} function evaluations, {s.wall_s:.3f} s")
+    return EXIT_OK if response.ok else EXIT_FAILED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m compare",
+                     description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("simulate", help="one simulation, prints its RMS")
+    p.add_argument("--model", choices=models.MODELS, default="analytic")
+    add_model_options(p)
+    add_parameter_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -1,0 +1,1 @@
+"""The fire truck as an Exudyn multibody system (see the MBS issue)."""
