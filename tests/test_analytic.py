@@ -1,0 +1,153 @@
+"""The reference ODE against independent truths: closed form, energy, convergence."""
+
+import cmath
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import cumulative_simpson
+
+from analytic_model import OutputGrid, Settings, nominal, simulate
+from analytic_model import linear
+from analytic_model.energy import energy_balance
+from analytic_model.equations import static_deflections
+
+TIGHT = dict(rtol=1e-11, atol=1e-14)
+
+
+def fit_harmonic(t, x, omega):
+    """Complex amplitude Z with x(t) ~ Im(Z exp(i omega t)), least squares."""
+    basis = np.column_stack([np.sin(omega * t), np.cos(omega * t)])
+    (re, im), *_ = np.linalg.lstsq(basis, x, rcond=None)
+    return complex(re, im)
+
+
+@pytest.mark.parametrize("changes", [{}, {"v": 80.0, "lambda": 10.0}, {"m": 3000.0, "k_rt": 5e5, "a": 2.0, "b": 1.0}])
+def test_linear_limit_matches_closed_form_steady_state(changes):
+    p = linear.linearised(nominal().replace(changes))
+    # The transient must have died out far below 1e-6 by the fit window.
+    t_fit = 35.0
+    assert math.exp(-linear.slowest_decay_rate(p) * t_fit) < 1e-12
+    r = simulate(p, Settings(**TIGHT))
+    omega = 2 * math.pi * p.v_ms / p["lambda"]
+    keep = r.time >= t_fit
+    measured = fit_harmonic(r.time[keep], r.body_acceleration[keep], omega)
+    expected = linear.steady_state_body_acceleration(p)
+    assert abs(abs(measured) / abs(expected) - 1) < 1e-6
+    assert abs(cmath.phase(measured / expected)) < 1e-6
+    # and nothing but that harmonic is left
+    residual = r.body_acceleration[keep] - (measured * np.exp(1j * omega * r.time[keep])).imag
+    assert np.max(np.abs(residual)) < 1e-6 * abs(expected)
+
+
+def test_linear_limit_with_gravity_preload_has_the_same_steady_state():
+    # For linear springs the static pre-load cancels gravity exactly.
+    p = linear.linearised(nominal())
+    plain = simulate(p, Settings(**TIGHT))
+    loaded = simulate(p, Settings(gravity=True, **TIGHT))
+    assert np.max(np.abs(plain.body_acceleration - loaded.body_acceleration)) < 1e-7
+
+
+@pytest.mark.parametrize("kinematics", ["small-angle", "exact"])
+@pytest.mark.parametrize("gravity", [False, True])
+def test_zero_amplitude_gives_zero_response(kinematics, gravity):
+    r = simulate(nominal().replace(A=0), Settings(kinematics=kinematics, gravity=gravity,
+                                                  grid=OutputGrid(t_end=5.0)))
+    assert r.ok
+    if gravity:
+        # the static pre-load balances gravity up to round-off of forces ~1e5 N
+        D0 = np.abs(static_deflections(nominal()))
+        assert r.rms < 1e-9 and np.max(np.abs(r.states)) < 1e-8 * D0.max()
+    else:
+        assert r.rms == 0.0 and not np.any(r.states)
+
+
+@pytest.mark.parametrize("kinematics", ["small-angle", "exact"])
+@pytest.mark.parametrize("changes,gravity", [
+    ({}, False), ({}, True),
+    ({"s_rs": 0.8, "d_rs": 0.7, "s_ft": 1.6}, False),  # degressive spring, soft damper
+    ({"c_fs": 0.0, "c_ft": 0.0, "v": 90.0}, True),
+])
+def test_energy_balance(kinematics, changes, gravity):
+    e = energy_balance(nominal().replace(changes), kinematics, gravity, t_end=10.0)
+    assert e.road_work.max() > 1.0  # the road really drives the truck
+    assert e.relative_residual < 1e-8
+
+
+def test_grid_and_body_acceleration_from_the_equations():
+    r = simulate(nominal(), Settings(**TIGHT))
+    assert r.ok and r.time.size == 5001 and r.time[0] == 0 and math.isclose(r.time[-1], 50.0)
+    assert np.allclose(np.diff(r.time), 0.01)
+    assert r.states.shape == (5001, 8) and np.all(r.states[0] == 0)
+    # x_m'' from the equations integrates to the solved velocity (Simpson's error on the
+    # 9 Hz axle hop at dt = 0.01 s is ~(omega dt)^4/180 ~ 6e-4; a wrong term would be O(1))
+    v = cumulative_simpson(r.body_acceleration, x=r.time, initial=0.0)
+    assert np.max(np.abs(v - r.states[:, 4])) < 5e-3 * np.max(np.abs(r.states[:, 4]))
+    assert math.isclose(r.rms, math.sqrt(np.mean(r.body_acceleration ** 2)))
+    assert r.stats.steps > 0 and r.stats.function_evaluations > r.stats.steps
+
+
+def test_rms_converges_as_tolerance_tightens():
+    p = nominal()
+    loose = simulate(p, Settings(rtol=1e-10, atol=1e-13)).rms
+    tight = simulate(p, Settings(rtol=1e-12, atol=1e-15)).rms
+    assert abs(loose - tight) / tight < 1e-8
+
+
+def test_small_angle_and_exact_differ_by_order_phi_squared():
+    p = nominal()
+    small = simulate(p, Settings(kinematics="small-angle", **TIGHT))
+    exact = simulate(p, Settings(kinematics="exact", **TIGHT))
+    # sin(phi) = phi (1 - phi^2/6), cos(phi) = 1 - phi^2/2: a relative change of order phi^2/2
+    phi_max = np.max(np.abs(small.states[:, 1]))
+    expected_order = phi_max ** 2 / 2
+    difference = abs(small.rms - exact.rms) / exact.rms
+    assert difference > 1e-9  # really nonzero, far above solver tolerance
+    assert expected_order / 10 < difference < expected_order * 10
+
+
+def test_rms_t_start_discards_the_transient():
+    full = simulate(nominal(), Settings(grid=OutputGrid(t_end=10.0)))
+    late = simulate(nominal(), Settings(grid=OutputGrid(t_end=10.0), rms_t_start=5.0))
+    keep = full.time >= 5.0
+    assert math.isclose(late.rms, math.sqrt(np.mean(full.body_acceleration[keep] ** 2)))
+
+
+def test_rear_road_zero_before_delay_changes_only_the_start():
+    p = nominal()
+    r = simulate(p, Settings(rear_road="zero-before-delay", grid=OutputGrid(t_end=1.0)))
+    T_d = p.L / p.v_ms
+    assert r.ok and T_d < 1.0
+    # before the rear wheel reaches the road's start, only the front input drives
+    w = simulate(p, Settings(grid=OutputGrid(t_end=1.0)))
+    assert not np.allclose(r.body_acceleration, w.body_acceleration)
+
+
+def test_step_budget_gives_failed_status_with_reason():
+    r = simulate(nominal(), Settings(max_steps=50))
+    assert r.status == "failed" and "step budget" in r.reason
+    assert r.rms is None and r.body_acceleration is None
+
+
+def test_wall_budget_gives_failed_status_with_reason():
+    # explicit RK23 on a very stiff tire at tight tolerance crawls; a tiny budget stops it
+    r = simulate(nominal().replace(k_ft=1e9), Settings(method="RK23", rtol=1e-12, atol=1e-15,
+                                                        max_wall_s=0.05))
+    assert r.status == "failed" and "wall-time budget" in r.reason and r.rms is None
+
+
+@pytest.mark.parametrize("bad,match", [
+    (dict(kinematics="large-angle"), "kinematics"), (dict(method="Euler"), "method"),
+    (dict(rtol=0.0), "rtol"), (dict(atol=math.nan), "atol"), (dict(max_steps=0), "max_steps"),
+    (dict(rms_t_start=60.0), "rms_t_start"), (dict(rear_road="never"), "rear_road"),
+])
+def test_bad_settings_are_rejected(bad, match):
+    with pytest.raises(ValueError, match=match):
+        Settings(**bad)
+
+
+def test_bad_grid_is_rejected():
+    with pytest.raises(ValueError, match="dt"):
+        OutputGrid(t_end=1.0, dt=0.3)
+    with pytest.raises(ValueError, match="t_end"):
+        OutputGrid(t_end=-1.0)
