@@ -9,12 +9,13 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
-from . import equations
+from . import equations, fast
 from .parameters import ParameterSet
 from .response import OutputGrid, Response, SolverStats, failed, rms
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
            "LSODA": LSODA}
+BACKENDS = ("numba", "scipy")  # numba: the compiled DOP853 of fast.py; scipy: any METHODS
 
 
 @dataclass(frozen=True)
@@ -25,8 +26,9 @@ class Settings:
     `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
     "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
     RMS; 0 = the spec's whole record).
-    Solver: scipy method and tolerances, and the budgets that stop a run that
-    crawls (`max_steps`, `max_wall_s`).
+    Solver: `backend` "numba" (compiled DOP853, the default) or "scipy" (any of
+    METHODS through scipy's OdeSolver classes), tolerances, and the budgets that
+    stop a run that crawls (`max_steps`, `max_wall_s`).
     """
 
     kinematics: str = "small-angle"
@@ -35,6 +37,7 @@ class Settings:
     grid: OutputGrid = field(default_factory=OutputGrid)
     rms_t_start: float = 0.0
     method: str = "DOP853"
+    backend: str = "numba"
     rtol: float = 1e-9
     atol: float = 1e-12
     max_steps: int = 2_000_000
@@ -49,6 +52,11 @@ class Settings:
                              f"{', '.join(equations.REAR_ROAD)}")
         if self.method not in METHODS:
             raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend {self.backend!r} is not one of {', '.join(BACKENDS)}")
+        if self.backend == "numba" and self.method != "DOP853":
+            raise ValueError(f"method {self.method!r} needs backend 'scipy' "
+                             "(the numba backend is DOP853 only)")
         for name in ("rtol", "atol", "max_wall_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -60,7 +68,8 @@ class Settings:
 
     def solver_record(self) -> dict:
         """The solver part of a result's provenance."""
-        return {"library": "scipy", "method": self.method, "rtol": self.rtol, "atol": self.atol,
+        library = "scipy" if self.backend == "scipy" else "analytic_model.fast (numba)"
+        return {"library": library, "backend": self.backend, "method": self.method, "rtol": self.rtol, "atol": self.atol,
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
@@ -72,13 +81,11 @@ def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> floa
     return rms(acceleration[keep])
 
 
-def integrate(params: ParameterSet, settings: Settings):
-    """Solve the ODE onto the output grid (dense output at each grid time).
+def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
+    """Solve the ODE onto the output grid with scipy (dense output at each grid time).
 
-    Returns (times, states, stats, reason); reason is "" on success.
+    Returns (states, stats, reason); reason is "" on success.
     """
-    q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road)
-    t_grid = settings.grid.times()
     y0 = np.zeros(8)
     Y = np.empty((t_grid.size, 8))
     Y[0] = y0
@@ -113,13 +120,19 @@ def integrate(params: ParameterSet, settings: Settings):
     stats.wall_s = time.perf_counter() - start
     if not reason and filled < t_grid.size:
         reason = f"solver stopped at t = {solver.t:.6g} s before the end of the grid"
-    return t_grid, Y, stats, reason, q
+    return Y, stats, reason
 
 
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
     """Simulate the reference ODE; see `Settings` for the options."""
     settings = settings or Settings()
-    t_grid, Y, stats, reason, q = integrate(params, settings)
+    q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road)
+    t_grid = settings.grid.times()
+    if settings.backend == "numba":
+        Y, stats, reason = fast.integrate_compiled(q, t_grid, settings.rtol, settings.atol,
+                                                   settings.max_steps, settings.max_wall_s)
+    else:
+        Y, stats, reason = integrate_scipy(q, t_grid, settings)
     solver = settings.solver_record()
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)

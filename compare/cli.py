@@ -70,6 +70,7 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rms-t-start", type=float, metavar="SECONDS",
                    help="discard the first SECONDS from the RMS (default 0)")
     p.add_argument("--method", help="solver method (analytic: a scipy method, default DOP853)")
+    p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
     p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
     p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
     p.add_argument("--max-steps", type=int, help="per-run step budget; exceeded = failed")
@@ -80,7 +81,7 @@ def model_settings(model: str, args) -> object:
     try:
         return models.make_settings(model, args.kinematics, gravity=args.gravity,
                                     rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                                    method=args.method, rtol=args.rtol, atol=args.atol,
+                                    method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
                                     max_steps=args.max_steps, max_wall_s=args.max_wall_s)
     except ValueError as exc:
         raise UsageError(str(exc)) from None

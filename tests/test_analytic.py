@@ -87,6 +87,26 @@ def test_grid_and_body_acceleration_from_the_equations():
     assert r.stats.steps > 0 and r.stats.function_evaluations > r.stats.steps
 
 
+@pytest.mark.parametrize("changes", [{}, {"s_rs": 0.8, "v": 70.0}, {"k_rt": 2e5, "gravity": True}])
+def test_compiled_and_scipy_dop853_agree(changes):
+    gravity = changes.pop("gravity", False) if changes else False
+    p = nominal().replace(changes)
+    compiled = simulate(p, Settings(gravity=gravity, rtol=1e-10, atol=1e-13))
+    reference = simulate(p, Settings(gravity=gravity, backend="scipy", rtol=1e-10, atol=1e-13))
+    assert compiled.solver["backend"] == "numba" and reference.solver["backend"] == "scipy"
+    assert abs(compiled.rms - reference.rms) / reference.rms < 1e-8
+    assert np.max(np.abs(compiled.body_acceleration - reference.body_acceleration)) < 1e-6
+    # the same method and controller: the step counts nearly agree
+    assert abs(compiled.stats.steps - reference.stats.steps) < 0.02 * reference.stats.steps
+
+
+def test_compiled_backend_budgets_and_failures():
+    r = simulate(nominal(), Settings(max_steps=50))
+    assert r.status == "failed" and "step budget" in r.reason and r.rms is None
+    r = simulate(nominal().replace(k_ft=1e9), Settings(rtol=1e-13, atol=1e-16, max_wall_s=1e-3))
+    assert r.status == "failed" and "wall-time budget" in r.reason
+
+
 def test_rms_converges_as_tolerance_tightens():
     p = nominal()
     loose = simulate(p, Settings(rtol=1e-10, atol=1e-13)).rms
@@ -131,7 +151,7 @@ def test_step_budget_gives_failed_status_with_reason():
 
 def test_wall_budget_gives_failed_status_with_reason():
     # explicit RK23 on a very stiff tire at tight tolerance crawls; a tiny budget stops it
-    r = simulate(nominal().replace(k_ft=1e9), Settings(method="RK23", rtol=1e-12, atol=1e-15,
+    r = simulate(nominal().replace(k_ft=1e9), Settings(method="RK23", backend="scipy", rtol=1e-12, atol=1e-15,
                                                         max_wall_s=0.05))
     assert r.status == "failed" and "wall-time budget" in r.reason and r.rms is None
 
@@ -140,6 +160,7 @@ def test_wall_budget_gives_failed_status_with_reason():
     (dict(kinematics="large-angle"), "kinematics"), (dict(method="Euler"), "method"),
     (dict(rtol=0.0), "rtol"), (dict(atol=math.nan), "atol"), (dict(max_steps=0), "max_steps"),
     (dict(rms_t_start=60.0), "rms_t_start"), (dict(rear_road="never"), "rear_road"),
+    (dict(backend="julia"), "backend"), (dict(method="Radau"), "backend 'scipy'"),
 ])
 def test_bad_settings_are_rejected(bad, match):
     with pytest.raises(ValueError, match=match):
