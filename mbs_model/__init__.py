@@ -1,1 +1,5 @@
-"""The fire truck as an Exudyn multibody system (see the MBS issue)."""
+"""The fire truck as an Exudyn multibody system: same interface and Response as analytic_model."""
+
+from .simulate import KINEMATICS, Settings, simulate, truck
+
+__all__ = ["KINEMATICS", "Settings", "simulate", "truck"]

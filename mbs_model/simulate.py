@@ -1,0 +1,213 @@
+"""Simulation of the multibody model: fixed-step explicit RK with a step-halving accuracy check.
+
+Why this solver: the road enters as a function of time inside the tire force laws, so the
+model is a plain ODE2 system without constraints, which explicit solvers integrate exactly
+as written. A fixed step lands every sensor sample on the 0.01 s output grid (adaptive
+DOPRI5/ODE23 do not) and bounds the work in advance (no hang at a minimum step size).
+
+Why the check: fixed-step RK can be silently wrong at extreme parameters (exponents well
+below 1 make the force law's slope infinite at zero; light axles make the system stiff).
+Every result is therefore computed twice, at h and at 2h; the run is accepted when
+
+    |RMS(h) - RMS(2h)| <= rtol * RMS(h) + atol      and
+    max_i |a_i(h) - a_i(2h)| <= series_atol,
+
+where the left-hand sides bound the error of the h result for any method order >= 1
+(err(h) ~ |X(h) - X(2h)| / (2**p - 1)). Otherwise the step is halved (comparing with the
+previous run) up to `max_refinements` times, then the run is reported failed with the
+estimate, never as a number.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import exudyn as exu
+import numpy as np
+
+from analytic_model.parameters import ParameterSet
+from analytic_model.response import OutputGrid, Response, SolverStats, failed, rms
+
+from .truck import METHODS, USER_FUNCTIONS, SolveFailed, Truck
+
+MODEL = "mbs"
+KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
+REAR_ROAD = ("as-written", "zero-before-delay")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What to simulate and how (the same model options as analytic_model.Settings).
+
+    Model options: `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
+    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the RMS).
+    Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python"), the
+    explicit `method` ("RK44", "RK67") and its fixed `step_size` (must divide the output
+    step). Accuracy check (see module doc): `rtol`/`atol` on the RMS, `series_atol` on the
+    acceleration series, `max_refinements` step halvings; `accuracy_check=False` runs once
+    at `step_size` without any check (the solver record says so). Budgets over all runs of
+    one call: `max_steps` and `max_wall_s` (exceeded = failed).
+    """
+
+    gravity: bool = False
+    rear_road: str = "as-written"
+    grid: OutputGrid = field(default_factory=OutputGrid)
+    rms_t_start: float = 0.0
+    user_functions: str = "symbolic"
+    method: str = "RK44"
+    step_size: float = 1e-3
+    rtol: float = 1e-6
+    atol: float = 1e-12
+    series_atol: float = 1e-4
+    max_refinements: int = 3
+    accuracy_check: bool = True
+    max_steps: int = 1_000_000
+    max_wall_s: float = 600.0
+
+    def __post_init__(self):
+        if not isinstance(self.gravity, bool):
+            raise ValueError(f"gravity = {self.gravity!r} must be True or False")
+        if self.rear_road not in REAR_ROAD:
+            raise ValueError(f"rear_road {self.rear_road!r} is not one of {', '.join(REAR_ROAD)}")
+        if self.user_functions not in USER_FUNCTIONS:
+            raise ValueError(f"user_functions {self.user_functions!r} is not one of "
+                             f"{', '.join(USER_FUNCTIONS)}")
+        if self.method not in METHODS:
+            raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)} "
+                             "(fixed-step explicit Exudyn solvers)")
+        dt = self.grid.dt
+        per_sample = dt / self.step_size if self.step_size > 0 else math.nan
+        if not (math.isfinite(self.step_size) and 0 < self.step_size <= dt
+                and abs(per_sample - round(per_sample)) < 1e-9 * per_sample):
+            raise ValueError(f"step_size = {self.step_size!r} must be in (0, {dt:g}] s and divide "
+                             f"the output step dt = {dt:g} s a whole number of times")
+        if not (isinstance(self.rtol, (int, float)) and math.isfinite(self.rtol)
+                and 0 < self.rtol < 1):
+            raise ValueError(f"rtol = {self.rtol!r} must be finite and in (0, 1) "
+                             "(relative RMS tolerance of the accuracy check)")
+        for name in ("atol", "series_atol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0 (m/s^2)")
+        if not (isinstance(self.max_refinements, int) and 0 <= self.max_refinements <= 10):
+            raise ValueError(f"max_refinements = {self.max_refinements!r} must be an integer "
+                             "in [0, 10]")
+        if not isinstance(self.accuracy_check, bool):
+            raise ValueError(f"accuracy_check = {self.accuracy_check!r} must be True or False")
+        if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
+            raise ValueError(f"max_steps = {self.max_steps!r} must be an integer >= 1")
+        if not (math.isfinite(self.max_wall_s) and self.max_wall_s > 0):
+            raise ValueError(f"max_wall_s = {self.max_wall_s!r} must be finite and > 0")
+        if not (math.isfinite(self.rms_t_start) and 0 <= self.rms_t_start < self.grid.t_end):
+            raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in "
+                             f"[0, t_end = {self.grid.t_end:g}) s")
+
+    def solver_record(self) -> dict:
+        """The solver part of a result's provenance (the run adds what it used)."""
+        return {"library": "exudyn", "exudyn_version": exu.GetVersionString(),
+                "solver": "MainSolverExplicit", "method": self.method,
+                "step_size": self.step_size, "user_functions": self.user_functions,
+                "road": "prescribed u(t), u'(t) inside the tire force laws",
+                "accuracy_check": self.accuracy_check, "rtol": self.rtol, "atol": self.atol,
+                "series_atol": self.series_atol, "max_refinements": self.max_refinements,
+                "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
+                "gravity": self.gravity, "rear_road": self.rear_road,
+                "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
+
+
+# One Exudyn system per user-function kind and process, re-parameterised for every run
+# (a fresh SystemContainer per run leaks memory with symbolic user functions).
+_TRUCKS: dict[str, Truck] = {}
+
+
+def truck(user_functions: str = "symbolic") -> Truck:
+    """This process's system for the given user-function kind (built on first use)."""
+    if user_functions not in _TRUCKS:
+        _TRUCKS[user_functions] = Truck(user_functions)
+    return _TRUCKS[user_functions]
+
+
+def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
+    """RMS of the samples at t >= t_start (all of them for t_start = 0)."""
+    return rms(acceleration[time_s >= t_start - 1e-9])
+
+
+def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
+    """Simulate the multibody model; see `Settings` and the module doc for the accuracy check."""
+    settings = settings or Settings()
+    solver = settings.solver_record()
+    stats = SolverStats()
+    start = time.perf_counter()
+    grid = settings.grid
+
+    def fail(reason: str) -> Response:
+        stats.wall_s = time.perf_counter() - start
+        return failed(MODEL, KINEMATICS, params, solver, reason, stats)
+
+    system = truck(settings.user_functions)
+    system.set_parameters(params, settings.gravity, settings.rear_road)
+
+    def run(h: float):
+        """One integration at step h within the budgets: (time, states, acc, rms)."""
+        n_steps = int(round(grid.t_end / h))
+        if stats.steps + n_steps > settings.max_steps:
+            raise SolveFailed(f"step budget exceeded: a run at h = {h:g} s needs {n_steps} "
+                              f"steps, {settings.max_steps - stats.steps} of max_steps = "
+                              f"{settings.max_steps} left")
+        elapsed = time.perf_counter() - start
+        if stats.steps and elapsed * (1 + n_steps / stats.steps) > settings.max_wall_s:
+            raise SolveFailed(f"wall-time budget exceeded: a run at h = {h:g} s would end "
+                              f"after max_wall_s = {settings.max_wall_s:g} s")
+        t, Y, acc, steps, evaluations, wall = system.run(settings.method, h, grid.t_end, grid.dt)
+        stats.steps += steps
+        stats.function_evaluations += evaluations
+        if time.perf_counter() - start > settings.max_wall_s:
+            raise SolveFailed(f"wall-time budget exceeded: {settings.max_wall_s:g} s "
+                              f"at h = {h:g} s")
+        return t, Y, acc, rms_of(t, acc, settings.rms_t_start)
+
+    tried = []
+    try:
+        h = settings.step_size
+        fine = run(h)
+        tried.append(h)
+        if settings.accuracy_check:
+            coarse = run(2.0 * h)
+            tried.append(2.0 * h)
+            for refinement in range(settings.max_refinements + 1):
+                rms_estimate = abs(fine[3] - coarse[3])
+                series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
+                converged = (rms_estimate <= settings.rtol * fine[3] + settings.atol
+                             and series_estimate <= settings.series_atol)
+                solver["accuracy"] = {
+                    "step_size": h, "compared_with": 2.0 * h,
+                    "rms_estimate": rms_estimate,
+                    "rms_estimate_rel": rms_estimate / fine[3] if fine[3] > 0 else 0.0,
+                    "series_estimate": series_estimate, "passed": converged}
+                if converged or refinement == settings.max_refinements:
+                    break
+                h /= 2.0
+                coarse, fine = fine, run(h)
+                tried.append(h)
+            solver["steps_tried"] = tried
+            if not converged:
+                a = solver["accuracy"]
+                return fail(f"accuracy check failed after {settings.max_refinements} step "
+                            f"halvings: at h = {h:g} s the RMS changes by "
+                            f"{a['rms_estimate_rel']:.3g} (relative; rtol = {settings.rtol:g}) "
+                            f"and the acceleration series by up to {a['series_estimate']:.3g} "
+                            f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
+                            f"{2 * h:g} s")
+        solver["steps_tried"] = tried
+        solver["step_size"] = h
+    except SolveFailed as exc:
+        solver["steps_tried"] = tried
+        return fail(str(exc))
+
+    t, Y, acc, value = fine
+    stats.wall_s = time.perf_counter() - start
+    return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
+                    status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
+                    stats=stats)

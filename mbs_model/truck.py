@@ -1,0 +1,279 @@
+"""The fire truck half vehicle as an Exudyn multibody system, built once and re-parameterised.
+
+Bodies (plane x-y, y up; the truck faces -x):
+  superstructure  NodeRigidBody2D + ObjectRigidBody2D(m, J); coordinates (x, y = x_m, phi)
+  front axle      Node1D + ObjectMass1D(m_f) at x = -a, its coordinate turned vertical (= x_f)
+  rear axle       Node1D + ObjectMass1D(m_r) at x = +b (= x_r)
+Connectors (forces are user functions implementing spec section 2 independently of
+analytic_model; only the parameter values are shared):
+  suspensions     ObjectConnectorCartesianSpringDamper, axle -> body marker at local x = -a / +b.
+                  A body-fixed marker at local x = -a is at height x_m - a*sin(phi) for a
+                  counterclockwise phi, so D_sf = x_m - x_f - a*sin(phi) (exact kinematics,
+                  spec sign convention); the force is vertical, its lever arm a*cos(phi).
+  tires           ObjectConnectorCoordinateSpringDamper, ground coordinate -> axle coordinate.
+                  The road is a prescribed function of time inside the tire's force law
+                  (D_tf = x_f - u_f(t), D_tf' = x_f' - u_f'(t)): explicit solvers drop
+                  prescribed-coordinate constraints silently, a force law they cannot drop.
+Gravity (option): LoadCoordinate weights on the three vertical coordinates, with every spring
+evaluated at its static deflection D0 + D (analytic_model.equations.static_deflections), so
+that the zero state is the static equilibrium, as in the analytic gravity option.
+
+The same force-law code serves both user-function kinds: "symbolic" records it once with
+exudyn.symbolic named Reals (evaluated in C++, values changed with SetValue), "python" calls it
+with plain floats read from a dict at every evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import exudyn as exu
+import numpy as np
+from exudyn.advancedUtilities import CreateSymbolicUserFunction
+from exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNodeCoordinate,
+                                  Node1D, NodePointGround, NodeRigidBody2D,
+                                  ObjectConnectorCartesianSpringDamper,
+                                  ObjectConnectorCoordinateSpringDamper, ObjectGround,
+                                  ObjectMass1D, ObjectRigidBody2D, SensorNode)
+
+from analytic_model.parameters import ParameterSet
+
+esym = exu.symbolic
+exu.config.printToConsole = False  # solver messages would otherwise reach the user's stdout
+
+G = 9.81  # m/s^2, the analytic model's value
+USER_FUNCTIONS = ("symbolic", "python")
+METHODS = {"RK44": exu.DynamicSolverType.RK44, "RK67": exu.DynamicSolverType.RK67}
+# Node1D coordinate along local x, turned to global y: the axle moves vertically.
+VERTICAL = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+
+# Values the force laws read; everything else is an item parameter (mass, inertia, positions).
+LAW_NAMES = ("k_fs", "s_fs", "c_fs", "d_fs", "k_rs", "s_rs", "c_rs", "d_rs",
+             "k_ft", "s_ft", "c_ft", "k_rt", "s_rt", "c_rt",
+             "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr")
+
+
+class SolveFailed(Exception):
+    """A run that produced no trustworthy result; the message is the reason."""
+
+
+class _PythonOps:
+    """Float versions of the few functions the force laws use."""
+
+    @staticmethod
+    def sign(x):
+        return (x > 0.0) - (x < 0.0)
+
+    abs = staticmethod(abs)
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+
+    @staticmethod
+    def step(t, t_on):  # 0 before t_on, 1 from t_on on
+        return 0.0 if t < t_on else 1.0
+
+
+class _SymbolicOps:
+    sign = staticmethod(esym.sign)
+    abs = staticmethod(esym.abs)
+    sin = staticmethod(esym.sin)
+    cos = staticmethod(esym.cos)
+
+    @staticmethod
+    def step(t, t_on):
+        return esym.IfThenElse(t < t_on, esym.Real(0.0), esym.Real(1.0))
+
+
+def _force_laws(P, ops):
+    """The four connector user functions of spec section 2, reading their values from P."""
+
+    def power(k, n, D):  # k * sgn(D) * |D|**n
+        return k * ops.sign(D) * ops.abs(D) ** n
+
+    def suspension_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        D_sf = P["D0_sf"] + displacement[1]
+        return [0.0, power(P["k_fs"], P["s_fs"], D_sf) + power(P["c_fs"], P["d_fs"], velocity[1]), 0.0]
+
+    def suspension_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        D_sr = P["D0_sr"] + displacement[1]
+        return [0.0, power(P["k_rs"], P["s_rs"], D_sr) + power(P["c_rs"], P["d_rs"], velocity[1]), 0.0]
+
+    def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        A, w = P["A"], P["omega"]
+        D_tf = P["D0_tf"] + displacement - A * ops.sin(w * t)
+        dD_tf = velocity - A * w * ops.cos(w * t)
+        return power(P["k_ft"], P["s_ft"], D_tf) + P["c_ft"] * dD_tf
+
+    def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        A, w = P["A"], P["omega"]
+        on = ops.step(t, P["t_rear_on"])  # "zero-before-delay": no road before T_d
+        D_tr = P["D0_tr"] + displacement - on * A * ops.sin(w * (t - P["T_d"]))
+        dD_tr = velocity - on * A * w * ops.cos(w * (t - P["T_d"]))
+        return power(P["k_rt"], P["s_rt"], D_tr) + P["c_rt"] * dD_tr
+
+    return suspension_front, suspension_rear, tire_front, tire_rear
+
+
+def law_values(p: ParameterSet, gravity: bool, rear_road: str) -> dict[str, float]:
+    """The values the force laws read, for one parameter set and model options."""
+    from analytic_model.equations import static_deflections  # shared data, not shared forces
+
+    values = {n: float(p[n]) for n in LAW_NAMES if n in p}
+    values["omega"] = 2.0 * math.pi * p.v_ms / p["lambda"]
+    values["T_d"] = p.L / p.v_ms
+    values["t_rear_on"] = values["T_d"] if rear_road == "zero-before-delay" else -1.0
+    D0 = static_deflections(p) if gravity else (0.0, 0.0, 0.0, 0.0)
+    values.update(zip(("D0_sf", "D0_sr", "D0_tf", "D0_tr"), map(float, D0)))
+    return values
+
+
+class Truck:
+    """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
+
+    def __init__(self, user_functions: str = "symbolic"):
+        if user_functions not in USER_FUNCTIONS:
+            raise ValueError(f"user_functions {user_functions!r} is not one of "
+                             f"{', '.join(USER_FUNCTIONS)}")
+        self.user_functions = user_functions
+        self.SC = exu.SystemContainer()
+        self.mbs = mbs = self.SC.AddSystem()
+        if user_functions == "symbolic":
+            self.P = {n: esym.Real(n, 0.0) for n in LAW_NAMES}
+            ops = _SymbolicOps
+        else:
+            self.P = {n: 0.0 for n in LAW_NAMES}
+            ops = _PythonOps
+        laws = _force_laws(self.P, ops)
+
+        mbs.AddObject(ObjectGround())
+        n_ground = mbs.AddNode(NodePointGround())
+        self.n_body = mbs.AddNode(NodeRigidBody2D())
+        self.o_body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=self.n_body, mass=1.0, inertia=1.0))
+        self.n_front = mbs.AddNode(Node1D())
+        self.n_rear = mbs.AddNode(Node1D())
+        self.o_front = mbs.AddObject(ObjectMass1D(nodeNumber=self.n_front, mass=1.0,
+                                                  referenceRotation=VERTICAL))
+        self.o_rear = mbs.AddObject(ObjectMass1D(nodeNumber=self.n_rear, mass=1.0,
+                                                 referenceRotation=VERTICAL))
+        # Suspension attachment points on the body; local x set per run (-a front, +b rear).
+        self.m_body_front = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.o_body))
+        self.m_body_rear = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.o_body))
+        m_front = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.o_front))
+        m_rear = mbs.AddMarker(MarkerBodyPosition(bodyNumber=self.o_rear))
+        m_ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_ground, coordinate=0))
+        m_front_q = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_front, coordinate=0))
+        m_rear_q = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_rear, coordinate=0))
+        m_body_y = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_body, coordinate=1))
+
+        # Marker order axle -> body: displacement = body point - axle = D_s (extension > 0).
+        items = [
+            (ObjectConnectorCartesianSpringDamper, [m_front, self.m_body_front], laws[0]),
+            (ObjectConnectorCartesianSpringDamper, [m_rear, self.m_body_rear], laws[1]),
+            (ObjectConnectorCoordinateSpringDamper, [m_ground, m_front_q], laws[2]),
+            (ObjectConnectorCoordinateSpringDamper, [m_ground, m_rear_q], laws[3]),
+        ]
+        self._symbolic = []  # the recorded expression trees must outlive the system
+        for cls, markers, law in items:
+            if user_functions == "symbolic":
+                law = CreateSymbolicUserFunction(mbs, law, "springForceUserFunction",
+                                                 itemTypeName=cls.__name__)
+                self._symbolic.append(law)
+            mbs.AddObject(cls(markerNumbers=markers, springForceUserFunction=law))
+
+        self.weights = [mbs.AddLoad(LoadCoordinate(markerNumber=m, load=0.0))
+                        for m in (m_body_y, m_front_q, m_rear_q)]
+
+        def sensor(node, kind):
+            return mbs.AddSensor(SensorNode(nodeNumber=node, outputVariableType=kind,
+                                            storeInternal=True, writeToFile=False))
+
+        V = exu.OutputVariableType
+        self.sensors = {
+            "body_q": sensor(self.n_body, V.Coordinates),
+            "body_v": sensor(self.n_body, V.Coordinates_t),
+            "body_a": sensor(self.n_body, V.Coordinates_tt),
+            "front_q": sensor(self.n_front, V.Coordinates),
+            "front_v": sensor(self.n_front, V.Coordinates_t),
+            "rear_q": sensor(self.n_rear, V.Coordinates),
+            "rear_v": sensor(self.n_rear, V.Coordinates_t),
+        }
+        mbs.Assemble()
+
+        self.settings = ss = exu.SimulationSettings()
+        ss.timeIntegration.verboseMode = 0
+        ss.timeIntegration.adaptiveStep = False  # fixed-step RK: sensors land on the grid
+        ss.timeIntegration.automaticStepSize = False
+        # x_m'' at each sample from the state at that sample, not from the last RK stage.
+        ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
+        ss.solution.file.write = False
+        ss.solution.sensors.active = True
+        ss.show.computationTime = False
+        ss.show.statistics = False
+        ss.show.globalTimers = False
+        self.solver = exu.MainSolverExplicit()
+
+    def set_parameters(self, p: ParameterSet, gravity: bool = False,
+                       rear_road: str = "as-written") -> None:
+        """Re-parameterise the existing system in place (no new items, no rebuild)."""
+        mbs = self.mbs
+        mbs.SetObjectParameter(self.o_body, "mass", p.m)
+        mbs.SetObjectParameter(self.o_body, "inertia", p.J)
+        mbs.SetObjectParameter(self.o_front, "mass", p.m_f)
+        mbs.SetObjectParameter(self.o_rear, "mass", p.m_r)
+        mbs.SetObjectParameter(self.o_front, "referencePosition", [-p.a, 0.0, 0.0])
+        mbs.SetObjectParameter(self.o_rear, "referencePosition", [p.b, 0.0, 0.0])
+        mbs.SetMarkerParameter(self.m_body_front, "localPosition", [-p.a, 0.0, 0.0])
+        mbs.SetMarkerParameter(self.m_body_rear, "localPosition", [p.b, 0.0, 0.0])
+        g = G if gravity else 0.0
+        for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
+            mbs.SetLoadParameter(load, "load", -mass * g)
+        for name, value in law_values(p, gravity, rear_road).items():
+            if self.user_functions == "symbolic":
+                self.P[name].SetValue(value)
+            else:
+                self.P[name] = value
+
+    def run(self, method: str, h: float, t_end: float, dt: float):
+        """Integrate from rest with fixed step h; sensors every dt.
+
+        Returns (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s);
+        raises SolveFailed with the reason when Exudyn fails or the result is not finite.
+        """
+        ss = self.settings
+        ss.timeIntegration.solverType = METHODS[method]
+        ss.timeIntegration.endTime = t_end
+        ss.timeIntegration.numberOfSteps = int(round(t_end / h))
+        ss.solution.sensors.writePeriod = dt
+        start = time.perf_counter()
+        try:
+            self.mbs.Assemble()  # picks up the changed masses; well under 1 ms
+            success = self.solver.SolveSystem(self.mbs, ss)
+        except Exception as exc:  # exudyn.SolverError and friends: a reason, not a traceback
+            raise SolveFailed(f"Exudyn {method} h={h:g}: {type(exc).__name__}: "
+                              f"{str(exc).strip() or 'no message'}") from None
+        wall = time.perf_counter() - start
+        steps = int(ss.timeIntegration.numberOfSteps)  # fixed step: all of them, once successful
+        if not success:
+            raise SolveFailed(f"Exudyn {method} h={h:g} stopped at t = "
+                              f"{self.solver.it.currentTime:.6g} s: "
+                              f"{self.solver.GetErrorString().strip() or 'no message'}")
+        data = {k: self.mbs.GetSensorStoredData(s) for k, s in self.sensors.items()}
+        t = data["body_q"][:, 0]
+        n_expected = int(round(t_end / dt)) + 1
+        if t.size != n_expected or not np.allclose(t, np.arange(n_expected) * dt,
+                                                   rtol=0, atol=1e-9):
+            raise SolveFailed(f"sensor samples are off the output grid ({t.size} samples, "
+                              f"expected {n_expected})")
+        # columns: body (t, x, y, phi), axle (t, q)
+        states = np.column_stack([data["body_q"][:, 2], data["body_q"][:, 3],
+                                  data["front_q"][:, 1], data["rear_q"][:, 1],
+                                  data["body_v"][:, 2], data["body_v"][:, 3],
+                                  data["front_v"][:, 1], data["rear_v"][:, 1]])
+        acc = data["body_a"][:, 2].copy()
+        if not (np.all(np.isfinite(states)) and np.all(np.isfinite(acc))):
+            bad = np.flatnonzero(~np.isfinite(acc) | ~np.all(np.isfinite(states), axis=1))[0]
+            raise SolveFailed(f"non-finite state or acceleration at t = {t[bad]:.6g} s "
+                              f"(Exudyn {method} h={h:g})")
+        evaluations = steps * (self.solver.GetNumberOfStages() + 1)  # + end-of-step accelerations
+        return t.copy(), states, acc, steps, evaluations, wall
