@@ -106,7 +106,7 @@ class Settings:
 
     def solver_record(self) -> dict:
         """The solver part of a result's provenance (the run adds what it used)."""
-        return {"library": "exudyn", "exudyn_version": exu.GetVersionString(),
+        return {"library": "exudyn", "exudyn_version": exu.__version__,
                 "solver": "MainSolverExplicit", "method": self.method,
                 "step_size": self.step_size, "user_functions": self.user_functions,
                 "road": "prescribed u(t), u'(t) inside the tire force laws",
@@ -176,11 +176,14 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
         if settings.accuracy_check:
             coarse = run(2.0 * h)
             tried.append(2.0 * h)
+            previous = None  # normalised estimate of the previous level
             for refinement in range(settings.max_refinements + 1):
                 rms_estimate = abs(fine[3] - coarse[3])
                 series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
-                converged = (rms_estimate <= settings.rtol * fine[3] + settings.atol
-                             and series_estimate <= settings.series_atol)
+                # > 1 means not accurate enough: how far from the tolerances we are
+                norm = max(rms_estimate / (settings.rtol * fine[3] + settings.atol),
+                           series_estimate / settings.series_atol)
+                converged = norm <= 1.0
                 solver["accuracy"] = {
                     "step_size": h, "compared_with": 2.0 * h,
                     "rms_estimate": rms_estimate,
@@ -188,18 +191,29 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                     "series_estimate": series_estimate, "passed": converged}
                 if converged or refinement == settings.max_refinements:
                     break
+                if previous is not None:
+                    # Halvings still needed at the observed rate; stop when they exceed those left.
+                    rate = norm / previous
+                    left = settings.max_refinements - refinement
+                    if rate >= 1.0 or math.log(norm) / -math.log(rate) > left:
+                        solver["accuracy"]["halving_rate"] = rate
+                        break
+                previous = norm
                 h /= 2.0
                 coarse, fine = fine, run(h)
                 tried.append(h)
             solver["steps_tried"] = tried
             if not converged:
                 a = solver["accuracy"]
-                return fail(f"accuracy check failed after {settings.max_refinements} step "
-                            f"halvings: at h = {h:g} s the RMS changes by "
+                return fail(f"accuracy check failed after {len(tried) - 2} step halvings "
+                            f"(max_refinements = {settings.max_refinements}): at h = {h:g} s "
+                            f"the RMS changes by "
                             f"{a['rms_estimate_rel']:.3g} (relative; rtol = {settings.rtol:g}) "
                             f"and the acceleration series by up to {a['series_estimate']:.3g} "
                             f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
-                            f"{2 * h:g} s")
+                            f"{2 * h:g} s" + (f"; stopped early, the estimate changes by a factor "
+                                              f"{a['halving_rate']:.2g} per halving, too slow for the halvings left"
+                                              if "halving_rate" in a else ""))
         solver["steps_tried"] = tried
         solver["step_size"] = h
     except SolveFailed as exc:
