@@ -156,7 +156,10 @@ def dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y):
             f[i] = K[N_STAGES, i]
             if not math.isfinite(y[i]):
                 status = NON_FINITE
-        if steps >= max_steps and status == RUNNING and t < t_end:
+        # The step budget is also checked pro rata (plus a 2 % grace), so a run that
+        # crawls is stopped early instead of after the whole budget.
+        if status == RUNNING and t < t_end and (
+                steps >= max_steps or steps > max_steps * (t / t_end + 0.02)):
             status = STEP_BUDGET
     work[0] = t
     work[1] = h_abs
@@ -168,7 +171,8 @@ def dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y):
     ints[3] = status
 
 
-_REASONS = {STEP_BUDGET: "step budget exceeded: {steps} steps by t = {t:.6g} s",
+_REASONS = {STEP_BUDGET: "step budget exceeded: {steps} steps by t = {t:.6g} s "
+                         "(budget {max_steps} steps, checked pro rata of simulated time)",
             STEP_TOO_SMALL: "step size collapsed below round-off at t = {t:.6g} s",
             NON_FINITE: "non-finite state or error estimate at t = {t:.6g} s"}
 
@@ -191,7 +195,7 @@ def integrate_compiled(q: np.ndarray, t_grid: np.ndarray, rtol: float, atol: flo
             reason = f"wall-time budget exceeded: {max_wall_s:g} s by t = {work[0]:.6g} s"
             break
     if ints[3] in _REASONS:
-        reason = _REASONS[int(ints[3])].format(steps=int(ints[0]), t=work[0])
+        reason = _REASONS[int(ints[3])].format(steps=int(ints[0]), t=work[0], max_steps=max_steps)
     stats = SolverStats(steps=int(ints[0]), function_evaluations=int(ints[1]),
                         wall_s=time.perf_counter() - start)
     return Y, stats, reason
