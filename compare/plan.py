@@ -1,0 +1,120 @@
+"""The sweep plan of the OAT study (spec section 7): what to run, nothing about how.
+
+A plan is: the models, their kinematics, the parameters to vary (in plan order;
+default all 23 in the order of the paper's Table 2), the levels in percent of
+the base value (default 1..200 % in 1 % steps), the base parameter set, and the
+settings options passed to `compare.models.make_settings`. Level i of parameter
+p is p_i = i/100 * p0, all other parameters at their base value; L = a + b
+follows a and b inside the models.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+
+from analytic_model.parameters import NAMES, ParameterSet, nominal
+
+from . import models
+
+DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
+MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
+
+
+def parse_levels(text: str) -> tuple[int, ...]:
+    """'START:STOP:STEP' in whole percent, STOP included: '1:200:1' -> 1, 2, ..., 200."""
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        start, stop = int(parts[0]), int(parts[1])
+        step = int(parts[2]) if len(parts) == 3 else 1
+    except ValueError:
+        raise ValueError(f"levels {text!r}: expected START:STOP[:STEP] in whole percent, "
+                         "e.g. 1:200:1") from None
+    if start < 1 or stop < start or step < 1:
+        raise ValueError(f"levels {text!r}: need 1 <= START <= STOP and STEP >= 1")
+    levels = tuple(range(start, stop + 1, step))
+    if len(levels) < 2:
+        raise ValueError(f"levels {text!r}: need at least two levels for one SI step")
+    return levels
+
+
+def parse_param_names(text: str) -> tuple[str, ...]:
+    """'k_rs,s_rs' -> ('k_rs', 's_rs'), checked against the spec's names."""
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise ValueError("--params needs at least one parameter name")
+    for n in names:
+        if n not in NAMES:
+            raise ValueError(f"unknown parameter {n!r}; known parameters: {', '.join(NAMES)}")
+    duplicated = sorted({n for n in names if names.count(n) > 1})
+    if duplicated:
+        raise ValueError(f"parameter {duplicated[0]!r} is listed twice in --params")
+    return names
+
+
+def jsonable(value):
+    """Settings options and records as plain JSON values (dataclasses as dicts)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return json.loads(json.dumps(value))
+
+
+@dataclass(frozen=True)
+class Plan:
+    models: tuple[str, ...] = ("analytic",)
+    params: tuple[str, ...] = NAMES
+    levels: tuple[int, ...] = DEFAULT_LEVELS
+    base: ParameterSet = field(default_factory=nominal)
+    kinematics: str | None = None  # None: each model's default (models.KINEMATICS)
+    options: dict = field(default_factory=dict)  # for models.make_settings; None = default
+
+    def __post_init__(self):
+        for m in self.models:
+            if m not in models.MODELS:
+                raise ValueError(f"unknown model {m!r}; choose from {', '.join(models.MODELS)}")
+        if len(set(self.models)) != len(self.models) or not self.models:
+            raise ValueError(f"models {self.models!r}: need one or more distinct models")
+        parse_param_names(",".join(self.params))  # raises on unknown or repeated names
+        if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
+                or self.levels[0] < 1:
+            raise ValueError("levels must be two or more increasing whole percents >= 1")
+        object.__setattr__(self, "options",
+                           {k: v for k, v in self.options.items() if v is not None})
+
+    def kinematics_of(self, model: str) -> str:
+        return self.kinematics or models.KINEMATICS[model][0]
+
+    def settings(self, model: str):
+        """The model's Settings for this plan (raises ValueError on options it rejects)."""
+        return models.make_settings(model, self.kinematics_of(model), **self.options)
+
+    def value(self, param: str, level_pct: int) -> float:
+        """p_i = i/100 * p0 (spec section 7)."""
+        return level_pct / 100 * self.base[param]
+
+    def n_runs(self) -> int:
+        return len(self.models) * len(self.params) * len(self.levels)
+
+    def record(self) -> dict:
+        """What identifies the sweep: a store holding a different record is refused."""
+        settings = {}
+        for m in self.models:
+            s = self.settings(m)
+            solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
+            settings[m] = jsonable({"kinematics": self.kinematics_of(m), **solver})
+        return {
+            "plan": {"models": list(self.models), "params": list(self.params),
+                     "levels": list(self.levels),
+                     "kinematics": {m: self.kinematics_of(m) for m in self.models},
+                     "options": jsonable(self.options)},
+            "parameter_set": {"name": self.base.name, "citation": self.base.citation,
+                              "values": self.base.to_dict()},
+            "settings": settings,
+        }

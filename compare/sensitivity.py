@@ -1,0 +1,103 @@
+"""Sensitivity indices and fuzzy memberships of the OAT study (spec section 7).
+
+Plain functions on plain data: `analyze(levels, rms)` for one parameter's sweep
+(levels in percent, RMS per level or None where the run failed), and
+`analyze_table(rows, ...)` for a store's whole table.
+
+Definitions (spec section 7), with what the spec leaves open made explicit:
+
+- SI_i = 100 * |RMS(p_{i+1}) - RMS(p_i)| / RMS(p_i): percent change of RMS per
+  1 % change of the parameter. For a plan with steps of s % (s > 1, a quick
+  look) it is divided by s, so it still means "per 1 %"; at the paper's 1 %
+  steps it is exactly the spec's formula.
+- A step with a failed (or missing) endpoint has no SI: it is excluded from the
+  memberships and counted in `failed`.
+- RMS(p_i) = 0 makes the formula undefined: SI = 0 if RMS(p_{i+1}) is 0 too
+  (nothing changed), else SI = inf (an infinite relative change: set 4).
+- Sets: 1 SI <= 0.1, 2 0.1 < SI <= 0.6, 3 0.6 < SI < 2, 4 SI >= 2, compared
+  exactly as computed (SI exactly 0.1 is set 1, 0.6 set 2, 2 set 4).
+- Membership in a set = its share of the steps with an SI (they sum to 1);
+  None when no step has one. SI worst = the largest SI.
+- The most sensitive parameter has the largest set-4 membership (ties: the
+  larger SI worst, then plan order).
+"""
+
+from __future__ import annotations
+
+import math
+
+SETS = (1, 2, 3, 4)
+SET_NAMES = {1: "not sensitive", 2: "moderately sensitive", 3: "sensitive",
+             4: "extremely sensitive"}
+THRESHOLDS = (0.1, 0.6, 2.0)  # the boundaries of the sets, in SI
+
+
+def fuzzy_set(si: float) -> int:
+    """The set (1-4) an SI falls in; boundaries exactly as in spec section 7."""
+    if si <= 0.1:
+        return 1
+    if si <= 0.6:
+        return 2
+    if si < 2.0:
+        return 3
+    return 4
+
+
+def step_si(rms_i: float, rms_next: float, step_pct: int = 1) -> float:
+    """SI of one step from RMS(p_i) to RMS(p_{i+1}), the levels `step_pct` percent apart."""
+    if rms_i == 0:
+        return 0.0 if rms_next == 0 else math.inf
+    return 100 * abs(rms_next - rms_i) / rms_i / step_pct
+
+
+def analyze(levels, rms) -> dict:
+    """SI per step, sets, memberships and SI worst of one parameter's sweep.
+
+    `levels`: increasing percents; `rms`: the RMS at each level, None where failed.
+    """
+    if len(levels) != len(rms):
+        raise ValueError(f"{len(levels)} levels but {len(rms)} RMS values")
+    si = []
+    for i in range(len(levels) - 1):
+        a, b = rms[i], rms[i + 1]
+        si.append(None if a is None or b is None
+                  else step_si(a, b, levels[i + 1] - levels[i]))
+    sets = [None if x is None else fuzzy_set(x) for x in si]
+    valid = [x for x in si if x is not None]
+    counts = [sets.count(k) for k in SETS]
+    return {
+        "levels": list(levels), "rms": list(rms), "si": si, "sets": sets,
+        "si_worst": max(valid) if valid else None,
+        "membership": [c / len(valid) for c in counts] if valid else None,
+        "counts": counts,
+        "failed": len(si) - len(valid),  # steps excluded for a failed endpoint
+        "failed_runs": sum(1 for x in rms if x is None),
+        "steps": len(si),
+    }
+
+
+def analyze_table(rows, models, params, levels) -> dict:
+    """{model: {param: analyze(...)}} of a results table (rows as in compare.store).
+
+    Runs missing from the table count as failed (a partial sweep is reported,
+    with the gaps excluded, not filled in).
+    """
+    rms = {(r["model"], r["param"], r["level_pct"]): r["rms"] if r["status"] == "ok" else None
+           for r in rows}
+    return {m: {p: analyze(levels, [rms.get((m, p, level)) for level in levels])
+                for p in params}
+            for m in models}
+
+
+def dominant_set(membership) -> int | None:
+    """The set with the largest membership (the lower set on ties)."""
+    if membership is None:
+        return None
+    return SETS[max(range(4), key=lambda k: (membership[k], -k))]
+
+
+def most_sensitive(results: dict) -> str | None:
+    """The parameter with the largest set-4 membership (ties: larger SI worst, plan order)."""
+    scored = [(r["membership"][3], r["si_worst"], -i, p)
+              for i, (p, r) in enumerate(results.items()) if r["membership"] is not None]
+    return max(scored)[3] if scored else None
