@@ -11,7 +11,7 @@ Model `a` is the reference (the analytic model when both run); differences are b
   share of steps in the same set.
 - Overall: the share of all steps (with an SI in both models) in the same set,
   the largest RMS difference, and the worst parameter (largest membership
-  difference; ties: plan order).
+  difference; ties: the larger SI difference, then plan order).
 """
 
 from __future__ import annotations
@@ -73,13 +73,14 @@ def agreement(results_a: dict, results_b: dict, names: tuple[str, str]) -> dict:
         raise ValueError("the two models were swept over different parameters")
     per_param = {p: compare_param(results_a[p], results_b[p]) for p in results_a}
     same = [s for r in per_param.values() for s in r["same_set"] if s is not None]
-    scored = [(r["max_membership_diff"], -i, p) for i, (p, r) in enumerate(per_param.items())
+    scored = [(r["max_membership_diff"], r["max_abs_si_diff"] or 0.0, -i, p)
+              for i, (p, r) in enumerate(per_param.items())
               if r["max_membership_diff"] is not None]
     return {
         "models": list(names),
         "same_set_fraction": sum(same) / len(same) if same else None,
         "steps_compared": len(same),
         "max_rms_rel_diff": _max(r["max_rms_rel_diff"] for r in per_param.values()),
-        "worst_param": max(scored)[2] if scored else None,
+        "worst_param": max(scored)[3] if scored else None,
         "params": per_param,
     }

@@ -1,20 +1,25 @@
-"""Command line: python -m compare simulate ...
+"""Command line: python -m compare simulate | sweep | report ...
 
-Exit codes: 0 ok, 1 the solve failed, 2 bad input (the message names what is wrong).
+Exit codes: 0 ok, 1 the solve failed (simulate) or no run of a sweep succeeded,
+2 bad input (the message names what is wrong), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import sys
+from concurrent.futures import BrokenExecutor, ProcessPoolExecutor
 
-from analytic_model.parameters import ParameterSet, nominal, validate_value
+from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
 
-from . import models
+from . import models, report, store
+from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
 from .provenance import versions
+from .sweep import InlineExecutor, run_sweep
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 class UsageError(Exception):
@@ -53,10 +58,12 @@ def base_parameters(params_file: str | None, assignments: list[str]) -> Paramete
     return base.replace(changes) if changes else base
 
 
-def add_parameter_options(p: argparse.ArgumentParser) -> None:
+def add_parameter_options(p: argparse.ArgumentParser,
+                          file_flags: tuple[str, ...] = ("--params", "--param-file")) -> None:
+    """--set and the parameter-file option (sweep uses --params for names: --param-file only)."""
     p.add_argument("--set", dest="assignments", action="append", default=[],
                    metavar="NAME=VALUE", help="change one parameter (v in km/h); repeatable")
-    p.add_argument("--params", dest="params_file", metavar="FILE.toml",
+    p.add_argument(*file_flags, dest="params_file", metavar="FILE.toml",
                    help="parameter set file ([parameters] table; missing names stay nominal)")
 
 
@@ -77,12 +84,16 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
 
 
+def model_options(args) -> dict:
+    """The model/solver options of add_model_options (None = the model's default)."""
+    return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
+                method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
+                max_steps=args.max_steps, max_wall_s=args.max_wall_s)
+
+
 def model_settings(model: str, args) -> object:
     try:
-        return models.make_settings(model, args.kinematics, gravity=args.gravity,
-                                    rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                                    method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
-                                    max_steps=args.max_steps, max_wall_s=args.max_wall_s)
+        return models.make_settings(model, args.kinematics, **model_options(args))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 
@@ -106,6 +117,62 @@ def cmd_simulate(args) -> int:
     return EXIT_OK if response.ok else EXIT_FAILED
 
 
+def sweep_plan(args) -> Plan:
+    base = base_parameters(args.params_file, args.assignments)
+    try:
+        plan = Plan(models=MODEL_CHOICES[args.model],
+                    params=parse_param_names(args.params) if args.params else NAMES,
+                    levels=parse_levels(args.levels), base=base, kinematics=args.kinematics,
+                    options=model_options(args))
+        plan.record()  # builds each model's Settings once: bad options fail here
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return plan
+
+
+def cmd_sweep(args) -> int:
+    if args.jobs < 1:
+        raise UsageError(f"--jobs {args.jobs}: need at least 1")
+    plan = sweep_plan(args)
+    # spawn: workers start clean (no inherited threads or Exudyn state) and build
+    # their models once each.
+    executor = (InlineExecutor() if args.jobs == 1 else
+                ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")))
+    try:
+        with executor:
+            result = run_sweep(plan, args.out, executor, progress=not args.quiet)
+    except store.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs are saved in {args.out}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenExecutor as exc:
+        print(f"error: the worker pool broke ({exc}); finished runs are saved in "
+              f"{args.out}; rerun the same command to resume", file=sys.stderr)
+        return EXIT_FAILED
+    n_ok = sum(r["status"] == "ok" for r in result.rows)
+    if not args.quiet:
+        print(f"{len(result.rows)} of {plan.n_runs()} runs in {args.out} "
+              f"({result.new} new in {result.wall_s:.1f} s): {n_ok} ok, "
+              f"{len(result.rows) - n_ok} failed")
+    return EXIT_OK if n_ok else EXIT_FAILED
+
+
+def cmd_report(args) -> int:
+    try:
+        rep, text = report.write(args.directory)
+    except store.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    if args.json:
+        print(json.dumps(report.to_json(rep), allow_nan=False))
+    else:
+        print(text, end="")
+        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
+              f"{report.RMS_PNG}, {report.SI_PNG})")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m compare",
                      description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
@@ -117,6 +184,27 @@ def build_parser() -> argparse.ArgumentParser:
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("sweep", help="the OAT sweep into a resumable results store")
+    p.add_argument("--model", choices=tuple(MODEL_CHOICES), default="analytic",
+                   help="analytic, mbs or both (default analytic)")
+    p.add_argument("--params", metavar="NAME,NAME...",
+                   help="parameters to sweep, in this order (default all 23, Table 2 order)")
+    p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
+                   help="levels in whole percent of the base value, STOP included "
+                        "(default 1:200:1)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes (default 1: serial, in this process)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
+    add_model_options(p)
+    add_parameter_options(p, ("--param-file",))
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="tables, agreement and figures of a results store")
+    p.add_argument("directory", metavar="DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

@@ -1,0 +1,229 @@
+"""The report of a sweep store: Table-2-style tables, agreement, the paper beside ours, figures.
+
+`build(directory)` reads the store and computes everything (a plain dict);
+`to_json`, `markdown` and `figures` present it; `write(directory)` writes
+report.md, report.json, rms.png and si.png into the store.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from analytic_model.parameters import SPEC_BY_NAME
+
+from . import paper, store
+from .agreement import agreement
+from .sensitivity import THRESHOLDS, analyze_table, dominant_set, most_sensitive
+
+REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
+
+
+def build(directory) -> dict:
+    provenance = store.read_provenance(directory)
+    rows = store.read_rows(directory, provenance)
+    plan = provenance["plan"]
+    results = analyze_table(rows, plan["models"], plan["params"], plan["levels"])
+    pair = plan["models"][:2]
+    return {
+        "directory": str(directory),
+        "provenance": provenance,
+        "rows": rows,
+        "results": results,
+        "agreement": (agreement(results[pair[0]], results[pair[1]], tuple(pair))
+                      if len(pair) == 2 else None),
+        "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
+    }
+
+
+def _json_number(x):
+    """JSON has no infinity: an infinite SI (a step from RMS 0) is written as "inf"."""
+    if isinstance(x, float) and math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if isinstance(x, dict):
+        return {k: _json_number(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_number(v) for v in x]
+    return x
+
+
+def to_json(report: dict) -> dict:
+    """The `report --json` object."""
+    results = report["results"]
+    return _json_number({
+        "models": {m: {p: {"si_worst": r["si_worst"], "membership": r["membership"],
+                           "failed": r["failed"]}
+                       for p, r in by_param.items()}
+                   for m, by_param in results.items()},
+        "most_sensitive": {m: most_sensitive(by_param) for m, by_param in results.items()},
+        "agreement": report["agreement"],
+        "paper": {p: {"si_worst": si, "membership": mem}
+                  for p, (si, mem) in paper.TABLE2.items()},
+        "missing_runs": report["missing"],
+    })
+
+
+# --- Markdown ---------------------------------------------------------------------------
+
+def _g(x, digits=4) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf"
+    return f"{x:.{digits}g}"
+
+
+def _f(x) -> str:
+    return "–" if x is None else f"{x:.3f}"
+
+
+def _table(header, rows) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(map(str, r)) + " |" for r in rows]
+
+
+def model_table(results: dict) -> list[str]:
+    """Ours in the paper's Table 2 layout, with the paper's numbers beside them."""
+    rows = []
+    for p, r in results.items():
+        mem = r["membership"] or [None] * 4
+        si_p, mem_p = paper.TABLE2[p]
+        rows.append([f"`{p}`", _g(r["si_worst"]), *map(_f, mem), f"{r['failed']}/{r['steps']}",
+                     _g(si_p), *(f"{x:g}" for x in mem_p),
+                     f"{dominant_set(r['membership']) or '–'} / {dominant_set(mem_p)}"])
+    header = ["param", "SI worst", "set 1", "set 2", "set 3", "set 4", "failed steps",
+              "paper SI worst", "paper 1", "paper 2", "paper 3", "paper 4", "dominant (ours / paper)"]
+    return _table(header, rows)
+
+
+def agreement_table(agr: dict) -> list[str]:
+    rows = []
+    for p, r in agr["params"].items():
+        a, b = r["dominant"]
+        agrees = {True: "yes", False: "**no**", None: "–"}[r["dominant_agrees"]]
+        rows.append([f"`{p}`", _g(r["max_rms_rel_diff"], 3), _g(r["max_abs_si_diff"], 3),
+                     _f(r["max_membership_diff"]), f"{a or '–'} / {b or '–'}", agrees,
+                     _f(r["same_set_fraction"])])
+    header = ["param", "max RMS rel. diff", "max abs SI diff", "max membership diff",
+              "dominant set", "agrees", "steps in same set"]
+    return _table(header, rows)
+
+
+def markdown(report: dict) -> str:
+    prov, results, agr = report["provenance"], report["results"], report["agreement"]
+    plan, pset = prov["plan"], prov["parameter_set"]
+    levels = plan["levels"]
+    n_ok = sum(r["status"] == "ok" for r in report["rows"])
+    lines = [
+        f"# OAT sweep report: {report['directory']}", "",
+        f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
+        f"- Models: " + ", ".join(f"{m} ({plan['kinematics'][m]} kinematics)"
+                                  for m in plan["models"]),
+        f"- Parameters: {len(plan['params'])}; levels: {len(levels)} from {levels[0]} % to "
+        f"{levels[-1]} % of the base value",
+        f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
+        + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
+        f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
+        "",
+        "SI_i = 100 |RMS(p_i+1) - RMS(p_i)| / RMS(p_i) per 1 % step; sets: 1 SI <= 0.1, "
+        "2 0.1 < SI <= 0.6, 3 0.6 < SI < 2, 4 SI >= 2. Memberships are over the steps with "
+        "an SI; steps with a failed run are excluded and counted (failed steps / steps).",
+    ]
+    for m, by_param in results.items():
+        top = most_sensitive(by_param)
+        lines += ["", f"## {m} ({plan['kinematics'][m]} kinematics)", ""]
+        if top:
+            lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
+                      f"{_f(by_param[top]['membership'][3])}); the paper's is `s_rs` (0.7).", ""]
+        lines += model_table(by_param)
+    if agr:
+        a, b = agr["models"]
+        lines += ["", f"## Agreement: {b} against {a}", "",
+                  f"Steps in the same fuzzy set: {_f(agr['same_set_fraction'])} of "
+                  f"{agr['steps_compared']}; largest RMS relative difference "
+                  f"{_g(agr['max_rms_rel_diff'], 3)}; worst parameter (largest membership "
+                  f"difference): `{agr['worst_param']}`.", ""]
+        lines += agreement_table(agr)
+    lines += ["", "## Figures", "", f"![RMS against parameter value]({RMS_PNG})", "",
+              f"![SI per step with the set thresholds]({SI_PNG})", "",
+              f"The paper's numbers: {paper.CITATION}."]
+    return "\n".join(lines) + "\n"
+
+
+# --- Figures ----------------------------------------------------------------------------
+
+def _grid(n: int):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    ncols = min(4, n)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(3.4 * ncols, 2.6 * nrows), layout="constrained")
+    FigureCanvasAgg(fig)  # Agg, whatever pyplot's backend is
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig, axes
+
+
+def _values(prov: dict, param: str, levels) -> list[float]:
+    p0 = prov["parameter_set"]["values"][param]
+    return [level / 100 * p0 for level in levels]
+
+
+def figures(report: dict, directory) -> list[Path]:
+    """rms.png (RMS against parameter value) and si.png (SI per step, thresholds drawn)."""
+    prov, results = report["provenance"], report["results"]
+    params, models = prov["plan"]["params"], prov["plan"]["models"]
+    paths = []
+
+    fig, axes = _grid(len(params))
+    for ax, p in zip(axes, params):
+        for m in models:
+            r = results[m][p]
+            x = _values(prov, p, r["levels"])
+            ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], label=m, lw=1.2)
+            bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
+            if bad:
+                ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
+                        transform=ax.get_xaxis_transform(), label=f"{m} failed")
+        ax.set_title(f"{p} [{SPEC_BY_NAME[p].unit}]", fontsize=9)
+        ax.set_ylabel("RMS [m/s²]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0].legend(fontsize=7)
+    paths.append(Path(directory) / RMS_PNG)
+    fig.savefig(paths[-1], dpi=100)
+
+    fig, axes = _grid(len(params))
+    for ax, p in zip(axes, params):
+        for m in models:
+            r = results[m][p]
+            x = _values(prov, p, r["levels"][:-1])  # a step is drawn at its start p_i
+            ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]],
+                    label=m, lw=1.0)
+        for t in THRESHOLDS:
+            ax.axhline(t, color="grey", lw=0.7, ls="--")
+        ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
+        ax.set_ylim(bottom=0)
+        ax.set_title(f"{p} [{SPEC_BY_NAME[p].unit}]", fontsize=9)
+        ax.set_ylabel("SI", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0].legend(fontsize=7, title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
+                   title_fontsize=7)
+    paths.append(Path(directory) / SI_PNG)
+    fig.savefig(paths[-1], dpi=100)
+    return paths
+
+
+def write(directory) -> tuple[dict, str]:
+    """Build the report of the store at `directory` and write its files there."""
+    report = build(directory)
+    text = markdown(report)
+    directory = Path(directory)
+    store.write_atomic(directory / REPORT_MD, text)
+    store.write_atomic(directory / REPORT_JSON,
+                       json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
+    figures(report, directory)
+    return report, text
+
