@@ -1,0 +1,161 @@
+"""The sweep engine: resume after an interruption, serial = process pool, refusal, failures.
+
+Engine logic, not physics: the plans are tiny and the record is 2 s (OutputGrid),
+a few milliseconds per run.
+"""
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+from analytic_model.parameters import nominal
+from analytic_model.response import OutputGrid
+from compare import cli, models, store
+from compare.plan import Plan, parse_levels, parse_param_names
+from compare.sweep import InlineExecutor, run_sweep, tasks
+
+SHORT = {"grid": OutputGrid(t_end=2.0)}
+PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)
+
+
+def table(rows):
+    """The results without the timing column."""
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+class CrashingExecutor(InlineExecutor):
+    """Runs `k` tasks, then dies as a killed sweep would."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def submit(self, fn, /, *args, **kwargs):
+        if self.k == 0:
+            raise KeyboardInterrupt("simulated crash")
+        self.k -= 1
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
+    whole = run_sweep(PLAN, tmp_path / "whole")
+    assert whole.new == PLAN.n_runs() == 10
+    assert all(r["status"] == "ok" for r in whole.rows)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(PLAN, tmp_path / "cut", CrashingExecutor(4), flush_s=1e9)
+    saved = store.read_rows(tmp_path / "cut")
+    assert len(saved) == 4  # what finished is on disk, nothing more
+
+    resumed = run_sweep(PLAN, tmp_path / "cut")
+    assert resumed.new == 6
+    assert table(resumed.rows) == table(whole.rows)
+    assert table(store.read_rows(tmp_path / "cut")) == table(whole.rows)
+    assert run_sweep(PLAN, tmp_path / "cut").new == 0  # nothing left to run
+    assert [s["new_runs"] for s in store.read_provenance(tmp_path / "cut")["sessions"]] == [4, 6]
+
+
+def test_serial_and_process_pool_give_the_same_table(tmp_path):
+    serial = run_sweep(PLAN, tmp_path / "serial")
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        pooled = run_sweep(PLAN, tmp_path / "pool", pool, max_pending=3)
+    assert table(pooled.rows) == table(serial.rows)
+    assert table(store.read_rows(tmp_path / "pool")) == table(serial.rows)
+
+
+def test_row_order_and_values(tmp_path):
+    rows = run_sweep(PLAN, tmp_path).rows
+    assert [(r["param"], r["level_pct"]) for r in rows] == \
+        [(p, lv) for p in ("m", "k_rt") for lv in (50, 75, 100, 125, 150)]
+    assert rows[0]["value"] == 0.5 * nominal()["m"]
+    assert rows[2]["rms"] == rows[7]["rms"]  # both are the base set
+
+
+def test_a_different_sweep_is_refused(tmp_path):
+    run_sweep(PLAN, tmp_path)
+    before = (tmp_path / "results.csv").read_text()
+    others = {
+        "levels": Plan(params=PLAN.params, levels=(50, 100, 150), options=SHORT),
+        "params": Plan(params=("k_rt", "m"), levels=PLAN.levels, options=SHORT),
+        "parameter set differs: A": Plan(params=PLAN.params, levels=PLAN.levels, options=SHORT,
+                                         base=nominal().replace(A=0.01)),
+        "options differ": Plan(params=PLAN.params, levels=PLAN.levels,
+                                      options={**SHORT, "rtol": 1e-6}),
+        "models": Plan(models=("analytic", "mbs"), params=PLAN.params, levels=PLAN.levels,
+                       options=SHORT),
+    }
+    for what, plan in others.items():
+        with pytest.raises(store.StoreError, match=what):
+            run_sweep(plan, tmp_path)
+    assert (tmp_path / "results.csv").read_text() == before  # untouched
+
+
+def test_a_half_row_is_never_trusted(tmp_path):
+    run_sweep(PLAN, tmp_path)
+    with open(tmp_path / "results.csv", "a") as f:
+        f.write("analytic,small-angle,m,1,72.0,0.3")  # a torn append
+    with pytest.raises(store.StoreError, match="line 12"):
+        run_sweep(PLAN, tmp_path)
+
+
+def test_a_task_that_raises_is_a_failed_row(tmp_path, monkeypatch):
+    real = models.simulate
+
+    def flaky(model, params, settings):
+        if params["m"] == 0.75 * nominal()["m"]:
+            raise RuntimeError("boom at 75 %")
+        return real(model, params, settings)
+
+    monkeypatch.setattr(models, "simulate", flaky)
+    rows = run_sweep(PLAN, tmp_path).rows
+    bad = [r for r in rows if r["status"] == "failed"]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [("m", 75)]
+    assert bad[0]["reason"] == "RuntimeError: boom at 75 %" and bad[0]["rms"] is None
+    assert sum(r["status"] == "ok" for r in rows) == 9
+
+
+def test_model_failures_are_rows_and_a_sweep_with_none_ok_exits_1(tmp_path):
+    code = cli.main(["sweep", "--params", "m", "--levels", "99:100", "--max-steps", "1",
+                     "--quiet", "--out", str(tmp_path)])
+    assert code == cli.EXIT_FAILED
+    rows = store.read_rows(tmp_path)
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    assert "step budget" in rows[0]["reason"]
+
+
+def test_tasks_are_small_and_skip_what_is_done():
+    todo = tasks(PLAN, {("analytic", "m", 50)})
+    assert len(todo) == 9 and (todo[0].param, todo[0].level_pct) == ("m", 75)
+    assert dict(todo[0].base) == nominal().to_dict() and todo[0].kinematics == "small-angle"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--params", "m,nope"], "unknown parameter 'nope'"),
+    (["--params", "m,m"], "listed twice"),
+    (["--levels", "5:1"], "levels '5:1'"),
+    (["--levels", "a:b"], "START:STOP"),
+    (["--jobs", "0"], "--jobs 0"),
+    (["--set", "m=-1"], "'m'"),
+    (["--model", "both", "--kinematics", "small-angle"], "not available for model 'mbs'"),
+])
+def test_bad_sweep_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+    code = cli.main(["sweep", "--out", str(tmp_path / "x"), "--quiet", *argv])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_BAD_INPUT
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_refuses_a_mismatched_plan(tmp_path, capsys):
+    args = ["sweep", "--params", "m_f", "--quiet", "--out", str(tmp_path), "--levels"]
+    assert cli.main(args + ["99:100"]) == cli.EXIT_OK
+    assert cli.main(args + ["98:100"]) == cli.EXIT_BAD_INPUT
+    assert "holds a different sweep: plan levels differ" in capsys.readouterr().err
+    assert cli.main(args + ["99:100"]) == cli.EXIT_OK  # the same sweep again: nothing to do
+
+
+def test_level_and_name_parsing():
+    assert parse_levels("1:200:1") == tuple(range(1, 201))
+    assert parse_levels("10:200:10")[-1] == 200
+    assert parse_levels("1:5") == (1, 2, 3, 4, 5)
+    assert parse_param_names("k_rs, s_rs") == ("k_rs", "s_rs")
