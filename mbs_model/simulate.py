@@ -9,11 +9,13 @@ Why the check: fixed-step RK can be silently wrong at extreme parameters (expone
 below 1 make the force law's slope infinite at zero; light axles make the system stiff).
 Every result is therefore computed twice, at h and at 2h; the run is accepted when
 
-    |RMS(h) - RMS(2h)| <= rtol * RMS(h) + atol      and
+    dRMS(h, 2h) <= rtol * RMS(h) + atol      and
     max_i |a_i(h) - a_i(2h)| <= series_atol,
 
-where the left-hand sides bound the error of the h result for any method order >= 1
-(err(h) ~ |X(h) - X(2h)| / (2**p - 1)). Otherwise the step is halved (comparing with the
+where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`). Both
+left-hand sides bound the error of the h result for any method order >= 1
+(err(h) ~ |X(h) - X(2h)| / (2**p - 1)); the power-law forces are not smooth at zero
+deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2. Otherwise the step is halved (comparing with the
 previous run) up to `max_refinements` times, then the run is reported failed with the
 estimate, never as a number.
 """
@@ -134,6 +136,25 @@ def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> floa
     return rms(acceleration[time_s >= t_start - 1e-9])
 
 
+RMS_BLOCKS = 10
+
+
+def rms_change(fine, coarse, t_start: float) -> float:
+    """Bound on |RMS(fine) - RMS(coarse)|, robust to errors that cancel over the record.
+
+    The RMS record is cut into RMS_BLOCKS blocks and the changes of their sums of squares
+    are added in absolute value: to first order this bounds the change of the RMS from
+    above, and a step-size error cannot hide by cancelling between early and late blocks.
+    """
+    keep = fine[0] >= t_start - 1e-9
+    a, b = fine[2][keep], coarse[2][keep]
+    if fine[3] == 0.0:
+        return abs(coarse[3])
+    change = sum(abs(np.sum(x * x) - np.sum(y * y))
+                 for x, y in zip(np.array_split(a, RMS_BLOCKS), np.array_split(b, RMS_BLOCKS)))
+    return change / (2.0 * a.size * fine[3])
+
+
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
     """Simulate the multibody model; see `Settings` and the module doc for the accuracy check."""
     settings = settings or Settings()
@@ -178,24 +199,25 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
             tried.append(2.0 * h)
             previous = None  # normalised estimate of the previous level
             for refinement in range(settings.max_refinements + 1):
-                rms_estimate = abs(fine[3] - coarse[3])
+                rms_estimate = rms_change(fine, coarse, settings.rms_t_start)
                 series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
                 # > 1 means not accurate enough: how far from the tolerances we are
                 norm = max(rms_estimate / (settings.rtol * fine[3] + settings.atol),
                            series_estimate / settings.series_atol)
-                converged = norm <= 1.0
+                converged = bool(norm <= 1.0)
                 solver["accuracy"] = {
                     "step_size": h, "compared_with": 2.0 * h,
-                    "rms_estimate": rms_estimate,
-                    "rms_estimate_rel": rms_estimate / fine[3] if fine[3] > 0 else 0.0,
+                    "rms_estimate": float(rms_estimate),
+                    "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
                     "series_estimate": series_estimate, "passed": converged}
                 if converged or refinement == settings.max_refinements:
                     break
                 if previous is not None:
-                    # Halvings still needed at the observed rate; stop when they exceed those left.
+                    # Hopeless at the observed rate even with every halving left (with a
+                    # margin of 10: the estimates are noisy near the tolerance): stop now.
                     rate = norm / previous
                     left = settings.max_refinements - refinement
-                    if rate >= 1.0 or math.log(norm) / -math.log(rate) > left:
+                    if norm * rate ** left > 10.0:
                         solver["accuracy"]["halving_rate"] = rate
                         break
                 previous = norm

@@ -13,7 +13,7 @@ import pytest
 import analytic_model
 import mbs_model
 from analytic_model import linear
-from analytic_model.parameters import NAMES, nominal
+from analytic_model.parameters import EXPONENT_NAMES, NAMES, nominal
 from analytic_model.response import STATE_NAMES, OutputGrid
 
 RMS_RTOL = 1e-6
@@ -52,6 +52,10 @@ def test_nominal_matches_the_analytic_model():
 
 
 LEVELS = (0.1, 0.6, 1.5, 2.0)
+# Exponents at 10 % (0.11 ... 0.22) make the force law's slope infinite at zero: RK44 does not
+# converge under step halving there (nor does the tight DOP853 reference finish), so the MBS
+# must refuse these points. Every other point must be solved, and solved accurately.
+MAY_BE_FLAGGED = {(name, 0.1) for name in EXPONENT_NAMES}
 
 
 @pytest.mark.slow
@@ -63,7 +67,9 @@ def test_every_parameter_across_its_range(name):
         changes = ((name, p0[name] * level),)
         r = mbs_model.simulate(p0.replace(dict(changes)))
         if r.status != "ok":
-            assert r.rms is None and r.reason, (name, level)
+            assert (name, level) in MAY_BE_FLAGGED, (name, level, r.reason)
+            assert r.rms is None and r.body_acceleration is None
+            assert "accuracy check failed" in r.reason, (name, level, r.reason)
             continue
         ref = reference(changes)
         assert ref.ok, (name, level, ref.reason)
