@@ -18,6 +18,7 @@ from .agreement import agreement
 from .sensitivity import THRESHOLDS, analyze_table, dominant_set, most_sensitive
 
 REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
+STYLES = ("-", "--")  # first model solid, second dashed: visible where they coincide
 
 
 def build(directory) -> dict:
@@ -180,10 +181,11 @@ def figures(report: dict, directory) -> list[Path]:
 
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
-        for m in models:
+        for m, style in zip(models, STYLES):
             r = results[m][p]
             x = _values(prov, p, r["levels"])
-            ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], label=m, lw=1.2)
+            ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m,
+                    lw=1.2)
             bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
             if bad:
                 ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
@@ -197,10 +199,10 @@ def figures(report: dict, directory) -> list[Path]:
 
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
-        for m in models:
+        for m, style in zip(models, STYLES):
             r = results[m][p]
             x = _values(prov, p, r["levels"][:-1])  # a step is drawn at its start p_i
-            ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]],
+            ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
                     label=m, lw=1.0)
         for t in THRESHOLDS:
             ax.axhline(t, color="grey", lw=0.7, ls="--")

@@ -190,7 +190,10 @@ def open_store(directory: str | Path, record: dict) -> list[dict]:
             raise StoreError(f"{directory} holds a different sweep: {diff}; "
                              "use another --out directory")
         return read_rows(directory, record) if (directory / RESULTS).exists() else []
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"cannot create the store {directory}: {exc.strerror}") from None
     models = record["plan"]["models"]
     provenance = {
         "format": FORMAT,

@@ -5,6 +5,9 @@ a few milliseconds per run.
 """
 
 import multiprocessing
+import subprocess
+import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 
 import pytest
@@ -53,6 +56,26 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     assert table(store.read_rows(tmp_path / "cut")) == table(whole.rows)
     assert run_sweep(PLAN, tmp_path / "cut").new == 0  # nothing left to run
     assert [s["new_runs"] for s in store.read_provenance(tmp_path / "cut")["sessions"]] == [4, 6]
+
+
+def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path):
+    args = ["sweep", "--params", "m_f", "--levels", "1:200", "--quiet"]
+    proc = subprocess.Popen([sys.executable, "-m", "compare", *args, "--out", str(tmp_path / "cut")])
+    csv_file, deadline = tmp_path / "cut" / "results.csv", time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if csv_file.exists() and len(csv_file.read_text().splitlines()) > 1:
+            break  # the first batch is saved
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep ended before it could be killed"
+    proc.kill()  # SIGKILL: no cleanup, as in a crash
+    proc.wait()
+    saved = len(store.read_rows(tmp_path / "cut"))
+    assert 0 < saved < 200
+    assert cli.main([*args, "--out", str(tmp_path / "cut")]) == cli.EXIT_OK
+    assert cli.main([*args, "--out", str(tmp_path / "whole")]) == cli.EXIT_OK
+    assert table(store.read_rows(tmp_path / "cut")) == table(store.read_rows(tmp_path / "whole"))
+    sessions = store.read_provenance(tmp_path / "cut")["sessions"]
+    assert [s["new_runs"] for s in sessions] == [200 - saved]  # the killed one never logged
 
 
 def test_serial_and_process_pool_give_the_same_table(tmp_path):
