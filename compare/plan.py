@@ -41,18 +41,22 @@ def parse_levels(text: str) -> tuple[int, ...]:
     return levels
 
 
-def parse_param_names(text: str) -> tuple[str, ...]:
-    """'k_rs,s_rs' -> ('k_rs', 's_rs'), checked against the spec's names."""
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
+def check_param_names(names) -> tuple[str, ...]:
+    """The names as a tuple, or ValueError naming an unknown or repeated one."""
+    names = tuple(names)
     if not names:
         raise ValueError("--params needs at least one parameter name")
     for n in names:
         if n not in NAMES:
             raise ValueError(f"unknown parameter {n!r}; known parameters: {', '.join(NAMES)}")
-    duplicated = sorted({n for n in names if names.count(n) > 1})
-    if duplicated:
-        raise ValueError(f"parameter {duplicated[0]!r} is listed twice in --params")
+        if names.count(n) > 1:
+            raise ValueError(f"parameter {n!r} is listed twice in --params")
     return names
+
+
+def parse_param_names(text: str) -> tuple[str, ...]:
+    """'k_rs,s_rs' -> ('k_rs', 's_rs'), checked against the spec's names."""
+    return check_param_names(n.strip() for n in text.split(",") if n.strip())
 
 
 def jsonable(value):
@@ -81,7 +85,7 @@ class Plan:
                 raise ValueError(f"unknown model {m!r}; choose from {', '.join(models.MODELS)}")
         if len(set(self.models)) != len(self.models) or not self.models:
             raise ValueError(f"models {self.models!r}: need one or more distinct models")
-        parse_param_names(",".join(self.params))  # raises on unknown or repeated names
+        check_param_names(self.params)
         if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
                 or self.levels[0] < 1:
             raise ValueError("levels must be two or more increasing whole percents >= 1")

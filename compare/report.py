@@ -131,6 +131,10 @@ def markdown(report: dict) -> str:
         "2 0.1 < SI <= 0.6, 3 0.6 < SI < 2, 4 SI >= 2. Memberships are over the steps with "
         "an SI; steps with a failed run are excluded and counted (failed steps / steps).",
     ]
+    steps = sorted({b - a for a, b in zip(levels, levels[1:])})
+    if steps != [1]:
+        lines[-1] += (f" Levels here are {', '.join(map(str, steps))} % apart: each SI is "
+                      "divided by its step, so it stays per 1 %.")
     for m, by_param in results.items():
         top = most_sensitive(by_param)
         lines += ["", f"## {m} ({plan['kinematics'][m]} kinematics)", ""]
