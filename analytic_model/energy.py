@@ -38,8 +38,9 @@ class EnergyBalance:
 
 
 def energy_balance(params: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
-                   t_end: float = 10.0, rtol: float = 1e-11, atol: float = 1e-14) -> EnergyBalance:
-    q = equations.pack(params, kinematics, gravity)
+                   t_end: float = 10.0, rtol: float = 1e-11, atol: float = 1e-14,
+                   linear_core: float = 0.0) -> EnergyBalance:
+    q = equations.pack(params, kinematics, gravity, linear_core=linear_core)
     t = np.linspace(0.0, t_end, int(round(t_end / 0.01)) + 1)
     sol = solve_ivp(lambda ti, z: equations.energy_rhs(ti, z, q), (0.0, t_end), np.zeros(10),
                     method="DOP853", t_eval=t, rtol=rtol, atol=atol)

@@ -14,6 +14,14 @@ Kinematics
 Gravity with static pre-load (option): the reference configuration is the truck
 at rest, level, on a flat road under gravity; each spring carries its static
 share of the weight, so its force is evaluated at D0 + D with D0 < 0.
+
+Linear core (option, a stated regularisation, off by default): an exponent
+below 1 makes the force law's slope infinite at zero, and explicit integrators
+crawl through every zero crossing. With `linear_core` = delta > 0, each such law
+is replaced inside |x| < delta by the straight line through the origin that
+meets it at |x| = delta (continuous force, finite slope k*delta**(n-1)). The
+same delta applies to deflections (m) and deflection rates (m/s). Laws with
+exponent >= 1 are untouched.
 """
 
 from __future__ import annotations
@@ -33,11 +41,12 @@ REAR_ROAD = ("as-written", "zero-before-delay")
 # Layout of the packed parameter vector.
 (P_M, P_J, P_MF, P_MR, P_KFS, P_KRS, P_KFT, P_KRT, P_CFS, P_CRS, P_CFT, P_CRT,
  P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
- P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED) = range(30)
-N_PACKED = 30
+ P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
+ P_CORE) = range(31)
+N_PACKED = 31
 
 
-def static_deflections(p: ParameterSet) -> tuple[float, float, float, float]:
+def static_deflections(p: ParameterSet, linear_core: float = 0.0) -> tuple[float, float, float, float]:
     """Deflections (D_sf, D_sr, D_tf, D_tr) that carry the weight at rest, level (all < 0)."""
     F_sf = -p.m * G * p.b / p.L
     F_sr = -p.m * G * p.a / p.L
@@ -45,15 +54,20 @@ def static_deflections(p: ParameterSet) -> tuple[float, float, float, float]:
     F_tr = F_sr - p.m_r * G
 
     def invert(F, k, n):  # spring(k, n, D) = F  ->  D
-        return math.copysign((abs(F) / k) ** (1.0 / n), F)
+        D = math.copysign((abs(F) / k) ** (1.0 / n), F)
+        if n < 1.0 and abs(D) < linear_core:  # inside the linear core
+            D = F / (k * linear_core ** (n - 1.0))
+        return D
 
     return (invert(F_sf, p.k_fs, p.s_fs), invert(F_sr, p.k_rs, p.s_rs),
             invert(F_tf, p.k_ft, p.s_ft), invert(F_tr, p.k_rt, p.s_rt))
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
-         rear_road: str = "as-written") -> np.ndarray:
+         rear_road: str = "as-written", linear_core: float = 0.0) -> np.ndarray:
     """The float64 parameter vector the compiled equations read."""
+    if not (math.isfinite(linear_core) and 0.0 <= linear_core <= 1e-2):
+        raise ValueError(f"linear_core {linear_core!r} must be finite and in [0, 0.01] (m, m/s)")
     if kinematics not in KINEMATICS:
         raise ValueError(f"kinematics {kinematics!r} is not one of {', '.join(KINEMATICS)}")
     if rear_road not in REAR_ROAD:
@@ -68,22 +82,32 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G
-        q[P_D0SF:P_D0TR + 1] = static_deflections(p)
+        q[P_D0SF:P_D0TR + 1] = static_deflections(p, linear_core)
     q[P_REAR_DELAYED] = 1.0 if rear_road == "zero-before-delay" else 0.0
+    q[P_CORE] = linear_core
     return q
 
 
 @njit(cache=True)
-def power_law(k, n, D):
-    """k * sgn(D) * |D|**n : the spring law, and the damper law on the rate."""
+def power_law(k, n, D, core):
+    """k * sgn(D) * |D|**n : the spring law, and the damper law on the rate.
+
+    With core > 0 and n < 1, the line k * core**(n-1) * D inside |D| < core.
+    """
     if D == 0.0:
         return 0.0
+    if n < 1.0 and abs(D) < core:
+        return k * core ** (n - 1.0) * D
     return k * math.copysign(abs(D) ** n, D)
 
 
 @njit(cache=True)
-def power_law_energy(k, n, D):
-    """Energy stored in a power-law spring: k |D|**(n+1) / (n+1)."""
+def power_law_energy(k, n, D, core):
+    """Energy stored in a power-law spring: k |D|**(n+1) / (n+1) (and its linear core)."""
+    if n < 1.0 and abs(D) < core:
+        return 0.5 * k * core ** (n - 1.0) * D * D
+    if n < 1.0 and core > 0.0:  # the core stores less than the power law up to |D| = core
+        return k * (abs(D) ** (n + 1.0) / (n + 1.0) + core ** (n + 1.0) * (0.5 - 1.0 / (n + 1.0)))
     return k * abs(D) ** (n + 1.0) / (n + 1.0)
 
 
@@ -128,10 +152,11 @@ def deflections(t, y, q):
 def forces(t, y, q):
     """Connector forces (F_sf, F_sr, F_tf, F_tr) of spec section 2, and cos(phi) factor."""
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
-    F_sf = power_law(q[P_KFS], q[P_SFS], D_sf) + power_law(q[P_CFS], q[P_DFS], dD_sf)
-    F_sr = power_law(q[P_KRS], q[P_SRS], D_sr) + power_law(q[P_CRS], q[P_DRS], dD_sr)
-    F_tf = power_law(q[P_KFT], q[P_SFT], D_tf) + q[P_CFT] * dD_tf
-    F_tr = power_law(q[P_KRT], q[P_SRT], D_tr) + q[P_CRT] * dD_tr
+    core = q[P_CORE]
+    F_sf = power_law(q[P_KFS], q[P_SFS], D_sf, core) + power_law(q[P_CFS], q[P_DFS], dD_sf, core)
+    F_sr = power_law(q[P_KRS], q[P_SRS], D_sr, core) + power_law(q[P_CRS], q[P_DRS], dD_sr, core)
+    F_tf = power_law(q[P_KFT], q[P_SFT], D_tf, core) + q[P_CFT] * dD_tf
+    F_tr = power_law(q[P_KRT], q[P_SRT], D_tr, core) + q[P_CRT] * dD_tr
     return F_sf, F_sr, F_tf, F_tr, c
 
 
@@ -183,8 +208,9 @@ def energy_rhs(t, z, q):
     dz = np.empty(10)
     rhs_into(t, z[:8], q, dz[:8])
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, z[:8], q)
-    diss = (power_law(q[P_CFS], q[P_DFS], dD_sf) * dD_sf
-            + power_law(q[P_CRS], q[P_DRS], dD_sr) * dD_sr
+    core = q[P_CORE]
+    diss = (power_law(q[P_CFS], q[P_DFS], dD_sf, core) * dD_sf
+            + power_law(q[P_CRS], q[P_DRS], dD_sr, core) * dD_sr
             + q[P_CFT] * dD_tf * dD_tf + q[P_CRT] * dD_tr * dD_tr)
     F_sf, F_sr, F_tf, F_tr, c = forces(t, z[:8], q)
     u_f, du_f, u_r, du_r = road(t, q)
@@ -200,7 +226,10 @@ def mechanical_energy(t, y, q):
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
     kinetic = 0.5 * (q[P_M] * y[4] ** 2 + q[P_J] * y[5] ** 2
                      + q[P_MF] * y[6] ** 2 + q[P_MR] * y[7] ** 2)
-    stored = (power_law_energy(q[P_KFS], q[P_SFS], D_sf) + power_law_energy(q[P_KRS], q[P_SRS], D_sr)
-              + power_law_energy(q[P_KFT], q[P_SFT], D_tf) + power_law_energy(q[P_KRT], q[P_SRT], D_tr))
+    core = q[P_CORE]
+    stored = (power_law_energy(q[P_KFS], q[P_SFS], D_sf, core)
+              + power_law_energy(q[P_KRS], q[P_SRS], D_sr, core)
+              + power_law_energy(q[P_KFT], q[P_SFT], D_tf, core)
+              + power_law_energy(q[P_KRT], q[P_SRT], D_tr, core))
     potential = q[P_G] * (q[P_M] * y[0] + q[P_MF] * y[2] + q[P_MR] * y[3])
     return kinetic + stored + potential

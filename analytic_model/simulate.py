@@ -25,7 +25,8 @@ class Settings:
     Model options: `kinematics` ("small-angle", the paper's, or "exact"),
     `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
     "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
-    RMS; 0 = the spec's whole record).
+    RMS; 0 = the spec's whole record), `linear_core` (the regularisation of
+    exponents below 1 described in `equations`; 0 = off, the spec's model).
     Solver: `backend` "numba" (compiled DOP853, the default) or "scipy" (any of
     METHODS through scipy's OdeSolver classes), tolerances, and the budgets that
     stop a run that crawls (`max_steps`, `max_wall_s`).
@@ -36,6 +37,7 @@ class Settings:
     rear_road: str = "as-written"
     grid: OutputGrid = field(default_factory=OutputGrid)
     rms_t_start: float = 0.0
+    linear_core: float = 0.0
     method: str = "DOP853"
     backend: str = "numba"
     rtol: float = 1e-9
@@ -63,6 +65,8 @@ class Settings:
                 raise ValueError(f"{name} = {value!r} must be finite and > 0")
         if not (0 <= self.rms_t_start < self.grid.t_end):
             raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in [0, t_end)")
+        if not (math.isfinite(self.linear_core) and 0 <= self.linear_core <= 1e-2):
+            raise ValueError(f"linear_core = {self.linear_core!r} must be in [0, 0.01] (m, m/s)")
         if self.max_steps < 1:
             raise ValueError(f"max_steps = {self.max_steps!r} must be >= 1")
 
@@ -72,7 +76,8 @@ class Settings:
         return {"library": library, "backend": self.backend, "method": self.method, "rtol": self.rtol, "atol": self.atol,
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
-                "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
+                "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
+                "grid": asdict(self.grid)}
 
 
 def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
@@ -126,7 +131,8 @@ def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
     """Simulate the reference ODE; see `Settings` for the options."""
     settings = settings or Settings()
-    q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road)
+    q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
+                       settings.linear_core)
     t_grid = settings.grid.times()
     if settings.backend == "numba":
         Y, stats, reason = fast.integrate_compiled(q, t_grid, settings.rtol, settings.atol,

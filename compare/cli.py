@@ -76,6 +76,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="rear road input before the wheelbase delay (default as-written)")
     p.add_argument("--rms-t-start", type=float, metavar="SECONDS",
                    help="discard the first SECONDS from the RMS (default 0)")
+    p.add_argument("--linear-core", type=float, metavar="DELTA",
+                   help="analytic: linear core |x| < DELTA for exponents below 1 "
+                        "(a stated regularisation; default 0 = off)")
     p.add_argument("--method", help="solver method (analytic: a scipy method, default DOP853)")
     p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
     p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
@@ -87,7 +90,7 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
+                linear_core=args.linear_core, method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
                 max_steps=args.max_steps, max_wall_s=args.max_wall_s)
 
 

@@ -172,3 +172,24 @@ def test_bad_grid_is_rejected():
         OutputGrid(t_end=1.0, dt=0.3)
     with pytest.raises(ValueError, match="t_end"):
         OutputGrid(t_end=-1.0)
+
+
+def test_linear_core_energy_balance_and_continuity():
+    from analytic_model.equations import power_law
+    delta = 1e-4
+    for n in (0.3, 0.8):
+        inside, outside = power_law(2.0, n, delta * (1 - 1e-12), delta), power_law(2.0, n, delta, delta)
+        assert abs(inside - outside) < 1e-9 * abs(outside)  # continuous at |x| = delta
+    assert power_law(2.0, 1.3, 1e-6, delta) == 2.0 * 1e-6 ** 1.3  # exponents >= 1 untouched
+    e = energy_balance(nominal().replace(s_rs=0.4, d_rs=0.5, s_rt=0.7), linear_core=delta)
+    assert e.relative_residual < 1e-8
+
+
+def test_linear_core_converges_to_the_spec_model():
+    # exponent 0.5: slow but solvable without the core, so the core's model error is measurable
+    p = nominal().replace(s_rt=0.5)
+    spec = simulate(p, Settings(rtol=1e-10, atol=1e-13)).rms
+    errors = [abs(simulate(p, Settings(linear_core=d)).rms - spec) / spec for d in (1e-4, 1e-6)]
+    assert errors[1] < errors[0] / 10 and errors[1] < 1e-5
+    with pytest.raises(ValueError, match="linear_core"):
+        Settings(linear_core=-1e-6)
