@@ -1,25 +1,28 @@
 """Command line: python -m compare simulate | sweep | report ...
 
 Exit codes: 0 ok, 1 the solve failed (simulate) or no run of a sweep succeeded,
-2 bad input (the message names what is wrong), 130 interrupted.
+2 bad input (the message names what is wrong), 3 the results store cannot be
+written (disk full, read-only; the last complete table stays), 130 interrupted
+(Ctrl-C or SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
+import math
+import signal
 import sys
-from concurrent.futures import BrokenExecutor, ProcessPoolExecutor
+from concurrent.futures import BrokenExecutor
 
 from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
 
-from . import models, report, store
+from . import executors, models, report, store
 from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
 from .provenance import versions
-from .sweep import InlineExecutor, run_sweep
+from .sweep import default_hard_wall_s, run_sweep
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_STORE_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class UsageError(Exception):
@@ -133,17 +136,29 @@ def sweep_plan(args) -> Plan:
     return plan
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def cmd_sweep(args) -> int:
-    if args.jobs < 1:
-        raise UsageError(f"--jobs {args.jobs}: need at least 1")
-    plan = sweep_plan(args)
-    # spawn: workers start clean (no inherited threads or Exudyn state) and build
-    # their models once each.
-    executor = (InlineExecutor() if args.jobs == 1 else
-                ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")))
     try:
-        with executor:
-            result = run_sweep(plan, args.out, executor, progress=not args.quiet)
+        make_executor = executors.executor_factory(args.jobs)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.hard_wall_s is not None and not (math.isfinite(args.hard_wall_s)
+                                             and args.hard_wall_s > 0):
+        raise UsageError(f"--hard-wall-s {args.hard_wall_s!r}: must be finite and > 0 seconds")
+    plan = sweep_plan(args)
+    hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
+    # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        result = run_sweep(plan, args.out, make_executor=make_executor,
+                           hard_wall_s=hard_wall_s, progress=not args.quiet)
+    except store.StoreWriteError as exc:
+        print(f"error: {exc}; the store keeps its last complete table, nothing after it "
+              "is claimed; rerun the same command to resume", file=sys.stderr)
+        return EXIT_STORE_WRITE
     except store.StoreError as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
@@ -154,6 +169,11 @@ def cmd_sweep(args) -> int:
         print(f"error: the worker pool broke ({exc}); finished runs are saved in "
               f"{args.out}; rerun the same command to resume", file=sys.stderr)
         return EXIT_FAILED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if result.rejected:
+        print(f"warning: {len(result.rejected)} row(s) of the store were not trusted and were "
+              f"rerun; first: {result.rejected[0]}", file=sys.stderr)
     n_ok = sum(r["status"] == "ok" for r in result.rows)
     if not args.quiet:
         print(f"{len(result.rows)} of {plan.n_runs()} runs in {args.out} "
@@ -165,6 +185,9 @@ def cmd_sweep(args) -> int:
 def cmd_report(args) -> int:
     try:
         rep, text = report.write(args.directory)
+    except store.StoreWriteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_STORE_WRITE
     except store.StoreError as exc:
         raise UsageError(str(exc)) from None
     if args.json:
@@ -198,6 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default 1:200:1)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes (default 1: serial, in this process)")
+    p.add_argument("--hard-wall-s", type=float, metavar="SECONDS",
+                   help="with --jobs >= 2: a run still going after SECONDS has its worker "
+                        "killed and is recorded failed (default 2 x max-wall-s + 60)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     add_model_options(p)

@@ -14,11 +14,12 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 
-from analytic_model.parameters import NAMES, ParameterSet, nominal
+from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
 
 from . import models
 
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
+MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
 
 
@@ -33,8 +34,9 @@ def parse_levels(text: str) -> tuple[int, ...]:
     except ValueError:
         raise ValueError(f"levels {text!r}: expected START:STOP[:STEP] in whole percent, "
                          "e.g. 1:200:1") from None
-    if start < 1 or stop < start or step < 1:
-        raise ValueError(f"levels {text!r}: need 1 <= START <= STOP and STEP >= 1")
+    if start < 1 or stop < start or step < 1 or stop > MAX_LEVEL_PCT:
+        raise ValueError(f"levels {text!r}: need 1 <= START <= STOP <= {MAX_LEVEL_PCT} "
+                         "and STEP >= 1")
     levels = tuple(range(start, stop + 1, step))
     if len(levels) < 2:
         raise ValueError(f"levels {text!r}: need at least two levels for one SI step")
@@ -87,8 +89,15 @@ class Plan:
             raise ValueError(f"models {self.models!r}: need one or more distinct models")
         check_param_names(self.params)
         if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
-                or self.levels[0] < 1:
-            raise ValueError("levels must be two or more increasing whole percents >= 1")
+                or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
+            raise ValueError("levels must be two or more increasing whole percents "
+                             f"in 1..{MAX_LEVEL_PCT}")
+        for p in self.params:  # e.g. a huge base value whose top level overflows to inf
+            try:
+                validate_value(p, self.value(p, self.levels[-1]))
+            except ValueError as exc:
+                raise ValueError(f"{exc}, at level {self.levels[-1]} % of the base value "
+                                 f"{self.base[p]:g}") from None
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
 

@@ -7,7 +7,15 @@ match for a resume), package versions, platform, git revision, creation time.
 
 Every write replaces the whole file atomically (temporary file + os.replace), so
 a crash leaves the previous complete file, never half a row. Rows are re-read
-with validation anyway: a store edited by hand that does not parse is refused.
+with validation anyway, each line on its own: a row that does not parse, breaks
+the rules of a row (ok with an rms, failed without), is outside the plan,
+appears twice, or whose `check` (a CRC-32 of its cells) does not match is never
+trusted. `load_rows` sets such rows aside (the sweep reruns them); `read_rows`
+(the report) refuses the store while it holds one. A bad header or provenance
+file refuses the whole store: nothing in it can be interpreted.
+
+A write that fails (disk full, read-only file system) raises StoreWriteError
+and leaves the previous complete file in place.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import json
 import math
 import os
 import tempfile
+import zlib
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -26,12 +35,20 @@ from .provenance import git_revision, platform_record, versions
 RESULTS = "results.csv"
 PROVENANCE = "provenance.json"
 FORMAT = "firetruck-oat sweep store 1"
-COLUMNS = ("model", "kinematics", "param", "level_pct", "value", "rms", "status", "reason",
-           "wall_s", "steps", "function_evaluations")
+DATA_COLUMNS = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
+                "reason", "wall_s", "steps", "function_evaluations")
+COLUMNS = (*DATA_COLUMNS, "check")
+# Not in the check, so that two runs of one plan give byte-identical files apart
+# from this column (timing is not a result).
+UNCHECKED = ("wall_s",)
 
 
 class StoreError(ValueError):
     """The directory holds something other than this sweep (refused, never mixed)."""
+
+
+class StoreWriteError(StoreError):
+    """A store file could not be written (disk full, read-only); the previous file is intact."""
 
 
 def now() -> str:
@@ -40,16 +57,19 @@ def now() -> str:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write `text` to `path` so that readers see the old or the new file, never a part."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        if tmp and os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise StoreWriteError(f"cannot write {path}: {exc.strerror or exc}") from None
         raise
 
 
@@ -73,12 +93,19 @@ def _cell(value) -> str:
     return " ".join(str(value).split())  # one line per row, whatever the reason text holds
 
 
+def check(cells: dict[str, str]) -> str:
+    """CRC-32 of a row's cells as written (all but UNCHECKED), 8 hex digits."""
+    text = "\x1f".join(cells[c] for c in DATA_COLUMNS if c not in UNCHECKED)
+    return f"{zlib.crc32(text.encode('utf-8')):08x}"
+
+
 def format_rows(rows) -> str:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(COLUMNS)
     for row in rows:
-        writer.writerow([_cell(row[c]) for c in COLUMNS])
+        cells = {c: _cell(row[c]) for c in DATA_COLUMNS}
+        writer.writerow([*cells.values(), check(cells)])
     return out.getvalue()
 
 
@@ -104,32 +131,62 @@ def parse_row(cells: dict) -> dict:
     return row
 
 
-def read_rows(directory: str | Path, record: dict | None = None) -> list[dict]:
-    """The rows of results.csv, validated (and checked against `record`'s plan if given)."""
+def load_rows(directory: str | Path, record: dict | None = None) -> tuple[list[dict], list[str]]:
+    """The trusted rows of results.csv, and one message per line that is not trusted.
+
+    Each line is parsed on its own, so a damaged line costs only its own row.
+    A row is not trusted if it does not parse, fails its check, is outside
+    `record`'s plan (if given), or if its key appears on more than one line
+    (neither copy is trusted). A bad header raises StoreError.
+    """
     path = Path(directory) / RESULTS
     try:
-        text = path.read_text(encoding="utf-8")
+        # errors="replace": a damaged byte fails its row's check instead of the file
+        text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
         raise StoreError(f"cannot read {path}: {exc.strerror}") from None
-    reader = csv.DictReader(io.StringIO(text))
-    if tuple(reader.fieldnames or ()) != COLUMNS:
-        raise StoreError(f"{path}: unexpected header {reader.fieldnames}; expected {COLUMNS}")
-    rows, seen = [], set()
+    lines = text.split("\n")
+    header = next(csv.reader(lines[:1]), [])
+    if tuple(header) not in (COLUMNS, DATA_COLUMNS):  # DATA_COLUMNS: stores written before `check`
+        raise StoreError(f"{path}: unexpected header {header}; expected {list(COLUMNS)}")
+    checked = tuple(header) == COLUMNS
     plan = record["plan"] if record else None
-    for n, cells in enumerate(reader, start=2):
+    found, rejected = {}, []  # found: key -> (line number, row)
+    twice = set()
+    for n, line in enumerate(lines[1:], start=2):
+        if not line and n == len(lines):
+            continue  # the newline that ends the file
         try:
-            if None in cells or None in cells.values():
-                raise ValueError("wrong number of cells")
+            cells = next(csv.reader([line]), [])
+            if len(cells) != len(header):
+                raise ValueError(f"{len(cells)} cells, {len(header)} expected")
+            cells = dict(zip(header, cells))
+            if checked and cells["check"] != check(cells):
+                raise ValueError("its check does not match its cells")
             row = parse_row(cells)
-        except (ValueError, KeyError) as exc:
-            raise StoreError(f"{path}, line {n}: not a valid row ({exc})") from None
-        if plan and (row["model"] not in plan["models"] or row["param"] not in plan["params"]
-                     or row["level_pct"] not in plan["levels"]):
-            raise StoreError(f"{path}, line {n}: row {row_key(row)} is not in the sweep plan")
-        if row_key(row) in seen:
-            raise StoreError(f"{path}, line {n}: row {row_key(row)} appears twice")
-        seen.add(row_key(row))
-        rows.append(row)
+            if plan and (row["model"] not in plan["models"] or row["param"] not in plan["params"]
+                         or row["level_pct"] not in plan["levels"]):
+                raise ValueError(f"row {row_key(row)} is not in the sweep plan")
+        except (ValueError, KeyError, csv.Error) as exc:
+            rejected.append(f"{path}, line {n}: not a valid row ({exc})")
+            continue
+        if row_key(row) in found or row_key(row) in twice:
+            rejected.append(f"{path}, line {n}: row {row_key(row)} appears twice")
+            if row_key(row) in found:
+                first, _ = found.pop(row_key(row))
+                rejected.append(f"{path}, line {first}: row {row_key(row)} appears twice")
+            twice.add(row_key(row))
+            continue
+        found[row_key(row)] = (n, row)
+    return [row for _, row in found.values()], rejected
+
+
+def read_rows(directory: str | Path, record: dict | None = None) -> list[dict]:
+    """The rows of results.csv, validated; StoreError if any row is not trusted."""
+    rows, rejected = load_rows(directory, record)
+    if rejected:
+        more = f" (and {len(rejected) - 1} more)" if len(rejected) > 1 else ""
+        raise StoreError(f"{rejected[0]}{more}; rerun the sweep to redo such rows")
     return rows
 
 
@@ -176,11 +233,14 @@ def _short(value) -> str:
     return repr(value)
 
 
-def open_store(directory: str | Path, record: dict) -> list[dict]:
-    """Create the store for `record`, or reopen it for a resume; returns the rows on disk.
+def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[str]]:
+    """Create the store for `record`, or reopen it for a resume.
 
-    A directory that holds a different sweep (plan, parameter values or settings)
-    raises StoreError naming the difference.
+    Returns the trusted rows on disk and one message per row set aside (see
+    `load_rows`); the table is rewritten at once without those rows, which also
+    proves that the store is writable before any run starts. A directory that
+    holds a different sweep (plan, parameter values or settings) raises
+    StoreError naming the difference.
     """
     directory = Path(directory)
     if (directory / PROVENANCE).exists() or (directory / RESULTS).exists():
@@ -189,7 +249,10 @@ def open_store(directory: str | Path, record: dict) -> list[dict]:
         if diff:
             raise StoreError(f"{directory} holds a different sweep: {diff}; "
                              "use another --out directory")
-        return read_rows(directory, record) if (directory / RESULTS).exists() else []
+        rows, rejected = (load_rows(directory, record) if (directory / RESULTS).exists()
+                          else ([], []))
+        write_rows(directory, rows, record)
+        return rows, rejected
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -206,16 +269,17 @@ def open_store(directory: str | Path, record: dict) -> list[dict]:
     }
     write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")
     write_rows(directory, [], record)
-    return []
+    return [], []
 
 
-def log_session(directory: str | Path, started: str, new_runs: int) -> None:
-    """Append one sweep session (time, code revision, versions) to the provenance."""
+def log_session(directory: str | Path, started: str, new_runs: int,
+                engine: dict | None = None) -> None:
+    """Append one sweep session (time, runs, engine, code revision, versions) to the provenance."""
     directory = Path(directory)
     provenance = read_provenance(directory)
     models = provenance["plan"]["models"]
     provenance["sessions"].append({
-        "started": started, "finished": now(), "new_runs": new_runs,
+        "started": started, "finished": now(), "new_runs": new_runs, **(engine or {}),
         "git_revision": git_revision(),
         "versions": versions("mbs" if "mbs" in models else "analytic")})
     write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")

@@ -10,6 +10,32 @@ MBS model) reuses it across tasks.
 A task that raises becomes a failed row with the exception text as its reason.
 Finished rows are saved (atomically, the whole table) at least every `flush_s`
 seconds and when the sweep ends or is interrupted, so a rerun resumes.
+
+Faults the engine survives when it owns its executor (`make_executor`, see
+`compare.executors`):
+
+- A worker process dies (os._exit, a segfault in compiled code, the OOM
+  killer). A broken ProcessPoolExecutor fails every task in flight without
+  saying which one killed it, so all of them become *suspects*. Suspects are
+  rerun one at a time in a fresh pool: one that succeeds alone is innocent;
+  one that breaks the pool again while alone is the culprit and becomes a
+  failed row ("worker process died (exit code ...)"). So a task runs at most
+  twice and a task that always crashes cannot stall the sweep.
+- A run hangs where the model's own budgets (max_steps, max_wall_s) cannot act,
+  e.g. inside compiled code. The engine notes when each task is first seen
+  running and, past `hard_wall_s`, kills the pool's workers (there is no way to
+  stop one task in a worker) and records that task as failed ("exceeded hard
+  wall limit"); the other tasks in flight are requeued as they were, and the
+  pool is replaced. A task is marked running when it enters the pool's call
+  queue, which can be one task ahead of a free worker, so the default limit
+  (`default_hard_wall_s`) leaves room for two full model budgets.
+- The store cannot be written (disk full): StoreWriteError; the previous
+  complete table stays on disk and nothing after it is claimed.
+
+With an `executor` passed in instead (the caller's, never replaced), a broken
+pool stops the sweep as before: finished rows are saved, BrokenExecutor
+propagates. InlineExecutor runs tasks in this process: a crash there ends the
+sweep, and the hard wall limit cannot apply.
 """
 
 from __future__ import annotations
@@ -18,13 +44,16 @@ import functools
 import os
 import sys
 import time
+from collections import deque
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from analytic_model.parameters import ParameterSet
 from tqdm import tqdm
 
-from . import models, store
+from . import executors, models, store
+from .executors import InlineExecutor  # noqa: F401  (re-exported: compare.sweep.InlineExecutor)
 from .plan import Plan
 
 
@@ -80,16 +109,14 @@ def tasks(plan: Plan, done: set = frozenset()) -> list[Task]:
             if (m, p, level) not in done]
 
 
-class InlineExecutor(Executor):
-    """Runs each task at submit, in this process: the default, serial executor."""
+HARD_WALL_FACTOR, HARD_WALL_MARGIN_S = 2.0, 60.0
 
-    def submit(self, fn, /, *args, **kwargs):
-        future = Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except Exception as exc:
-            future.set_exception(exc)
-        return future
+
+def default_hard_wall_s(plan: Plan) -> float:
+    """Twice the largest per-run wall budget (max_wall_s) of the plan's models, plus a minute."""
+    budgets = [getattr(plan.settings(m), "max_wall_s", None) for m in plan.models]
+    budgets = [b for b in budgets if b is not None]
+    return HARD_WALL_FACTOR * max(budgets, default=600.0) + HARD_WALL_MARGIN_S
 
 
 @dataclass
@@ -97,64 +124,168 @@ class SweepResult:
     rows: list[dict]  # the whole table, in store order
     new: int  # runs made in this call
     wall_s: float
+    rejected: list[str] = field(default_factory=list)  # store rows not trusted, so rerun
+    worker_deaths: int = 0  # pools replaced because a worker died or was killed
 
 
 def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
+              make_executor: Callable[[], Executor] | None = None,
+              hard_wall_s: float | None = None, task_fn: Callable[[Task], dict] = run_task,
               progress: bool = False, flush_s: float = 2.0,
               max_pending: int | None = None) -> SweepResult:
     """Run what of `plan` is not yet in the store at `directory`; return the whole table.
 
-    Raises store.StoreError if the directory holds a different sweep. If the
-    executor breaks or the sweep is interrupted, the finished rows are saved
+    Execution: `executor` (the caller's; default InlineExecutor) or
+    `make_executor` (a factory: the engine owns the pools it makes and replaces
+    one whose worker died). `hard_wall_s`: the per-task limit enforced by
+    killing a process pool's workers (default `default_hard_wall_s(plan)`;
+    only with `make_executor` and a killable pool). `task_fn` runs one task
+    (picklable, importable by the workers).
+
+    Raises store.StoreError if the directory holds a different sweep, and
+    store.StoreWriteError if the store cannot be written. If the sweep is
+    interrupted (or a caller's executor breaks), the finished rows are saved
     before the exception propagates; rerunning the same call resumes.
     """
+    if executor is not None and make_executor is not None:
+        raise ValueError("give run_sweep an executor or make_executor, not both")
     started, start = store.now(), time.perf_counter()
     record = plan.record()
-    rows = {store.row_key(r): r for r in store.open_store(directory, record)}
-    todo = tasks(plan, set(rows))
-    executor = executor or InlineExecutor()
+    on_disk, rejected = store.open_store(directory, record)
+    rows = {store.row_key(r): r for r in on_disk}
+    todo = deque(tasks(plan, set(rows)))
+    suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
+    owned = executor is None
+    factory = make_executor or InlineExecutor
+    pool = executor if executor is not None else factory()
+    limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
     # A bounded number of tasks in flight: results are saved as they come, and an
     # interrupt does not leave thousands of queued tasks behind.
     max_pending = max_pending or 4 * (os.cpu_count() or 1)
-    new, last_flush, pending = 0, time.perf_counter(), {}
+    pending: dict[Future, Task] = {}
+    first_running: dict[Future, float] = {}  # when each task was first seen running
+    solo = False  # True while the one task in flight is a suspect run alone
+    new, deaths, last_flush = 0, 0, time.perf_counter()
 
     bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
                smoothing=0.05)
 
-    def harvest(done_futures):
-        nonlocal new, last_flush
-        for future in done_futures:
+    def enforcing() -> bool:
+        return owned and limit > 0 and isinstance(pool, executors.ProcessPoolExecutor)
+
+    def add(row: dict) -> None:
+        nonlocal new
+        rows[store.row_key(row)] = row
+        new += 1
+        bar.update(1)
+
+    def submit(task: Task, queue: deque) -> bool:
+        """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
+        try:
+            pending[pool.submit(task_fn, task)] = task
+            return True
+        except BrokenExecutor:
+            queue.appendleft(task)
+            return False
+
+    def replace_pool() -> None:
+        nonlocal pool, deaths
+        if not owned:  # the caller's executor: not ours to replace
+            raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
+                                 "to replace it")
+        executors.shutdown(pool, kill=True)
+        pool, deaths = factory(), deaths + 1
+
+    def collect(done) -> list[Task]:
+        """Harvest finished futures into rows; returns the tasks a broken pool lost."""
+        lost = []
+        for future in done:
             task = pending.pop(future)
+            first_running.pop(future, None)
             try:
-                row = future.result()
+                add(future.result())
             except BrokenExecutor:
-                raise  # the pool is gone: stop, keep what finished, resume later
+                lost.append(task)
             except Exception as exc:  # e.g. the task could not be sent to a worker
-                row = _row(task, reason=f"{type(exc).__name__}: {exc}")
-            rows[store.row_key(row)] = row
-            new += 1
-            bar.update(1)
-        if time.perf_counter() - last_flush >= flush_s:
-            store.write_rows(directory, rows.values(), record)
-            last_flush = time.perf_counter()
+                add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
+        return lost
+
+    def overdue() -> list[Future]:
+        if not enforcing():
+            return []
+        now = time.perf_counter()
+        for future in pending:
+            if future.running():
+                first_running.setdefault(future, now)
+        return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
 
     try:
-        for task in todo:
-            pending[executor.submit(run_task, task)] = task
-            if len(pending) >= max_pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            else:
-                done = [f for f in pending if f.done()]
-            harvest(done)
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            harvest(done)
-    finally:
+        while todo or suspects or pending:
+            if not pending and suspects:
+                solo = True
+                if not submit(suspects.popleft(), suspects):
+                    replace_pool()  # it broke while idle; the suspect keeps its turn
+                    continue
+            elif not solo:
+                while todo and len(pending) < max_pending:
+                    if not submit(todo.popleft(), todo):
+                        break  # the pool broke: what is in flight will tell
+                if not pending:  # broken before anything could be sent
+                    replace_pool()
+                    continue
+            poll = min(1.0, limit / 10) if enforcing() else None
+            done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
+            lost = collect(done)
+            hung = overdue()
+            if hung:
+                executors.kill_workers(pool)
+                for future in hung:
+                    task = pending.pop(future)
+                    add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
+                                          "(worker killed)", wall_s=limit))
+            if lost or hung:
+                # The pool is unusable: every task still in flight ends, broken or
+                # (if it finished just before) with its result.
+                lost += collect(wait(pending)[0])
+                codes = executors.dead_worker_exit_codes(pool)
+                if hung:
+                    todo.extendleft(reversed(lost))  # killed by us, not by themselves
+                elif solo:
+                    culprit, = lost  # it broke a pool again, alone: it is the cause
+                    add(_row(culprit, reason=f"worker process died "
+                                             f"({executors.describe_exit(codes)}), "
+                                             "again when rerun alone"))
+                else:
+                    suspects.extend(lost)
+                replace_pool()
+            if not pending:
+                solo = False
+            if time.perf_counter() - last_flush >= flush_s:
+                store.write_rows(directory, rows.values(), record)
+                last_flush = time.perf_counter()
+    except BaseException as exc:
+        collect([f for f in pending if f.done() and not f.cancelled()])  # finished: keep
+        bar.close()
         for future in pending:
             future.cancel()
-        bar.close()
-        store.write_rows(directory, rows.values(), record)
-        if new:
-            store.log_session(directory, started, new)
+        if owned:
+            executors.shutdown(pool, kill=True)
+        if not isinstance(exc, store.StoreWriteError):  # that write has just failed
+            store.write_rows(directory, rows.values(), record)
+            if new:
+                store.log_session(directory, started, new, _engine(pool, limit, deaths, True))
+        raise
+    bar.close()
+    if owned:
+        executors.shutdown(pool)
+    store.write_rows(directory, rows.values(), record)
+    if new:
+        store.log_session(directory, started, new, _engine(pool, limit, deaths, False))
     return SweepResult(store.sort_rows(rows.values(), record), new,
-                       time.perf_counter() - start)
+                       time.perf_counter() - start, rejected, deaths)
+
+
+def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool) -> dict:
+    """How a session ran, for the provenance (not part of the sweep's identity)."""
+    return {"executor": type(pool).__name__, "hard_wall_s": limit,
+            "pools_replaced": deaths, "interrupted": interrupted}

@@ -114,11 +114,14 @@ def test_a_different_sweep_is_refused(tmp_path):
 
 
 def test_a_half_row_is_never_trusted(tmp_path):
-    run_sweep(PLAN, tmp_path)
+    whole = run_sweep(PLAN, tmp_path)
     with open(tmp_path / "results.csv", "a") as f:
         f.write("analytic,small-angle,m,1,72.0,0.3")  # a torn append
     with pytest.raises(store.StoreError, match="line 12"):
-        run_sweep(PLAN, tmp_path)
+        store.read_rows(tmp_path)  # the report refuses it
+    again = run_sweep(PLAN, tmp_path)  # the sweep sets it aside (more in test_faults.py)
+    assert len(again.rejected) == 1 and "line 12" in again.rejected[0]
+    assert table(store.read_rows(tmp_path)) == table(whole.rows)
 
 
 def test_a_task_that_raises_is_a_failed_row(tmp_path, monkeypatch):
