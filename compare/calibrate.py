@@ -1,0 +1,198 @@
+"""The road the paper omits: search A, lambda, v (and model variants) for the best match to Table 2.
+
+    python -m compare calibrate --out DIR [--lambda 10,15,20,25,30,40] [--v 40,50,60]
+                                [--A 0.02] [--gravity off,on] [--rear-road as-written]
+                                [--pairs-every 5] [--quiet]
+
+Objective: `paper_checks.membership_distance` (mean absolute membership
+difference to Table 2, 0 = perfect), always printed beside the trivial
+baselines. Each point of the grid is a road (A, lambda, v) and a model variant
+(gravity pre-load, rear road before T_d); for each point the study is run on
+the analytic model with the paper's small-angle kinematics, and three variants
+of the study are scored from the same runs:
+
+- RMS over the whole 0-50 s record, or without the first 5 s or 10 s (transient);
+- SI relative to the previous step's RMS (the spec) or to the nominal RMS.
+
+To make a landscape affordable, a point's study samples the 1 % steps: the
+pairs of levels (i, i+1) for i = 1, 1 + K, 1 + 2K, ... (K = --pairs-every;
+K = 1 is the full study), plus 100 %, so each membership is estimated from
+200/K steps of exactly the paper's kind. The best points are worth rerunning
+with K = 1. Results go to DIR/calibration.csv (one row per point and study
+variant), DIR/calibration.md and DIR/landscape.png; finished points are kept
+in DIR/points/ so an interrupted search resumes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from analytic_model import NAMES, OutputGrid, Settings, nominal, simulate
+
+from . import paper_checks
+from .sensitivity import SETS, fuzzy_set, step_si
+from .store import write_atomic
+
+T_STARTS = (0.0, 5.0, 10.0)  # seconds of start-up left out of the RMS
+SI_BASES = ("previous", "nominal")
+
+
+@dataclass(frozen=True)
+class Point:
+    A: float
+    lambda_: float
+    v: float
+    gravity: bool = False
+    rear_road: str = "as-written"
+
+    @property
+    def key(self) -> str:
+        return (f"A{self.A:g}_lambda{self.lambda_:g}_v{self.v:g}_"
+                f"{'gravity' if self.gravity else 'nogravity'}_{self.rear_road}")
+
+
+def sampled_levels(pairs_every: int) -> tuple[list[tuple[int, int]], list[int]]:
+    """The (i, i+1) level pairs sampled, and all levels to run (with 100 % for the nominal RMS)."""
+    pairs = [(i, i + 1) for i in range(1, 200, pairs_every)]
+    levels = sorted({lvl for pair in pairs for lvl in pair} | {100})
+    return pairs, levels
+
+
+def run_point(point: Point, pairs_every: int, max_steps: int) -> dict:
+    """RMS (for each transient cut) of every sampled level of every parameter at one point."""
+    base = nominal().replace({"A": point.A, "lambda": point.lambda_, "v": point.v})
+    settings = Settings(gravity=point.gravity, rear_road=point.rear_road, max_steps=max_steps)
+    grid = OutputGrid()
+    t = grid.times()
+    _, levels = sampled_levels(pairs_every)
+    rms = {}
+    for name in NAMES:
+        for lvl in levels:
+            r = simulate(base.replace({name: base[name] * lvl / 100}), settings)
+            rms[f"{name}:{lvl}"] = ([math.sqrt(float(np.mean(r.body_acceleration[t >= t0] ** 2)))
+                                     for t0 in T_STARTS] if r.ok else None)
+    return {"point": asdict(point), "pairs_every": pairs_every, "max_steps": max_steps,
+            "rms": rms}
+
+
+def score(data: dict, t_index: int, si_base: str) -> dict:
+    """Memberships per parameter and the distance to Table 2, for one study variant."""
+    pairs, _ = sampled_levels(data["pairs_every"])
+    memberships, failed = {}, 0
+    for name in NAMES:
+        nominal_rms = data["rms"][f"{name}:100"]
+        sets = []
+        for i, j in pairs:
+            a, b = data["rms"][f"{name}:{i}"], data["rms"][f"{name}:{j}"]
+            if a is None or b is None or (si_base == "nominal" and nominal_rms is None):
+                failed += 1
+                continue
+            ref = a[t_index] if si_base == "previous" else nominal_rms[t_index]
+            # step_si(ref, ref + |b - a|) = 100 |b - a| / ref: the SI on either base
+            sets.append(fuzzy_set(step_si(ref, ref + abs(b[t_index] - a[t_index]))))
+        memberships[name] = [sets.count(k) / len(sets) for k in SETS] if sets else None
+    return {"memberships": memberships,
+            "distance": paper_checks.membership_distance(memberships), "failed_steps": failed}
+
+
+def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: int = 300_000,
+              progress: bool = True) -> list[dict]:
+    """Run (or resume) every point; write the landscape; return its rows."""
+    (out / "points").mkdir(parents=True, exist_ok=True)
+    rows = []
+    for point in tqdm(points, disable=not progress, unit="point", file=sys.stderr):
+        path = out / "points" / f"{point.key}_K{pairs_every}.json"
+        if path.exists():
+            data = json.loads(path.read_text())
+        else:
+            start = time.perf_counter()
+            data = run_point(point, pairs_every, max_steps)
+            data["wall_s"] = time.perf_counter() - start
+            write_atomic(path, json.dumps(data))
+        for (t_index, t0), si_base in itertools.product(enumerate(T_STARTS), SI_BASES):
+            s = score(data, t_index, si_base)
+            rows.append({**asdict(point), "rms_t_start": t0, "si_base": si_base,
+                         "pairs_every": pairs_every, "distance": s["distance"],
+                         "failed_steps": s["failed_steps"], "memberships": s["memberships"]})
+    write_landscape(out, rows)
+    return rows
+
+
+def write_landscape(out: Path, rows: list[dict]) -> None:
+    columns = ("A", "lambda_", "v", "gravity", "rear_road", "rms_t_start", "si_base",
+               "pairs_every", "distance", "failed_steps")
+    csv_lines = [",".join(c.rstrip("_") for c in columns)]
+    csv_lines += [",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in columns)
+                  for r in rows]
+    write_atomic(out / "calibration.csv", "\n".join(csv_lines) + "\n")
+    ranked = sorted((r for r in rows if r["distance"] is not None), key=lambda r: r["distance"])
+    lines = ["# Road calibration against the paper's Table 2", "",
+             "Objective: mean absolute membership difference to Table 2 (0 = perfect).", "",
+             "Trivial baselines (tables that know nothing about the truck):", ""]
+    lines += [f"- {name}: {d:.3f}" for name, d in paper_checks.trivial_baselines().items()]
+    lines += ["", "Best 15 points and study variants:", "",
+              "| A (m) | lambda (m) | v (km/h) | gravity | rear road | RMS from (s) | SI base "
+              "| distance | failed steps |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in ranked[:15]:
+        lines.append(f"| {r['A']:g} | {r['lambda_']:g} | {r['v']:g} | {r['gravity']} | "
+                     f"{r['rear_road']} | {r['rms_t_start']:g} | {r['si_base']} | "
+                     f"{r['distance']:.3f} | {r['failed_steps']} |")
+    write_atomic(out / "calibration.md", "\n".join(lines) + "\n")
+    plot_landscape(out / "landscape.png", rows)
+
+
+def plot_landscape(path: Path, rows: list[dict]) -> None:
+    """Distance against lambda, one line per (v, variant): the landscape, not just the optimum."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=90)
+    groups = {}
+    for r in rows:
+        if r["distance"] is None or r["si_base"] != "previous" or r["rms_t_start"] != 0.0:
+            continue
+        label = (f"v={r['v']:g} km/h, A={r['A']:g} m"
+                 f"{', gravity' if r['gravity'] else ''}"
+                 f"{', u_r=0 before T_d' if r['rear_road'] != 'as-written' else ''}")
+        groups.setdefault(label, []).append((r["lambda_"], r["distance"]))
+    for label, pts in sorted(groups.items()):
+        pts.sort()
+        ax.plot(*zip(*pts), marker="o", label=label)
+    for name, d in paper_checks.trivial_baselines().items():
+        ax.axhline(d, color="grey", linestyle=":", linewidth=1)
+        ax.annotate(name.split(" [")[0][:40], (ax.get_xlim()[0], d), fontsize=7, color="grey",
+                    va="bottom")
+    ax.set_xlabel("road wavelength lambda (m)")
+    ax.set_ylabel("distance to Table 2")
+    ax.set_title("Road calibration (whole-record RMS, SI to previous step)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def parse_floats(text: str, name: str) -> list[float]:
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--{name} expects comma-separated numbers, got {text!r}") from None
+    if not values or not all(math.isfinite(x) and x > 0 for x in values):
+        raise ValueError(f"--{name} values must be finite and > 0, got {text!r}")
+    return values
+
+
+def grid_points(A: list[float], lambdas: list[float], vs: list[float], gravity: list[bool],
+                rear_roads: list[str]) -> list[Point]:
+    return [Point(a, lam, v, g, rr) for a, lam, v, g, rr
+            in itertools.product(A, lambdas, vs, gravity, rear_roads)]

@@ -1,0 +1,185 @@
+"""Reproduce the paper: its study on both models, checked against Table 2 and its findings.
+
+    python -m compare reproduce --out DIR [--model both|analytic|mbs] [--levels 1:200:1]
+                                [--jobs N] [--quiet] [--calibration CAL_DIR]
+
+Runs the paper's study (spec section 7) into DIR/study (the sweep store, so an
+interrupted reproduction resumes) with the analytic model in the paper's
+small-angle form and the MBS, writes the standard report there, and writes
+DIR/reproduction.md:
+
+- our Table 2 per model beside the paper's, per parameter: SI worst, the four
+  memberships and whether the dominant set agrees;
+- the distance to Table 2 (`paper_checks.membership_distance`) per model,
+  beside the trivial baselines;
+- each headline finding of the paper checked with our numbers;
+- physics or numerics: the steps of the analytic study that jump most, rerun at
+  other tolerances and simulated times, so a reader can tell a real sensitivity
+  from a numerical one;
+- with --calibration, the best points of a road calibration (compare.calibrate).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+from pathlib import Path
+
+from analytic_model import OutputGrid, Settings, simulate
+
+from . import paper_checks, report
+from .paper import CITATION, TABLE2
+from .plan import Plan
+from .sensitivity import dominant_set, step_si
+from .sweep import run_sweep
+
+# Settings for the physics-or-numerics check: (label, Settings options).
+JUMP_VARIANTS = (
+    ("study setting (rtol 1e-9, 50 s)", {}),
+    ("rtol 1e-7", {"rtol": 1e-7, "atol": 1e-10}),
+    ("rtol 1e-11", {"rtol": 1e-11, "atol": 1e-14}),
+    ("25 s simulated", {"grid": OutputGrid(t_end=25.0)}),
+    ("100 s simulated", {"grid": OutputGrid(t_end=100.0)}),
+)
+
+
+def jumps(results: dict, top: int, window: int = 5) -> list[tuple[str, int, int, float]]:
+    """The `top` steps that jump most above their neighbourhood: (param, level_i, level_next, SI).
+
+    A step's jump is its SI over the median SI of the `window` steps on either
+    side; only steps that matter for the sets (SI > 0.6) are candidates.
+    """
+    scored = []
+    for p, r in results.items():
+        si = r["si"]
+        for i, x in enumerate(si):
+            if x is None or not math.isfinite(x) or x <= 0.6:
+                continue
+            around = [y for y in si[max(0, i - window):i] + si[i + 1:i + 1 + window]
+                      if y is not None and math.isfinite(y)]
+            if around:
+                scored.append((x / max(statistics.median(around), 1e-12), x, p,
+                               r["levels"][i], r["levels"][i + 1]))
+    scored.sort(reverse=True)
+    return [(p, i, j, x) for _, x, p, i, j in scored[:top]]
+
+
+def jump_check(results: dict, base, options: dict, top: int = 5) -> list[dict]:
+    """The analytic steps that jump most, recomputed under the JUMP_VARIANTS settings."""
+    rows = []
+    for p, i, j, si in jumps(results, top):
+        row = {"param": p, "levels": (i, j), "values": (i / 100 * base[p], j / 100 * base[p]),
+               "si": {}}
+        for label, changes in JUMP_VARIANTS:
+            settings = Settings(**{**options, **changes})
+            a = simulate(base.replace({p: base[p] * i / 100}), settings)
+            b = simulate(base.replace({p: base[p] * j / 100}), settings)
+            row["si"][label] = (step_si(a.rms, b.rms, j - i) if a.ok and b.ok else None)
+        rows.append(row)
+    return rows
+
+
+def _fmt(x, digits=3) -> str:
+    if x is None:
+        return "failed"
+    return f"{x:.{digits}g}"
+
+
+def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
+             command: str) -> str:
+    prov, results = rep["provenance"], rep["results"]
+    base = prov["parameter_set"]["values"]
+    lines = ["# Reproduction of the paper's OAT study", "",
+             f"Regenerate: `{command}`", "",
+             f"Paper: {CITATION}.", "",
+             f"Parameter set: {prov['parameter_set']['name']} "
+             f"(A = {base['A']:g} m, lambda = {base['lambda']:g} m, v = {base['v']:g} km/h; "
+             "the road is inferred, the paper does not print it). "
+             f"Levels {prov['plan']['levels'][0]}..{prov['plan']['levels'][-1]} % "
+             f"({len(prov['plan']['levels'])} levels).", ""]
+
+    lines += ["## Distance to Table 2", "",
+              "Mean absolute difference of the four memberships, over the parameters "
+              "(0 = perfect):", "", "| table | distance |", "|---|---|"]
+    for model, by_param in results.items():
+        d = paper_checks.membership_distance({p: r["membership"] for p, r in by_param.items()})
+        lines.append(f"| ours, {model} | {_fmt(d)} |")
+    for name, d in paper_checks.trivial_baselines().items():
+        lines.append(f"| baseline: {name} | {d:.3f} |")
+    lines.append("")
+
+    for model, by_param in results.items():
+        lines += [f"## Table 2, {model} model beside the paper", "",
+                  "| param | SI worst ours | paper | set 1 ours / paper | set 2 | set 3 | set 4 "
+                  "| dominant set ours / paper | agrees | failed steps |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for p, r in by_param.items():
+            si_p, m_p = TABLE2[p]
+            m = r["membership"]
+            cells = [f"{_fmt(m[k], 2) if m else '-'} / {m_p[k]:g}" for k in range(4)]
+            dom, dom_p = dominant_set(m), dominant_set(m_p)
+            lines.append(f"| {p} | {_fmt(r['si_worst'])} | {si_p:g} | " + " | ".join(cells)
+                         + f" | {dom} / {dom_p} | {'yes' if dom == dom_p else 'no'} "
+                           f"| {r['failed']} |")
+        lines.append("")
+
+    for model, by_param in results.items():
+        findings = paper_checks.check_findings(by_param, base)
+        agreed = sum(f["agrees"] for f in findings)
+        lines += [f"## The paper's findings, checked on the {model} model "
+                  f"({agreed} of {len(findings)} agree)", "",
+                  "| finding (paper) | ours | agrees |", "|---|---|---|"]
+        lines += [f"| {f['finding']} | {f['ours']} | {'yes' if f['agrees'] else 'no'} |"
+                  for f in findings]
+        lines.append("")
+
+    if jump_rows:
+        labels = [label for label, _ in JUMP_VARIANTS]
+        lines += ["## Physics or numerics?", "",
+                  "The steps of the analytic study whose SI jumps most above that of their "
+                  "neighbours (SI > 0.6 and largest SI / median SI of the ten steps around), "
+                  "each recomputed with other "
+                  "integrator tolerances and simulated times. An SI that stays put under "
+                  "a tighter tolerance is the model's, not the solver's; one that changes with "
+                  "the simulated time comes from a response that has not settled (transient "
+                  "or irregular motion), a property of the RMS over a fixed record.", "",
+                  "| param | step (values) | " + " | ".join(labels) + " |",
+                  "|---|---|" + "---|" * len(labels)]
+        for j in jump_rows:
+            v0, v1 = j["values"]
+            lines.append(f"| {j['param']} | {v0:.4g} -> {v1:.4g} | "
+                         + " | ".join(_fmt(j["si"][label]) for label in labels) + " |")
+        lines.append("")
+
+    if calibration:
+        lines += ["## The road the paper omits", "", calibration, ""]
+    lines += ["Figures (RMS against parameter value, SI with the set thresholds): "
+              "`study/rms.png`, `study/si.png`.", ""]
+    return "\n".join(lines)
+
+
+def reproduce(out: Path, plan: Plan, executor=None, progress: bool = True,
+              calibration_dir: Path | None = None, command: str = "") -> Path:
+    """Run (or resume) the study, write the report and DIR/reproduction.md; return its path."""
+    study = out / "study"
+    run_sweep(plan, study, executor, progress=progress)
+    rep, _ = report.write(study)
+    jump_rows = None
+    if "analytic" in rep["results"]:
+        options = {k: v for k, v in plan.options.items()}
+        options["kinematics"] = plan.kinematics_of("analytic")
+        jump_rows = jump_check(rep["results"]["analytic"], plan.base, options)
+    calibration = None
+    if calibration_dir is not None:
+        md = Path(calibration_dir) / "calibration.md"
+        calibration = md.read_text() if md.exists() else f"(no {md} found)"
+    path = out / "reproduction.md"
+    path.write_text(markdown(rep, jump_rows, calibration, command or "python -m compare reproduce"))
+    (out / "reproduction.json").write_text(json.dumps(
+        {"findings": {m: paper_checks.check_findings(r, plan.base.to_dict())
+                      for m, r in rep["results"].items()},
+         "distance": {m: paper_checks.membership_distance(
+             {p: x["membership"] for p, x in r.items()}) for m, r in rep["results"].items()},
+         "baselines": paper_checks.trivial_baselines()}, indent=1))
+    return path
