@@ -234,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("directory", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_report)
+
+    from .verify import add_subparser as add_verify_subparser  # the verification ladder
+    add_verify_subparser(sub)
     return parser
 
 
