@@ -11,13 +11,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import signal
 import sys
 from concurrent.futures import BrokenExecutor
+from pathlib import Path
 
 from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
 
-from . import executors, models, report, store
+from . import calibrate, executors, models, report, reproduce, store
 from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
@@ -70,6 +72,19 @@ def add_parameter_options(p: argparse.ArgumentParser,
                    help="parameter set file ([parameters] table; missing names stay nominal)")
 
 
+MAX_STEPS_LIMIT = 10**12  # the compiled solver counts steps in a 64-bit integer
+
+
+def _step_budget(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= n <= MAX_STEPS_LIMIT:
+        raise argparse.ArgumentTypeError(f"{n} is out of range: need 1 <= N <= {MAX_STEPS_LIMIT:.0e}")
+    return n
+
+
 def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kinematics", choices=("small-angle", "exact"),
                    help="analytic: small-angle (default, the paper's) or exact; mbs: exact only")
@@ -86,7 +101,7 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
     p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
     p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
-    p.add_argument("--max-steps", type=int, help="per-run step budget; exceeded = failed")
+    p.add_argument("--max-steps", type=_step_budget, help="per-run step budget; exceeded = failed")
     p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
 
 
@@ -182,6 +197,83 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if n_ok else EXIT_FAILED
 
 
+def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
+    """What a sweep is: models, parameters, levels, execution, model and parameter options."""
+    p.add_argument("--model", choices=tuple(MODEL_CHOICES), default=default_model,
+                   help=f"analytic, mbs or both (default {default_model})")
+    p.add_argument("--params", metavar="NAME,NAME...",
+                   help="parameters to sweep, in this order (default all 23, Table 2 order)")
+    p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
+                   help="levels in whole percent of the base value, STOP included "
+                        "(default 1:200:1)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes (default 1: serial, in this process)")
+    p.add_argument("--hard-wall-s", type=float, metavar="SECONDS",
+                   help="with --jobs >= 2: a run still going after SECONDS has its worker "
+                        "killed and is recorded failed (default 2 x max-wall-s + 60)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    add_model_options(p)
+    add_parameter_options(p, ("--param-file",))
+
+
+def cmd_reproduce(args) -> int:
+    out = Path(args.out)
+    command = "python -m compare " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    args.out = str(out / "study")
+    code = cmd_sweep(args)
+    if code != EXIT_OK:
+        return code
+    try:
+        path = reproduce.write_reproduction(out, sweep_plan(args), args.calibration, command)
+    except OSError as exc:
+        print(f"error: cannot write the reproduction into {out}: {exc.strerror}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    if not args.quiet:
+        print(f"reproduction written to {path}")
+    return EXIT_OK
+
+
+def cmd_calibrate(args) -> int:
+    try:
+        points = calibrate.grid_points(
+            calibrate.parse_floats(args.amplitudes, "A"),
+            calibrate.parse_floats(args.wavelengths, "lambda"),
+            calibrate.parse_floats(args.speeds, "v"),
+            [_on_off(x) for x in args.gravity_variants.split(",")],
+            [_rear_road(x) for x in args.rear_roads.split(",")])
+        if args.pairs_every < 1 or args.max_steps < 1:
+            raise ValueError("--pairs-every and --max-steps must be >= 1")
+        for pt in points:  # validate every road before hours of work
+            nominal().replace({"A": pt.A, "lambda": pt.lambda_, "v": pt.v})
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        calibrate.calibrate(Path(args.out), points, args.pairs_every, args.max_steps,
+                            progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished points are kept in {args.out}/points; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as exc:
+        print(f"error: cannot write into {args.out}: {exc.strerror}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    print((Path(args.out) / "calibration.md").read_text())
+    return EXIT_OK
+
+
+def _on_off(text: str) -> bool:
+    if text.strip() not in ("off", "on"):
+        raise ValueError(f"--gravity variants are 'off' and 'on', got {text!r}")
+    return text.strip() == "on"
+
+
+def _rear_road(text: str) -> str:
+    if text.strip() not in ("as-written", "zero-before-delay"):
+        raise ValueError(f"--rear-road variants are 'as-written' and 'zero-before-delay', "
+                         f"got {text!r}")
+    return text.strip()
+
+
 def cmd_report(args) -> int:
     try:
         rep, text = report.write(args.directory)
@@ -212,23 +304,38 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("sweep", help="the OAT sweep into a resumable results store")
-    p.add_argument("--model", choices=tuple(MODEL_CHOICES), default="analytic",
-                   help="analytic, mbs or both (default analytic)")
-    p.add_argument("--params", metavar="NAME,NAME...",
-                   help="parameters to sweep, in this order (default all 23, Table 2 order)")
-    p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
-                   help="levels in whole percent of the base value, STOP included "
-                        "(default 1:200:1)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes (default 1: serial, in this process)")
-    p.add_argument("--hard-wall-s", type=float, metavar="SECONDS",
-                   help="with --jobs >= 2: a run still going after SECONDS has its worker "
-                        "killed and is recorded failed (default 2 x max-wall-s + 60)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    add_sweep_options(p, default_model="analytic")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
-    add_model_options(p)
-    add_parameter_options(p, ("--param-file",))
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("reproduce", help="the paper's study on both models, checked against "
+                                         "its Table 2 and findings (DIR/reproduction.md)")
+    add_sweep_options(p, default_model="both")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output directory (the study's store goes to DIR/study)")
+    p.add_argument("--calibration", metavar="CAL_DIR",
+                   help="include the best points of a `calibrate` run from CAL_DIR")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("calibrate", help="search the road (A, lambda, v) and model variants "
+                                         "for the best match to the paper's Table 2")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--A", dest="amplitudes", default="0.02", metavar="A,A...",
+                   help="road amplitudes in m (default 0.02)")
+    p.add_argument("--lambda", dest="wavelengths", default="10,15,20,25,30,40",
+                   metavar="L,L...", help="road wavelengths in m")
+    p.add_argument("--v", dest="speeds", default="40,50,60", metavar="V,V...",
+                   help="speeds in km/h")
+    p.add_argument("--gravity", dest="gravity_variants", default="off", metavar="off,on",
+                   help="gravity pre-load variants to try")
+    p.add_argument("--rear-road", dest="rear_roads", default="as-written",
+                   metavar="as-written,zero-before-delay", help="rear road variants to try")
+    p.add_argument("--pairs-every", type=int, default=5, metavar="K",
+                   help="sample the level pairs (i, i+1) every K levels (1 = full study)")
+    p.add_argument("--max-steps", type=int, default=100_000,
+                   help="per-run step budget (default 100000: crawling runs fail fast)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("report", help="tables, agreement and figures of a results store")
     p.add_argument("directory", metavar="DIR")

@@ -3,10 +3,10 @@
     python -m compare reproduce --out DIR [--model both|analytic|mbs] [--levels 1:200:1]
                                 [--jobs N] [--quiet] [--calibration CAL_DIR]
 
-Runs the paper's study (spec section 7) into DIR/study (the sweep store, so an
-interrupted reproduction resumes) with the analytic model in the paper's
-small-angle form and the MBS, writes the standard report there, and writes
-DIR/reproduction.md:
+The command runs the paper's study (spec section 7) into DIR/study (a sweep
+store, so an interrupted reproduction resumes; options as for `sweep`) with the
+analytic model in the paper's small-angle form and the MBS; then
+`write_reproduction` writes the standard report there, and DIR/reproduction.md:
 
 - our Table 2 per model beside the paper's, per parameter: SI worst, the four
   memberships and whether the dominant set agrees;
@@ -32,7 +32,7 @@ from . import paper_checks, report
 from .paper import CITATION, TABLE2
 from .plan import Plan
 from .sensitivity import dominant_set, step_si
-from .sweep import run_sweep
+from .store import write_atomic
 
 # Settings for the physics-or-numerics check: (label, Settings options).
 JUMP_VARIANTS = (
@@ -159,24 +159,22 @@ def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
     return "\n".join(lines)
 
 
-def reproduce(out: Path, plan: Plan, executor=None, progress: bool = True,
-              calibration_dir: Path | None = None, command: str = "") -> Path:
-    """Run (or resume) the study, write the report and DIR/reproduction.md; return its path."""
+def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str = "") -> Path:
+    """From the finished study in DIR/study: the report, DIR/reproduction.md and .json."""
     study = out / "study"
-    run_sweep(plan, study, executor, progress=progress)
     rep, _ = report.write(study)
     jump_rows = None
     if "analytic" in rep["results"]:
-        options = {k: v for k, v in plan.options.items()}
-        options["kinematics"] = plan.kinematics_of("analytic")
+        options = {**plan.options, "kinematics": plan.kinematics_of("analytic")}
         jump_rows = jump_check(rep["results"]["analytic"], plan.base, options)
     calibration = None
     if calibration_dir is not None:
         md = Path(calibration_dir) / "calibration.md"
         calibration = md.read_text() if md.exists() else f"(no {md} found)"
     path = out / "reproduction.md"
-    path.write_text(markdown(rep, jump_rows, calibration, command or "python -m compare reproduce"))
-    (out / "reproduction.json").write_text(json.dumps(
+    write_atomic(path, markdown(rep, jump_rows, calibration,
+                                command or "python -m compare reproduce"))
+    write_atomic(out / "reproduction.json", json.dumps(
         {"findings": {m: paper_checks.check_findings(r, plan.base.to_dict())
                       for m, r in rep["results"].items()},
          "distance": {m: paper_checks.membership_distance(
