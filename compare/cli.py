@@ -218,7 +218,7 @@ def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
 
 def cmd_reproduce(args) -> int:
     out = Path(args.out)
-    command = "python -m compare " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
     args.out = str(out / "study")
     code = cmd_sweep(args)
     if code != EXIT_OK:
@@ -349,7 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
+        argv = sys.argv[1:] if argv is None else list(argv)
         args = build_parser().parse_args(argv)
+        args.argv = argv  # for the "regenerate with" line of generated reports
         return args.func(args)
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
