@@ -1,0 +1,468 @@
+"""The teaching document: the truck as equations and as a multibody system, side by side.
+
+    python -m compare.teaching docs/
+
+writes docs/teaching.md and its figures in docs/teaching/. Every number in the document
+is measured here when it is generated (runs, timings, the verification ladder, the items
+of the built Exudyn system); the prose around them is fixed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+import analytic_model
+import mbs_model
+from analytic_model import nominal
+from analytic_model.response import OutputGrid
+
+from . import verify
+from .provenance import git_revision, versions
+
+COMMAND = "python -m compare.teaching docs/"
+FIGURES = "teaching"  # folder beside teaching.md
+DPI = 90
+ROOT = Path(__file__).resolve().parent.parent
+
+
+# --- measurements -------------------------------------------------------------------------
+
+def _cold(snippet: str) -> dict:
+    """Run `snippet` in a fresh interpreter (nothing imported or compiled yet); it prints JSON."""
+    proc = subprocess.run([sys.executable, "-c", snippet], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+COLD_ANALYTIC = """
+import json, time
+t0 = time.perf_counter()
+import analytic_model
+from analytic_model import nominal, simulate
+t1 = time.perf_counter()
+simulate(nominal())  # loads numba's cached machine code (compiles it if there is none)
+t2 = time.perf_counter()
+simulate(nominal())
+t3 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "first": t2 - t1, "second": t3 - t2}))
+"""
+
+COLD_MBS = """
+import json, time
+t0 = time.perf_counter()
+import mbs_model
+from analytic_model import nominal
+t1 = time.perf_counter()
+mbs_model.truck("symbolic")  # build the bodies, connectors, sensors; Assemble
+t2 = time.perf_counter()
+mbs_model.simulate(nominal())
+t3 = time.perf_counter()
+mbs_model.simulate(nominal())
+t4 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "build": t2 - t1, "first": t3 - t2, "second": t4 - t3}))
+"""
+
+
+def _median_run(simulate, params, settings, repeats: int = 3):
+    """(median wall time, last response) of `repeats` warm runs."""
+    walls, r = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        r = simulate(params, settings)
+        walls.append(time.perf_counter() - start)
+    return float(np.median(walls)), r
+
+
+def _code_lines(*names: str) -> int:
+    """Lines of code (not blank, not comment-only) of the given files under the repo."""
+    total = 0
+    for name in names:
+        for line in (ROOT / name).read_text(encoding="utf-8").splitlines():
+            stripped = line.strip()
+            total += bool(stripped) and not stripped.startswith("#")
+    return total
+
+
+def _inventory() -> list[tuple[str, str, str]]:
+    """(item, type, what) of the built Exudyn system, read from the system itself."""
+    system = mbs_model.truck("symbolic")
+    system.set_parameters(nominal())
+    mbs = system.mbs
+    rows = []
+    for i in range(mbs.systemData.NumberOfNodes()):
+        rows.append((f"node {i}", mbs.GetNode(i)["nodeType"], ""))
+    for i in range(mbs.systemData.NumberOfObjects()):
+        o = mbs.GetObject(i)
+        what = ", ".join(f"{k} = {o[k]:g}" for k in ("mass", "inertia") if k in o)
+        if "referencePosition" in o:
+            what += f", at x = {o['referencePosition'][0]:g} m"
+        if "markerNumbers" in o:
+            what = "markers " + ", ".join(str(m) for m in o["markerNumbers"])
+        rows.append((f"object {i}", o["objectType"], what))
+    for i in range(mbs.systemData.NumberOfMarkers()):
+        m = mbs.GetMarker(i)
+        where = (f"body {m['bodyNumber']}, local x = {m['localPosition'][0]:g} m"
+                 if "localPosition" in m else f"node {m.get('nodeNumber')}, coordinate "
+                 f"{m.get('coordinate')}")
+        rows.append((f"marker {i}", m["markerType"], where))
+    return rows
+
+
+def measure() -> dict:
+    """Everything the document reports, measured now."""
+    p = nominal()
+    out: dict = {"cold_analytic": _cold(COLD_ANALYTIC), "cold_mbs": _cold(COLD_MBS)}
+    tight = dict(verify.TIGHT)
+    runs = {
+        "analytic small-angle": (analytic_model.simulate,
+                                 analytic_model.Settings(kinematics="small-angle")),
+        "analytic exact": (analytic_model.simulate, analytic_model.Settings(kinematics="exact")),
+        "analytic exact, tight": (analytic_model.simulate,
+                                  analytic_model.Settings(kinematics="exact", **tight)),
+        "analytic small-angle, tight": (analytic_model.simulate,
+                                        analytic_model.Settings(kinematics="small-angle",
+                                                                **tight)),
+        "mbs (checked: h and 2h)": (mbs_model.simulate, mbs_model.Settings()),
+        "mbs one run at h": (mbs_model.simulate, mbs_model.Settings(accuracy_check=False)),
+        "mbs one run at h, Python user functions": (
+            mbs_model.simulate, mbs_model.Settings(accuracy_check=False,
+                                                   user_functions="python")),
+    }
+    out["runs"] = {}
+    for name, (simulate, settings) in runs.items():
+        wall, r = _median_run(simulate, p, settings, repeats=1 if "Python" in name else 3)
+        assert r.ok, (name, r.reason)
+        out["runs"][name] = {"wall_s": wall, "response": r, "steps": r.stats.steps,
+                             "evaluations": r.stats.function_evaluations}
+    out["mbs_settings"] = mbs_model.Settings()
+    out["analytic_settings"] = analytic_model.Settings()
+    out["lines"] = {"analytic model": _code_lines("analytic_model/equations.py"),
+                    "analytic solver": _code_lines("analytic_model/simulate.py",
+                                                   "analytic_model/fast.py"),
+                    "mbs model": _code_lines("mbs_model/truck.py"),
+                    "mbs solver": _code_lines("mbs_model/simulate.py")}
+    out["inventory"] = _inventory()
+    out["ladder"] = {}
+    for name in ("analytic", "mbs"):
+        start = time.perf_counter()
+        rungs = verify.run_ladder(verify.MODELS[name](), p)
+        out["ladder"][name] = (rungs, time.perf_counter() - start)
+    return out
+
+
+# --- figures ------------------------------------------------------------------------------
+
+def _figure(width: float, height: float, rows: int = 1):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(rows, 1, squeeze=False).ravel()
+
+
+def figures(m: dict, folder: Path) -> list[str]:
+    folder.mkdir(parents=True, exist_ok=True)
+    runs = m["runs"]
+    small = runs["analytic small-angle, tight"]["response"]
+    exact = runs["analytic exact, tight"]["response"]
+    mbs = runs["mbs (checked: h and 2h)"]["response"]
+    t = exact.time
+
+    fig, (full, zoom) = _figure(7.5, 4.6, rows=2)
+    for ax, keep in ((full, t <= 50), (zoom, (t >= 20) & (t <= 23))):
+        ax.plot(t[keep], small.body_acceleration[keep], "-", color="tab:blue", lw=1.0,
+                label="analytic ODE, small-angle (the paper's)")
+        ax.plot(t[keep], exact.body_acceleration[keep], "-", color="tab:green", lw=1.0,
+                label="analytic ODE, exact kinematics")
+        ax.plot(t[keep], mbs.body_acceleration[keep], "--", color="tab:red", lw=1.0,
+                label="Exudyn MBS")
+        ax.set_ylabel("x_m'' [m/s²]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    full.set_title("body acceleration at nominal parameters (the curves lie on top of "
+                   "each other)", fontsize=9)
+    zoom.set_title("zoom: 20-23 s", fontsize=9)
+    zoom.set_xlabel("t [s]", fontsize=8)
+    full.legend(fontsize=7, loc="upper right")
+    fig.savefig(folder / "acceleration.png", dpi=DPI)
+
+    fig, (ax,) = _figure(7.5, 3.0)
+    floor = 1e-12  # log axis: exact zeros (t = 0) drawn at the floor
+    ax.semilogy(t, np.maximum(np.abs(small.body_acceleration - exact.body_acceleration),
+                              floor), color="tab:blue", lw=0.6,
+                label="small-angle - exact (modelling: kinematics)")
+    ax.semilogy(t, np.maximum(np.abs(mbs.body_acceleration - exact.body_acceleration), floor),
+                color="tab:red", lw=0.6, label="MBS - analytic exact (numerics: RK44 step)")
+    ax.set_ylim(1e-9, 1e-1)
+    ax.set_xlabel("t [s]", fontsize=8)
+    ax.set_ylabel("|difference of x_m''| [m/s²]", fontsize=8)
+    ax.set_title("where the models differ", fontsize=9)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.savefig(folder / "difference.png", dpi=DPI)
+    return ["acceleration.png", "difference.png"]
+
+
+# --- the document ---------------------------------------------------------------------------
+
+MAPPING = [
+    # (term of the spec's equations, Exudyn item that produces it)
+    ("`m * x_m''`, `J * phi''` (superstructure inertia)",
+     "`NodeRigidBody2D` + `ObjectRigidBody2D(mass=m, inertia=J)`; its coordinates "
+     "(x, y, phi): y is `x_m`"),
+    ("`m_f * x_f''` (front axle inertia)",
+     "`Node1D` + `ObjectMass1D(mass=m_f)` at x = -a, `referenceRotation` turns its "
+     "coordinate vertical: `x_f`"),
+    ("`m_r * x_r''` (rear axle inertia)", "`Node1D` + `ObjectMass1D(mass=m_r)` at x = +b: `x_r`"),
+    ("`D_sf = x_m - x_f - a*phi`",
+     "`ObjectConnectorCartesianSpringDamper` from the front axle's `MarkerBodyPosition` to "
+     "a body `MarkerBodyPosition` at local x = -a: the y component of its displacement is "
+     "`x_m - a*sin(phi) - x_f` (exact kinematics)"),
+    ("`D_sr = x_m - x_r + b*phi`", "the same connector type to a body marker at local x = +b: "
+     "`x_m + b*sin(phi) - x_r`"),
+    ("`dD_sf/dt`, `dD_sr/dt`", "the connector's `velocity` argument (y component): "
+     "`x_m' - a*cos(phi)*phi' - x_f'`"),
+    ("`spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, dD_sf/dt)` = `F_sf` (and `F_sr`)",
+     "the connector's `springForceUserFunction` (an `exudyn.symbolic` expression, "
+     "evaluated in C++), returning `[0, F_sf, 0]`"),
+    ("`-F_sf - F_sr` on `m * x_m''`; `+F_sf` on `m_f * x_f''`",
+     "none written by hand: Exudyn applies the connector force to both markers, "
+     "equal and opposite"),
+    ("`a*F_sf - b*F_sr` on `J * phi''`",
+     "none written by hand: the body marker's position Jacobian turns the vertical force "
+     "at local x = -a into the moment `a*cos(phi)*F_sf`"),
+    ("`D_tf = x_f - u_f(t)`, `dD_tf/dt = x_f' - u_f'(t)`",
+     "`ObjectConnectorCoordinateSpringDamper` from a ground coordinate "
+     "(`MarkerNodeCoordinate` of a `NodePointGround`) to the axle coordinate; "
+     "the road `u_f(t) = A sin(omega t)` is subtracted inside its user function"),
+    ("`F_tf = spring(k_ft, s_ft, D_tf) + c_ft * dD_tf/dt` (and `F_tr`)",
+     "that connector's `springForceUserFunction`"),
+    ("`u_r(t) = A sin(omega (t - T_d))`", "the rear tire's user function with "
+     "`T_d = L / v` as a named symbolic value"),
+    ("`-F_tf` on `m_f * x_f''`", "the coordinate connector's force on the axle coordinate"),
+    ("output `x_m''` every 0.01 s", "`SensorNode(Coordinates_tt)` of the body node, with "
+     "`computeEndOfStepAccelerations` (from the state at the sample, not the last RK stage)"),
+    ("the ODE solve (DOP853, adaptive, dense output on the grid)",
+     "`MainSolverExplicit` with RK44 at a fixed step h dividing 0.01 s, run at h and 2h "
+     "(step-halving accuracy check)"),
+]
+
+
+def _rung_table(rungs) -> list[str]:
+    lines = ["| rung | measured | tolerance | result | simulated | wall |", "|---|---|---|---|---|---|"]
+    for i, r in enumerate(rungs, 1):
+        lines.append(f"| {i} {r.name} | {r.measured:.3g} | {r.criterion} {r.tolerance:.3g} | "
+                     f"{'pass' if r.passed else 'FAIL'} | {r.simulated_s:g} s | "
+                     f"{r.wall_s:.2f} s |")
+    return lines
+
+
+def document(m: dict, pngs: list[str]) -> str:
+    runs = m["runs"]
+    small = runs["analytic small-angle, tight"]["response"]
+    exact = runs["analytic exact, tight"]["response"]
+    mbs = runs["mbs (checked: h and 2h)"]["response"]
+    ms, an = m["mbs_settings"], m["analytic_settings"]
+    phi_max = float(np.max(np.abs(exact.states[:, 1])))
+    kin_rel = abs(small.rms - exact.rms) / exact.rms
+    num_rel = abs(mbs.rms - exact.rms) / exact.rms
+    kin_series = float(np.max(np.abs(small.body_acceleration - exact.body_acceleration)))
+    num_series = float(np.max(np.abs(mbs.body_acceleration - exact.body_acceleration)))
+    acc = mbs.solver["accuracy"]
+    ca, cm = m["cold_analytic"], m["cold_mbs"]
+    wall = {k: v["wall_s"] for k, v in runs.items()}
+    conv = {name: rungs[2] for name, (rungs, _) in m["ladder"].items()}
+    v = versions("mbs")
+    L = []
+    add = L.append
+    add("# One truck, two models: the hand-written ODE and the Exudyn multibody system")
+    add("")
+    add(f"*Generated by `{COMMAND}` (run from the repository root); do not edit by hand. "
+        f"Every number below was measured by that command on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, git {git_revision()}, exudyn "
+        f"{v.get('exudyn')}, numba {v.get('numba')}, scipy {v.get('scipy')}, on this "
+        f"machine (2 shared cores: timings vary by tens of percent).*")
+    add("")
+    add("The same fire truck (`../shared/spec/MODEL.md`: four degrees of freedom "
+        "`x_m, phi, x_f, x_r`, power-law springs and dampers, a sinusoidal road) is built "
+        "twice: `analytic_model/` writes the equations of motion down by hand and hands them "
+        "to an ODE solver; `mbs_model/` describes bodies, connectors and a road to Exudyn, "
+        "which assembles the equations itself. This page maps one onto the other, shows "
+        "where and why their answers differ, what each costs, and when to use which.")
+    add("")
+    add("## 1. The equations and the bodies, term by term")
+    add("")
+    add("The spec's equations (section 3), with `F_sf`, `F_sr` the suspension forces and "
+        "`F_tf`, `F_tr` the tire forces (positive = tension):")
+    add("")
+    add("    m   * x_m'' = -F_sf - F_sr")
+    add("    J   * phi'' =  a*F_sf - b*F_sr")
+    add("    m_f * x_f'' =  F_sf - F_tf")
+    add("    m_r * x_r'' =  F_sr - F_tr")
+    add("")
+    add("In the ODE every term is a line of `analytic_model/equations.py` (`deflections`, "
+        "`forces`, `accelerations`). In the MBS nobody writes the four equations: each "
+        "term comes from an item, and Exudyn assembles them.")
+    add("")
+    add("| term of the spec's equations | Exudyn item that produces it (`mbs_model/truck.py`) |")
+    add("|---|---|")
+    for term, item in MAPPING:
+        add(f"| {term} | {item} |")
+    add("")
+    add("The items of the built system, read back from it at nominal parameters "
+        "(`mbs_model.truck().mbs`):")
+    add("")
+    add("| item | type | parameters |")
+    add("|---|---|---|")
+    for item, kind, what in m["inventory"]:
+        add(f"| {item} | {kind} | {what} |")
+    add("")
+    add("Two things the table makes visible. First, the *signs* of the ODE are the "
+        "student's responsibility (the paper itself printed them wrongly, spec section "
+        "10), while in the MBS they follow from where a marker sits: put the front "
+        "marker at local x = +a instead of -a and the truck is wrong in one place only "
+        "(`tests/test_verify.py` does exactly that, and the verification ladder catches "
+        "it). Second, a body-fixed marker moves with `sin(phi)` and its force acts with "
+        "the lever arm `a*cos(phi)`: the MBS has **exact** rigid-body kinematics, the "
+        "paper's ODE the **small-angle** one (`phi`, `1`). The analytic model offers both "
+        "(`Settings(kinematics=...)`), so the two effects can be told apart.")
+    add("")
+    add("## 2. The two answers overlaid, and their difference")
+    add("")
+    add(f"![x_m'' of both models]({FIGURES}/{pngs[0]})")
+    add("")
+    add(f"![their differences]({FIGURES}/{pngs[1]})")
+    add("")
+    add("At nominal parameters, 0-50 s (analytic solved tightly, DOP853 rtol "
+        f"{verify.TIGHT['rtol']:g}; MBS at its defaults, RK44 h = {acc['step_size']:g} s):")
+    add("")
+    add("| | RMS of x_m'' [m/s²] | relative RMS difference to analytic exact | max series difference [m/s²] |")
+    add("|---|---|---|---|")
+    add(f"| analytic, exact kinematics | {exact.rms:.7f} | - | - |")
+    add(f"| analytic, small-angle (paper) | {small.rms:.7f} | {kin_rel:.2e} | {kin_series:.2e} |")
+    add(f"| Exudyn MBS | {mbs.rms:.7f} | {num_rel:.2e} | {num_series:.2e} |")
+    add("")
+    add("## 3. Where they differ, and why")
+    add("")
+    add(f"- **Kinematics (a modelling difference).** Small-angle against exact changes the "
+        f"RMS by {kin_rel:.2e}. The pitch reaches phi_max = {phi_max:.4f} rad; `sin(phi) = "
+        f"phi (1 - phi^2/6)` and `cos(phi) = 1 - phi^2/2`, so the expected order is "
+        f"phi_max^2/2 = {phi_max ** 2 / 2:.2e}: the same order. This does not shrink with "
+        f"a finer step; it grows with the pitch (rougher roads, softer rear springs). An "
+        f"MBS checked against small-angle equations can agree no better than this.")
+    add(f"- **Solver and step size (a numerical difference).** Against the analytic model "
+        f"with the *same* (exact) kinematics the MBS differs by {num_rel:.2e} in the RMS and "
+        f"at most {num_series:.2e} m/s² in the series - RK44's error at h = "
+        f"{acc['step_size']:g} s. Its own step-halving estimate was "
+        f"{acc['rms_estimate_rel']:.2e} (RMS, relative) and {acc['series_estimate']:.2e} "
+        f"m/s² (series), accepted against rtol {ms.rtol:g} and series_atol "
+        f"{ms.series_atol:g}. This part does shrink with h: under halving the MBS error "
+        f"fell with observed order {conv['mbs'].measured:.2f} ({conv['mbs'].detail.split(';')[0]}). "
+        f"RK44 is fourth order only for smooth forces; `|D|**n` is not smooth at zero "
+        f"deflection.")
+    add(f"- **The analytic solver** controls its error by tolerance (DOP853, default rtol "
+        f"{an.rtol:g}); refining rtol by 100x reduced the error with observed order "
+        f"{conv['analytic'].measured:.2f} per unit of log(rtol) "
+        f"({conv['analytic'].detail.split(';')[0]}).")
+    add("- **What does not differ**: the force laws (written twice, independently), the "
+        "road, the parameters (one shared `ParameterSet`), the output grid.")
+    add("")
+    add("## 4. What each costs")
+    add("")
+    lines = m["lines"]
+    add("| | analytic ODE | Exudyn MBS |")
+    add("|---|---|---|")
+    add(f"| lines of code: the model | {lines['analytic model']} (`equations.py`: force laws, "
+        f"EOM, energy) | {lines['mbs model']} (`truck.py`: items, user functions, sensors) |")
+    add(f"| lines of code: solving and checking | {lines['analytic solver']} (`simulate.py`, "
+        f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`: step-halving "
+        f"check) |")
+    add(f"| import (fresh process) | {ca['import']:.2f} s | {cm['import']:.2f} s (exudyn) |")
+    add(f"| build | first run {ca['first']:.2f} s (numba loads or compiles its machine code) "
+        f"| system built and assembled in {cm['build'] * 1e3:.0f} ms; first run "
+        f"{cm['first']:.2f} s |")
+    add(f"| one 50 s run, defaults | {wall['analytic small-angle']:.3f} s (DOP853 rtol "
+        f"{an.rtol:g}: {runs['analytic small-angle']['steps']} steps) | "
+        f"{wall['mbs (checked: h and 2h)']:.3f} s (RK44 at h and 2h: "
+        f"{runs['mbs (checked: h and 2h)']['steps']} steps) |")
+    add(f"| one 50 s run, no check / exact kinematics | {wall['analytic exact']:.3f} s (exact) "
+        f"| {wall['mbs one run at h']:.3f} s (h only) |")
+    add(f"| tight reference (rtol {verify.TIGHT['rtol']:g}) | "
+        f"{wall['analytic exact, tight']:.3f} s | - |")
+    add(f"| Python user functions instead of symbolic | - | "
+        f"{wall['mbs one run at h, Python user functions']:.3f} s (one run at h) |")
+    add(f"| the verification ladder (`python -m compare verify`) | "
+        f"{m['ladder']['analytic'][1]:.1f} s | {m['ladder']['mbs'][1]:.1f} s |")
+    add("")
+    add("(Wall times are medians of 3 warm runs, Python user functions 1 run; the study "
+        "is 23 parameters x 200 levels = 4600 runs per model.)")
+    add("")
+    add("## 5. The verification ladder on both")
+    add("")
+    add("`python -m compare verify --model analytic|mbs` (DESIGN.md, \"Verification "
+        "ladder\"; `compare/verify.py`), at nominal parameters:")
+    add("")
+    for name, (rungs, _) in m["ladder"].items():
+        add(f"**{name}** ({verify.MODELS[name]().kinematics} kinematics in rungs 1-3)")
+        add("")
+        L.extend(_rung_table(rungs))
+        add("")
+    add("Rung 1 compares with the closed-form linear limit (`analytic_model.linear`), "
+        "rung 2 checks road work = kinetic + stored + dissipated, rung 3 the order of "
+        "convergence, rung 4 the MBS (or analytic) model with exact kinematics against the "
+        "tight analytic one, rung 5 that the small-angle difference has the order "
+        "phi_max^2/2. Each rung's line in `verify` says why its tolerance is what it is.")
+    add("")
+    add("## 6. Which one should a student choose?")
+    add("")
+    add("- **To understand the model and to check a derivation**, write the ODE: every "
+        "sign and every lever arm is on the page, the linear limit has a closed form to "
+        "test against, and the energy balance can be integrated with the state. It is "
+        f"also the fast one here ({wall['analytic small-angle']:.3f} s against "
+        f"{wall['mbs (checked: h and 2h)']:.3f} s per checked run), because an adaptive "
+        "high-order solver takes large steps where the motion is smooth.")
+    add("- **When the mechanism will grow** (more axles, a cab on its own mounts, large "
+        "rotations, contact, a trailer), build the MBS: adding a body or a connector is a "
+        "few lines, the kinematics are exact without anybody linearising, and Exudyn "
+        "assembles the equations: a sign can be wrong only where an item is placed, "
+        "never in the algebra. The price is a fixed-step "
+        "explicit solver that must be checked (here by step halving), and force laws as "
+        "user functions (symbolic ones are "
+        f"{wall['mbs one run at h, Python user functions'] / wall['mbs one run at h']:.1f}x "
+        "faster than Python callbacks).")
+    add("- **To reproduce a paper** that wrote small-angle equations, use the small-angle "
+        "ODE: the modelling difference of section 3 is larger than any numerical error "
+        "either model makes here.")
+    add("- **Always** verify both against the same ladder; the two together are the "
+        "strongest check either one gets: independent force laws, independent solvers, "
+        "the same answer to the accuracy each claims.")
+    add("")
+    return "\n".join(L)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)",
+              file=sys.stderr)
+        return 2
+    out = Path(argv[0])
+    start = time.perf_counter()
+    m = measure()
+    pngs = figures(m, out / FIGURES)
+    (out / "teaching.md").write_text(document(m, pngs), encoding="utf-8")
+    print(f"wrote {out / 'teaching.md'} and {', '.join(pngs)} in {out / FIGURES} "
+          f"({time.perf_counter() - start:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
