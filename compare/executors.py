@@ -87,8 +87,13 @@ def kill_workers(executor: Executor) -> bool:
 
 def dead_worker_exit_codes(executor: Executor) -> list[int]:
     """Exit codes of a broken process pool's dead workers (not those it terminated itself)."""
-    processes = getattr(executor, "_processes", None) or {}
-    codes = [p.exitcode for p in list(processes.values())]
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    # The pool's own thread reaps its workers concurrently; give it a moment so
+    # that every exit code is known.
+    deadline = time.monotonic() + 2.0
+    while any(p.exitcode is None for p in processes) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    codes = [p.exitcode for p in processes]
     return [c for c in codes if c is not None and c != -signal.SIGTERM]
 
 
