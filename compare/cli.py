@@ -142,7 +142,7 @@ def sweep_plan(args) -> Plan:
     base = base_parameters(args.params_file, args.assignments)
     try:
         plan = Plan(models=MODEL_CHOICES[args.model],
-                    params=parse_param_names(args.params) if args.params else NAMES,
+                    params=parse_param_names(args.params) if args.params is not None else NAMES,
                     levels=parse_levels(args.levels), base=base, kinematics=args.kinematics,
                     options=model_options(args))
         plan.record()  # builds each model's Settings once: bad options fail here
