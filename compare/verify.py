@@ -33,7 +33,7 @@ from scipy.integrate import cumulative_simpson
 import analytic_model
 from analytic_model import equations, linear
 from analytic_model.energy import EnergyBalance, energy_balance
-from analytic_model.parameters import ParameterSet
+from analytic_model.parameters import EXPONENT_NAMES, ParameterSet
 from analytic_model.response import OutputGrid, Response, rms
 
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
@@ -82,7 +82,7 @@ class Model:
     """The model under test, as the rungs see it.
 
     simulate(params, settings) -> Response; settings(t_end, dt=0.01, **overrides) -> the
-    model's Settings (overrides may include kinematics); refinement() -> Refinement;
+    model's Settings (overrides may include kinematics); refinement(params) -> Refinement;
     energy_settings(t_end) -> settings whose output grid is fine enough to integrate the
     energy flows from the response's states; energy_balance(params, kinematics, t_end) ->
     EnergyBalance, when the model integrates its own balance (None: from its states).
@@ -92,7 +92,7 @@ class Model:
     kinematics: str  # of its default runs (rung 1)
     simulate: Callable[[ParameterSet, object], Response]
     settings: Callable[..., object]
-    refinement: Callable[[], Refinement]
+    refinement: Callable[[ParameterSet], Refinement]
     energy_settings: Callable[[float], object]
     energy_balance: Callable[..., EnergyBalance] | None = None
 
@@ -104,7 +104,7 @@ def _analytic_settings(t_end: float = T_STUDY, dt: float = 0.01, **overrides):
     return analytic_model.Settings(grid=OutputGrid(t_end=t_end, dt=dt), **overrides)
 
 
-def _analytic_refinement() -> Refinement:
+def _analytic_refinement(params: ParameterSet) -> Refinement:
     # Error per step held at rtol by an order-8 method: global error ~ rtol**(8/9).
     levels = tuple(dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10))
     return Refinement(knob="rtol", levels=levels, reference=dict(rtol=1e-12, atol=1e-15),
@@ -129,16 +129,19 @@ def _mbs_settings(t_end: float = T_STUDY, dt: float = 0.01, **overrides):
     return mbs_model.Settings(grid=OutputGrid(t_end=t_end, dt=dt), **overrides)
 
 
-def _mbs_refinement() -> Refinement:
+def _mbs_refinement(params: ParameterSet) -> Refinement:
     import mbs_model
 
     h = mbs_model.Settings().step_size  # the model's default step, read when used
     levels = tuple(dict(step_size=h / 2 ** k, accuracy_check=False) for k in range(3))
+    why = ("RK44 is order 4 for smooth forces; |D|**n is not smooth at D = 0, which costs "
+           "orders (measured about 2 at nominal)")
+    n_min = min(params[n] for n in EXPONENT_NAMES)
+    if n_min < 1:  # infinite slope at zero: the order falls further (measured 1.5-2 at 0.5-0.9)
+        why += f"; an exponent below 1 ({n_min:g}) makes the slope infinite at zero: >= 1"
     return Refinement(knob="step_size", levels=levels,
                       reference=dict(step_size=h / 32, accuracy_check=False), ratio=2.0,
-                      min_order=1.5,
-                      why="RK44 is order 4 for smooth forces; |D|**n is not smooth at D = 0, "
-                          "which costs orders (README: roughly h**2)")
+                      min_order=1.5 if n_min >= 1 else 1.0, why=why)
 
 
 def _mbs_energy_settings(t_end: float):
@@ -275,7 +278,7 @@ def rung_energy(model: Model, params: ParameterSet) -> Rung:
 def rung_convergence(model: Model, params: ParameterSet) -> Rung:
     """3: observed order of the RMS of the x_m'' error under refinement, against a tight solve."""
     start = time.perf_counter()
-    ref_plan = model.refinement()
+    ref_plan = model.refinement(params)
     runs = [model.simulate(params, model.settings(T_CONVERGENCE, **ref_plan.reference))]
     runs += [model.simulate(params, model.settings(T_CONVERGENCE, **o)) for o in ref_plan.levels]
     for r in runs:
@@ -283,15 +286,22 @@ def rung_convergence(model: Model, params: ParameterSet) -> Rung:
             return failed_rung("convergence", r, T_CONVERGENCE, start)
     exact = runs[0].body_acceleration
     errors = [rms(r.body_acceleration - exact) for r in runs[1:]]
-    orders = [math.log(e0 / e1) / math.log(ref_plan.ratio) if e0 > 0 and e1 > 0 else math.nan
-              for e0, e1 in zip(errors, errors[1:])]
-    order = min(orders)
+    def observed(e0, e1, steps):  # order between two levels `steps` refinements apart
+        if e0 > 0 and e1 > 0:
+            return math.log(e0 / e1) / (steps * math.log(ref_plan.ratio))
+        return math.nan
+
+    # Over the whole ladder (coarsest to finest): the power laws make the order between
+    # neighbouring levels erratic (errors change sign), the end-to-end rate is steadier.
+    orders = [observed(e0, e1, 1) for e0, e1 in zip(errors, errors[1:])]
+    order = observed(errors[0], errors[-1], len(errors) - 1)
     passed = bool(np.isfinite(order) and order >= ref_plan.min_order)
     knob = ", ".join(f"{o[ref_plan.knob]:g}" for o in ref_plan.levels)
     return Rung("convergence", order, ref_plan.min_order, passed,
                 f"{ref_plan.knob} {knob} against {ref_plan.reference[ref_plan.knob]:g}: "
-                f"RMS error {', '.join(f'{e:.2g}' for e in errors)} m/s^2, orders "
-                f"{', '.join(f'{o:.2f}' for o in orders)} (smallest counts); {ref_plan.why}",
+                f"RMS error {', '.join(f'{e:.2g}' for e in errors)} m/s^2, order "
+                f"{order:.2f} overall ({', '.join(f'{o:.2f}' for o in orders)} per level); "
+                f"{ref_plan.why}",
                 criterion=">=", simulated_s=T_CONVERGENCE, wall_s=time.perf_counter() - start)
 
 
@@ -347,9 +357,26 @@ RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_
 
 
 def run_ladder(model: Model, params: ParameterSet) -> list[Rung]:
-    """All five rungs on one model and parameter point, in order."""
+    """All five rungs on one model and parameter point, in order.
+
+    A rung whose model raises fails with the exception as its detail (a broken variant
+    is a result, not a crash). Raises ValueError when there is no road (A = 0): every
+    rung would compare zeros.
+    """
+    if params.A == 0:
+        raise ValueError("verify needs a road: A = 0 gives zero response, nothing to compare")
+    rungs = []
     try:
-        return [rung(model, params) for rung in RUNGS]
+        for rung in RUNGS:
+            start = time.perf_counter()
+            try:
+                rungs.append(rung(model, params))
+            except Exception as exc:
+                name = rung.__name__.removeprefix("rung_").replace("_", " ")
+                rungs.append(Rung(name, math.nan, math.nan, False,
+                                  f"raised {type(exc).__name__}: {exc}",
+                                  wall_s=time.perf_counter() - start))
+        return rungs
     finally:
         _RUNS.clear()  # a variant with the same name must not see this model's run
 
@@ -375,7 +402,11 @@ def _finite(record: dict) -> dict:
 def cmd_verify(args) -> int:
     from .cli import base_parameters  # lazy: cli imports this module
 
+    from .cli import UsageError
+
     params = base_parameters(args.params_file, args.assignments)
+    if params.A == 0:
+        raise UsageError("verify needs a road (A > 0): with A = 0 there is nothing to compare")
     model = MODELS[args.model]()
     start = time.perf_counter()
     rungs = run_ladder(model, params)

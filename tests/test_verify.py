@@ -45,6 +45,8 @@ def test_cli_text_output_and_bad_input(capsys):
     assert cli.main(["verify", "--set", "k_rs=-1"]) == 2
     assert "k_rs" in capsys.readouterr().err
     assert cli.main(["verify", "--model", "fem"]) == 2
+    assert cli.main(["verify", "--set", "A=0"]) == 2  # no road: nothing to compare
+    assert "A > 0" in capsys.readouterr().err
 
 
 # --- deliberately broken variants -------------------------------------------------------
@@ -118,3 +120,12 @@ def test_a_failed_run_fails_its_rung_with_the_reason():
     json.dumps(record, allow_nan=False)  # NaN measured values become null
     assert record["rungs"][0]["measured"] is None
 
+
+
+def test_a_model_that_raises_fails_every_rung_without_a_traceback():
+    def raises(params, settings):
+        raise TypeError("half-edited model")
+
+    rungs = verify.run_ladder(dataclasses.replace(verify.mbs(), simulate=raises), nominal())
+    assert [r.name for r in rungs] == RUNG_NAMES and failing(rungs) == set(RUNG_NAMES)
+    assert all("raised TypeError: half-edited model" in r.detail for r in rungs)
