@@ -47,7 +47,10 @@ class Settings:
     "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the RMS).
     Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python"), the
     explicit `method` ("RK44", "RK67") and its fixed `step_size` (must divide the output
-    step). Accuracy check (see module doc): `rtol`/`atol` on the RMS, `series_atol` on the
+    step); x_m'' from the suspension force sensors, or with `end_of_step_accelerations` from
+    the body's acceleration sensor at one more RHS evaluation per step (same values to
+    round-off). `REFERENCE` holds the previous default (1 ms, end-of-step accelerations), the
+    slower path that tests compare the default against. Accuracy check (see module doc): `rtol`/`atol` on the RMS, `series_atol` on the
     acceleration series, `max_refinements` step halvings; `accuracy_check=False` runs once
     at `step_size` without any check (the solver record says so). Budgets over all runs of
     one call: `max_steps` and `max_wall_s` (exceeded = failed).
@@ -59,7 +62,8 @@ class Settings:
     rms_t_start: float = 0.0
     user_functions: str = "symbolic"
     method: str = "RK44"
-    step_size: float = 1e-3
+    step_size: float = 1.25e-3
+    end_of_step_accelerations: bool = False
     rtol: float = 1e-6
     atol: float = 1e-12
     series_atol: float = 1e-4
@@ -96,6 +100,9 @@ class Settings:
         if not (isinstance(self.max_refinements, int) and 0 <= self.max_refinements <= 10):
             raise ValueError(f"max_refinements = {self.max_refinements!r} must be an integer "
                              "in [0, 10]")
+        if not isinstance(self.end_of_step_accelerations, bool):
+            raise ValueError(f"end_of_step_accelerations = {self.end_of_step_accelerations!r} "
+                             "must be True or False")
         if not isinstance(self.accuracy_check, bool):
             raise ValueError(f"accuracy_check = {self.accuracy_check!r} must be True or False")
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
@@ -111,6 +118,7 @@ class Settings:
         return {"library": "exudyn", "exudyn_version": exu.__version__,
                 "solver": "MainSolverExplicit", "method": self.method,
                 "step_size": self.step_size, "user_functions": self.user_functions,
+                "end_of_step_accelerations": self.end_of_step_accelerations,
                 "road": "prescribed u(t), u'(t) inside the tire force laws",
                 "accuracy_check": self.accuracy_check, "rtol": self.rtol, "atol": self.atol,
                 "series_atol": self.series_atol, "max_refinements": self.max_refinements,
@@ -119,16 +127,23 @@ class Settings:
                 "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
 
 
+# The previous default, kept as the reference path: Settings(**REFERENCE).
+REFERENCE = {"step_size": 1e-3, "end_of_step_accelerations": True}
+
+
 # One Exudyn system per user-function kind and process, re-parameterised for every run
 # (a fresh SystemContainer per run leaks memory with symbolic user functions).
-_TRUCKS: dict[str, Truck] = {}
+_TRUCKS: dict[tuple, Truck] = {}
 
 
-def truck(user_functions: str = "symbolic") -> Truck:
-    """This process's system for the given user-function kind (built on first use)."""
-    if user_functions not in _TRUCKS:
-        _TRUCKS[user_functions] = Truck(user_functions)
-    return _TRUCKS[user_functions]
+def truck(user_functions: str = "symbolic", gravity: bool = False,
+          rear_road: str = "as-written") -> Truck:
+    """This process's system for the given user-function kind and model options (built on
+    first use; the options decide which terms the force laws contain)."""
+    key = (user_functions, gravity, rear_road)
+    if key not in _TRUCKS:
+        _TRUCKS[key] = Truck(*key)
+    return _TRUCKS[key]
 
 
 def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
@@ -167,7 +182,7 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
         stats.wall_s = time.perf_counter() - start
         return failed(MODEL, KINEMATICS, params, solver, reason, stats)
 
-    system = truck(settings.user_functions)
+    system = truck(settings.user_functions, settings.gravity, settings.rear_road)
     system.set_parameters(params, settings.gravity, settings.rear_road)
 
     def run(h: float):
@@ -181,7 +196,8 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
         if stats.steps and elapsed * (1 + n_steps / stats.steps) > settings.max_wall_s:
             raise SolveFailed(f"wall-time budget exceeded: a run at h = {h:g} s would end "
                               f"after max_wall_s = {settings.max_wall_s:g} s")
-        t, Y, acc, steps, evaluations, wall = system.run(settings.method, h, grid.t_end, grid.dt)
+        t, Y, acc, steps, evaluations, wall = system.run(settings.method, h, grid.t_end, grid.dt,
+                                                         settings.end_of_step_accelerations)
         stats.steps += steps
         stats.function_evaluations += evaluations
         if time.perf_counter() - start > settings.max_wall_s:

@@ -35,7 +35,8 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNode
                                   Node1D, NodePointGround, NodeRigidBody2D,
                                   ObjectConnectorCartesianSpringDamper,
                                   ObjectConnectorCoordinateSpringDamper, ObjectGround,
-                                  ObjectMass1D, ObjectRigidBody2D, SensorNode)
+                                  ObjectMass1D, ObjectRigidBody2D, SensorNode,
+                                  SensorObject)
 
 from analytic_model.parameters import ParameterSet
 
@@ -85,31 +86,42 @@ class _SymbolicOps:
         return esym.IfThenElse(t < t_on, esym.Real(0.0), esym.Real(1.0))
 
 
-def _force_laws(P, ops):
-    """The four connector user functions of spec section 2, reading their values from P."""
+def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
+    """The four connector user functions of spec section 2, reading their values from P.
+
+    Terms an option switches off are left out of the law when it is built (not multiplied by
+    zero at every call): each operation costs time in every RK stage.
+    """
+
+    def preload(name, D):  # static deflection (gravity option) + deflection from it
+        return P[name] + D if gravity else D
 
     def power(k, n, D):  # k * sgn(D) * |D|**n
         return k * ops.sign(D) * ops.abs(D) ** n
 
     def suspension_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        D_sf = P["D0_sf"] + displacement[1]
+        D_sf = preload("D0_sf", displacement[1])
         return [0.0, power(P["k_fs"], P["s_fs"], D_sf) + power(P["c_fs"], P["d_fs"], velocity[1]), 0.0]
 
     def suspension_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        D_sr = P["D0_sr"] + displacement[1]
+        D_sr = preload("D0_sr", displacement[1])
         return [0.0, power(P["k_rs"], P["s_rs"], D_sr) + power(P["c_rs"], P["d_rs"], velocity[1]), 0.0]
 
     def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
-        D_tf = P["D0_tf"] + displacement - A * ops.sin(w * t)
+        D_tf = preload("D0_tf", displacement) - A * ops.sin(w * t)
         dD_tf = velocity - A * w * ops.cos(w * t)
         return power(P["k_ft"], P["s_ft"], D_tf) + P["c_ft"] * dD_tf
 
     def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
-        on = ops.step(t, P["t_rear_on"])  # "zero-before-delay": no road before T_d
-        D_tr = P["D0_tr"] + displacement - on * A * ops.sin(w * (t - P["T_d"]))
-        dD_tr = velocity - on * A * w * ops.cos(w * (t - P["T_d"]))
+        u = A * ops.sin(w * (t - P["T_d"]))
+        du = A * w * ops.cos(w * (t - P["T_d"]))
+        if delayed_rear:  # "zero-before-delay": no road before T_d
+            on = ops.step(t, P["t_rear_on"])
+            u, du = on * u, on * du
+        D_tr = preload("D0_tr", displacement) - u
+        dD_tr = velocity - du
         return power(P["k_rt"], P["s_rt"], D_tr) + P["c_rt"] * dD_tr
 
     return suspension_front, suspension_rear, tire_front, tire_rear
@@ -131,11 +143,14 @@ def law_values(p: ParameterSet, gravity: bool, rear_road: str) -> dict[str, floa
 class Truck:
     """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
 
-    def __init__(self, user_functions: str = "symbolic"):
+    def __init__(self, user_functions: str = "symbolic", gravity: bool = False,
+                 rear_road: str = "as-written"):
         if user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
-        self.user_functions = user_functions
+        # The model options shape the force laws and items, so a system is built per option set.
+        self.user_functions, self.gravity, self.rear_road = user_functions, gravity, rear_road
+        self.mass = 1.0  # superstructure mass of the current parameters (x_m'' from forces)
         self.SC = exu.SystemContainer()
         self.mbs = mbs = self.SC.AddSystem()
         if user_functions == "symbolic":
@@ -144,7 +159,7 @@ class Truck:
         else:
             self.P = {n: 0.0 for n in LAW_NAMES}
             ops = _PythonOps
-        laws = _force_laws(self.P, ops)
+        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay")
 
         mbs.AddObject(ObjectGround())
         n_ground = mbs.AddNode(NodePointGround())
@@ -174,15 +189,19 @@ class Truck:
             (ObjectConnectorCoordinateSpringDamper, [m_ground, m_rear_q], laws[3]),
         ]
         self._symbolic = []  # the recorded expression trees must outlive the system
+        self.connectors = []
         for cls, markers, law in items:
             if user_functions == "symbolic":
                 law = CreateSymbolicUserFunction(mbs, law, "springForceUserFunction",
                                                  itemTypeName=cls.__name__)
                 self._symbolic.append(law)
-            mbs.AddObject(cls(markerNumbers=markers, springForceUserFunction=law))
+            self.connectors.append(mbs.AddObject(cls(markerNumbers=markers,
+                                                     springForceUserFunction=law)))
 
+        # Gravity: a weight on each vertical coordinate (no load items without it: each costs
+        # time in every RK stage).
         self.weights = [mbs.AddLoad(LoadCoordinate(markerNumber=m, load=0.0))
-                        for m in (m_body_y, m_front_q, m_rear_q)]
+                        for m in (m_body_y, m_front_q, m_rear_q)] if gravity else []
 
         def sensor(node, kind):
             return mbs.AddSensor(SensorNode(nodeNumber=node, outputVariableType=kind,
@@ -197,6 +216,14 @@ class Truck:
             "front_v": sensor(self.n_front, V.Coordinates_t),
             "rear_q": sensor(self.n_rear, V.Coordinates),
             "rear_v": sensor(self.n_rear, V.Coordinates_t),
+            # The suspension forces at each sample, from the user functions at the sample's
+            # state: x_m'' = (-F_sf - F_sr + weight) / m without an extra RHS evaluation per step.
+            "front_force": mbs.AddSensor(SensorObject(
+                objectNumber=self.connectors[0], outputVariableType=V.Force,
+                storeInternal=True, writeToFile=False)),
+            "rear_force": mbs.AddSensor(SensorObject(
+                objectNumber=self.connectors[1], outputVariableType=V.Force,
+                storeInternal=True, writeToFile=False)),
         }
         mbs.Assemble()
 
@@ -204,8 +231,6 @@ class Truck:
         ss.timeIntegration.verboseMode = 0
         ss.timeIntegration.adaptiveStep = False  # fixed-step RK: sensors land on the grid
         ss.timeIntegration.automaticStepSize = False
-        # x_m'' at each sample from the state at that sample, not from the last RK stage.
-        ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
         ss.solution.file.write = False
         ss.solution.sensors.active = True
         ss.show.computationTime = False
@@ -215,8 +240,15 @@ class Truck:
 
     def set_parameters(self, p: ParameterSet, gravity: bool = False,
                        rear_road: str = "as-written") -> None:
-        """Re-parameterise the existing system in place (no new items, no rebuild)."""
+        """Re-parameterise the existing system in place (no new items, no rebuild).
+
+        The model options must be the ones the system was built for (`simulate.truck`)."""
+        if (gravity, rear_road) != (self.gravity, self.rear_road):
+            raise ValueError(f"this system was built for gravity={self.gravity}, "
+                             f"rear_road={self.rear_road!r}; got gravity={gravity}, "
+                             f"rear_road={rear_road!r}")
         mbs = self.mbs
+        self.mass = p.m
         mbs.SetObjectParameter(self.o_body, "mass", p.m)
         mbs.SetObjectParameter(self.o_body, "inertia", p.J)
         mbs.SetObjectParameter(self.o_front, "mass", p.m_f)
@@ -225,17 +257,21 @@ class Truck:
         mbs.SetObjectParameter(self.o_rear, "referencePosition", [p.b, 0.0, 0.0])
         mbs.SetMarkerParameter(self.m_body_front, "localPosition", [-p.a, 0.0, 0.0])
         mbs.SetMarkerParameter(self.m_body_rear, "localPosition", [p.b, 0.0, 0.0])
-        g = G if gravity else 0.0
         for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
-            mbs.SetLoadParameter(load, "load", -mass * g)
-        for name, value in law_values(p, gravity, rear_road).items():
+            mbs.SetLoadParameter(load, "load", -mass * G)
+        for name, value in law_values(p, self.gravity, self.rear_road).items():
             if self.user_functions == "symbolic":
                 self.P[name].SetValue(value)
             else:
                 self.P[name] = value
 
-    def run(self, method: str, h: float, t_end: float, dt: float):
+    def run(self, method: str, h: float, t_end: float, dt: float,
+            end_of_step_accelerations: bool = False):
         """Integrate from rest with fixed step h; sensors every dt.
+
+        x_m'' at the samples: from the suspension force sensors (default), or from the body
+        node's acceleration sensor with Exudyn's end-of-step RHS evaluation (one more per step);
+        both are the acceleration at the sample's state and agree to round-off.
 
         Returns (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s);
         raises SolveFailed with the reason when Exudyn fails or the result is not finite.
@@ -245,6 +281,7 @@ class Truck:
         ss.timeIntegration.endTime = t_end
         ss.timeIntegration.numberOfSteps = int(round(t_end / h))
         ss.solution.sensors.writePeriod = dt
+        ss.timeIntegration.explicit.computeEndOfStepAccelerations = end_of_step_accelerations
         start = time.perf_counter()
         try:
             self.mbs.Assemble()  # picks up the changed masses; well under 1 ms
@@ -270,10 +307,14 @@ class Truck:
                                   data["front_q"][:, 1], data["rear_q"][:, 1],
                                   data["body_v"][:, 2], data["body_v"][:, 3],
                                   data["front_v"][:, 1], data["rear_v"][:, 1]])
-        acc = data["body_a"][:, 2].copy()
+        if end_of_step_accelerations:
+            acc = data["body_a"][:, 2].copy()
+        else:  # the body's equation of motion: m x_m'' = -F_sf - F_sr (+ weight); columns t, x, y
+            weight = -self.mass * G if self.gravity else 0.0
+            acc = (weight - data["front_force"][:, 2] - data["rear_force"][:, 2]) / self.mass
         if not (np.all(np.isfinite(states)) and np.all(np.isfinite(acc))):
             bad = np.flatnonzero(~np.isfinite(acc) | ~np.all(np.isfinite(states), axis=1))[0]
             raise SolveFailed(f"non-finite state or acceleration at t = {t[bad]:.6g} s "
                               f"(Exudyn {method} h={h:g})")
-        evaluations = steps * (self.solver.GetNumberOfStages() + 1)  # + end-of-step accelerations
+        evaluations = steps * (self.solver.GetNumberOfStages() + end_of_step_accelerations)
         return t.copy(), states, acc, steps, evaluations, wall

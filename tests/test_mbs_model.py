@@ -81,6 +81,25 @@ def test_every_parameter_across_its_range(name):
         assert series <= SERIES_ATOL, (name, level, series)
 
 
+# Points across parameters and ranges (one exponent, masses, geometry, road) where both paths
+# must return a number.
+SAMPLE = (("m", 0.3), ("m_f", 1.9), ("k_rs", 0.6), ("c_rs", 1.4), ("a", 0.5), ("s_rs", 1.7),
+          ("k_rt", 0.25), ("lambda", 0.4), ("v", 1.8))
+
+
+def test_default_matches_the_reference_path_on_a_sample():
+    """The fast default and the previous default (1 ms, end-of-step accelerations) agree."""
+    p0 = nominal()
+    for name, level in SAMPLE:
+        p = p0.replace({name: p0[name] * level})
+        fast = mbs_model.simulate(p)
+        slow = mbs_model.simulate(p, mbs_model.Settings(**mbs_model.REFERENCE))
+        assert fast.ok and slow.ok, (name, level, fast.reason, slow.reason)
+        assert slow.solver["step_size"] <= 1e-3 and fast.solver["end_of_step_accelerations"] is False
+        assert abs(fast.rms - slow.rms) <= RMS_RTOL * slow.rms, (name, level, fast.rms, slow.rms)
+        assert np.max(np.abs(fast.body_acceleration - slow.body_acceleration)) <= SERIES_ATOL
+
+
 def test_linear_limit_matches_the_closed_form():
     p = linear.linearised(nominal())
     r = mbs_model.simulate(p)
@@ -120,9 +139,12 @@ def test_gravity_option_matches_the_analytic_gravity_option():
 
 
 def test_rear_road_zero_before_delay_matches_the_analytic_option():
+    # The reference path: the road's rate jumps at T_d, where fixed-step RK44 converges only
+    # erratically (measured: at 1.25 ms the check passes after two halvings with 1.02e-6).
     ref = reference(rear_road="zero-before-delay", t_end=10.0)
     r = mbs_model.simulate(nominal(), mbs_model.Settings(rear_road="zero-before-delay",
-                                                         grid=OutputGrid(t_end=10.0)))
+                                                         grid=OutputGrid(t_end=10.0),
+                                                         **mbs_model.REFERENCE))
     assert r.ok, r.reason
     assert relative_rms_error(r, ref) <= RMS_RTOL
     assert np.max(np.abs(r.body_acceleration - ref.body_acceleration)) <= SERIES_ATOL

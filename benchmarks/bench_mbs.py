@@ -1,0 +1,151 @@
+"""Speed and accuracy of the MBS model: the default against its baselines, measured in one run.
+
+    python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3]
+
+Prints per-run wall time of a checked 50 s `simulate()` at nominal for
+  - the default (`mbs_model.Settings()`),
+  - the reference path (`Settings(**mbs_model.REFERENCE)`, the previous default),
+  - the same model with Python user functions at the default's solver setting,
+  - exudyn.processing.ParameterVariation driving the Python-user-function model
+    (useMultiProcessing=False: one process, the fair single-core comparison),
+with the ratios; then a sample of the OAT study (every parameter at --levels) against the
+analytic reference (exact kinematics, DOP853 rtol 1e-10, atol 1e-13) with the full-study
+estimate; runs/s at 10, 100, 1000 runs (1 s simulated each: the cost between runs); and
+the cost per run against simulated time (10, 50, 200 s). Wall times are the minimum of
+--repeat (the machine is shared); step counts are exact.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from exudyn.processing import ParameterVariation
+
+import analytic_model
+import mbs_model
+from analytic_model.parameters import NAMES, nominal
+from analytic_model.response import OutputGrid
+
+STUDY_RUNS = 23 * 200
+
+
+def best_of(repeat, fn):
+    """(minimum wall time, last result) of `repeat` calls."""
+    walls, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = fn()
+        walls.append(time.perf_counter() - start)
+    return min(walls), result
+
+
+def per_run_costs(repeat: int) -> dict[str, float]:
+    p = nominal()
+    default = mbs_model.Settings()
+    python_uf = mbs_model.Settings(user_functions="python")
+    cases = {
+        "default (symbolic UFs)": lambda: mbs_model.simulate(p, default),
+        "reference path (1 ms, end-of-step acc.)":
+            lambda: mbs_model.simulate(p, mbs_model.Settings(**mbs_model.REFERENCE)),
+        "Python UFs, default solver setting": lambda: mbs_model.simulate(p, python_uf),
+    }
+    for model in ("symbolic", "python"):  # build both systems before timing anything
+        mbs_model.simulate(p, mbs_model.Settings(user_functions=model, accuracy_check=False,
+                                                 grid=OutputGrid(t_end=0.1)))
+    costs = {}
+    for name, fn in cases.items():
+        wall, r = best_of(repeat, fn)
+        assert r.ok, r.reason
+        costs[name] = wall
+        print(f"  {name:44s} {wall * 1e3:8.1f} ms   {r.stats.steps:6d} steps, "
+              f"accepted h = {r.solver['step_size'] * 1e3:g} ms, RMS {r.rms:.9f}")
+
+    # Exudyn's own driver: one parameter varied over a few values, the Python-UF model.
+    values = [p.k_rs * f for f in (0.9, 1.0, 1.1)]
+
+    def one_case(parameters):
+        return mbs_model.simulate(p.replace(k_rs=parameters["k_rs"]), python_uf).rms
+
+    start = time.perf_counter()
+    _, rms_values = ParameterVariation(one_case, {"k_rs": values}, useMultiProcessing=False,
+                                       showProgress=False)
+    wall = (time.perf_counter() - start) / len(values)
+    costs["ParameterVariation, Python UFs (1 process)"] = wall
+    print(f"  {'ParameterVariation, Python UFs (1 process)':44s} {wall * 1e3:8.1f} ms   "
+          f"per case, {len(values)} cases of k_rs")
+    base = costs["default (symbolic UFs)"]
+    print("  ratios against the default:")
+    for name, wall in costs.items():
+        if name != "default (symbolic UFs)":
+            print(f"    {name:44s} {wall / base:6.2f}x")
+    return costs
+
+
+def study_sample(levels: list[int]) -> None:
+    p0 = nominal()
+    walls, steps, errors, flagged, worst = [], [], [], [], (0.0, None)
+    for name in NAMES:
+        for level in levels:
+            p = p0.replace({name: p0[name] * level / 100})
+            start = time.perf_counter()
+            r = mbs_model.simulate(p)
+            walls.append(time.perf_counter() - start)
+            steps.append(r.stats.steps)
+            if not r.ok:
+                flagged.append(f"{name}@{level}%")
+                continue
+            ref = analytic_model.simulate(p, analytic_model.Settings(
+                kinematics="exact", rtol=1e-10, atol=1e-13))
+            if not ref.ok:
+                flagged.append(f"{name}@{level}% (accepted, reference failed)")
+                continue
+            e = abs(r.rms - ref.rms) / ref.rms
+            errors.append(e)
+            if e > worst[0]:
+                worst = (e, f"{name}@{level}%")
+    n = len(walls)
+    mean = float(np.mean(walls))
+    print(f"  {n} runs (23 parameters x levels {levels} %): mean {mean * 1e3:.0f} ms/run, "
+          f"median {np.median(walls) * 1e3:.0f} ms, max {max(walls):.2f} s, "
+          f"mean {np.mean(steps):.0f} steps/run")
+    print(f"  accuracy: {len(errors)} accepted and compared, worst relative RMS error "
+          f"{worst[0]:.2e} ({worst[1]}), {sum(e > 1e-6 for e in errors)} above 1e-6")
+    print(f"  flagged (status failed): {len(flagged)}: {', '.join(flagged) or '-'}")
+    print(f"  full-study estimate ({STUDY_RUNS} runs, this sample's mean): "
+          f"{mean * STUDY_RUNS / 60:.1f} min (target 3 min = 39 ms/run)")
+
+
+def scaling(repeat: int) -> None:
+    short = mbs_model.Settings(grid=OutputGrid(t_end=1.0))
+    p0 = nominal()
+    for n in (10, 100, 1000):
+        wall, _ = best_of(1, lambda: [mbs_model.simulate(p0.replace(m=p0.m * (0.5 + i / n)),
+                                                         short) for i in range(n)])
+        print(f"  {n:5d} runs of 1 s simulated: {n / wall:7.1f} runs/s "
+              f"({wall / n * 1e3:.2f} ms/run)")
+    for t_end in (10.0, 50.0, 200.0):
+        settings = mbs_model.Settings(grid=OutputGrid(t_end=t_end))
+        wall, r = best_of(repeat if t_end < 200 else 1, lambda: mbs_model.simulate(p0, settings))
+        print(f"  {t_end:5.0f} s simulated: {wall:.3f} s/run ({wall / t_end * 1e3:.2f} ms per "
+              f"simulated s, accepted h = {r.solver['step_size'] * 1e3:g} ms)")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python benchmarks/bench_mbs.py")
+    parser.add_argument("--levels", default="10:200:38", help="START:STOP:STEP in percent")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    start, stop, step = (int(x) for x in args.levels.split(":"))
+    print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")
+    per_run_costs(args.repeat)
+    print("study sample against the analytic reference:")
+    study_sample(list(range(start, stop + 1, step)))
+    print("cost growth:")
+    scaling(args.repeat)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
