@@ -74,9 +74,14 @@ def executor_factory(jobs: int) -> ExecutorFactory:
     return lambda: process_pool(jobs)
 
 
+def can_kill(executor: Executor) -> bool:
+    """Whether `kill_workers` can stop this executor's workers."""
+    return isinstance(executor, ProcessPoolExecutor)
+
+
 def kill_workers(executor: Executor) -> bool:
     """SIGKILL every worker of a process pool (the pool is broken afterwards)."""
-    if not isinstance(executor, ProcessPoolExecutor):
+    if not can_kill(executor):
         return False
     # ProcessPoolExecutor has no public way to do this before Python 3.14.
     for process in list(getattr(executor, "_processes", {}).values()):

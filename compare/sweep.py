@@ -91,7 +91,7 @@ def run_task(task: Task) -> dict:
         params = ParameterSet(dict(task.base)).replace({task.param: task.value})
         response = models.simulate(task.model, params, _settings(task.model, task.kinematics,
                                                                  task.options))
-    except Exception as exc:  # a crash in a run is a result, not the end of the sweep
+    except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
     return _row(task, rms=response.rms if response.ok else None,
@@ -171,7 +171,7 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
                smoothing=0.05)
 
     def enforcing() -> bool:
-        return owned and limit > 0 and isinstance(pool, executors.ProcessPoolExecutor)
+        return owned and limit > 0 and executors.can_kill(pool)
 
     def add(row: dict) -> None:
         nonlocal new
@@ -241,20 +241,22 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
                 executors.kill_workers(pool)
                 for future in hung:
                     task = pending.pop(future)
+                    first_running.pop(future)
                     add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
                                           "(worker killed)", wall_s=limit))
             if lost or hung:
                 # The pool is unusable: every task still in flight ends, broken or
                 # (if it finished just before) with its result.
-                lost += collect(wait(pending)[0])
-                codes = executors.dead_worker_exit_codes(pool)
+                lost += collect(wait(pending, timeout=60)[0])
+                lost += [pending.pop(f) for f in list(pending)]  # should not happen
+                first_running.clear()
                 if hung:
                     todo.extendleft(reversed(lost))  # killed by us, not by themselves
-                elif solo:
-                    culprit, = lost  # it broke a pool again, alone: it is the cause
-                    add(_row(culprit, reason=f"worker process died "
-                                             f"({executors.describe_exit(codes)}), "
-                                             "again when rerun alone"))
+                elif solo:  # it broke a pool again, alone: it is the cause
+                    codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
+                    for culprit in lost:
+                        add(_row(culprit, reason=f"worker process died ({codes}), "
+                                                 "again when rerun alone"))
                 else:
                     suspects.extend(lost)
                 replace_pool()
@@ -264,7 +266,9 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
                 store.write_rows(directory, rows.values(), record)
                 last_flush = time.perf_counter()
     except BaseException as exc:
-        collect([f for f in pending if f.done() and not f.cancelled()])  # finished: keep
+        # Keep what finished (a future holding e.g. the interrupt itself is not a result).
+        collect([f for f in pending if f.done() and not f.cancelled() and
+                 isinstance(f.exception(), (Exception, type(None)))])
         bar.close()
         for future in pending:
             future.cancel()

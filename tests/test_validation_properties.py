@@ -100,6 +100,8 @@ import subprocess
 import sys
 import tempfile
 
+import pytest
+
 from compare.cli import build_parser, sweep_plan
 from compare.executors import MAX_JOBS, executor_factory
 from compare.plan import MAX_LEVEL_PCT
@@ -245,10 +247,20 @@ BAD_SWEEPS = [  # argv, what the one line must name
 ]
 
 
+@pytest.mark.parametrize("argv, what", BAD_SWEEPS)
+def test_bad_sweep_input_is_one_line_exit_2(tmp_path, capsys, argv, what):
+    code = main(["sweep", "--quiet", "--out", str(tmp_path / "out"), *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("error: ") and what in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_bad_sweep_input_end_to_end_is_one_line_no_traceback(tmp_path):
+    """Real processes, so that 'no traceback' covers everything up to the interpreter."""
     toml = tmp_path / "bad.toml"
     toml.write_text("[parameters]\nm = -1.0\n")
-    cases = BAD_SWEEPS + [(["--param-file", str(toml)], "'m' = -1.0 is out of range")]
+    cases = BAD_SWEEPS[1:6:2] + [BAD_SWEEPS[6], BAD_SWEEPS[8],
+                                 (["--param-file", str(toml)], "'m' = -1.0 is out of range")]
     procs = [(subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--quiet",
                                 "--out", str(tmp_path / f"out{i}"), *argv],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what)
