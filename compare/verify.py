@@ -43,6 +43,7 @@ T_CONVERGENCE = 10.0  # s: the error's rate under refinement shows within the fi
 TIGHT = dict(rtol=1e-10, atol=1e-13)
 RMS_RTOL = 1e-6  # rung 4, the MBS accuracy the study relies on (README, the multibody model)
 SERIES_ATOL = 1e-4  # m/s^2, rung 4
+LINEAR_AMPLITUDE = 0.01  # rung 1 runs at this fraction of the road amplitude A
 
 
 @dataclass
@@ -57,6 +58,10 @@ class Rung:
     criterion: str = "<="
     simulated_s: float = 0.0  # longest simulated time this rung used
     wall_s: float = 0.0
+
+    def __post_init__(self):  # numpy scalars in, plain JSON-ready values out
+        self.measured, self.tolerance = float(self.measured), float(self.tolerance)
+        self.passed = bool(self.passed)
 
     def line(self) -> str:
         verdict = "PASS" if self.passed else "FAIL"
@@ -219,7 +224,9 @@ def balance_from_states(response: Response, params: ParameterSet,
 def rung_linear_limit(model: Model, params: ParameterSet) -> Rung:
     """1: all exponents 1; amplitude and phase of steady-state x_m'' against the closed form."""
     start = time.perf_counter()
-    p = linear.linearised(params)
+    # At A/100: the closed form scales with A, but the exact kinematics' departure from it
+    # (sin(phi), cos(phi) against phi, 1) is relative phi^2, i.e. 1e-4 of its value at A.
+    p = linear.linearised(params).replace(A=params.A * LINEAR_AMPLITUDE)
     omega = 2.0 * math.pi * p.v_ms / p["lambda"]
     # Fit once the transient is below 1e-9 of its start, over at least 10 road periods.
     t_fit = -math.log(1e-9) / linear.slowest_decay_rate(p)
@@ -240,10 +247,11 @@ def rung_linear_limit(model: Model, params: ParameterSet) -> Rung:
         # sin(phi), cos(phi) against phi, 1: the exact model is not linear even with exponents 1
         phi_max = float(np.max(np.abs(r.states[:, 1])))
         tolerance = 1e-6 + phi_max ** 2 / 2
-        why = f"exact kinematics: 1e-6 + phi_max^2/2, phi_max = {phi_max:.3g} rad"
+        why = (f"exact kinematics: 1e-6 + phi_max^2/2, phi_max = {phi_max:.3g} rad at A = "
+               f"{p.A:g} m")
     return Rung("linear limit", worst, tolerance, worst <= tolerance,
                 f"|amplitude ratio - 1| = {amplitude_error:.2g}, |phase| = {phase_error:.2g} "
-                f"rad, fit on t >= {t_fit:.1f} s (transient < 1e-9); {why}",
+                f"rad, fit on t >= {t_fit:.1f} s (transient < 1e-9), road amplitude A/100; {why}",
                 simulated_s=t_end, wall_s=time.perf_counter() - start)
 
 
@@ -344,13 +352,16 @@ def rung_small_angle(model: Model, params: ParameterSet) -> Rung:
     difference = abs(r.rms - small.rms) / small.rms
     phi_max = float(np.max(np.abs(r.states[:, 1])))
     expected = phi_max ** 2 / 2  # sin(phi) = phi (1 - phi^2/6), cos(phi) = 1 - phi^2/2
-    # An order of magnitude, not a value: within a factor 10 either way.
-    passed = bool(expected / 10 <= difference <= expected * 10)
+    # An order of magnitude, not a value. Above: kinematics cannot do much more than
+    # phi^2/2. Below: sin and cos terms and the modes partly cancel (the tight analytic
+    # model gives 0.02-4 x phi_max^2/2 over 30-200 % of every parameter), yet the difference
+    # must be there: a model with small-angle kinematics in disguise would give ~0.
+    passed = bool(expected / 100 <= difference <= expected * 10)
     return Rung("small angle", difference, expected, passed,
                 f"relative RMS difference exact (model) vs small-angle (analytic, tight); "
-                f"phi_max = {phi_max:.3g} rad, so phi_max^2/2 = {expected:.2g}: must be within "
-                f"a factor 10 of it", criterion="~x10", simulated_s=T_STUDY,
-                wall_s=time.perf_counter() - start)
+                f"phi_max = {phi_max:.3g} rad, phi_max^2/2 = {expected:.2g}: the difference must "
+                f"be in [1/100, 10] x that ({difference / expected:.2g} x)",
+                criterion="order of", simulated_s=T_STUDY, wall_s=time.perf_counter() - start)
 
 
 RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle)
