@@ -103,6 +103,23 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
     assert without_timing(results(cut)) == without_timing(results(reference))
 
 
+def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--params", "m_f",
+                             "--levels", "1:200", "--quiet", "--out", str(tmp_path)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and proc.poll() is None:
+        if (tmp_path / store.RESULTS).exists() and len(results(tmp_path).splitlines()) > 1:
+            break  # a first flush is on disk: the sweep is running
+        time.sleep(0.05)
+    proc.terminate()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")
+    saved = store.read_rows(tmp_path)
+    session, = store.read_provenance(tmp_path)["sessions"]
+    assert session["interrupted"] and session["new_runs"] == len(saved) < 200
+
+
 # -- damaged stores -----------------------------------------------------------
 
 def test_damaged_rows_are_rerun_never_trusted(tmp_path):
