@@ -248,12 +248,22 @@ MAPPING = [
     ("`u_r(t) = A sin(omega (t - T_d))`", "the rear tire's user function with "
      "`T_d = L / v` as a named symbolic value"),
     ("`-F_tf` on `m_f * x_f''`", "the coordinate connector's force on the axle coordinate"),
-    ("output `x_m''` every 0.01 s", "`SensorNode(Coordinates_tt)` of the body node, with "
-     "`computeEndOfStepAccelerations` (from the state at the sample, not the last RK stage)"),
     ("the ODE solve (DOP853, adaptive, dense output on the grid)",
      "`MainSolverExplicit` with RK44 at a fixed step h dividing 0.01 s, run at h and 2h "
      "(step-halving accuracy check)"),
 ]
+
+
+def _output_row() -> tuple[str, str]:
+    """How the MBS produces x_m'' with its current default settings (read when generated)."""
+    if getattr(mbs_model.Settings(), "end_of_step_accelerations", True):
+        item = ("`SensorNode(Coordinates_tt)` of the body node, with "
+                "`computeEndOfStepAccelerations` (from the state at the sample)")
+    else:
+        item = ("`SensorObject(Force)` of the two suspension connectors at each sample, then "
+                "`x_m'' = (-F_sf - F_sr) / m` in `mbs_model` (the body's equation, by hand: one "
+                "right-hand-side evaluation per step less than the acceleration sensor)")
+    return "output `x_m''` every 0.01 s", item
 
 
 def _rung_table(rungs) -> list[str]:
@@ -314,7 +324,7 @@ def document(m: dict, pngs: list[str]) -> str:
     add("")
     add("| term of the spec's equations | Exudyn item that produces it (`mbs_model/truck.py`) |")
     add("|---|---|")
-    for term, item in MAPPING:
+    for term, item in MAPPING[:-1] + [_output_row()] + MAPPING[-1:]:
         add(f"| {term} | {item} |")
     add("")
     add("The items of the built system, read back from it at nominal parameters "
