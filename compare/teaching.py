@@ -395,7 +395,7 @@ def document(m: dict, pngs: list[str]) -> str:
     add(f"| lines of code: solving and checking | {lines['analytic solver']} (`simulate.py`, "
         f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`: step-halving "
         f"check) |")
-    add(f"| import (fresh process) | {ca['import']:.2f} s | {cm['import']:.2f} s (exudyn) |")
+    add(f"| import (fresh process) | {ca['import']:.2f} s | {cm['import']:.2f} s (exudyn, and numba via the shared parameter set) |")
     add(f"| build | first run {ca['first']:.2f} s (numba loads or compiles its machine code) "
         f"| system built and assembled in {cm['build'] * 1e3:.0f} ms; first run "
         f"{cm['first']:.2f} s |")
