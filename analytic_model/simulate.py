@@ -59,16 +59,20 @@ class Settings:
         if self.backend == "numba" and self.method != "DOP853":
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
-        for name in ("rtol", "atol", "max_wall_s"):
+        # Tolerances beyond these bounds are round-off (below) or meaningless (above).
+        for name, low, high in (("rtol", 1e-14, 0.1), ("atol", 1e-20, 1e-2),
+                                ("max_wall_s", 1e-6, 1e7)):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r} must be finite and > 0")
+            if not (math.isfinite(value) and low <= value <= high):
+                raise ValueError(f"{name} = {value!r} must be in [{low:g}, {high:g}]")
         if not (0 <= self.rms_t_start < self.grid.t_end):
             raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in [0, t_end)")
         if not (math.isfinite(self.linear_core) and 0 <= self.linear_core <= 1e-2):
             raise ValueError(f"linear_core = {self.linear_core!r} must be in [0, 0.01] (m, m/s)")
-        if self.max_steps < 1:
-            raise ValueError(f"max_steps = {self.max_steps!r} must be >= 1")
+        # the compiled solver counts steps in a 64-bit integer
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
+                or not 1 <= self.max_steps <= 10**12:
+            raise ValueError(f"max_steps = {self.max_steps!r} must be a whole number in [1, 1e12]")
 
     def solver_record(self) -> dict:
         """The solver part of a result's provenance."""

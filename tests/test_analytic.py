@@ -159,6 +159,8 @@ def test_wall_budget_gives_failed_status_with_reason():
 @pytest.mark.parametrize("bad,match", [
     (dict(kinematics="large-angle"), "kinematics"), (dict(method="Euler"), "method"),
     (dict(rtol=0.0), "rtol"), (dict(atol=math.nan), "atol"), (dict(max_steps=0), "max_steps"),
+    (dict(rtol=1e300), "rtol"), (dict(max_steps=10**30), "max_steps"),
+    (dict(max_steps=2.5), "max_steps"),
     (dict(rms_t_start=60.0), "rms_t_start"), (dict(rear_road="never"), "rear_road"),
     (dict(backend="julia"), "backend"), (dict(method="Radau"), "backend 'scipy'"),
 ])
