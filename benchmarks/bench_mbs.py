@@ -118,13 +118,18 @@ def study_sample(levels: list[int]) -> None:
 
 
 def scaling(repeat: int) -> None:
+    # Short records (1 s) so that 1000 runs fit; the check refines more there (the transient
+    # dominates the RMS), so the cost per integration step is the number to compare.
     short = mbs_model.Settings(grid=OutputGrid(t_end=1.0))
     p0 = nominal()
     for n in (10, 100, 1000):
-        wall, _ = best_of(1, lambda: [mbs_model.simulate(p0.replace(m=p0.m * (0.5 + i / n)),
-                                                         short) for i in range(n)])
+        start = time.perf_counter()
+        runs = [mbs_model.simulate(p0.replace(m=p0.m * (0.5 + i / n)), short) for i in range(n)]
+        wall = time.perf_counter() - start
+        steps = sum(r.stats.steps for r in runs)
         print(f"  {n:5d} runs of 1 s simulated: {n / wall:7.1f} runs/s "
-              f"({wall / n * 1e3:.2f} ms/run)")
+              f"({wall / n * 1e3:.2f} ms/run, {wall / steps * 1e6:.2f} us per step, "
+              f"{steps / n:.0f} steps/run)")
     for t_end in (10.0, 50.0, 200.0):
         settings = mbs_model.Settings(grid=OutputGrid(t_end=t_end))
         wall, r = best_of(repeat if t_end < 200 else 1, lambda: mbs_model.simulate(p0, settings))
