@@ -32,7 +32,7 @@ import numpy as np
 from analytic_model.parameters import ParameterSet
 from analytic_model.response import OutputGrid, Response, SolverStats, failed, rms
 
-from .truck import METHODS, USER_FUNCTIONS, SolveFailed, Truck
+from .truck import METHODS, USER_FUNCTIONS, Diverged, SolveFailed, Truck
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
@@ -205,16 +205,36 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                               f"at h = {h:g} s")
         return t, Y, acc, rms_of(t, acc, settings.rms_t_start)
 
-    tried = []
+    def attempt(h: float):
+        """run(h), or None when the fixed step is unstable there (a smaller one may not be)."""
+        tried.append(h)
+        try:
+            return run(h)
+        except Diverged as exc:
+            diverged[h] = str(exc)
+            return None
+
+    tried, diverged = [], {}
     try:
         h = settings.step_size
-        fine = run(h)
-        tried.append(h)
+        fine = attempt(h)
+        if not settings.accuracy_check and fine is None:
+            raise SolveFailed(diverged[h])
         if settings.accuracy_check:
-            coarse = run(2.0 * h)
-            tried.append(2.0 * h)
+            coarse = attempt(2.0 * h)
             previous = None  # normalised estimate of the previous level
             for refinement in range(settings.max_refinements + 1):
+                if fine is None or coarse is None:
+                    # Unstable at h or 2h: not accurate, no rate to judge by; halve.
+                    converged, previous = False, None
+                    solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h,
+                                          "passed": False,
+                                          "diverged": diverged.get(h) or diverged[2.0 * h]}
+                    if refinement == settings.max_refinements:
+                        break
+                    h /= 2.0
+                    coarse, fine = fine, attempt(h)
+                    continue
                 rms_estimate = rms_change(fine, coarse, settings.rms_t_start)
                 series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
                 # > 1 means not accurate enough: how far from the tolerances we are
@@ -238,9 +258,12 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                         break
                 previous = norm
                 h /= 2.0
-                coarse, fine = fine, run(h)
-                tried.append(h)
+                coarse, fine = fine, attempt(h)
             solver["steps_tried"] = tried
+            if not converged and "diverged" in solver["accuracy"]:
+                return fail(f"unstable at the smallest step tried (after {len(tried) - 2} step "
+                            f"halvings, max_refinements = {settings.max_refinements}): "
+                            f"{solver['accuracy']['diverged']}")
             if not converged:
                 a = solver["accuracy"]
                 return fail(f"accuracy check failed after {len(tried) - 2} step halvings "

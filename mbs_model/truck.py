@@ -59,6 +59,10 @@ class SolveFailed(Exception):
     """A run that produced no trustworthy result; the message is the reason."""
 
 
+class Diverged(SolveFailed):
+    """The fixed step was unstable (non-finite result): a smaller step may still succeed."""
+
+
 class _PythonOps:
     """Float versions of the few functions the force laws use."""
 
@@ -314,7 +318,7 @@ class Truck:
             acc = (weight - data["front_force"][:, 2] - data["rear_force"][:, 2]) / self.mass
         if not (np.all(np.isfinite(states)) and np.all(np.isfinite(acc))):
             bad = np.flatnonzero(~np.isfinite(acc) | ~np.all(np.isfinite(states), axis=1))[0]
-            raise SolveFailed(f"non-finite state or acceleration at t = {t[bad]:.6g} s "
+            raise Diverged(f"non-finite state or acceleration at t = {t[bad]:.6g} s "
                               f"(Exudyn {method} h={h:g})")
         evaluations = steps * (self.solver.GetNumberOfStages() + end_of_step_accelerations)
         return t.copy(), states, acc, steps, evaluations, wall

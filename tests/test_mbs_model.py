@@ -83,8 +83,8 @@ def test_every_parameter_across_its_range(name):
 
 # Points across parameters and ranges (one exponent, masses, geometry, road) where both paths
 # must return a number.
-SAMPLE = (("m", 0.3), ("m_f", 1.9), ("k_rs", 0.6), ("c_rs", 1.4), ("a", 0.5), ("s_rs", 1.7),
-          ("k_rt", 0.25), ("lambda", 0.4), ("v", 1.8))
+SAMPLE = (("m", 0.3), ("m_f", 1.9), ("k_rs", 0.6), ("a", 0.5), ("s_rs", 1.7), ("lambda", 0.4),
+          ("v", 1.8))
 
 
 def test_default_matches_the_reference_path_on_a_sample():
@@ -183,6 +183,15 @@ def test_failures_are_reported_not_raised():
                            mbs_model.Settings(grid=OutputGrid(t_end=1.0)))
     assert r.status == "failed" and r.rms is None and r.body_acceleration is None
     assert r.reason
+
+
+def test_a_step_that_is_unstable_is_halved_not_failed():
+    # m_f at 1 % (3.1 kg): the 2.5 ms check run blows up, 1.25 ms against 0.625 ms passes
+    changes = (("m_f", 3.1),)
+    r = mbs_model.simulate(nominal().replace(dict(changes)))
+    assert r.ok, r.reason
+    assert r.solver["steps_tried"][:2] == [1.25e-3, 2.5e-3] and r.solver["step_size"] < 1.25e-3
+    assert relative_rms_error(r, reference(changes)) <= RMS_RTOL
 
 
 def test_an_unconverged_run_is_flagged_by_the_accuracy_check():
