@@ -15,9 +15,13 @@ Every result is therefore computed twice, at h and at 2h; the run is accepted wh
 where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`). Both
 left-hand sides bound the error of the h result for any method order >= 1
 (err(h) ~ |X(h) - X(2h)| / (2**p - 1)); the power-law forces are not smooth at zero
-deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2. Otherwise the step is halved (comparing with the
-previous run) up to `max_refinements` times, then the run is reported failed with the
-estimate, never as a number.
+deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2:
+measured on 38 study points, the actual error reached 1.15x the undivided estimate, so the
+estimate is not divided by 2**p - 1 (Richardson) and is a guide, not a strict bound.
+Otherwise the step is halved (comparing with the previous run) up to `max_refinements` times, then the run is reported failed with the
+estimate, never as a number. A step that is unstable (non-finite result at h or 2h) is
+halved in the same way. The default first step, 1.25 ms, is the largest at which almost
+every point of the study passes (at 2.5 ms against 5 ms hardly any does).
 """
 
 from __future__ import annotations
@@ -49,8 +53,9 @@ class Settings:
     explicit `method` ("RK44", "RK67") and its fixed `step_size` (must divide the output
     step); x_m'' from the suspension force sensors, or with `end_of_step_accelerations` from
     the body's acceleration sensor at one more RHS evaluation per step (same values to
-    round-off). `REFERENCE` holds the previous default (1 ms, end-of-step accelerations), the
-    slower path that tests compare the default against. Accuracy check (see module doc): `rtol`/`atol` on the RMS, `series_atol` on the
+    round-off). `REFERENCE` holds the previous default (1 ms, end-of-step accelerations),
+    the slower path that tests compare the default against. Accuracy check (see module
+    doc): `rtol`/`atol` on the RMS, `series_atol` on the
     acceleration series, `max_refinements` step halvings; `accuracy_check=False` runs once
     at `step_size` without any check (the solver record says so). Budgets over all runs of
     one call: `max_steps` and `max_wall_s` (exceeded = failed).
