@@ -157,12 +157,15 @@ def _interrupt(signum, frame):
 
 def cmd_sweep(args) -> int:
     try:
-        make_executor = executors.executor_factory(args.jobs)
+        make_executor = executors.executor_factory(args.jobs, args.executor)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.hard_wall_s is not None and not (math.isfinite(args.hard_wall_s)
                                              and args.hard_wall_s > 0):
         raise UsageError(f"--hard-wall-s {args.hard_wall_s!r}: must be finite and > 0 seconds")
+    if args.hard_wall_s is not None and args.executor is not None:
+        raise UsageError("--hard-wall-s needs --jobs: Dask workers cannot be killed from the "
+                         "sweep (--max-steps and --max-wall-s still stop a run)")
     plan = sweep_plan(args)
     hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
     # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does.
@@ -175,6 +178,8 @@ def cmd_sweep(args) -> int:
               "is claimed; rerun the same command to resume", file=sys.stderr)
         return EXIT_STORE_WRITE
     except store.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    except executors.ExecutorUnavailable as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are saved in {args.out}; "
@@ -206,8 +211,12 @@ def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
     p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
                    help="levels in whole percent of the base value, STOP included "
                         "(default 1:200:1)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes (default 1: serial, in this process)")
+    where = p.add_mutually_exclusive_group()  # one way to run: --jobs here, or --executor
+    where.add_argument("--jobs", type=int, default=1, metavar="N",
+                       help="worker processes (default 1: serial, in this process)")
+    where.add_argument("--executor", metavar="dask://HOST:PORT|dask-local[:N]",
+                       help="run on an existing Dask scheduler, or on a Dask LocalCluster of "
+                            "N worker processes started here (needs the dask extra)")
     p.add_argument("--hard-wall-s", type=float, metavar="SECONDS",
                    help="with --jobs >= 2: a run still going after SECONDS has its worker "
                         "killed and is recorded failed (default 2 x max-wall-s + 60)")

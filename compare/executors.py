@@ -4,19 +4,22 @@ The engine (`compare.sweep.run_sweep`) asks for an executor *factory*, not an
 executor, because it must be able to replace a pool whose worker died or was
 killed. Everything that depends on the kind of executor lives here:
 
-- `executor_factory(jobs)`: `--jobs 1` runs in this process (InlineExecutor),
-  `--jobs N` in N spawned worker processes. A new kind (e.g. a Dask cluster,
-  `--executor dask://...`) is one more branch here.
+- `executor_factory(jobs, executor)`: `--jobs 1` runs in this process
+  (InlineExecutor), `--jobs N` in N spawned worker processes, `--executor
+  dask://HOST:PORT` on an existing Dask cluster and `--executor dask-local[:N]`
+  on a LocalCluster of N worker processes started for the sweep (DaskExecutor).
 - `kill_workers(executor)`: stop the workers of a pool at once (for a run that
   hangs where the model's own budget cannot act). Returns False for executors
-  whose workers cannot be killed from here; the engine then does not enforce
-  its hard wall limit.
+  whose workers cannot be killed from here (InlineExecutor, DaskExecutor); the
+  engine then does not enforce its hard wall limit.
 - `dead_worker_exit_codes(executor)`: the exit codes of a broken pool's dead
   workers, for the failed row's reason.
+- `max_in_flight(executor)`: how many tasks the engine keeps submitted.
 """
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import signal
@@ -64,14 +67,155 @@ def process_pool(jobs: int) -> ProcessPoolExecutor:
 MAX_JOBS = 4 * (os.cpu_count() or 1)  # more workers than that only thrash
 
 
-def executor_factory(jobs: int) -> ExecutorFactory:
-    """`--jobs N` as a function that makes a fresh executor each time it is called."""
+def executor_factory(jobs: int = 1, executor: str | None = None) -> ExecutorFactory:
+    """`--jobs N` or `--executor SPEC` as a function that makes a fresh executor each call.
+
+    Raises ValueError (one line, for the command line) on a bad value, or when
+    Dask is asked for but not installed.
+    """
+    if executor is not None:
+        return dask_factory(executor)
     if not 1 <= jobs <= MAX_JOBS:
         raise ValueError(f"--jobs {jobs}: need at least 1 and at most {MAX_JOBS} "
                          f"(4 x the {os.cpu_count() or 1} cores here)")
     if jobs == 1:
         return InlineExecutor
     return lambda: process_pool(jobs)
+
+
+# -- Dask ---------------------------------------------------------------------
+
+DASK_MISSING = ("--executor {spec}: needs Dask distributed, which is not installed "
+                "(pip install -e \".[dask]\")")
+# How many workers may die while running one task before Dask gives up on it
+# (KilledWorker, a failed row). Dask counts every task assigned to a dying
+# worker, queued ones too, so 1 would also fail innocent tasks queued behind a
+# crashing one; 3 is Dask's own default, set here so a user's Dask config
+# cannot turn retries off (0) or make a crashing task run forever.
+ALLOWED_FAILURES = 3
+CONNECT_TIMEOUT_S = 20
+# No dashboard, and the scheduler's HTTP server (health, metrics) on a free port
+# rather than 8787, which another cluster on this machine may hold.
+NO_FIXED_PORT = {"dashboard_address": ":0"}
+
+
+def dask_factory(spec: str) -> ExecutorFactory:
+    """`dask://HOST:PORT` (an existing scheduler) or `dask-local[:N]` (N processes here)."""
+    if spec.startswith("dask://") and len(spec) > len("dask://"):
+        address, n_workers = "tcp://" + spec[len("dask://"):], None
+    elif spec == "dask-local" or spec.startswith("dask-local:"):
+        address, n = None, spec.partition(":")[2]
+        try:
+            n_workers = int(n) if n else (os.cpu_count() or 1)
+        except ValueError:
+            n_workers = 0
+        if not 1 <= n_workers <= MAX_JOBS:
+            raise ValueError(f"--executor {spec}: N must be a whole number from 1 to {MAX_JOBS}")
+    else:
+        raise ValueError(f"--executor {spec!r}: expected dask://HOST:PORT or dask-local[:N]")
+    try:
+        import distributed  # noqa: F401  (an optional extra: fail here, before any run)
+    except ImportError:
+        raise ValueError(DASK_MISSING.format(spec=spec)) from None
+    return lambda: DaskExecutor(address, n_workers)
+
+
+class ExecutorUnavailable(RuntimeError):
+    """The executor could not be started (e.g. no Dask scheduler at the address)."""
+
+
+class WorkerDied(Exception):
+    """Dask gave up on a task: every worker that ran it died (its failed row's reason)."""
+
+
+_one_task_per_process = threading.Lock()
+
+
+def _alone_in_process(fn, *args, **kwargs):
+    # The MBS model re-parameterises one Exudyn system per process, so two tasks
+    # must never run at once in one worker, whatever its --nthreads.
+    with _one_task_per_process:
+        return fn(*args, **kwargs)
+
+
+class DaskExecutor(Executor):
+    """The sweep's tasks on a Dask cluster through `Client.get_executor()`.
+
+    With `address` None it starts (and at shutdown stops) a LocalCluster of
+    `n_workers` processes with one thread each. A worker that dies has its
+    tasks rerun by Dask on other workers; after ALLOWED_FAILURES deaths (the
+    scheduler's setting on an existing cluster) the task ends as WorkerDied.
+    That is the only crash mechanism on Dask: its futures never raise
+    BrokenExecutor, so the engine's suspect reruns do not apply.
+    """
+
+    def __init__(self, address: str | None, n_workers: int | None = None):
+        import dask
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        if address is None:
+            with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+                self.cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1,
+                                            processes=True, dashboard_address=None,
+                                            scheduler_kwargs=NO_FIXED_PORT,
+                                            silence_logs=logging.ERROR)
+        try:
+            self.client = Client(self.cluster or address, timeout=CONNECT_TIMEOUT_S)
+        except BaseException as exc:
+            if self.cluster is not None:
+                self.cluster.close()
+            if isinstance(exc, (OSError, TimeoutError)):
+                raise ExecutorUnavailable(f"cannot connect to the Dask scheduler at {address}: "
+                                          f"{exc}") from None
+            raise
+        self._executor = self.client.get_executor(pure=False)  # every task is a new run
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = Future()
+        inner = self._executor.submit(_alone_in_process, fn, *args, **kwargs)
+        inner.add_done_callback(lambda f: _settle(future, f))
+        return future
+
+    def n_threads(self) -> int:
+        return sum(self.client.nthreads().values())
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        try:
+            self._executor.shutdown(wait=wait and not cancel_futures)
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()  # stops its worker processes
+
+
+def _settle(future: Future, inner: Future) -> None:
+    """Pass a Dask task's outcome on; KilledWorker as WorkerDied (with no random task key
+    or worker address in it, so that the table stays deterministic)."""
+    if future.cancelled():  # by the engine, on an interrupt
+        return
+    if inner.cancelled():
+        future.cancel()
+        future.set_running_or_notify_cancel()
+        return
+    exc = inner.exception()
+    if exc is None:
+        future.set_result(inner.result())
+    elif type(exc).__name__ == "KilledWorker":
+        future.set_exception(WorkerDied(
+            f"worker process died while running it, on {exc.allowed_failures + 1} Dask "
+            "workers in turn"))
+    else:
+        future.set_exception(exc)
+
+
+def max_in_flight(executor: Executor) -> int:
+    """Tasks the engine keeps submitted: enough to keep every worker busy, few enough that
+    an interrupt leaves little behind."""
+    local = 4 * (os.cpu_count() or 1)
+    if isinstance(executor, DaskExecutor):
+        return max(local, 2 * executor.n_threads())
+    return local
 
 
 def can_kill(executor: Executor) -> bool:

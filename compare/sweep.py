@@ -35,13 +35,16 @@ Faults the engine survives when it owns its executor (`make_executor`, see
 With an `executor` passed in instead (the caller's, never replaced), a broken
 pool stops the sweep as before: finished rows are saved, BrokenExecutor
 propagates. InlineExecutor runs tasks in this process: a crash there ends the
-sweep, and the hard wall limit cannot apply.
+sweep, and the hard wall limit cannot apply. On a Dask cluster
+(`executors.DaskExecutor`) Dask itself reruns the tasks of a worker that died,
+on other workers, and ends a task whose workers keep dying with WorkerDied (a
+failed row); its futures never break, so none of the above applies there, and
+its workers cannot be killed from here (no hard wall limit).
 """
 
 from __future__ import annotations
 
 import functools
-import os
 import sys
 import time
 from collections import deque
@@ -161,7 +164,7 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
     # A bounded number of tasks in flight: results are saved as they come, and an
     # interrupt does not leave thousands of queued tasks behind.
-    max_pending = max_pending or 4 * (os.cpu_count() or 1)
+    max_pending = max_pending or executors.max_in_flight(pool)
     pending: dict[Future, Task] = {}
     first_running: dict[Future, float] = {}  # when each task was first seen running
     solo = False  # True while the one task in flight is a suspect run alone

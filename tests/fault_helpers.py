@@ -1,7 +1,9 @@
-"""Task functions that misbehave on one chosen task, for tests/test_faults.py.
+"""Task functions that misbehave on one chosen task, for tests/test_faults.py and
+tests/test_dask.py.
 
-A module of its own (not the test file) so that spawned pool workers can import
-these functions by name. Everything else is the real `compare.sweep.run_task`.
+A module of its own (not the test file) so that spawned pool workers and Dask
+workers can import these functions by name. Everything else is the real
+`compare.sweep.run_task`.
 """
 
 import ctypes
@@ -37,3 +39,17 @@ def hang_on_bad(task):
         while True:
             time.sleep(1.0)
     return run_task(task)
+
+
+class ExitOnceOnBad:
+    """The worker exits on the bad task the first time only (as a worker lost to the OOM
+    killer or a failed node would); `marker` is a file that remembers it happened."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __call__(self, task):
+        if _is_bad(task) and not os.path.exists(self.marker):
+            open(self.marker, "x").close()
+            os._exit(3)
+        return run_task(task)

@@ -1,0 +1,156 @@
+"""The sweep on Dask: a LocalCluster of 2 worker processes gives the serial table; a
+worker that dies has its tasks rerun by Dask; a task that always kills its worker is a
+failed row; the cluster is torn down at the end and on Ctrl-C; a missing extra is one
+line, exit 2.
+
+As in test_faults.py: the plan is small, the record 2 s, and the crashes come from
+tests/fault_helpers.py (importable by the workers).
+"""
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import dask
+import pytest
+from distributed import LocalCluster
+
+import fault_helpers
+from compare import cli, executors, store
+from compare.executors import executor_factory
+from compare.sweep import run_sweep
+from test_faults import PLAN, _alive, _children, one_line_error, results, without_timing
+
+
+@pytest.fixture(scope="module")
+def dask_address(request):
+    """`dask://HOST:PORT` of a LocalCluster standing in for an existing cluster."""
+    with dask.config.set({"distributed.scheduler.allowed-failures":
+                          executors.ALLOWED_FAILURES}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=None, scheduler_kwargs=executors.NO_FIXED_PORT,
+                               silence_logs=logging.ERROR)
+    request.addfinalizer(cluster.close)
+    return "dask://" + cluster.scheduler_address.removeprefix("tcp://")
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """results.csv of PLAN run serially, without its timing column."""
+    directory = tmp_path_factory.mktemp("serial")
+    run_sweep(PLAN, directory)
+    return without_timing(results(directory))
+
+
+def test_a_dask_cluster_gives_the_serial_table(tmp_path, dask_address, serial):
+    done = run_sweep(PLAN, tmp_path, make_executor=executor_factory(executor=dask_address))
+    assert done.new == PLAN.n_runs() and done.worker_deaths == 0
+    assert without_timing(results(tmp_path)) == serial
+    assert store.read_provenance(tmp_path)["sessions"][0]["executor"] == "DaskExecutor"
+
+
+def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(tmp_path, dask_address, serial):
+    marker = tmp_path / "killed"
+    run_sweep(PLAN, tmp_path / "store", make_executor=executor_factory(executor=dask_address),
+              task_fn=fault_helpers.ExitOnceOnBad(marker))
+    assert marker.exists()  # a worker really died, running the bad task
+    assert without_timing(results(tmp_path / "store")) == serial
+
+
+def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_address, serial):
+    crashed = run_sweep(PLAN, tmp_path, make_executor=executor_factory(executor=dask_address),
+                        task_fn=fault_helpers.exit_on_bad)
+    bad = [r for r in crashed.rows if r["status"] == "failed"]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [fault_helpers.BAD]
+    n = executors.ALLOWED_FAILURES + 1  # Dask's retries, then it gives up: never forever
+    assert bad[0]["reason"] == ("WorkerDied: worker process died while running it, "
+                                f"on {n} Dask workers in turn")  # no random key or address
+    good = [line for line in without_timing(results(tmp_path)).splitlines()
+            if ",failed," not in line]
+    assert good == [line for line in serial.splitlines()
+                    if not line.startswith("analytic,small-angle,m,75,")]
+
+
+def _descendants(pid: int) -> set[int]:
+    found, todo = set(), [pid]
+    while todo:
+        kids = _children(todo.pop())
+        found |= kids
+        todo += kids
+    return found
+
+
+def _none_alive(pids, within_s: float = 10.0) -> bool:
+    deadline = time.time() + within_s
+    while any(_alive(p) for p in pids) and time.time() < deadline:
+        time.sleep(0.1)
+    return not any(_alive(p) for p in pids)
+
+
+def test_dask_local_from_the_cli_gives_the_serial_table_and_stops_its_workers(tmp_path):
+    args = ["sweep", "--params", "m_f", "--levels", "96:100", "--quiet"]
+    before = _descendants(os.getpid())
+    assert cli.main([*args, "--executor", "dask-local:2", "--out", str(tmp_path / "d")]) == 0
+    started = _descendants(os.getpid()) - before
+    assert _none_alive(started)
+    assert cli.main([*args, "--out", str(tmp_path / "s")]) == cli.EXIT_OK
+    assert without_timing(results(tmp_path / "d")) == without_timing(results(tmp_path / "s"))
+
+
+def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
+    # Its own session, so that SIGINT goes to the whole group, as Ctrl-C in a terminal.
+    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--params", "m_f",
+                             "--levels", "1:200", "--quiet", "--executor", "dask-local:2",
+                             "--out", str(tmp_path)], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and proc.poll() is None:
+        if (tmp_path / store.RESULTS).exists() and len(results(tmp_path).splitlines()) > 1:
+            break  # a first flush is on disk: the workers are running
+        time.sleep(0.05)
+    workers = _descendants(proc.pid)
+    assert proc.poll() is None and workers
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == cli.EXIT_INTERRUPTED and "interrupted:" in err
+    assert _none_alive(workers)
+    assert 0 < len(store.read_rows(tmp_path)) < 200
+
+
+def test_missing_dask_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` fails
+    code = cli.main(["sweep", "--executor", "dask-local:2", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_BAD_INPUT
+    one_line_error(err)
+    assert 'pip install -e ".[dask]"' in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1)
+    code = cli.main(["sweep", "--params", "m_f", "--levels", "99:100", "--quiet",
+                     "--executor", "dask://127.0.0.1:9", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_BAD_INPUT
+    one_line_error(err)
+    assert "cannot connect to the Dask scheduler at tcp://127.0.0.1:9" in err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--executor", "dask-local:0"], "N must be a whole number from 1 to"),
+    (["--executor", "dask-local:two"], "N must be a whole number"),
+    (["--executor", "dask:/x"], "expected dask://HOST:PORT or dask-local[:N]"),
+    (["--executor", "dask-local:2", "--jobs", "2"], "not allowed with argument"),
+    (["--executor", "dask-local:2", "--hard-wall-s", "9"], "Dask workers cannot be killed"),
+])
+def test_bad_executor_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+    code = cli.main(["sweep", "--out", str(tmp_path / "x"), "--quiet", *argv])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_BAD_INPUT
+    one_line_error(err)
+    assert message in err
+    assert not (tmp_path / "x").exists()
