@@ -138,6 +138,18 @@ def _alone_in_process(fn, *args, **kwargs):
         return fn(*args, **kwargs)
 
 
+def _ignore_ctrl_c():
+    """A Dask worker plugin for dask-local: Ctrl-C in a terminal reaches the worker
+    processes too, and the sweep stops them itself (they would only print tracebacks)."""
+    from distributed import WorkerPlugin  # here: distributed is an optional extra
+
+    class IgnoreCtrlC(WorkerPlugin):
+        def setup(self, worker):
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # runs in the worker's main thread
+
+    return IgnoreCtrlC()
+
+
 class DaskExecutor(Executor):
     """The sweep's tasks on a Dask cluster through `Client.get_executor()`.
 
@@ -169,6 +181,8 @@ class DaskExecutor(Executor):
                 raise ExecutorUnavailable(f"cannot connect to the Dask scheduler at {address}: "
                                           f"{exc}") from None
             raise
+        if self.cluster is not None:
+            self.client.register_plugin(_ignore_ctrl_c())
         self._executor = self.client.get_executor(pure=False)  # every task is a new run
 
     def submit(self, fn, /, *args, **kwargs):

@@ -50,6 +50,9 @@ def test_a_dask_cluster_gives_the_serial_table(tmp_path, dask_address, serial):
     assert done.new == PLAN.n_runs() and done.worker_deaths == 0
     assert without_timing(results(tmp_path)) == serial
     assert store.read_provenance(tmp_path)["sessions"][0]["executor"] == "DaskExecutor"
+    pool = executor_factory(executor=dask_address)()
+    assert not executors.kill_workers(pool)  # so the engine enforces no hard wall limit
+    pool.shutdown()  # closes the client only: the cluster stays for the next tests
 
 
 def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(tmp_path, dask_address, serial):
@@ -115,7 +118,8 @@ def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
     assert proc.poll() is None and workers
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == cli.EXIT_INTERRUPTED and "interrupted:" in err
+    assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")
+    assert "Traceback" not in err  # the workers leave stopping to the sweep
     assert _none_alive(workers)
     assert 0 < len(store.read_rows(tmp_path)) < 200
 
