@@ -60,11 +60,12 @@ class Settings:
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
         # Tolerances beyond these bounds are round-off (below) or meaningless (above).
-        for name, low, high in (("rtol", 1e-14, 0.1), ("atol", 1e-20, 1e-2),
-                                ("max_wall_s", 1e-6, 1e7)):
+        for name, low, high in (("rtol", 1e-14, 0.1), ("atol", 1e-20, 1e-2)):
             value = getattr(self, name)
             if not (math.isfinite(value) and low <= value <= high):
                 raise ValueError(f"{name} = {value!r} must be in [{low:g}, {high:g}]")
+        if not (math.isfinite(self.max_wall_s) and 0 < self.max_wall_s <= 1e7):
+            raise ValueError(f"max_wall_s = {self.max_wall_s!r} must be in (0, 1e7] s")
         if not (0 <= self.rms_t_start < self.grid.t_end):
             raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in [0, t_end)")
         if not (math.isfinite(self.linear_core) and 0 <= self.linear_core <= 1e-2):
