@@ -111,3 +111,13 @@ def test_calibrate_cli_rejects_bad_input(capsys):
     assert main(["calibrate", "--out", "/tmp/never", "--v", "0"]) == 2
     assert "--v" in capsys.readouterr().err
     assert main(["calibrate", "--out", "/tmp/never", "--gravity", "maybe"]) == 2
+
+
+def test_jumps_pick_the_step_that_stands_out_from_its_neighbours():
+    from compare.reproduce import jumps
+    levels = list(range(1, 31))
+    rms = [1.0 * 1.01 ** i for i in range(30)]  # SI about 1 everywhere (set 3)
+    rms[15:] = [x * 1.2 for x in rms[15:]]  # one step of about 21 %
+    results = {"k_rs": analyze(levels, rms), "m": analyze(levels, [1.0] * 30)}
+    (param, i, j, si), = jumps(results, top=1)
+    assert (param, i, j) == ("k_rs", 15, 16) and si == pytest.approx(100 * (1.01 * 1.2 - 1))
