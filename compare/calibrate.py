@@ -106,18 +106,23 @@ def score(data: dict, t_index: int, si_base: str) -> dict:
 
 def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: int = 300_000,
               progress: bool = True) -> list[dict]:
-    """Run (or resume) every point; write the landscape; return its rows."""
+    """Run (or resume) `points`; write the landscape of every point in DIR; return its rows.
+
+    The landscape covers all points DIR/points holds for this `pairs_every`, so
+    successive searches (another speed, a gravity variant) add to one landscape.
+    """
     (out / "points").mkdir(parents=True, exist_ok=True)
-    rows = []
     for point in tqdm(points, disable=not progress, unit="point", file=sys.stderr):
         path = out / "points" / f"{point.key}_K{pairs_every}.json"
-        if path.exists():
-            data = json.loads(path.read_text())
-        else:
+        if not path.exists():
             start = time.perf_counter()
             data = run_point(point, pairs_every, max_steps)
             data["wall_s"] = time.perf_counter() - start
             write_atomic(path, json.dumps(data))
+    rows = []
+    for path in sorted((out / "points").glob(f"*_K{pairs_every}.json")):
+        data = json.loads(path.read_text())
+        point = Point(**data["point"])
         for (t_index, t0), si_base in itertools.product(enumerate(T_STARTS), SI_BASES):
             s = score(data, t_index, si_base)
             rows.append({**asdict(point), "rms_t_start": t0, "si_base": si_base,
@@ -152,12 +157,15 @@ def write_landscape(out: Path, rows: list[dict]) -> None:
 
 
 def plot_landscape(path: Path, rows: list[dict]) -> None:
-    """Distance against lambda, one line per (v, variant): the landscape, not just the optimum."""
+    """Distance against lambda, one line per (v, variant), and against the road frequency v/lambda.
+
+    The landscape, not just the optimum; whole-record RMS, SI to the previous step.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=90)
+    fig, (ax, ax_f) = plt.subplots(1, 2, figsize=(11, 4.5), dpi=90)
     groups = {}
     for r in rows:
         if r["distance"] is None or r["si_base"] != "previous" or r["rms_t_start"] != 0.0:
@@ -165,17 +173,23 @@ def plot_landscape(path: Path, rows: list[dict]) -> None:
         label = (f"v={r['v']:g} km/h, A={r['A']:g} m"
                  f"{', gravity' if r['gravity'] else ''}"
                  f"{', u_r=0 before T_d' if r['rear_road'] != 'as-written' else ''}")
-        groups.setdefault(label, []).append((r["lambda_"], r["distance"]))
+        groups.setdefault(label, []).append((r["lambda_"], r["distance"], r["v"]))
     for label, pts in sorted(groups.items()):
         pts.sort()
-        ax.plot(*zip(*pts), marker="o", label=label)
-    for name, d in paper_checks.trivial_baselines().items():
-        ax.axhline(d, color="grey", linestyle=":", linewidth=1)
-        ax.annotate(name.split(" [")[0][:40], (ax.get_xlim()[0], d), fontsize=7, color="grey",
-                    va="bottom")
+        lam, dist, v = zip(*pts)
+        line, = ax.plot(lam, dist, marker="o", label=label)
+        ax_f.plot([vi / 3.6 / li for vi, li in zip(v, lam)], dist, marker="o", linestyle="none",
+                  color=line.get_color())
+    for a in (ax, ax_f):
+        for name, d in paper_checks.trivial_baselines().items():
+            a.axhline(d, color="grey", linestyle=":", linewidth=1)
+        a.set_ylabel("distance to Table 2")
+    ax.annotate("trivial baselines", (ax.get_xlim()[0], min(paper_checks.trivial_baselines()
+                                                             .values())),
+                fontsize=7, color="grey", va="top")
     ax.set_xlabel("road wavelength lambda (m)")
-    ax.set_ylabel("distance to Table 2")
-    ax.set_title("Road calibration (whole-record RMS, SI to previous step)")
+    ax_f.set_xlabel("road frequency v/lambda (Hz)")
+    ax.set_title("Road calibration (whole-record RMS, SI to previous step)", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
