@@ -152,6 +152,24 @@ def write_landscape(out: Path, rows: list[dict]) -> None:
         lines.append(f"| {r['A']:g} | {r['lambda_']:g} | {r['v']:g} | {r['gravity']} | "
                      f"{r['rear_road']} | {r['rms_t_start']:g} | {r['si_base']} | "
                      f"{r['distance']:.3f} | {r['failed_steps']} |")
+    lines += ["", "The whole landscape: distance per point (rows) and study variant (columns: "
+              "RMS from 0, 5 or 10 s; SI relative to the previous step or to the nominal RMS):",
+              "", "| A (m) | lambda (m) | v (km/h) | v/lambda (Hz) | gravity | rear road | "
+              + " | ".join(f"{t0:g} s, {b}" for t0 in T_STARTS for b in SI_BASES) + " |",
+              "|---|---|---|---|---|---|" + "---|" * (len(T_STARTS) * len(SI_BASES))]
+    by_point = {}
+    for r in rows:
+        key = (r["gravity"], r["rear_road"], r["A"], r["v"], r["lambda_"])
+        by_point.setdefault(key, {})[(r["rms_t_start"], r["si_base"])] = r["distance"]
+    for (gravity, rear_road, A, v, lam), d in sorted(by_point.items()):
+        cells = ["-" if d.get((t0, b)) is None else f"{d[(t0, b)]:.3f}"
+                 for t0 in T_STARTS for b in SI_BASES]
+        lines.append(f"| {A:g} | {lam:g} | {v:g} | {v / 3.6 / lam:.3f} | {gravity} | "
+                     f"{rear_road} | " + " | ".join(cells) + " |")
+    lines += ["", "Each point is cached in `points/` (the RMS of every sampled run); a search "
+              "with other values into the same directory adds to this landscape: `python -m "
+              "compare calibrate --out DIR --lambda ... --v ... [--A ...] [--gravity off,on] "
+              "[--rear-road ...]`."]
     write_atomic(out / "calibration.md", "\n".join(lines) + "\n")
     plot_landscape(out / "landscape.png", rows)
 
