@@ -108,8 +108,9 @@ def check_findings(results: dict, base: dict) -> list[dict]:
             "finding": text,
             "ours": (f"{_pct(share_in)} of the {len(inside)} steps in the range are "
                      f"{SET_NAMES[k]}; {_pct(share_out)} of the steps outside it"),
-            # the paper's claim holds if most of the range is in the set
-            "agrees": share_in is not None and share_in >= 0.5})
+            # the claim holds if most of the range is in the set, and more so than elsewhere
+            "agrees": share_in is not None and share_in >= 0.5
+                      and (share_out is None or share_in > share_out)})
 
     if "lambda" in results:
         findings.append({"finding": "lambda: SI up to 220 (text) or 135 (Table 2)",
