@@ -70,7 +70,9 @@ def _alive(pid: int) -> bool:
 
 
 def test_kill_9_at_random_moments_then_resume(tmp_path):
-    args = ["sweep", "--params", "m_f,k_rt", "--levels", "1:60", "--quiet"]
+    # 600 runs: more than six attempts of at most 3.5 s can finish on an idle machine, so the
+    # sweep is still running at every kill (a smaller plan finished first and left < 5 kills).
+    args = ["sweep", "--params", "m_f,k_rt,c_ft", "--levels", "1:200", "--quiet"]
     reference = tmp_path / "whole"
     assert cli.main([*args, "--out", str(reference)]) == cli.EXIT_OK
 
@@ -99,13 +101,14 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
             break
     assert kills >= 5
     assert cli.main([*args, "--out", str(cut)]) == cli.EXIT_OK
-    assert len(store.read_rows(cut)) == 120  # none lost, none twice (read_rows refuses twice)
+    assert len(store.read_rows(cut)) == 600  # none lost, none twice (read_rows refuses twice)
     assert without_timing(results(cut)) == without_timing(results(reference))
 
 
 def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--params", "m_f",
-                             "--levels", "1:200", "--quiet", "--out", str(tmp_path)],
+    # The whole study: it cannot finish before the signal, however fast the machine.
+    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--quiet",
+                             "--out", str(tmp_path)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and proc.poll() is None:
@@ -117,7 +120,7 @@ def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
     assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")
     saved = store.read_rows(tmp_path)
     session, = store.read_provenance(tmp_path)["sessions"]
-    assert session["interrupted"] and session["new_runs"] == len(saved) < 200
+    assert session["interrupted"] and session["new_runs"] == len(saved) < 4600
 
 
 # -- damaged stores -----------------------------------------------------------
