@@ -59,7 +59,8 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
 
 
 def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path):
-    args = ["sweep", "--params", "m_f", "--levels", "1:200", "--quiet"]
+    # 400 runs (8 s or more): still running when the first batch is saved, however idle
+    args = ["sweep", "--params", "m_f,m_r", "--levels", "1:200", "--quiet"]
     proc = subprocess.Popen([sys.executable, "-m", "compare", *args, "--out", str(tmp_path / "cut")])
     csv_file, deadline = tmp_path / "cut" / "results.csv", time.time() + 120
     while time.time() < deadline and proc.poll() is None:
@@ -70,12 +71,12 @@ def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path):
     proc.kill()  # SIGKILL: no cleanup, as in a crash
     proc.wait()
     saved = len(store.read_rows(tmp_path / "cut"))
-    assert 0 < saved < 200
+    assert 0 < saved < 400
     assert cli.main([*args, "--out", str(tmp_path / "cut")]) == cli.EXIT_OK
     assert cli.main([*args, "--out", str(tmp_path / "whole")]) == cli.EXIT_OK
     assert table(store.read_rows(tmp_path / "cut")) == table(store.read_rows(tmp_path / "whole"))
     sessions = store.read_provenance(tmp_path / "cut")["sessions"]
-    assert [s["new_runs"] for s in sessions] == [200 - saved]  # the killed one never logged
+    assert [s["new_runs"] for s in sessions] == [400 - saved]  # the killed one never logged
 
 
 def test_serial_and_process_pool_give_the_same_table(tmp_path):
