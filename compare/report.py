@@ -119,7 +119,7 @@ def markdown(report: dict) -> str:
     lines = [
         f"# OAT sweep report: {report['directory']}", "",
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
-        f"- Models: " + ", ".join(f"{m} ({plan['kinematics'][m]} kinematics)"
+        "- Models: " + ", ".join(f"{m} ({plan['kinematics'][m]} kinematics)"
                                   for m in plan["models"]),
         f"- Parameters: {len(plan['params'])}; levels: {len(levels)} from {levels[0]} % to "
         f"{levels[-1]} % of the base value",

@@ -10,7 +10,6 @@ of the built Exudyn system); the prose around them is fixed.
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import time
@@ -22,7 +21,6 @@ import numpy as np
 import analytic_model
 import mbs_model
 from analytic_model import nominal
-from analytic_model.response import OutputGrid
 
 from . import verify
 from .provenance import git_revision, versions
