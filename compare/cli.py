@@ -108,8 +108,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                linear_core=args.linear_core, method=args.method, backend=args.backend, rtol=args.rtol, atol=args.atol,
-                max_steps=args.max_steps, max_wall_s=args.max_wall_s)
+                linear_core=args.linear_core, method=args.method, backend=args.backend,
+                rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
+                max_wall_s=args.max_wall_s)
 
 
 def model_settings(model: str, args) -> object:
