@@ -195,6 +195,10 @@ class DaskExecutor(Executor):
         return sum(self.client.nthreads().values())
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        # Teardown after an interrupt can make tornado/distributed log errors from callbacks
+        # of the closing connections: noise once the sweep has saved its results.
+        for name in ("tornado", "distributed"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         try:
             self._executor.shutdown(wait=wait and not cancel_futures)
             self.client.close()

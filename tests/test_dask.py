@@ -105,9 +105,11 @@ def test_dask_local_from_the_cli_gives_the_serial_table_and_stops_its_workers(tm
 
 def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
     # Its own session, so that SIGINT goes to the whole group, as Ctrl-C in a terminal.
-    # The whole study (4600 runs): it cannot finish before the interrupt, however fast the
-    # machine (a 200-run plan did, on an idle machine, and the test saw exit 0).
-    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep",
+    # 800 quick runs (about 20 ms each): still running at the interrupt however idle the
+    # machine (a 200-run plan finished first once: exit 0), and no slow run in flight to wait
+    # for (the whole study starts with m at 1 %, which takes seconds).
+    proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--params",
+                             "m_f,m_r,c_ft,c_rt", "--levels", "1:200",
                              "--quiet", "--executor", "dask-local:2",
                              "--out", str(tmp_path)], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -123,7 +125,7 @@ def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
     assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")
     assert "Traceback" not in err  # the workers leave stopping to the sweep
     assert _none_alive(workers)
-    assert 0 < len(store.read_rows(tmp_path)) < 4600
+    assert 0 < len(store.read_rows(tmp_path)) < 800
 
 
 def test_missing_dask_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
