@@ -1,7 +1,11 @@
+import os
 import sys
 
 from .cli import main
 
-# Guarded: process-pool workers (spawn) import this module without running the CLI.
-if __name__ == "__main__":
+try:
     sys.exit(main())
+except BrokenPipeError:
+    # The reader went away (e.g. `| head`): not an error of ours, and no traceback.
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    sys.exit(1)
