@@ -112,6 +112,9 @@ def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
                              "m_f,m_r,c_ft,c_rt", "--levels", "1:200",
                              "--quiet", "--executor", "dask-local:2",
                              "--out", str(tmp_path)], start_new_session=True,
+                            # as in a terminal: a test run started in the background (`cmd &`
+                            # in a script) inherits SIGINT ignored, and the sweep would too
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and proc.poll() is None:
