@@ -33,10 +33,10 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from analytic_model import NAMES, OutputGrid, Settings, nominal, simulate
+from analytic_model.simulate import rms_of
 
 from . import paper_checks
 from .sensitivity import SETS, fuzzy_set, step_si
@@ -78,8 +78,8 @@ def run_point(point: Point, pairs_every: int, max_steps: int) -> dict:
     for name in NAMES:
         for lvl in levels:
             r = simulate(base.replace({name: base[name] * lvl / 100}), settings)
-            rms[f"{name}:{lvl}"] = ([math.sqrt(float(np.mean(r.body_acceleration[t >= t0] ** 2)))
-                                     for t0 in T_STARTS] if r.ok else None)
+            rms[f"{name}:{lvl}"] = ([rms_of(t, r.body_acceleration, t0) for t0 in T_STARTS]
+                                    if r.ok else None)
     return {"point": asdict(point), "pairs_every": pairs_every, "max_steps": max_steps,
             "rms": rms}
 
