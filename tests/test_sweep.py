@@ -5,6 +5,7 @@ a few milliseconds per run.
 """
 
 import multiprocessing
+import os
 import subprocess
 import sys
 import time
@@ -186,3 +187,11 @@ def test_level_and_name_parsing():
     assert parse_levels("10:200:10")[-1] == 200
     assert parse_levels("1:5") == (1, 2, 3, 4, 5)
     assert parse_param_names("k_rs, s_rs") == ("k_rs", "s_rs")
+
+
+def test_store_files_get_the_usual_mode_not_mkstemps_0600(tmp_path):
+    run_sweep(PLAN, tmp_path)
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in (store.RESULTS, store.PROVENANCE):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask
