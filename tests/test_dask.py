@@ -22,7 +22,8 @@ import fault_helpers
 from compare import cli, executors, store
 from compare.executors import executor_factory
 from compare.sweep import run_sweep
-from test_faults import PLAN, _alive, _children, one_line_error, results, without_timing
+from test_faults import (PLAN, _alive, _children, one_line_error, results,
+                         wait_for_first_flush, without_timing)
 
 
 @pytest.fixture(scope="module")
@@ -116,11 +117,7 @@ def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
                             # in a script) inherits SIGINT ignored, and the sweep would too
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and proc.poll() is None:
-        if (tmp_path / store.RESULTS).exists() and len(results(tmp_path).splitlines()) > 1:
-            break  # a first flush is on disk: the workers are running
-        time.sleep(0.05)
+    wait_for_first_flush(proc, tmp_path)  # then the workers are running
     workers = _descendants(proc.pid)
     assert proc.poll() is None and workers
     os.killpg(proc.pid, signal.SIGINT)

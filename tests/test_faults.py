@@ -69,6 +69,15 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def wait_for_first_flush(proc, directory, timeout_s: float = 60.0) -> None:
+    """Wait until a sweep process has saved its first rows (or ended, or timed out)."""
+    csv_file, deadline = Path(directory) / store.RESULTS, time.time() + timeout_s
+    while time.time() < deadline and proc.poll() is None:
+        if csv_file.exists() and len(csv_file.read_text().splitlines()) > 1:
+            return
+        time.sleep(0.05)
+
+
 def test_kill_9_at_random_moments_then_resume(tmp_path):
     # 600 runs: more than six attempts of at most 3.5 s can finish on an idle machine, so the
     # sweep is still running at every kill (a smaller plan finished first and left < 5 kills).
@@ -110,11 +119,7 @@ def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--quiet",
                              "--out", str(tmp_path)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and proc.poll() is None:
-        if (tmp_path / store.RESULTS).exists() and len(results(tmp_path).splitlines()) > 1:
-            break  # a first flush is on disk: the sweep is running
-        time.sleep(0.05)
+    wait_for_first_flush(proc, tmp_path)
     proc.terminate()
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")

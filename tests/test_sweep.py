@@ -8,7 +8,6 @@ import multiprocessing
 import os
 import subprocess
 import sys
-import time
 from concurrent.futures import ProcessPoolExecutor
 
 import pytest
@@ -18,6 +17,7 @@ from analytic_model.response import OutputGrid
 from compare import cli, models, store
 from compare.plan import Plan, parse_levels, parse_param_names
 from compare.sweep import InlineExecutor, run_sweep, tasks
+from test_faults import wait_for_first_flush
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}
 PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)
@@ -63,11 +63,7 @@ def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path):
     # 400 runs (8 s or more): still running when the first batch is saved, however idle
     args = ["sweep", "--params", "m_f,m_r", "--levels", "1:200", "--quiet"]
     proc = subprocess.Popen([sys.executable, "-m", "compare", *args, "--out", str(tmp_path / "cut")])
-    csv_file, deadline = tmp_path / "cut" / "results.csv", time.time() + 120
-    while time.time() < deadline and proc.poll() is None:
-        if csv_file.exists() and len(csv_file.read_text().splitlines()) > 1:
-            break  # the first batch is saved
-        time.sleep(0.05)
+    wait_for_first_flush(proc, tmp_path / "cut", timeout_s=120)
     assert proc.poll() is None, "the sweep ended before it could be killed"
     proc.kill()  # SIGKILL: no cleanup, as in a crash
     proc.wait()
