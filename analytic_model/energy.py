@@ -16,7 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import equations
-from .parameters import ParameterSet
+from firetruck_core import ParameterSet
 
 
 @dataclass

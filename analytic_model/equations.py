@@ -31,12 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .parameters import ParameterSet
-
-G = 9.81  # m/s^2
-
-KINEMATICS = ("small-angle", "exact")
-REAR_ROAD = ("as-written", "zero-before-delay")
+from firetruck_core import G, KINEMATICS, REAR_ROAD, Drive, ParameterSet, static_deflections
 
 # Layout of the packed parameter vector.
 (P_M, P_J, P_MF, P_MR, P_KFS, P_KRS, P_KFT, P_KRT, P_CFS, P_CRS, P_CFT, P_CRT,
@@ -44,23 +39,6 @@ REAR_ROAD = ("as-written", "zero-before-delay")
  P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
  P_CORE) = range(31)
 N_PACKED = 31
-
-
-def static_deflections(p: ParameterSet, linear_core: float = 0.0) -> tuple[float, float, float, float]:
-    """Deflections (D_sf, D_sr, D_tf, D_tr) that carry the weight at rest, level (all < 0)."""
-    F_sf = -p.m * G * p.b / p.L
-    F_sr = -p.m * G * p.a / p.L
-    F_tf = F_sf - p.m_f * G
-    F_tr = F_sr - p.m_r * G
-
-    def invert(F, k, n):  # spring(k, n, D) = F  ->  D
-        D = math.copysign((abs(F) / k) ** (1.0 / n), F)
-        if n < 1.0 and abs(D) < linear_core:  # inside the linear core
-            D = F / (k * linear_core ** (n - 1.0))
-        return D
-
-    return (invert(F_sf, p.k_fs, p.s_fs), invert(F_sr, p.k_rs, p.s_rs),
-            invert(F_tf, p.k_ft, p.s_ft), invert(F_tr, p.k_rt, p.s_rt))
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
@@ -76,9 +54,10 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     q[:20] = [p[n] for n in ("m", "J", "m_f", "m_r", "k_fs", "k_rs", "k_ft", "k_rt",
                              "c_fs", "c_rs", "c_ft", "c_rt", "a", "b",
                              "s_fs", "s_rs", "d_fs", "d_rs", "s_ft", "s_rt")]
+    drive = Drive.of(p, rear_road)
     q[P_AMP] = p.A
-    q[P_OMEGA] = 2.0 * math.pi * p.v_ms / p["lambda"]
-    q[P_TD] = p.L / p.v_ms
+    q[P_OMEGA] = drive.omega
+    q[P_TD] = drive.delay
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G

@@ -21,7 +21,7 @@ from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from . import equations
-from .response import SolverStats
+from firetruck_core import SolverStats
 
 N_STAGES = _dc.N_STAGES  # 12
 A = np.ascontiguousarray(_dc.A)

@@ -10,11 +10,11 @@ models are checked against in the linear limit.
 from __future__ import annotations
 
 import cmath
-import math
 
 import numpy as np
 
-from .parameters import EXPONENT_NAMES, ParameterSet
+from firetruck_core import Drive, ParameterSet
+from firetruck_core.parameters import EXPONENT_NAMES
 
 
 def linearised(p: ParameterSet) -> ParameterSet:
@@ -49,11 +49,11 @@ def _check_linear(p: ParameterSet) -> None:
 def steady_state_amplitudes(p: ParameterSet) -> np.ndarray:
     """Complex amplitudes X of (x_m, phi, x_f, x_r): x(t) = Im(X exp(i omega t))."""
     _check_linear(p)
-    omega = 2.0 * math.pi * p.v_ms / p["lambda"]
-    T_d = p.L / p.v_ms
+    drive = Drive.of(p)
+    omega = drive.omega
     M, C, K = matrices(p)
     U_f = p.A
-    U_r = p.A * cmath.exp(-1j * omega * T_d)
+    U_r = p.A * cmath.exp(-1j * omega * drive.delay)
     F = np.array([0.0, 0.0, (p.k_ft + 1j * omega * p.c_ft) * U_f,
                   (p.k_rt + 1j * omega * p.c_rt) * U_r])
     return np.linalg.solve(-omega ** 2 * M + 1j * omega * C + K, F)
@@ -61,8 +61,7 @@ def steady_state_amplitudes(p: ParameterSet) -> np.ndarray:
 
 def steady_state_body_acceleration(p: ParameterSet) -> complex:
     """Complex amplitude of x_m'' in steady state: x_m''(t) = Im(Z exp(i omega t))."""
-    omega = 2.0 * math.pi * p.v_ms / p["lambda"]
-    return -omega ** 2 * steady_state_amplitudes(p)[0]
+    return -Drive.of(p).omega ** 2 * steady_state_amplitudes(p)[0]
 
 
 def slowest_decay_rate(p: ParameterSet) -> float:

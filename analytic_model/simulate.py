@@ -10,8 +10,7 @@ import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
 from . import equations, fast
-from .parameters import ParameterSet
-from .response import OutputGrid, Response, SolverStats, failed, rms
+from firetruck_core import OutputGrid, ParameterSet, Response, SolverStats, failed, rms_of
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
            "LSODA": LSODA}
@@ -83,12 +82,6 @@ class Settings:
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
                 "grid": asdict(self.grid)}
-
-
-def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
-    """RMS of the samples at t >= t_start (all of them for t_start = 0)."""
-    keep = time_s >= t_start - 1e-9
-    return rms(acceleration[keep])
 
 
 def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):

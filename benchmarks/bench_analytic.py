@@ -29,8 +29,9 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from analytic_model import NAMES, OutputGrid, Settings, nominal, simulate  # noqa: E402
-from analytic_model.parameters import EXPONENT_NAMES  # noqa: E402
+from analytic_model import Settings, simulate  # noqa: E402
+from firetruck_core import NAMES, OutputGrid, nominal  # noqa: E402
+from firetruck_core.parameters import EXPONENT_NAMES  # noqa: E402
 from compare.plan import parse_levels, parse_param_names  # noqa: E402
 
 

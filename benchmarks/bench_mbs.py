@@ -25,8 +25,8 @@ from exudyn.processing import ParameterVariation
 
 import analytic_model
 import mbs_model
-from analytic_model.parameters import NAMES, nominal
-from analytic_model.response import OutputGrid
+from firetruck_core.parameters import NAMES, nominal
+from firetruck_core.response import OutputGrid
 
 STUDY_RUNS = 23 * 200
 

@@ -35,8 +35,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from analytic_model import NAMES, OutputGrid, Settings, nominal, simulate
-from analytic_model.simulate import rms_of
+from analytic_model import Settings, simulate
+from firetruck_core import NAMES, OutputGrid, nominal
+from firetruck_core import rms_of
 
 from . import paper_checks
 from .sensitivity import SETS, fuzzy_set, step_si
@@ -179,11 +180,12 @@ def plot_landscape(path: Path, rows: list[dict]) -> None:
 
     The landscape, not just the optimum; whole-record RMS, SI to the previous step.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    fig, (ax, ax_f) = plt.subplots(1, 2, figsize=(11, 4.5), dpi=90)
+    fig = Figure(figsize=(11, 4.5), dpi=90)
+    FigureCanvasAgg(fig)  # Agg for this figure only; a notebook's pyplot backend stays
+    ax, ax_f = fig.subplots(1, 2)
     groups = {}
     for r in rows:
         if r["distance"] is None or r["si_base"] != "previous" or r["rms_t_start"] != 0.0:
@@ -211,7 +213,6 @@ def plot_landscape(path: Path, rows: list[dict]) -> None:
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def parse_floats(text: str, name: str) -> list[float]:

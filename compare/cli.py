@@ -14,12 +14,13 @@ import math
 import shlex
 import signal
 import sys
+import time
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
-from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
+from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_value
 
-from . import calibrate, executors, models, report, reproduce, store
+from . import calibrate, executors, models, report, reproduce, store, verify
 from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
@@ -301,6 +302,26 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_verify(args) -> int:
+    params = base_parameters(args.params_file, args.assignments)
+    if params.A == 0:
+        raise UsageError("verify needs a road (A > 0): with A = 0 there is nothing to compare")
+    model = verify.MODELS[args.model]()
+    start = time.perf_counter()
+    rungs = verify.run_ladder(model, params)
+    wall = time.perf_counter() - start
+    if args.json:
+        print(json.dumps(verify.to_json(model, params, rungs, wall), allow_nan=False))
+    else:
+        print(f"verification ladder: model {model.name} ({model.kinematics} kinematics), "
+              f"parameter set {params.name}")
+        for i, r in enumerate(rungs, 1):
+            print(f"{i} {r.line()}")
+        print(f"{sum(r.passed for r in rungs)} of {len(rungs)} rungs pass in {wall:.1f} s "
+              f"(rungs 1-3 use shortened records, 4-5 the full {verify.T_STUDY:g} s)")
+    return verify.exit_code(rungs)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m compare",
                      description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
@@ -352,8 +373,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_report)
 
-    from .verify import add_subparser as add_verify_subparser  # the verification ladder
-    add_verify_subparser(sub)
+    p = sub.add_parser("verify", help="the verification ladder on one model and point")
+    p.add_argument("--model", choices=tuple(verify.MODELS), default="mbs",
+                   help="the model under test (default mbs)")
+    add_parameter_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_verify)
     return parser
 
 

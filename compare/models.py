@@ -4,10 +4,15 @@ The sweep engine and the CLI know nothing model-specific beyond this module:
 each model package provides `Settings` (a frozen dataclass whose fields include
 `gravity`, `rear_road`, `rms_t_start`, `grid`) and `simulate(params, settings)`.
 Imports are lazy so that the analytic model never loads Exudyn.
+
+Each model owns its settings: an option belongs to the models whose Settings
+have a field of that name (`rtol` is the analytic integrator's tolerance, the
+MBS has none), and a plan of several models hands each model only its own.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 MODELS = ("analytic", "mbs")
@@ -22,8 +27,22 @@ def package(model: str):
     return importlib.import_module(PACKAGE[model])
 
 
+def option_names(model: str) -> frozenset[str]:
+    """The settings options `model` takes (its Settings' fields, kinematics aside)."""
+    return frozenset(f.name for f in dataclasses.fields(package(model).Settings)) - {"kinematics"}
+
+
+def own_options(model: str, options: dict) -> dict:
+    """The part of `options` that belongs to `model` (None values left out: defaults)."""
+    names = option_names(model)
+    return {k: v for k, v in options.items() if k in names and v is not None}
+
+
 def make_settings(model: str, kinematics: str | None = None, **options):
-    """The model's Settings with the given options (None values are left at their defaults)."""
+    """The model's Settings with the given options (None values are left at their defaults).
+
+    Strict: an option the model does not take is an error naming it.
+    """
     allowed = KINEMATICS[model] if model in KINEMATICS else ()
     kinematics = kinematics or (allowed[0] if allowed else None)
     if kinematics not in allowed:
@@ -31,12 +50,16 @@ def make_settings(model: str, kinematics: str | None = None, **options):
                          f"allowed: {', '.join(allowed)}")
     pkg = package(model)
     options = {k: v for k, v in options.items() if v is not None}
+    foreign = sorted(set(options) - option_names(model))
+    if foreign:
+        owners = {o: [m for m in MODELS if o in option_names(m)] for o in foreign}
+        raise ValueError("; ".join(
+            f"option {o!r} is not an option of model {model!r}"
+            + (f" (it belongs to {', '.join(owners[o])})" if owners[o] else "")
+            for o in foreign))
     if model == "analytic":
         options["kinematics"] = kinematics
-    try:
-        return pkg.Settings(**options)
-    except TypeError as exc:  # an option this model does not have
-        raise ValueError(f"model {model!r}: {exc}") from None
+    return pkg.Settings(**options)
 
 
 def simulate(model: str, params, settings):

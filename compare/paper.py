@@ -1,7 +1,7 @@
 """The paper's published results (its Table 2, spec section 8), for comparison only.
 
 Each entry: parameter -> (SI worst, [membership in set 1, 2, 3, 4]), in the
-paper's row order (the order of analytic_model.parameters.NAMES).
+paper's row order (the order of firetruck_core.parameters.NAMES).
 """
 
 from __future__ import annotations

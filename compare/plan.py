@@ -14,7 +14,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 
-from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
+from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_value
 
 from . import models
 
@@ -100,13 +100,32 @@ class Plan:
                                  f"{self.base[p]:g}") from None
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
+        # An option or kinematics goes to the models it belongs to; one that belongs to
+        # none of the plan's models is an error (a single model: the model's own message).
+        if len(self.models) > 1:
+            for option in self.options:
+                if not any(option in models.option_names(m) for m in self.models):
+                    raise ValueError(f"option {option!r} is not an option of any model of the "
+                                     f"plan ({', '.join(self.models)})")
+            if self.kinematics and not any(self.kinematics in models.KINEMATICS[m]
+                                           for m in self.models):
+                raise ValueError(f"kinematics {self.kinematics!r} is not available for any "
+                                 f"model of the plan ({', '.join(self.models)})")
 
     def kinematics_of(self, model: str) -> str:
-        return self.kinematics or models.KINEMATICS[model][0]
+        """The plan's kinematics where the model offers it (always, for a one-model plan)."""
+        offered = models.KINEMATICS[model]
+        if self.kinematics and (self.kinematics in offered or len(self.models) == 1):
+            return self.kinematics
+        return offered[0]
+
+    def options_of(self, model: str) -> dict:
+        """The options this model takes (all of them for a one-model plan: errors name the rest)."""
+        return self.options if len(self.models) == 1 else models.own_options(model, self.options)
 
     def settings(self, model: str):
         """The model's Settings for this plan (raises ValueError on options it rejects)."""
-        return models.make_settings(model, self.kinematics_of(model), **self.options)
+        return models.make_settings(model, self.kinematics_of(model), **self.options_of(model))
 
     def value(self, param: str, level_pct: int) -> float:
         """p_i = i/100 * p0 (spec section 7)."""

@@ -11,7 +11,7 @@ import json
 import math
 from pathlib import Path
 
-from analytic_model.parameters import SPEC_BY_NAME
+from firetruck_core.parameters import SPEC_BY_NAME
 
 from . import paper, store
 from .agreement import agreement
@@ -177,12 +177,10 @@ def _values(prov: dict, param: str, levels) -> list[float]:
     return [level / 100 * p0 for level in levels]
 
 
-def figures(report: dict, directory) -> list[Path]:
-    """rms.png (RMS against parameter value) and si.png (SI per step, thresholds drawn)."""
+def rms_figure(report: dict):
+    """RMS against parameter value, one panel per parameter, models overlaid (a Figure)."""
     prov, results = report["provenance"], report["results"]
     params, models = prov["plan"]["params"], prov["plan"]["models"]
-    paths = []
-
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
         for m, style in zip(models, STYLES):
@@ -198,9 +196,13 @@ def figures(report: dict, directory) -> list[Path]:
         ax.set_ylabel("RMS [m/s²]", fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7)
-    paths.append(Path(directory) / RMS_PNG)
-    fig.savefig(paths[-1], dpi=100)
+    return fig
 
+
+def si_figure(report: dict):
+    """SI per step against the step's start value, the set thresholds drawn (a Figure)."""
+    prov, results = report["provenance"], report["results"]
+    params, models = prov["plan"]["params"], prov["plan"]["models"]
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
         for m, style in zip(models, STYLES):
@@ -217,8 +219,15 @@ def figures(report: dict, directory) -> list[Path]:
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7, title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
                    title_fontsize=7)
-    paths.append(Path(directory) / SI_PNG)
-    fig.savefig(paths[-1], dpi=100)
+    return fig
+
+
+def figures(report: dict, directory) -> list[Path]:
+    """Write rms.png and si.png into `directory`."""
+    paths = []
+    for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
+        paths.append(Path(directory) / name)
+        make(report).savefig(paths[-1], dpi=100)
     return paths
 
 

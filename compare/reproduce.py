@@ -26,7 +26,8 @@ import math
 import statistics
 from pathlib import Path
 
-from analytic_model import OutputGrid, Settings, simulate
+from analytic_model import Settings, simulate
+from firetruck_core import OutputGrid
 
 from . import paper_checks, report
 from .paper import CITATION, TABLE2
@@ -165,7 +166,7 @@ def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str
     rep, _ = report.write(study)
     jump_rows = None
     if "analytic" in rep["results"]:
-        options = {**plan.options, "kinematics": plan.kinematics_of("analytic")}
+        options = {**plan.options_of("analytic"), "kinematics": plan.kinematics_of("analytic")}
         jump_rows = jump_check(rep["results"]["analytic"], plan.base, options)
     calibration = None
     if calibration_dir is not None:

@@ -52,7 +52,7 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass, field
 
-from analytic_model.parameters import ParameterSet
+from firetruck_core.parameters import ParameterSet
 from tqdm import tqdm
 
 from . import executors, models, store
@@ -106,8 +106,8 @@ def run_task(task: Task) -> dict:
 def tasks(plan: Plan, done: set = frozenset()) -> list[Task]:
     """The plan's tasks in table order, leaving out the (model, param, level) keys in `done`."""
     base = tuple(plan.base.to_dict().items())
-    options = tuple(sorted(plan.options.items()))
-    return [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options)
+    options = {m: tuple(sorted(plan.options_of(m).items())) for m in plan.models}
+    return [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options[m])
             for m in plan.models for p in plan.params for level in plan.levels
             if (m, p, level) not in done]
 

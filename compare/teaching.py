@@ -20,7 +20,7 @@ import numpy as np
 
 import analytic_model
 import mbs_model
-from analytic_model import nominal
+from firetruck_core import nominal
 
 from . import verify
 from .provenance import git_revision, versions
@@ -44,7 +44,8 @@ COLD_ANALYTIC = """
 import json, time
 t0 = time.perf_counter()
 import analytic_model
-from analytic_model import nominal, simulate
+from analytic_model import simulate
+from firetruck_core import nominal
 t1 = time.perf_counter()
 simulate(nominal())  # loads numba's cached machine code (compiles it if there is none)
 t2 = time.perf_counter()
@@ -57,7 +58,7 @@ COLD_MBS = """
 import json, time
 t0 = time.perf_counter()
 import mbs_model
-from analytic_model import nominal
+from firetruck_core import nominal
 t1 = time.perf_counter()
 mbs_model.truck("symbolic")  # build the bodies, connectors, sensors; Assemble
 t2 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""The verification ladder of DESIGN.md on one model and parameter point: `python -m compare verify`.
+"""The verification ladder on one model and parameter point (a library; `python -m compare verify`).
 
 Five rungs, each a plain function of (model, params) returning a `Rung` record
 (name, measured, tolerance, passed, detail):
@@ -21,7 +21,6 @@ compare against is always the shipped analytic model (or the closed form).
 from __future__ import annotations
 
 import cmath
-import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -33,8 +32,8 @@ from scipy.integrate import cumulative_simpson
 import analytic_model
 from analytic_model import equations, linear
 from analytic_model.energy import EnergyBalance, energy_balance
-from analytic_model.parameters import EXPONENT_NAMES, ParameterSet
-from analytic_model.response import OutputGrid, Response, rms
+from firetruck_core import Drive, OutputGrid, ParameterSet, Response, rms
+from firetruck_core.parameters import EXPONENT_NAMES
 
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
 T_ENERGY = 10.0  # s: the balance holds at every instant, 10 s covers ~14 road periods
@@ -227,7 +226,7 @@ def rung_linear_limit(model: Model, params: ParameterSet) -> Rung:
     # At A/100: the closed form scales with A, but the exact kinematics' departure from it
     # (sin(phi), cos(phi) against phi, 1) is relative phi^2, i.e. 1e-4 of its value at A.
     p = linear.linearised(params).replace(A=params.A * LINEAR_AMPLITUDE)
-    omega = 2.0 * math.pi * p.v_ms / p["lambda"]
+    omega = Drive.of(p).omega
     # Fit once the transient is below 1e-9 of its start, over at least 10 road periods.
     t_fit = -math.log(1e-9) / linear.slowest_decay_rate(p)
     t_end = math.ceil(t_fit + 10 * 2 * math.pi / omega)
@@ -406,41 +405,3 @@ def _finite(record: dict) -> dict:
     """NaN (a rung whose run failed) is not JSON: null instead."""
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in record.items()}
-
-
-# --- command line -------------------------------------------------------------------------
-
-def cmd_verify(args) -> int:
-    from .cli import base_parameters  # lazy: cli imports this module
-
-    from .cli import UsageError
-
-    params = base_parameters(args.params_file, args.assignments)
-    if params.A == 0:
-        raise UsageError("verify needs a road (A > 0): with A = 0 there is nothing to compare")
-    model = MODELS[args.model]()
-    start = time.perf_counter()
-    rungs = run_ladder(model, params)
-    wall = time.perf_counter() - start
-    if args.json:
-        print(json.dumps(to_json(model, params, rungs, wall), allow_nan=False))
-    else:
-        print(f"verification ladder: model {model.name} ({model.kinematics} kinematics), "
-              f"parameter set {params.name}")
-        for i, r in enumerate(rungs, 1):
-            print(f"{i} {r.line()}")
-        print(f"{sum(r.passed for r in rungs)} of {len(rungs)} rungs pass in {wall:.1f} s "
-              f"(rungs 1-3 use shortened records, 4-5 the full {T_STUDY:g} s)")
-    return exit_code(rungs)
-
-
-def add_subparser(sub) -> None:
-    """Register `verify` on the CLI's subparsers (cli.py calls this)."""
-    from .cli import add_parameter_options
-
-    p = sub.add_parser("verify", help="the verification ladder on one model and point")
-    p.add_argument("--model", choices=tuple(MODELS), default="mbs",
-                   help="the model under test (default mbs)")
-    add_parameter_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=cmd_verify)

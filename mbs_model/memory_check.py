@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from analytic_model.parameters import nominal
-from analytic_model.response import OutputGrid
+from firetruck_core import OutputGrid, nominal
 
 from . import Settings, simulate
 

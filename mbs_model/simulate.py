@@ -33,14 +33,13 @@ from dataclasses import asdict, dataclass, field
 import exudyn as exu
 import numpy as np
 
-from analytic_model.parameters import ParameterSet
-from analytic_model.response import OutputGrid, Response, SolverStats, failed, rms
+from firetruck_core import REAR_ROAD, OutputGrid, ParameterSet, Response, SolverStats, failed, rms_of
+from firetruck_core.metrics import T_START_SLACK
 
 from .truck import METHODS, USER_FUNCTIONS, Diverged, SolveFailed, Truck
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
-REAR_ROAD = ("as-written", "zero-before-delay")
 
 
 @dataclass(frozen=True)
@@ -151,11 +150,6 @@ def truck(user_functions: str = "symbolic", gravity: bool = False,
     return _TRUCKS[key]
 
 
-def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
-    """RMS of the samples at t >= t_start (all of them for t_start = 0)."""
-    return rms(acceleration[time_s >= t_start - 1e-9])
-
-
 RMS_BLOCKS = 10
 
 
@@ -166,7 +160,7 @@ def rms_change(fine, coarse, t_start: float) -> float:
     are added in absolute value: to first order this bounds the change of the RMS from
     above, and a step-size error cannot hide by cancelling between early and late blocks.
     """
-    keep = fine[0] >= t_start - 1e-9
+    keep = fine[0] >= t_start - T_START_SLACK
     a, b = fine[2][keep], coarse[2][keep]
     if fine[3] == 0.0:
         return abs(coarse[3])

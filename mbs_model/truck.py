@@ -15,7 +15,7 @@ analytic_model; only the parameter values are shared):
                   (D_tf = x_f - u_f(t), D_tf' = x_f' - u_f'(t)): explicit solvers drop
                   prescribed-coordinate constraints silently, a force law they cannot drop.
 Gravity (option): LoadCoordinate weights on the three vertical coordinates, with every spring
-evaluated at its static deflection D0 + D (analytic_model.equations.static_deflections), so
+evaluated at its static deflection D0 + D (firetruck_core.static_deflections), so
 that the zero state is the static equilibrium, as in the analytic gravity option.
 
 The same force-law code serves both user-function kinds: "symbolic" records it once with
@@ -38,12 +38,11 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNode
                                   ObjectMass1D, ObjectRigidBody2D, SensorNode,
                                   SensorObject)
 
-from analytic_model.parameters import ParameterSet
+from firetruck_core import G, Drive, ParameterSet, static_deflections
 
 esym = exu.symbolic
 exu.config.printToConsole = False  # solver messages would otherwise reach the user's stdout
 
-G = 9.81  # m/s^2, the analytic model's value
 USER_FUNCTIONS = ("symbolic", "python")
 METHODS = {"RK44": exu.DynamicSolverType.RK44, "RK67": exu.DynamicSolverType.RK67}
 # Node1D coordinate along local x, turned to global y: the axle moves vertically.
@@ -133,11 +132,10 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
 
 def law_values(p: ParameterSet, gravity: bool, rear_road: str) -> dict[str, float]:
     """The values the force laws read, for one parameter set and model options."""
-    from analytic_model.equations import static_deflections  # shared data, not shared forces
-
+    drive = Drive.of(p, rear_road)
     values = {n: float(p[n]) for n in LAW_NAMES if n in p}
-    values["omega"] = 2.0 * math.pi * p.v_ms / p["lambda"]
-    values["T_d"] = p.L / p.v_ms
+    values["omega"] = drive.omega
+    values["T_d"] = drive.delay
     values["t_rear_on"] = values["T_d"] if rear_road == "zero-before-delay" else -1.0
     D0 = static_deflections(p) if gravity else (0.0, 0.0, 0.0, 0.0)
     values.update(zip(("D0_sf", "D0_sr", "D0_tf", "D0_tr"), map(float, D0)))

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson
 
-from analytic_model import OutputGrid, Settings, nominal, simulate
+from analytic_model import Settings, simulate
+from firetruck_core import OutputGrid, nominal
 from analytic_model import linear
 from analytic_model.energy import energy_balance
-from analytic_model.equations import static_deflections
+from firetruck_core import static_deflections
 
 TIGHT = dict(rtol=1e-11, atol=1e-14)
 

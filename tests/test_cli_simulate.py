@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from analytic_model.parameters import NAMES
+from firetruck_core.parameters import NAMES
 from compare.cli import main
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 import fault_helpers
-from analytic_model.response import OutputGrid
+from firetruck_core.response import OutputGrid
 from compare import cli, store, sweep
 from compare.executors import executor_factory
 from compare.plan import Plan

@@ -4,7 +4,7 @@ import json
 import subprocess
 import sys
 
-from analytic_model.parameters import NAMES
+from firetruck_core.parameters import NAMES
 
 
 def run(*args):

@@ -13,8 +13,8 @@ import pytest
 import analytic_model
 import mbs_model
 from analytic_model import linear
-from analytic_model.parameters import EXPONENT_NAMES, NAMES, nominal
-from analytic_model.response import STATE_NAMES, OutputGrid
+from firetruck_core.parameters import EXPONENT_NAMES, NAMES, nominal
+from firetruck_core.response import STATE_NAMES, OutputGrid
 
 RMS_RTOL = 1e-6
 SERIES_ATOL = 1e-4  # m/s^2

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from analytic_model.parameters import (ALLOWED_RANGE, NAMES, SPEC_BY_NAME, ParameterSet,
+from firetruck_core.parameters import (ALLOWED_RANGE, NAMES, SPEC_BY_NAME, ParameterSet,
                                        available_sets, named_set, nominal)
 
 TABLE_1 = {"m_f": 310, "m_r": 740, "m": 7200, "J": 28600, "k_fs": 3e5, "k_rs": 4e5,

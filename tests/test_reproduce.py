@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from analytic_model import NAMES, nominal
+from firetruck_core import NAMES, nominal
 from compare import paper_checks
 from compare.calibrate import Point, SI_BASES, T_STARTS, sampled_levels, score
 from compare.cli import main

@@ -12,8 +12,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from analytic_model.parameters import nominal
-from analytic_model.response import OutputGrid
+from firetruck_core.parameters import nominal
+from firetruck_core.response import OutputGrid
 from compare import cli, models, store
 from compare.plan import Plan, parse_levels, parse_param_names
 from compare.sweep import InlineExecutor, run_sweep, tasks

@@ -5,7 +5,7 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from analytic_model.parameters import ALLOWED_RANGE, NAMES, SPEC_BY_NAME, allowed_range_text, nominal
+from firetruck_core.parameters import ALLOWED_RANGE, NAMES, SPEC_BY_NAME, allowed_range_text, nominal
 from compare.cli import UsageError, base_parameters, main
 
 names = st.sampled_from(NAMES)

@@ -6,8 +6,9 @@ import subprocess
 import sys
 
 import mbs_model
-from analytic_model import equations, fast, nominal
-from analytic_model.response import Response, failed
+from analytic_model import equations, fast
+from firetruck_core import nominal
+from firetruck_core.response import Response, failed
 from compare import cli, verify
 from mbs_model.truck import Truck
 

@@ -1,4 +1,4 @@
-"""The response type both models return, and the simulation settings they share."""
+"""The output grid and the response type both models return."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import numpy as np
 from .parameters import ParameterSet
 
 STATE_NAMES = ("x_m", "phi", "x_f", "x_r", "x_m_dot", "phi_dot", "x_f_dot", "x_r_dot")
+STATE_UNITS = ("m", "rad", "m", "m", "m/s", "rad/s", "m/s", "m/s")
+OUTPUT_NAME = "x_m_ddot"  # the body acceleration x_m'', m/s^2: the spec's output
 
 
 @dataclass(frozen=True)
@@ -36,11 +38,6 @@ class OutputGrid:
         return np.arange(self.n_samples) * self.dt
 
 
-def rms(values: np.ndarray) -> float:
-    """Root mean square, spec section 5."""
-    return float(np.sqrt(np.mean(np.square(values))))
-
-
 @dataclass
 class SolverStats:
     steps: int = 0
@@ -50,10 +47,11 @@ class SolverStats:
 
 @dataclass
 class Response:
-    """The result of one simulation: what the sweep engine and the report read.
+    """The result of one simulation: what the engine, the report and a notebook read.
 
     `status` is "ok" or "failed"; when failed, `reason` says why and `rms` is None
-    (never a number that could be mistaken for a result).
+    (never a number that could be mistaken for a result). `error_estimate` is the
+    run's estimated relative error of `rms` (None where the model gives none).
     """
 
     model: str
@@ -66,6 +64,7 @@ class Response:
     body_acceleration: np.ndarray | None = None  # x_m'' at each sample, m/s^2
     states: np.ndarray | None = None  # shape (n_samples, 8), columns STATE_NAMES
     rms: float | None = None  # m/s^2
+    error_estimate: float | None = None
     stats: SolverStats = field(default_factory=SolverStats)
 
     @property
@@ -76,6 +75,48 @@ class Response:
     def wall_s(self) -> float:
         return self.stats.wall_s
 
+    def state(self, name: str) -> np.ndarray:
+        """One state's time series by its name in STATE_NAMES, e.g. `r.state("phi")`."""
+        if name not in STATE_NAMES:
+            raise ValueError(f"unknown state {name!r}; states: {', '.join(STATE_NAMES)}")
+        self._require_series()
+        return self.states[:, STATE_NAMES.index(name)]
+
+    def to_pandas(self):
+        """The time series as a DataFrame indexed by time (s): the eight states and x_m''."""
+        import pandas as pd
+
+        self._require_series()
+        frame = pd.DataFrame(self.states, columns=list(STATE_NAMES),
+                             index=pd.Index(self.time, name="time_s"))
+        frame[OUTPUT_NAME] = self.body_acceleration
+        return frame
+
+    def plot(self, names=(OUTPUT_NAME,), ax=None, **line_options):
+        """Plot x_m'' (or the given states) against time on `ax` (a new figure if None).
+
+        Returns the axes. The caller's pyplot backend is used; nothing is switched.
+        """
+        self._require_series()
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            ax = plt.figure().add_subplot()
+        label = line_options.pop("label", self.model)
+        for name in names:
+            y = self.body_acceleration if name == OUTPUT_NAME else self.state(name)
+            ax.plot(self.time, y, label=f"{label}: {name}" if len(names) > 1 else label,
+                    **line_options)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(", ".join(names))
+        ax.legend()
+        return ax
+
+    def _require_series(self) -> None:
+        if not self.ok or self.states is None:
+            raise ValueError(f"this {self.model} run has no time series "
+                             f"(status {self.status}: {self.reason or 'no data'})")
+
     def summary(self) -> dict:
         """JSON-ready record: the CLI's `simulate --json` object."""
         return {
@@ -84,6 +125,7 @@ class Response:
             "status": self.status,
             "reason": self.reason,
             "rms": self.rms,
+            "error_estimate": self.error_estimate,
             "params": self.params.to_dict(),
             "param_set": self.params.name,
             "solver": self.solver,

@@ -1,12 +1,12 @@
 """The parameter set of the fire-truck half-vehicle model.
 
-One validated, immutable type shared by both models: the 20 vehicle parameters
+One validated, immutable type shared by both models and the engine: the 20 vehicle parameters
 of the paper's Table 1 and the 3 road parameters (spec sections 6 and 9), named
 as in the spec. Speed `v` is in km/h at every interface; the models convert it
 to m/s at their boundary (`ParameterSet.v_ms`).
 
 Sets load from and save to TOML; the shipped named sets live in
-`analytic_model/parameter_sets/`.
+`firetruck_core/parameter_sets/`.
 """
 
 from __future__ import annotations
@@ -227,7 +227,7 @@ def _toml_key(name: str) -> str:
 
 def available_sets() -> list[str]:
     """Names of the parameter sets shipped with the package."""
-    folder = resources.files("analytic_model.parameter_sets")
+    folder = resources.files("firetruck_core.parameter_sets")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -235,7 +235,7 @@ def named_set(name: str) -> ParameterSet:
     """A parameter set shipped with the package, e.g. `named_set("hajdu2019")`."""
     if name not in available_sets():
         raise ValueError(f"unknown parameter set {name!r}; available: {', '.join(available_sets())}")
-    text = resources.files("analytic_model.parameter_sets").joinpath(f"{name}.toml").read_text(
+    text = resources.files("firetruck_core.parameter_sets").joinpath(f"{name}.toml").read_text(
         encoding="utf-8")
     return ParameterSet.from_toml(text)
 

@@ -1,1 +1,0 @@
-"""Named parameter sets shipped as TOML files (see analytic_model.parameters.named_set)."""
