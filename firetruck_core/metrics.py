@@ -1,19 +1,107 @@
-"""What is measured on a response: the spec's RMS of the body acceleration (section 5)."""
+"""What is measured on a response: the spec's RMS and the ISO 2631-1 ride-comfort metrics.
+
+- `rms`: the spec's RMS of the body acceleration x_m'' (section 5).
+- `rms_wk`, `vdv_wk`: the Wk-weighted RMS and vibration dose value (ISO 2631-1,
+  vertical, seated), `crest_wk` the crest factor of the weighted signal (its peak over
+  its RMS), `peak` the largest |x_m''|.
+
+The Wk weighting is the standard's analog transfer function (band limiting 0.4-100 Hz,
+acceleration-velocity transition at 12.5 Hz, upward step 2.37/3.35 Hz), applied to the
+sampled record in the frequency domain: the record is zero-padded (so the filter's
+memory does not wrap round), its FFT multiplied by Wk(j 2 pi f) at every bin, and
+transformed back. So the magnitude and phase are the standard's exactly at every
+frequency the 0.01 s grid resolves; above the grid's Nyquist frequency (50 Hz) the
+record holds nothing to weight. The 100 Hz band limit is kept in the formula (it weighs
+50 Hz by 0.97). The metrics are evaluated over the samples at t >= t_start; the filter
+sees the whole record, as an instrument switched on at t = 0 would.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 # Samples at t >= t_start - T_START_SLACK count as "from t_start on": grid times are
 # multiples of dt computed in floating point.
 T_START_SLACK = 1e-9
+WK_PADDING_S = 20.0  # zero padding: the 0.4 Hz high-pass forgets its input within seconds
+
+METRICS = ("rms", "rms_wk", "vdv_wk", "crest_wk", "peak")
+# ISO 2631-1 Annex C: likely reactions to the weighted RMS (m/s^2), public transport.
+COMFORT_BANDS = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
 
 
 def rms(values: np.ndarray) -> float:
-    """Root mean square, spec section 5: sqrt(sum(a_i**2) / n)."""
-    return float(np.sqrt(np.mean(np.square(values))))
+    """Root mean square, spec section 5: sqrt(sum(a_i**2) / n).
+
+    Scaled by the largest |a_i| first, so a tiny response does not underflow to 0.
+    """
+    values = np.asarray(values, dtype=float)
+    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    if scale == 0.0 or not math.isfinite(scale):
+        return scale if values.size else float("nan")
+    return scale * float(np.sqrt(np.mean(np.square(values / scale))))
 
 
 def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float = 0.0) -> float:
     """RMS of the samples at t >= t_start (all of them for t_start = 0)."""
     return rms(acceleration[time_s >= t_start - T_START_SLACK])
+
+
+def wk(f) -> np.ndarray:
+    """ISO 2631-1 frequency weighting Wk at frequencies f (Hz), complex."""
+    s = 2j * math.pi * np.asarray(f, dtype=float)
+
+    def w(hz):
+        return 2.0 * math.pi * hz
+
+    w1, w2, w3, w4, w5, w6 = w(0.4), w(100.0), w(12.5), w(12.5), w(2.37), w(3.35)
+    q1 = q2 = 1.0 / math.sqrt(2.0)
+    q4, q5, q6 = 0.63, 0.91, 0.91
+    high_pass = s * s / (s * s + w1 * s / q1 + w1 * w1)
+    low_pass = w2 * w2 / (s * s + w2 * s / q2 + w2 * w2)
+    transition = (1.0 + s / w3) / (1.0 + s / (q4 * w4) + (s / w4) ** 2)
+    upward_step = ((1.0 + s / (q5 * w5) + (s / w5) ** 2) / (1.0 + s / (q6 * w6) + (s / w6) ** 2)
+                   * (w5 / w6) ** 2)
+    return high_pass * low_pass * transition * upward_step
+
+
+def wk_weighted(acceleration: np.ndarray, dt: float) -> np.ndarray:
+    """The record weighted by Wk (same samples), by FFT of the zero-padded record."""
+    n = acceleration.size
+    n_fft = 1 << int(math.ceil(math.log2(n + WK_PADDING_S / dt)))
+    spectrum = np.fft.rfft(acceleration, n_fft)
+    f = np.fft.rfftfreq(n_fft, dt)
+    return np.fft.irfft(spectrum * wk(f), n_fft)[:n]
+
+
+def vdv(values: np.ndarray, dt: float) -> float:
+    """Vibration dose value (integral of a**4 dt)**(1/4), m/s^1.75."""
+    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    if scale == 0.0:
+        return 0.0
+    return scale * float(np.sum((values / scale) ** 4) * dt) ** 0.25
+
+
+def metrics_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float = 0.0) -> dict:
+    """Every metric of METRICS over the samples at t >= t_start (a plain dict of floats)."""
+    keep = time_s >= t_start - T_START_SLACK
+    dt = float(time_s[1] - time_s[0])
+    weighted = wk_weighted(acceleration, dt)[keep]
+    rms_wk = rms(weighted)
+    return {"rms": rms(acceleration[keep]), "rms_wk": rms_wk, "vdv_wk": vdv(weighted, dt),
+            "crest_wk": float(np.max(np.abs(weighted)) / rms_wk) if rms_wk > 0 else 0.0,
+            "peak": float(np.max(np.abs(acceleration[keep])))}
+
+
+def comfort(rms_wk: float) -> list[str]:
+    """The ISO 2631-1 reactions whose band holds `rms_wk` (the bands overlap)."""
+    return [name for low, high, name in COMFORT_BANDS if low <= rms_wk < high]

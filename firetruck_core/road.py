@@ -1,20 +1,43 @@
 """The road under the wheels: a profile z(s) over distance, driven at speed v.
 
 The front wheel is at s = v t, the rear one on the same profile at s = v t - L, so
-the wheelbase delay T_d = L / v follows from the geometry. The spec's road is the
-sine z(s) = A sin(2 pi s / lambda); in time, u_f(t) = A sin(omega t) with
-omega = 2 pi v / lambda and u_r(t) = u_f(t - T_d).
+the wheelbase delay T_d = L / v follows from the geometry, whatever the road.
+
+Kinds (`parse_road`):
+- `sine`: the spec's z(s) = A sin(2 pi s / lambda) (section 4), from the parameter
+  set's A and lambda; in time u_f(t) = A sin(omega t), omega = 2 pi v / lambda.
+- `iso8608:CLASS`: a random profile of ISO 8608 class A-H, displacement PSD
+  Gd(n) = Gd(n0) (n / n0)**-2 (n0 = 0.1 cycles/m), generated from a seed.
+- `csv:FILE`: a measured profile, columns distance_m,elevation_m.
+
+Sampled profiles (the last two) are interpolated by a C2 cubic spline: the tire's
+deflection rate needs the slope, and a kink at every sample would make the
+integrators stop at every knot. The models evaluate the spline's piecewise
+coefficients (`ProfileRoad.coefficients`), so both see the same road.
 """
 
 from __future__ import annotations
 
+import csv
 import math
-from dataclasses import dataclass
+import os
+import stat
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from .constants import REAR_ROAD
 from .parameters import ParameterSet
+
+ISO8608_N0 = 0.1  # cycles/m, the reference spatial frequency
+# Gd(n0) of each class at its geometric mean, m^3 (= m^2 per cycle/m): A 16e-6, x4 per class
+ISO8608_GD0 = {c: 16e-6 * 4.0 ** i for i, c in enumerate("ABCDEFGH")}
+# Spatial band of the generated profiles, cycles/m: wavelengths 100 m down to 0.25 m. The
+# tires filter shorter waves (contact patch ~0.2 m); longer ones are slope, not roughness.
+ISO8608_BAND = (0.01, 4.0)
+SAMPLE_SPACING = 0.05  # m, of generated and written profiles
+MAX_PROFILE_BYTES = 200 * 2**20  # a measured profile larger than this is refused
 
 
 @dataclass(frozen=True)
@@ -23,21 +46,200 @@ class SineRoad:
 
     A: float  # m
     wavelength: float  # m
+    kind = "sine"
 
     def elevation(self, s):
-        return self.A * np.sin(2.0 * math.pi * np.asarray(s) / self.wavelength)
+        return self.A * np.sin(2.0 * math.pi * np.asarray(s, dtype=float) / self.wavelength)
 
     def slope(self, s):
         """dz/ds."""
         k = 2.0 * math.pi / self.wavelength
-        return self.A * k * np.cos(k * np.asarray(s))
+        return self.A * k * np.cos(k * np.asarray(s, dtype=float))
+
+    def describe(self) -> dict:
+        return {"kind": self.kind, "A": self.A, "lambda": self.wavelength}
+
+
+@dataclass(frozen=True, eq=False)
+class ProfileRoad:
+    """A sampled profile z(s_k) at s_k = start + k * spacing, C2-cubic interpolated.
+
+    Outside the samples the road is flat at the end values (a wheel that starts
+    before the profile, the rear one at s = -L, stands on its first elevation).
+    """
+
+    start: float  # m
+    spacing: float  # m
+    z: np.ndarray  # m
+    source: str = ""  # where it came from, for the provenance
+    coefficients: np.ndarray = field(init=False, repr=False)  # (n-1, 4): z = c0 + c1 x + ...
+    kind = "profile"
+
+    def __post_init__(self):
+        from scipy.interpolate import CubicSpline
+
+        z = np.asarray(self.z, dtype=float)
+        if z.ndim != 1 or z.size < 4 or not np.all(np.isfinite(z)):
+            raise ValueError("a road profile needs at least 4 finite elevations")
+        if not (math.isfinite(self.spacing) and self.spacing > 0):
+            raise ValueError(f"road profile spacing {self.spacing!r} must be finite and > 0 (m)")
+        spline = CubicSpline(self.start + self.spacing * np.arange(z.size), z, bc_type="natural")
+        # scipy's c[k, i] multiplies x**(3-k): reorder to ascending powers per interval
+        object.__setattr__(self, "z", z)
+        object.__setattr__(self, "coefficients", np.ascontiguousarray(spline.c[::-1].T))
+
+    @property
+    def end(self) -> float:
+        return self.start + self.spacing * (self.z.size - 1)
+
+    def _locate(self, s):
+        s = np.clip(np.asarray(s, dtype=float), self.start, self.end)
+        i = np.minimum(((s - self.start) / self.spacing).astype(int), self.z.size - 2)
+        return i, s - (self.start + i * self.spacing)
+
+    def elevation(self, s):
+        i, x = self._locate(s)
+        c = self.coefficients[i]
+        return c[..., 0] + x * (c[..., 1] + x * (c[..., 2] + x * c[..., 3]))
+
+    def slope(self, s):
+        i, x = self._locate(s)
+        c = self.coefficients[i]
+        inside = (np.asarray(s) >= self.start) & (np.asarray(s) <= self.end)
+        return np.where(inside, c[..., 1] + x * (2.0 * c[..., 2] + 3.0 * x * c[..., 3]), 0.0)
+
+    def describe(self) -> dict:
+        return {"kind": self.kind, "source": self.source, "start_m": self.start,
+                "spacing_m": self.spacing, "samples": int(self.z.size)}
+
+    def to_csv(self, path: str | Path, spacing: float = SAMPLE_SPACING) -> None:
+        """Write the profile as distance_m,elevation_m at uniform `spacing` (m)."""
+        n = int(math.floor((self.end - self.start) / spacing + 1e-9)) + 1
+        s = self.start + spacing * np.arange(n)
+        write_profile_csv(path, s, self.elevation(s))
+
+
+def write_profile_csv(path: str | Path, distance: np.ndarray, elevation: np.ndarray) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        out = csv.writer(f, lineterminator="\n")
+        out.writerow(["distance_m", "elevation_m"])
+        out.writerows(zip(map(repr, map(float, distance)), map(repr, map(float, elevation))))
+
+
+def read_profile_csv(path: str | Path) -> ProfileRoad:
+    """A measured profile: a CSV with the header distance_m,elevation_m and uniform spacing."""
+    path = Path(path)
+    name = f"road profile {str(path)!r}"
+    try:
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{name} is not a regular file")
+        if info.st_size > MAX_PROFILE_BYTES:
+            raise ValueError(f"{name} is larger than {MAX_PROFILE_BYTES // 2**20} MiB")
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise ValueError(f"cannot read {name}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{name} is not UTF-8 text") from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or [c.strip() for c in rows[0]] != ["distance_m", "elevation_m"]:
+        raise ValueError(f"{name}: the first line must be the header distance_m,elevation_m")
+    try:
+        data = np.array([[float(a), float(b)] for a, b in (r for r in rows[1:] if r)])
+    except ValueError:
+        raise ValueError(f"{name}: every row must hold two numbers, distance_m,elevation_m") from None
+    if data.shape[0] < 4 or not np.all(np.isfinite(data)):
+        raise ValueError(f"{name}: needs at least 4 rows of finite numbers")
+    steps = np.diff(data[:, 0])
+    spacing = float(np.mean(steps))
+    if spacing <= 0 or np.max(np.abs(steps - spacing)) > 1e-6 * max(spacing, 1.0):
+        raise ValueError(f"{name}: distance_m must increase in uniform steps "
+                         f"(found steps from {steps.min():g} to {steps.max():g} m)")
+    return ProfileRoad(float(data[0, 0]), spacing, data[:, 1], source=f"csv:{path}")
+
+
+def iso8608(road_class: str, length: float, seed: int, start: float = -10.0,
+            band: tuple[float, float] = ISO8608_BAND, spacing: float = SAMPLE_SPACING) -> ProfileRoad:
+    """A random ISO 8608 profile of `road_class` over [start, start + length] m.
+
+    Harmonic superposition on the FFT grid of the profile (frequency step 1 / span):
+    amplitude sqrt(2 Gd(n_k) dn) per harmonic inside `band`, phases uniform from the
+    seed, so the one-sided PSD of the profile is Gd(n) = Gd(n0) (n / n0)**-2 there.
+    """
+    road_class = road_class.strip().upper()
+    if road_class not in ISO8608_GD0:
+        raise ValueError(f"ISO 8608 road class {road_class!r}: choose one of A-H")
+    if not (math.isfinite(length) and length > 0):
+        raise ValueError(f"road length {length!r} must be finite and > 0 (m)")
+    low, high = band
+    if not 0 < low < high <= 0.5 / spacing:
+        raise ValueError(f"ISO 8608 band {band!r}: need 0 < low < high <= {0.5 / spacing:g} "
+                         "cycles/m (the sampling's Nyquist limit)")
+    n_samples = int(math.ceil(length / spacing)) + 1
+    n_fft = 1 << max(int(math.ceil(math.log2(n_samples))), int(math.ceil(math.log2(2.0 / (low * spacing)))))
+    dn = 1.0 / (n_fft * spacing)
+    n = np.arange(n_fft // 2 + 1) * dn
+    inside = (n >= low) & (n <= high)
+    gd = np.zeros_like(n)
+    gd[inside] = ISO8608_GD0[road_class] * (n[inside] / ISO8608_N0) ** -2.0
+    amplitude = np.sqrt(2.0 * gd * dn)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, n.size)
+    # z_j = sum_k amplitude_k cos(2 pi n_k s_j + phase_k), by an inverse real FFT
+    spectrum = 0.5 * n_fft * amplitude * np.exp(1j * phase)
+    z = np.fft.irfft(spectrum, n_fft)[:n_samples]
+    return ProfileRoad(start, spacing, z,
+                       source=f"iso8608:{road_class} seed {seed} band {low:g}-{high:g} cycles/m")
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    """A road named on the command line: "sine", "iso8608:C" or "csv:FILE" (with a seed)."""
+
+    kind: str = "sine"
+    road_class: str = ""
+    path: str = ""
+    seed: int = 0
+
+    @property
+    def uses_sine_parameters(self) -> bool:
+        """A and lambda are parameters of the sine road only."""
+        return self.kind == "sine"
+
+    def road(self, p: ParameterSet, length: float) -> SineRoad | ProfileRoad:
+        """The road for parameter set `p`, covering at least [-L, length] m."""
+        if self.kind == "sine":
+            return SineRoad(p.A, p["lambda"])
+        if self.kind == "iso8608":
+            return iso8608(self.road_class, length + p.L + 20.0, self.seed, start=-(p.L + 10.0))
+        return read_profile_csv(self.path)
+
+    def text(self) -> str:
+        return {"sine": "sine", "iso8608": f"iso8608:{self.road_class}",
+                "csv": f"csv:{self.path}"}[self.kind]
+
+
+def parse_road(text: str, seed: int = 0) -> RoadSpec:
+    """'sine' | 'iso8608:CLASS' | 'csv:FILE' -> RoadSpec, or ValueError naming what is wrong."""
+    kind, _, arg = text.partition(":")
+    kind = kind.strip().lower()
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"road seed {seed!r} must be a whole number >= 0")
+    if kind == "sine" and not arg:
+        return RoadSpec("sine", seed=seed)
+    if kind == "iso8608" and arg.strip().upper() in ISO8608_GD0:
+        return RoadSpec("iso8608", road_class=arg.strip().upper(), seed=seed)
+    if kind == "csv" and arg:
+        read_profile_csv(arg)  # refuse a bad file now, not in the middle of a study
+        return RoadSpec("csv", path=str(Path(arg).resolve()), seed=seed)
+    raise ValueError(f"road {text!r}: expected sine, iso8608:CLASS (CLASS one of A-H) or "
+                     "csv:FILE (columns distance_m,elevation_m)")
 
 
 @dataclass(frozen=True)
 class Drive:
     """The truck driving over a road: what the two tires see as functions of time."""
 
-    road: SineRoad
+    road: SineRoad | ProfileRoad
     speed: float  # m/s
     wheelbase: float  # m
     rear_road: str = "as-written"
@@ -47,13 +249,17 @@ class Drive:
             raise ValueError(f"rear_road {self.rear_road!r} is not one of {', '.join(REAR_ROAD)}")
 
     @classmethod
-    def of(cls, p: ParameterSet, rear_road: str = "as-written") -> "Drive":
-        """The spec's sine road at the parameter set's A, lambda, v and wheelbase."""
-        return cls(SineRoad(p.A, p["lambda"]), p.v_ms, p.L, rear_road)
+    def of(cls, p: ParameterSet, rear_road: str = "as-written",
+           road: SineRoad | ProfileRoad | None = None) -> "Drive":
+        """The parameter set's truck at its speed on `road` (default the spec's sine)."""
+        return cls(road if road is not None else SineRoad(p.A, p["lambda"]), p.v_ms, p.L,
+                   rear_road)
 
     @property
     def omega(self) -> float:
         """Angular frequency of the sine road in time, 2 pi v / lambda (rad/s)."""
+        if not isinstance(self.road, SineRoad):
+            raise ValueError("omega is a property of the sine road only")
         return 2.0 * math.pi * self.speed / self.road.wavelength
 
     @property
