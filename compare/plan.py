@@ -24,7 +24,11 @@ MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic"
 
 
 def parse_levels(text: str) -> tuple[int, ...]:
-    """'START:STOP:STEP' in whole percent, STOP included: '1:200:1' -> 1, 2, ..., 200."""
+    """'START:STOP:STEP' in whole percent, STOP always included as the last level.
+
+    '1:200:1' -> 1, 2, ..., 200; '1:10:4' -> 1, 5, 9, 10 (the last step is then shorter;
+    each SI is divided by its own step, so it keeps its meaning).
+    """
     parts = text.split(":")
     try:
         if len(parts) not in (2, 3):
@@ -38,9 +42,16 @@ def parse_levels(text: str) -> tuple[int, ...]:
         raise ValueError(f"levels {text!r}: need 1 <= START <= STOP <= {MAX_LEVEL_PCT} "
                          "and STEP >= 1")
     levels = tuple(range(start, stop + 1, step))
+    if levels[-1] != stop:
+        levels += (stop,)
     if len(levels) < 2:
         raise ValueError(f"levels {text!r}: need at least two levels for one SI step")
     return levels
+
+
+def level_value(base_value: float, level_pct: int) -> float:
+    """p_i = i/100 * p0 (spec section 7): the one place this formula lives."""
+    return level_pct / 100 * base_value
 
 
 def check_param_names(names) -> tuple[str, ...]:
@@ -109,8 +120,7 @@ class Plan:
         return models.make_settings(model, self.kinematics_of(model), **self.options)
 
     def value(self, param: str, level_pct: int) -> float:
-        """p_i = i/100 * p0 (spec section 7)."""
-        return level_pct / 100 * self.base[param]
+        return level_value(self.base[param], level_pct)
 
     def n_runs(self) -> int:
         return len(self.models) * len(self.params) * len(self.levels)

@@ -2,53 +2,99 @@
 
 results.csv is the tidy table, one row per model x parameter x level, sorted by
 model and parameter in plan order, then level. provenance.json records what the
-rows are: the plan, the parameter set, the settings per model (these three must
-match for a resume), package versions, platform, git revision, creation time.
+rows are: the plan, the parameter set, the settings per model (their identity
+must match for a resume), package versions, platform, git revision, creation
+time, one entry per sweep session.
 
-Every write replaces the whole file atomically (temporary file + os.replace), so
-a crash leaves the previous complete file, never half a row. Rows are re-read
-with validation anyway, each line on its own: a row that does not parse, breaks
-the rules of a row (ok with an rms, failed without), is outside the plan,
-appears twice, or whose `check` (a CRC-32 of its cells) does not match is never
-trusted. `load_rows` sets such rows aside (the sweep reruns them); `read_rows`
-(the report) refuses the store while it holds one. A bad header or provenance
-file refuses the whole store: nothing in it can be interpreted.
+Guarantees (docs/faults.md says the same for users):
+
+- Every write replaces a whole file atomically (temporary file + fsync +
+  os.replace), so a crash leaves the previous complete file, never half a row.
+- A writer merges: the table it writes is what is on disk (trusted rows) plus
+  its own rows, so nothing another process saved is lost, and a writer whose
+  store has meanwhile become a different sweep stops instead of mixing.
+- One writer at a time: a sweep holds an OS lock (flock) on `store.lock` in the
+  directory for its whole duration, with its host, pid and start time in the
+  file; a second writer is refused naming it. A holder that died (kill -9) has
+  its lock released by the kernel: the next writer takes it over and records
+  the stale holder.
+- Rows are read with validation, each line on its own: a row that does not
+  parse, breaks the rules of a row (ok with an rms, failed without), does not
+  match the plan (model, kinematics, parameter, level, value), appears twice,
+  or whose `check` does not match is never trusted. The check is a CRC-32 of
+  the row's cells and of the sweep's identity (plan, parameter values,
+  settings), so a row copied from another sweep fails it. `load_rows` sets such
+  rows aside (the sweep reruns them); `read_rows` (the report) refuses the
+  store while it holds one.
+- A damaged provenance.json or header refuses the whole store (StoreError,
+  one line naming the file and what is wrong): nothing in it can be
+  interpreted. A table without the check column is read only when the
+  provenance says it predates the column.
 
 A write that fails (disk full, read-only file system) raises StoreWriteError
 and leaves the previous complete file in place.
+
+Formats: "firetruck-oat sweep store 2" (this one: check column mandatory, the
+check covers the sweep identity, `error_estimate` column) and "... 1" (before:
+checks over the cells only, or no check column in its first version); a format
+1 store is read as it is and upgraded to format 2 on its next resume.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
+import fcntl
+import hashlib
 import io
 import json
 import math
 import os
+import socket
+import stat
 import tempfile
+import time
 import zlib
 from datetime import datetime, timezone
 from pathlib import Path
 
+from analytic_model.parameters import NAMES, ParameterSet
+
+from . import models
+from .plan import MAX_LEVEL_PCT, Plan, level_value
 from .provenance import git_revision, platform_record, versions
 
 RESULTS = "results.csv"
 PROVENANCE = "provenance.json"
-FORMAT = "firetruck-oat sweep store 1"
-DATA_COLUMNS = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
-                "reason", "wall_s", "steps", "function_evaluations")
+LOCK = "store.lock"
+FORMAT = "firetruck-oat sweep store 2"
+FORMAT_1 = "firetruck-oat sweep store 1"
+COLUMNS_1 = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
+             "reason", "wall_s", "steps", "function_evaluations")
+DATA_COLUMNS = (*COLUMNS_1, "error_estimate")
 COLUMNS = (*DATA_COLUMNS, "check")
+# The headers a table can have: (data columns, has a check column, check covers the identity).
+HEADERS = {COLUMNS: (DATA_COLUMNS, True, True),
+           (*COLUMNS_1, "check"): (COLUMNS_1, True, False),  # format 1
+           COLUMNS_1: (COLUMNS_1, False, False)}  # format 1, before the check column
 # Not in the check, so that two runs of one plan give byte-identical files apart
 # from this column (timing is not a result).
 UNCHECKED = ("wall_s",)
+# What identifies a row in the table. Everything that keys rows goes through row_key.
+KEY_COLUMNS = ("model", "param", "level_pct")
 
 
 class StoreError(ValueError):
-    """The directory holds something other than this sweep (refused, never mixed)."""
+    """The directory holds something other than this sweep, or a damaged one (refused)."""
 
 
 class StoreWriteError(StoreError):
     """A store file could not be written (disk full, read-only); the previous file is intact."""
+
+
+class StoreLocked(StoreError):
+    """Another sweep is writing into the store (its holder is named)."""
 
 
 def now() -> str:
@@ -60,14 +106,23 @@ os.umask(_UMASK)
 _FILE_MODE = 0o666 & ~_UMASK  # what open() would give a new file
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write `text` to `path` so that readers see the old or the new file, never a part."""
+# -- files ----------------------------------------------------------------------
+
+@contextlib.contextmanager
+def atomic_path(path: Path):
+    """A temporary path in `path`'s directory; on a clean exit it replaces `path` at once.
+
+    For writers that need a file name (matplotlib's savefig): readers see the old or the new
+    file, never a part. OSError (disk full, unwritable) becomes StoreWriteError; the
+    temporary file is removed whatever happens.
+    """
+    path = Path(path)
     tmp = None
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
+        os.close(fd)
+        yield Path(tmp)
+        with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.chmod(tmp, _FILE_MODE)  # mkstemp makes it 0600; a store is meant to be shared
         os.replace(tmp, path)
@@ -79,8 +134,202 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def row_key(row: dict) -> tuple[str, str, int]:
-    return row["model"], row["param"], row["level_pct"]
+def write_atomic(path: Path, text: str) -> None:
+    """Write `text` to `path` so that readers see the old or the new file, never a part."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+
+
+def read_regular_file(path: str | Path, max_bytes: int | None = None) -> bytes:
+    """The bytes of a regular file; ValueError (naming it) for anything else.
+
+    A FIFO would block, a device such as /dev/zero never end, a directory has no text:
+    only regular files are read, at most `max_bytes` of them.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO must not block the open
+    except OSError as exc:
+        raise ValueError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO (named pipe)"
+                    if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or
+                    stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else "special")
+            raise ValueError(f"{str(path)!r} is {kind}, not a regular file")
+        with os.fdopen(os.dup(fd), "rb") as f:
+            data = f.read() if max_bytes is None else f.read(max_bytes + 1)
+    except OSError as exc:
+        raise ValueError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    if max_bytes is not None and len(data) > max_bytes:
+        raise ValueError(f"{str(path)!r} is larger than {max_bytes} bytes")
+    return data
+
+
+def decode_text(data: bytes, path: str | Path) -> str:
+    """UTF-8 text of a file's bytes (a leading byte-order mark is dropped); ValueError naming
+    the file and the first bad byte otherwise."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{str(path)!r} is not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                         f"offset {exc.start})") from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def _read_store_file(path: Path) -> str:
+    """A store file's text (exactly as this tool writes it: UTF-8, no byte-order mark)."""
+    try:
+        data = read_regular_file(path)
+        if data.startswith(b"\xef\xbb\xbf"):
+            raise ValueError(f"{str(path)!r} begins with a byte-order mark (this tool writes none)")
+        return decode_text(data, path)
+    except ValueError as exc:
+        raise StoreError(str(exc)) from None
+
+
+def _make_dir(directory: Path) -> None:
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"cannot create the store {directory}: {exc.strerror}") from None
+
+
+# -- the lock -------------------------------------------------------------------
+
+LOCK_TRIES, LOCK_RETRY_S = 10, 0.05  # a reader's brief shared lock is not a writer
+
+
+class Lock:
+    """The writer's hold on a store: `flock` on `store.lock`, holder info in the file.
+
+    `stale`: the holder info a previous writer left behind without releasing the lock (it
+    died: the kernel released it). `problem`: why no OS lock could be taken (a file system
+    without flock); the writer then goes on unlocked and says so.
+    """
+
+    def __init__(self, path: Path, fd: int, stale: dict | None, problem: str | None):
+        self.path, self.fd, self.stale, self.problem = path, fd, stale, problem
+
+    def record(self) -> dict:
+        """For the session log."""
+        return {"lock": "unavailable: " + self.problem if self.problem else "flock",
+                **({"stale_lock": self.stale} if self.stale else {})}
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        # Unlink while still holding it: a writer that opened the old file notices (inode).
+        with contextlib.suppress(OSError):
+            os.unlink(self.path)
+        os.close(self.fd)
+        self.fd = None
+
+
+def _holder_info(fd: int) -> dict | None:
+    try:
+        text = os.pread(fd, 4096, 0).decode("utf-8", errors="replace").strip()
+        info = json.loads(text) if text else None
+    except (OSError, ValueError):
+        return {"host": "?", "pid": "?", "started": "?"} if text else None
+    return info if isinstance(info, dict) else None
+
+
+def describe_holder(info: dict | None) -> str:
+    if not info:
+        return "a process that left no holder information"
+    return (f"host {info.get('host', '?')}, pid {info.get('pid', '?')}, "
+            f"started {info.get('started', '?')}")
+
+
+NO_FLOCK = (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL)
+
+
+def acquire(directory: str | Path) -> Lock:
+    """Take the store's writer lock (creating the directory); StoreLocked if it is held."""
+    directory = Path(directory)
+    _make_dir(directory)
+    path = directory / LOCK
+    for attempt in range(LOCK_TRIES):
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, _FILE_MODE)
+        except OSError as exc:
+            raise StoreWriteError(f"cannot write {path}: {exc.strerror}") from None
+        problem = None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder_info(fd)
+            os.close(fd)
+            if attempt + 1 < LOCK_TRIES:
+                time.sleep(LOCK_RETRY_S)
+                continue
+            raise StoreLocked(f"{directory} is being written by another sweep "
+                              f"({describe_holder(holder)}); wait for it to end or stop it, "
+                              "or use another --out") from None
+        except OSError as exc:
+            if exc.errno not in NO_FLOCK:
+                os.close(fd)
+                raise StoreWriteError(f"cannot lock {path}: {exc.strerror}") from None
+            problem = f"flock on {path}: {exc.strerror}"
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if not same:  # its holder released and removed it after we opened it: again
+            os.close(fd)
+            continue
+        stale = _holder_info(fd)
+        info = json.dumps({"host": socket.gethostname(), "pid": os.getpid(), "started": now()})
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (info + "\n").encode(), 0)
+            os.fsync(fd)
+        except OSError as exc:
+            os.close(fd)
+            raise StoreWriteError(f"cannot write {path}: {exc.strerror}") from None
+        return Lock(path, fd, stale, problem)
+    raise StoreLocked(f"{directory}: cannot take the lock {path} (it keeps being replaced)")
+
+
+@contextlib.contextmanager
+def locked(directory: str | Path):
+    """The writer lock for the duration of a `with` block."""
+    lock = acquire(directory)
+    try:
+        yield lock
+    finally:
+        lock.release()
+
+
+def writer(directory: str | Path) -> dict | None:
+    """The holder info of a sweep writing into the store now, or None (no writer, or unknown
+    on a file system without flock). For readers: takes no lock for longer than a moment."""
+    try:
+        fd = os.open(Path(directory) / LOCK, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return _holder_info(fd) or {}
+    except OSError:
+        return None
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
+# -- rows -----------------------------------------------------------------------
+
+def row_key(row: dict) -> tuple:
+    """The key of a row: a sweep has one row per key (model, param, level)."""
+    return tuple(row[c] for c in KEY_COLUMNS)
 
 
 def sort_rows(rows, record: dict) -> list[dict]:
@@ -91,6 +340,21 @@ def sort_rows(rows, record: dict) -> list[dict]:
                                        r["level_pct"]))
 
 
+def identity(record: dict) -> dict:
+    """What makes two records the same sweep: the plan (without the options as given: their
+    effect is in the settings), the parameter values and the effective settings."""
+    plan = record["plan"]
+    return {"plan": {k: plan[k] for k in ("models", "kinematics", "params", "levels")},
+            "parameter_set": record["parameter_set"]["values"],
+            "settings": record["settings"]}
+
+
+def digest(record: dict) -> str:
+    """A fingerprint of the sweep's identity, part of every row's check."""
+    text = json.dumps(identity(record), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def _cell(value) -> str:
     if value is None:
         return ""
@@ -99,19 +363,23 @@ def _cell(value) -> str:
     return " ".join(str(value).split())  # one line per row, whatever the reason text holds
 
 
-def check(cells: dict[str, str]) -> str:
-    """CRC-32 of a row's cells as written (all but UNCHECKED), 8 hex digits."""
-    text = "\x1f".join(cells[c] for c in DATA_COLUMNS if c not in UNCHECKED)
-    return f"{zlib.crc32(text.encode('utf-8')):08x}"
+def check(cells: dict[str, str], sweep: str | None = None,
+          columns: tuple[str, ...] = DATA_COLUMNS) -> str:
+    """CRC-32 of a row's cells as written (all but UNCHECKED) and of the sweep's `digest`
+    (None: the format 1 check, cells only), 8 hex digits."""
+    parts = ([sweep] if sweep is not None else []) + [cells[c] for c in columns
+                                                      if c not in UNCHECKED]
+    return f"{zlib.crc32(chr(0x1f).join(parts).encode('utf-8')):08x}"
 
 
-def format_rows(rows) -> str:
+def format_rows(rows, record: dict) -> str:
+    sweep = digest(record)
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer_ = csv.writer(out, lineterminator="\n")
+    writer_.writerow(COLUMNS)
     for row in rows:
-        cells = {c: _cell(row[c]) for c in DATA_COLUMNS}
-        writer.writerow([*cells.values(), check(cells)])
+        cells = {c: _cell(row.get(c) if c == "error_estimate" else row[c]) for c in DATA_COLUMNS}
+        writer_.writerow([*cells.values(), check(cells, sweep)])
     return out.getvalue()
 
 
@@ -127,36 +395,79 @@ def parse_row(cells: dict) -> dict:
         "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
         "steps": _optional(cells["steps"], int),
         "function_evaluations": _optional(cells["function_evaluations"], int),
+        "error_estimate": _optional(cells.get("error_estimate", ""), float),
     }
     if row["status"] not in ("ok", "failed"):
         raise ValueError(f"status {row['status']!r} is neither ok nor failed")
-    if row["status"] == "ok" and (row["rms"] is None or not math.isfinite(row["rms"])):
-        raise ValueError("status ok without a finite rms")
+    if row["status"] == "ok" and (row["rms"] is None or not math.isfinite(row["rms"])
+                                  or row["rms"] < 0):
+        raise ValueError("status ok without a finite rms >= 0")
     if row["status"] == "failed" and row["rms"] is not None:
         raise ValueError("status failed with an rms")
+    e = row["error_estimate"]
+    if e is not None and not (math.isfinite(e) and e >= 0):
+        raise ValueError(f"error_estimate {e!r} is not a finite number >= 0")
     return row
 
 
-def load_rows(directory: str | Path, record: dict | None = None) -> tuple[list[dict], list[str]]:
+def plan_mismatch(row: dict, record: dict) -> str | None:
+    """How a row disagrees with the sweep's plan (model, kinematics, param, level, value)."""
+    plan, key = record["plan"], row_key(row)
+    if row["model"] not in plan["models"]:
+        return f"row {key}: model {row['model']!r} is not in the plan"
+    if row["param"] not in plan["params"]:
+        return f"row {key}: parameter {row['param']!r} is not in the plan"
+    if row["level_pct"] not in plan["levels"]:
+        return f"row {key}: level {row['level_pct']} % is not in the plan"
+    if row["kinematics"] != plan["kinematics"][row["model"]]:
+        return (f"row {key}: kinematics {row['kinematics']!r}, the plan's are "
+                f"{plan['kinematics'][row['model']]!r}")
+    value = level_value(record["parameter_set"]["values"][row["param"]], row["level_pct"])
+    if row["value"] != value:
+        return (f"row {key}: value {row['value']!r}, the plan's is {value!r} "
+                f"({row['level_pct']} % of the base value)")
+    return None
+
+
+def predates_check(provenance: dict) -> bool:
+    """Whether a store may lack the check column: format 1 with no session logged by the code
+    that wrote checks (its sessions carry the engine record: "executor")."""
+    return provenance["format"] == FORMAT_1 and not any(
+        "executor" in s for s in provenance["sessions"])
+
+
+def load_rows(directory: str | Path, provenance: dict | None = None
+              ) -> tuple[list[dict], list[str]]:
     """The trusted rows of results.csv, and one message per line that is not trusted.
 
-    Each line is parsed on its own, so a damaged line costs only its own row.
-    A row is not trusted if it does not parse, fails its check, is outside
-    `record`'s plan (if given), or if its key appears on more than one line
-    (neither copy is trusted). A bad header raises StoreError.
+    `provenance`: the store's own (read from the directory if None). Each line is
+    parsed on its own, so a damaged line costs only its own row. A row is not
+    trusted if it does not parse, fails its check, does not match the plan, or if
+    its key appears on more than one line (neither copy is trusted). A bad header
+    raises StoreError.
     """
-    path = Path(directory) / RESULTS
+    directory = Path(directory)
+    provenance = provenance if provenance is not None else read_provenance(directory)
+    path = directory / RESULTS
     try:
         # errors="replace": a damaged byte fails its row's check instead of the file
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise StoreError(f"cannot read {path}: {exc.strerror}") from None
-    lines = text.split("\n")
-    header = next(csv.reader(lines[:1]), [])
-    if tuple(header) not in (COLUMNS, DATA_COLUMNS):  # DATA_COLUMNS: stores written before `check`
-        raise StoreError(f"{path}: unexpected header {header}; expected {list(COLUMNS)}")
-    checked = tuple(header) == COLUMNS
-    plan = record["plan"] if record else None
+        data = read_regular_file(path)
+    except ValueError as exc:
+        raise StoreError(str(exc)) from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise StoreError(f"{path}: begins with a byte-order mark (this tool writes none)")
+    lines = data.decode("utf-8", errors="replace").split("\n")
+    header = tuple(next(csv.reader(lines[:1]), []))
+    if header not in HEADERS:
+        raise StoreError(f"{path}: unexpected header {list(header)}; expected {list(COLUMNS)}")
+    columns, checked, with_identity = HEADERS[header]
+    if provenance["format"] == FORMAT and header != COLUMNS:
+        raise StoreError(f"{path}: header {list(header)} is not that of {FORMAT!r} (which "
+                         f"{PROVENANCE} says this store is): expected {list(COLUMNS)}")
+    if not checked and not predates_check(provenance):
+        raise StoreError(f"{path}: the check column is missing, but {PROVENANCE} says the "
+                         "store was written with it; the table was edited")
+    sweep = digest(provenance) if with_identity else None
     found, rejected = {}, []  # found: key -> (line number, row)
     twice = set()
     for n, line in enumerate(lines[1:], start=2):
@@ -167,69 +478,162 @@ def load_rows(directory: str | Path, record: dict | None = None) -> tuple[list[d
             if len(cells) != len(header):
                 raise ValueError(f"{len(cells)} cells, {len(header)} expected")
             cells = dict(zip(header, cells))
-            if checked and cells["check"] != check(cells):
-                raise ValueError("its check does not match its cells")
+            if checked and cells["check"] != check(cells, sweep, columns):
+                raise ValueError("its check does not match its cells and this sweep")
             row = parse_row(cells)
-            if plan and (row["model"] not in plan["models"] or row["param"] not in plan["params"]
-                         or row["level_pct"] not in plan["levels"]):
-                raise ValueError(f"row {row_key(row)} is not in the sweep plan")
+            mismatch = plan_mismatch(row, provenance)
+            if mismatch:
+                raise ValueError(mismatch)
         except (ValueError, KeyError, csv.Error) as exc:
             rejected.append(f"{path}, line {n}: not a valid row ({exc})")
             continue
-        if row_key(row) in found or row_key(row) in twice:
-            rejected.append(f"{path}, line {n}: row {row_key(row)} appears twice")
-            if row_key(row) in found:
-                first, _ = found.pop(row_key(row))
-                rejected.append(f"{path}, line {first}: row {row_key(row)} appears twice")
-            twice.add(row_key(row))
+        key = row_key(row)
+        if key in found or key in twice:
+            rejected.append(f"{path}, line {n}: row {key} appears twice")
+            if key in found:
+                first, _ = found.pop(key)
+                rejected.append(f"{path}, line {first}: row {key} appears twice")
+            twice.add(key)
             continue
-        found[row_key(row)] = (n, row)
+        found[key] = (n, row)
     return [row for _, row in found.values()], rejected
 
 
-def read_rows(directory: str | Path, record: dict | None = None) -> list[dict]:
+def read_rows(directory: str | Path, provenance: dict | None = None) -> list[dict]:
     """The rows of results.csv, validated; StoreError if any row is not trusted."""
-    rows, rejected = load_rows(directory, record)
+    rows, rejected = load_rows(directory, provenance)
     if rejected:
         more = f" (and {len(rejected) - 1} more)" if len(rejected) > 1 else ""
         raise StoreError(f"{rejected[0]}{more}; rerun the sweep to redo such rows")
     return rows
 
 
-def write_rows(directory: str | Path, rows, record: dict) -> None:
-    write_atomic(Path(directory) / RESULTS, format_rows(sort_rows(rows, record)))
+def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
+    """Merge `rows` into the table on disk and write it; returns the merged table.
+
+    The table written is the trusted rows on disk plus `rows` (which win on the same key), so
+    rows another process saved meanwhile are kept. If the store on disk has become a
+    different sweep, StoreError: nothing is written.
+    """
+    directory = Path(directory)
+    stored = read_provenance(directory)
+    diff = difference(stored, record)
+    if diff:
+        raise StoreError(f"{directory} now holds a different sweep ({diff}): another process "
+                         "wrote into it; stopping without writing")
+    merged = {}
+    if (directory / RESULTS).exists():
+        merged = {row_key(r): r for r in load_rows(directory, stored)[0]}
+    merged.update((row_key(r), r) for r in rows)
+    table = sort_rows(merged.values(), record)
+    write_atomic(directory / RESULTS, format_rows(table, record))
+    return table
+
+
+# -- provenance -----------------------------------------------------------------
+
+def _type_name(value) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
+            int: "a number", float: "a number", type(None): "null"}.get(type(value), "?")
+
+
+def _expect(path: Path, where: str, value, kinds: tuple, what: str):
+    """`value` if it is of one of `kinds` (a boolean is not a number); StoreError otherwise."""
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise StoreError(f"{path}: {where} is {_type_name(value)}, expected {what}")
+    return value
+
+
+def validate_provenance(data, path: Path) -> dict:
+    """`data` if it is a complete, consistent provenance record; StoreError naming the first
+    problem otherwise (so that no later step meets a missing key or a wrong type)."""
+    if not isinstance(data, dict) or data.get("format") not in (FORMAT, FORMAT_1):
+        raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} expected)")
+    for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision"):
+        if key not in data:
+            raise StoreError(f"{path}: the key {key!r} is missing")
+    plan = _expect(path, "plan", data["plan"], (dict,), "an object")
+    for key in ("models", "params", "levels", "kinematics"):
+        if key not in plan:
+            raise StoreError(f"{path}: the key 'plan.{key}' is missing")
+    _expect(path, "plan.options", plan.get("options", {}), (dict,), "an object")
+    for key, kind in (("models", str), ("params", str), ("levels", int)):
+        items = _expect(path, f"plan.{key}", plan[key], (list,), "a list")
+        for item in items:
+            _expect(path, f"an item of plan.{key}", item, (kind,),
+                    "a string" if kind is str else "a whole number")
+    if any(not 1 <= x <= MAX_LEVEL_PCT for x in plan["levels"]):
+        raise StoreError(f"{path}: plan.levels must be in 1..{MAX_LEVEL_PCT} %")
+    pset = _expect(path, "parameter_set", data["parameter_set"], (dict,), "an object")
+    values = _expect(path, "parameter_set.values", pset.get("values"), (dict,), "an object")
+    for key in ("name", "citation"):
+        _expect(path, f"parameter_set.{key}", pset.get(key), (str,), "a string")
+    unknown = sorted(set(values) - set(NAMES))
+    if unknown:
+        raise StoreError(f"{path}: parameter_set.values has an unknown parameter {unknown[0]!r}")
+    missing = [n for n in NAMES if n not in values]
+    if missing:
+        raise StoreError(f"{path}: parameter_set.values is missing {', '.join(missing)}")
+    try:
+        # The plan's own checks: known models and parameters, increasing levels, every
+        # value of the plan in its parameter's range.
+        Plan(models=tuple(plan["models"]), params=tuple(plan["params"]),
+             levels=tuple(plan["levels"]), base=ParameterSet(values))
+    except ValueError as exc:
+        raise StoreError(f"{path}: the plan is not valid: {exc}") from None
+    kinematics = _expect(path, "plan.kinematics", plan["kinematics"], (dict,), "an object")
+    settings = _expect(path, "settings", data["settings"], (dict,), "an object")
+    for m in plan["models"]:
+        if kinematics.get(m) not in models.KINEMATICS[m]:
+            raise StoreError(f"{path}: plan.kinematics of {m!r} is {kinematics.get(m)!r}, "
+                             f"expected one of {', '.join(models.KINEMATICS[m])}")
+        _expect(path, f"settings.{m}", settings.get(m), (dict,), "an object")
+    if set(kinematics) != set(plan["models"]):
+        raise StoreError(f"{path}: plan.kinematics names other models than plan.models")
+    sessions = _expect(path, "sessions", data["sessions"], (list,), "a list")
+    for s in sessions:
+        _expect(path, "a session", s, (dict,), "an object")
+    _expect(path, "created", data["created"], (str,), "a string")
+    _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
+    return data
 
 
 def read_provenance(directory: str | Path) -> dict:
     path = Path(directory) / PROVENANCE
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
+    if not path.exists() and not path.is_symlink():
         raise StoreError(f"{directory} is not a sweep store: cannot read {PROVENANCE} "
-                         f"({exc.strerror})") from None
+                         "(No such file or directory)")
+    text = _read_store_file(path)
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise StoreError(f"{path}: invalid JSON ({exc})") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} expected)")
-    return data
+    except RecursionError:
+        raise StoreError(f"{path}: invalid JSON (nested too deeply)") from None
+    return validate_provenance(data, path)
 
 
 def difference(stored: dict, wanted: dict) -> str | None:
-    """The first difference between two sweep records, in words; None if the same sweep."""
-    for key in ("models", "kinematics", "params", "levels", "options"):
-        a, b = stored["plan"].get(key), wanted["plan"][key]
-        if a != b:
-            return f"plan {key} differ (stored {_short(a)}, requested {_short(b)})"
-    a, b = stored["parameter_set"]["values"], wanted["parameter_set"]["values"]
-    for name in b:
-        if a.get(name) != b[name]:
-            return f"parameter set differs: {name} = {a.get(name)!r} stored, {b[name]!r} requested"
-    for model, settings in wanted["settings"].items():
-        old = stored["settings"].get(model, {})
-        for key in sorted(set(old) | set(settings)):
-            if old.get(key) != settings.get(key):
+    """The first difference between two sweep identities, in words; None if the same sweep.
+
+    Settings are compared as they take effect, not as given on the command line: an option
+    given at its default value is the same sweep.
+    """
+    a, b = identity(stored), identity(wanted)
+    for key in ("models", "kinematics", "params", "levels"):
+        if a["plan"][key] != b["plan"][key]:
+            return f"plan {key} differ (stored {_short(a['plan'][key])}, " \
+                   f"requested {_short(b['plan'][key])})"
+    for name in sorted(set(a["parameter_set"]) | set(b["parameter_set"])):
+        if a["parameter_set"].get(name) != b["parameter_set"].get(name):
+            return (f"parameter set differs: {name} = {a['parameter_set'].get(name)!r} stored, "
+                    f"{b['parameter_set'].get(name)!r} requested")
+    for model in sorted(set(a["settings"]) | set(b["settings"])):
+        old, new = a["settings"].get(model, {}), b["settings"].get(model, {})
+        for key in sorted(set(old) | set(new)):
+            if old.get(key) != new.get(key):
                 return (f"{model} settings differ: {key} = {old.get(key)!r} stored, "
-                        f"{settings.get(key)!r} requested")
+                        f"{new.get(key)!r} requested")
     return None
 
 
@@ -239,14 +643,19 @@ def _short(value) -> str:
     return repr(value)
 
 
+def _write_provenance(directory: Path, provenance: dict) -> None:
+    write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")
+
+
 def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[str]]:
-    """Create the store for `record`, or reopen it for a resume.
+    """Create the store for `record`, or reopen it for a resume (the caller holds the lock).
 
     Returns the trusted rows on disk and one message per row set aside (see
     `load_rows`); the table is rewritten at once without those rows, which also
-    proves that the store is writable before any run starts. A directory that
-    holds a different sweep (plan, parameter values or settings) raises
-    StoreError naming the difference.
+    proves that the store is writable before any run starts. A format 1 store is
+    upgraded (table first, then provenance: a crash between leaves a readable
+    store). A directory that holds a different sweep raises StoreError naming the
+    difference.
     """
     directory = Path(directory)
     if (directory / PROVENANCE).exists() or (directory / RESULTS).exists():
@@ -255,25 +664,27 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
         if diff:
             raise StoreError(f"{directory} holds a different sweep: {diff}; "
                              "use another --out directory")
-        rows, rejected = (load_rows(directory, record) if (directory / RESULTS).exists()
+        rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
                           else ([], []))
-        write_rows(directory, rows, record)
+        write_atomic(directory / RESULTS, format_rows(sort_rows(rows, record), record))
+        if stored["format"] != FORMAT:
+            stored["upgraded"] = [*stored.get("upgraded", []),
+                                  {"from": stored["format"], "at": now()}]
+            stored["format"] = FORMAT
+            _write_provenance(directory, stored)
         return rows, rejected
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise StoreError(f"cannot create the store {directory}: {exc.strerror}") from None
-    models = record["plan"]["models"]
+    _make_dir(directory)
+    models_ = record["plan"]["models"]
     provenance = {
         "format": FORMAT,
         "created": now(),
         **record,
-        "versions": versions("mbs" if "mbs" in models else "analytic"),
+        "versions": versions("mbs" if "mbs" in models_ else "analytic"),
         "platform": platform_record(),
         "git_revision": git_revision(),
         "sessions": [],
     }
-    write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")
+    _write_provenance(directory, provenance)
     write_rows(directory, [], record)
     return [], []
 
@@ -283,9 +694,9 @@ def log_session(directory: str | Path, started: str, new_runs: int,
     """Append one sweep session (time, runs, engine, code revision, versions) to the provenance."""
     directory = Path(directory)
     provenance = read_provenance(directory)
-    models = provenance["plan"]["models"]
+    models_ = provenance["plan"]["models"]
     provenance["sessions"].append({
         "started": started, "finished": now(), "new_runs": new_runs, **(engine or {}),
         "git_revision": git_revision(),
-        "versions": versions("mbs" if "mbs" in models else "analytic")})
-    write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")
+        "versions": versions("mbs" if "mbs" in models_ else "analytic")})
+    _write_provenance(directory, provenance)

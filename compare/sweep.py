@@ -45,6 +45,7 @@ its workers cannot be killed from here (no hard wall limit).
 from __future__ import annotations
 
 import functools
+import math
 import sys
 import time
 from collections import deque
@@ -82,7 +83,8 @@ def _settings(model: str, kinematics: str, options: tuple):
 def _row(task: Task, **fields) -> dict:
     row = {"model": task.model, "kinematics": task.kinematics, "param": task.param,
            "level_pct": task.level_pct, "value": task.value, "rms": None, "status": "failed",
-           "reason": "", "wall_s": 0.0, "steps": None, "function_evaluations": None}
+           "reason": "", "wall_s": 0.0, "steps": None, "function_evaluations": None,
+           "error_estimate": None}
     row.update(fields)
     return row
 
@@ -100,16 +102,33 @@ def run_task(task: Task) -> dict:
     return _row(task, rms=response.rms if response.ok else None,
                 status="ok" if response.ok else "failed", reason=response.reason,
                 wall_s=time.perf_counter() - start, steps=response.stats.steps,
-                function_evaluations=response.stats.function_evaluations)
+                function_evaluations=response.stats.function_evaluations,
+                error_estimate=_error_estimate(response))
+
+
+def _error_estimate(response) -> float | None:
+    """The run's relative RMS error estimate (None where the model gives none, or gives no
+    finite number >= 0: such a cell would make the row invalid and rerun for ever)."""
+    e = getattr(response, "error_estimate", None)
+    try:
+        e = None if e is None else float(e)
+    except (TypeError, ValueError):
+        return None
+    return e if e is not None and math.isfinite(e) and e >= 0 else None
+
+
+def task_key(task: Task) -> tuple:
+    """The store key of the row a task makes."""
+    return store.row_key(_row(task))
 
 
 def tasks(plan: Plan, done: set = frozenset()) -> list[Task]:
-    """The plan's tasks in table order, leaving out the (model, param, level) keys in `done`."""
+    """The plan's tasks in table order, leaving out those whose store key is in `done`."""
     base = tuple(plan.base.to_dict().items())
     options = tuple(sorted(plan.options.items()))
-    return [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options)
-            for m in plan.models for p in plan.params for level in plan.levels
-            if (m, p, level) not in done]
+    every = [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options)
+             for m in plan.models for p in plan.params for level in plan.levels]
+    return [t for t in every if task_key(t) not in done]
 
 
 HARD_WALL_FACTOR, HARD_WALL_MARGIN_S = 2.0, 60.0
@@ -129,6 +148,8 @@ class SweepResult:
     wall_s: float
     rejected: list[str] = field(default_factory=list)  # store rows not trusted, so rerun
     worker_deaths: int = 0  # pools replaced because a worker died or was killed
+    lock_problem: str | None = None  # why the store could not be locked (ran unlocked)
+    stale_lock: dict | None = None  # holder info left by a writer that died
 
 
 def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
@@ -154,145 +175,149 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
         raise ValueError("give run_sweep an executor or make_executor, not both")
     started, start = store.now(), time.perf_counter()
     record = plan.record()
-    on_disk, rejected = store.open_store(directory, record)
-    rows = {store.row_key(r): r for r in on_disk}
-    todo = deque(tasks(plan, set(rows)))
-    suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
-    owned = executor is None
-    factory = make_executor or InlineExecutor
-    pool = executor if executor is not None else factory()
-    limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
-    # A bounded number of tasks in flight: results are saved as they come, and an
-    # interrupt does not leave thousands of queued tasks behind.
-    max_pending = max_pending or executors.max_in_flight(pool)
-    pending: dict[Future, Task] = {}
-    first_running: dict[Future, float] = {}  # when each task was first seen running
-    solo = False  # True while the one task in flight is a suspect run alone
-    new, deaths, last_flush = 0, 0, time.perf_counter()
+    # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
+    with store.locked(directory) as lock:
+        on_disk, rejected = store.open_store(directory, record)
+        rows = {store.row_key(r): r for r in on_disk}
+        todo = deque(tasks(plan, set(rows)))
+        suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
+        owned = executor is None
+        factory = make_executor or InlineExecutor
+        pool = executor if executor is not None else factory()
+        limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
+        # A bounded number of tasks in flight: results are saved as they come, and an
+        # interrupt does not leave thousands of queued tasks behind.
+        max_pending = max_pending or executors.max_in_flight(pool)
+        pending: dict[Future, Task] = {}
+        first_running: dict[Future, float] = {}  # when each task was first seen running
+        solo = False  # True while the one task in flight is a suspect run alone
+        new, deaths, last_flush = 0, 0, time.perf_counter()
 
-    bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
-               smoothing=0.05)
+        bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
+                   smoothing=0.05)
 
-    def enforcing() -> bool:
-        return owned and limit > 0 and executors.can_kill(pool)
+        def enforcing() -> bool:
+            return owned and limit > 0 and executors.can_kill(pool)
 
-    def add(row: dict) -> None:
-        nonlocal new
-        rows[store.row_key(row)] = row
-        new += 1
-        bar.update(1)
+        def add(row: dict) -> None:
+            nonlocal new
+            rows[store.row_key(row)] = row
+            new += 1
+            bar.update(1)
 
-    def submit(task: Task, queue: deque) -> bool:
-        """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
-        try:
-            pending[pool.submit(task_fn, task)] = task
-            return True
-        except BrokenExecutor:
-            queue.appendleft(task)
-            return False
-
-    def replace_pool() -> None:
-        nonlocal pool, deaths
-        if not owned:  # the caller's executor: not ours to replace
-            raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
-                                 "to replace it")
-        executors.shutdown(pool, kill=True)
-        pool, deaths = factory(), deaths + 1
-
-    def collect(done) -> list[Task]:
-        """Harvest finished futures into rows; returns the tasks a broken pool lost."""
-        lost = []
-        for future in done:
-            task = pending.pop(future)
-            first_running.pop(future, None)
+        def submit(task: Task, queue: deque) -> bool:
+            """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
             try:
-                add(future.result())
+                pending[pool.submit(task_fn, task)] = task
+                return True
             except BrokenExecutor:
-                lost.append(task)
-            except Exception as exc:  # e.g. the task could not be sent to a worker
-                add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
-        return lost
+                queue.appendleft(task)
+                return False
 
-    def overdue() -> list[Future]:
-        if not enforcing():
-            return []
-        now = time.perf_counter()
-        for future in pending:
-            if future.running():
-                first_running.setdefault(future, now)
-        return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
-
-    try:
-        while todo or suspects or pending:
-            if not pending and suspects:
-                solo = True
-                if not submit(suspects.popleft(), suspects):
-                    replace_pool()  # it broke while idle; the suspect keeps its turn
-                    continue
-            elif not solo:
-                while todo and len(pending) < max_pending:
-                    if not submit(todo.popleft(), todo):
-                        break  # the pool broke: what is in flight will tell
-                if not pending:  # broken before anything could be sent
-                    replace_pool()
-                    continue
-            poll = min(1.0, limit / 10) if enforcing() else None
-            done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
-            lost = collect(done)
-            hung = overdue()
-            if hung:
-                executors.kill_workers(pool)
-                for future in hung:
-                    task = pending.pop(future)
-                    first_running.pop(future)
-                    add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
-                                          "(worker killed)", wall_s=limit))
-            if lost or hung:
-                # The pool is unusable: every task still in flight ends, broken or
-                # (if it finished just before) with its result.
-                lost += collect(wait(pending, timeout=60)[0])
-                lost += [pending.pop(f) for f in list(pending)]  # should not happen
-                first_running.clear()
-                if hung:
-                    todo.extendleft(reversed(lost))  # killed by us, not by themselves
-                elif solo:  # it broke a pool again, alone: it is the cause
-                    codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
-                    for culprit in lost:
-                        add(_row(culprit, reason=f"worker process died ({codes}), "
-                                                 "again when rerun alone"))
-                else:
-                    suspects.extend(lost)
-                replace_pool()
-            if not pending:
-                solo = False
-            if time.perf_counter() - last_flush >= flush_s:
-                store.write_rows(directory, rows.values(), record)
-                last_flush = time.perf_counter()
-    except BaseException as exc:
-        # Keep what finished (a future holding e.g. the interrupt itself is not a result).
-        collect([f for f in pending if f.done() and not f.cancelled() and
-                 isinstance(f.exception(), (Exception, type(None)))])
-        bar.close()
-        for future in pending:
-            future.cancel()
-        if owned:
+        def replace_pool() -> None:
+            nonlocal pool, deaths
+            if not owned:  # the caller's executor: not ours to replace
+                raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
+                                     "to replace it")
             executors.shutdown(pool, kill=True)
-        if not isinstance(exc, store.StoreWriteError):  # that write has just failed
-            store.write_rows(directory, rows.values(), record)
-            if new:
-                store.log_session(directory, started, new, _engine(pool, limit, deaths, True))
-        raise
-    bar.close()
-    if owned:
-        executors.shutdown(pool)
-    store.write_rows(directory, rows.values(), record)
-    if new:
-        store.log_session(directory, started, new, _engine(pool, limit, deaths, False))
-    return SweepResult(store.sort_rows(rows.values(), record), new,
-                       time.perf_counter() - start, rejected, deaths)
+            pool, deaths = factory(), deaths + 1
+
+        def collect(done) -> list[Task]:
+            """Harvest finished futures into rows; returns the tasks a broken pool lost."""
+            lost = []
+            for future in done:
+                task = pending.pop(future)
+                first_running.pop(future, None)
+                try:
+                    add(future.result())
+                except BrokenExecutor:
+                    lost.append(task)
+                except Exception as exc:  # e.g. the task could not be sent to a worker
+                    add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
+            return lost
+
+        def overdue() -> list[Future]:
+            if not enforcing():
+                return []
+            now = time.perf_counter()
+            for future in pending:
+                if future.running():
+                    first_running.setdefault(future, now)
+            return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
+
+        try:
+            while todo or suspects or pending:
+                if not pending and suspects:
+                    solo = True
+                    if not submit(suspects.popleft(), suspects):
+                        replace_pool()  # it broke while idle; the suspect keeps its turn
+                        continue
+                elif not solo:
+                    while todo and len(pending) < max_pending:
+                        if not submit(todo.popleft(), todo):
+                            break  # the pool broke: what is in flight will tell
+                    if not pending:  # broken before anything could be sent
+                        replace_pool()
+                        continue
+                poll = min(1.0, limit / 10) if enforcing() else None
+                done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
+                lost = collect(done)
+                hung = overdue()
+                if hung:
+                    executors.kill_workers(pool)
+                    for future in hung:
+                        task = pending.pop(future)
+                        first_running.pop(future)
+                        add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
+                                              "(worker killed)", wall_s=limit))
+                if lost or hung:
+                    # The pool is unusable: every task still in flight ends, broken or
+                    # (if it finished just before) with its result.
+                    lost += collect(wait(pending, timeout=60)[0])
+                    lost += [pending.pop(f) for f in list(pending)]  # should not happen
+                    first_running.clear()
+                    if hung:
+                        todo.extendleft(reversed(lost))  # killed by us, not by themselves
+                    elif solo:  # it broke a pool again, alone: it is the cause
+                        codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
+                        for culprit in lost:
+                            add(_row(culprit, reason=f"worker process died ({codes}), "
+                                                     "again when rerun alone"))
+                    else:
+                        suspects.extend(lost)
+                    replace_pool()
+                if not pending:
+                    solo = False
+                if time.perf_counter() - last_flush >= flush_s:
+                    store.write_rows(directory, rows.values(), record)
+                    last_flush = time.perf_counter()
+        except BaseException as exc:
+            # Keep what finished (a future holding e.g. the interrupt itself is not a result).
+            collect([f for f in pending if f.done() and not f.cancelled() and
+                     isinstance(f.exception(), (Exception, type(None)))])
+            bar.close()
+            for future in pending:
+                future.cancel()
+            if owned:
+                executors.shutdown(pool, kill=True)
+            if not isinstance(exc, store.StoreWriteError):  # that write has just failed
+                store.write_rows(directory, rows.values(), record)
+                if new:
+                    store.log_session(directory, started, new,
+                                      _engine(pool, limit, deaths, True, lock))
+            raise
+        bar.close()
+        if owned:
+            executors.shutdown(pool)
+        table = store.write_rows(directory, rows.values(), record)
+        if new:
+            store.log_session(directory, started, new, _engine(pool, limit, deaths, False, lock))
+        return SweepResult(table, new, time.perf_counter() - start, rejected, deaths,
+                           lock.problem, lock.stale)
 
 
-def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool) -> dict:
+def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool,
+            lock: store.Lock) -> dict:
     """How a session ran, for the provenance (not part of the sweep's identity)."""
     return {"executor": type(pool).__name__, "hard_wall_s": limit,
-            "pools_replaced": deaths, "interrupted": interrupted}
+            "pools_replaced": deaths, "interrupted": interrupted, **lock.record()}

@@ -183,14 +183,39 @@ def test_a_damaged_header_or_provenance_refuses_the_store(tmp_path, capsys, dama
     assert message in err
 
 
-def test_a_store_written_before_the_check_column_is_resumed(tmp_path):
+def as_format_1(directory, n_rows: int, with_check: bool) -> None:
+    """Turn a store into one as the format 1 code wrote it: no error_estimate column, checks
+    over the cells only (`with_check`) or no check column and no engine record in its
+    sessions (the code before the check column)."""
+    prov = json.loads((directory / store.PROVENANCE).read_text())
+    prov["format"] = store.FORMAT_1
+    if not with_check:
+        prov["sessions"] = [{"started": s["started"], "finished": s["finished"],
+                             "new_runs": s["new_runs"]} for s in prov["sessions"]]
+    (directory / store.PROVENANCE).write_text(json.dumps(prov))
+    rows = list(csv.DictReader(io.StringIO(results(directory))))[:n_rows]
+    header = [*store.COLUMNS_1, "check"] if with_check else list(store.COLUMNS_1)
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(header)
+    for r in rows:
+        cells = {c: r[c] for c in store.COLUMNS_1}
+        w.writerow([*cells.values(), *([store.check(cells, None, store.COLUMNS_1)]
+                                       if with_check else [])])
+    (directory / store.RESULTS).write_text(out.getvalue())
+
+
+@pytest.mark.parametrize("with_check", [False, True])
+def test_a_format_1_store_is_resumed_and_upgraded(tmp_path, with_check):
     whole = run_sweep(PLAN, tmp_path)
-    legacy = [",".join(line.split(",")[:-1]) for line in results(tmp_path).splitlines()]
-    (tmp_path / store.RESULTS).write_text("\n".join(legacy[:6]) + "\n")  # first 5 rows
+    as_format_1(tmp_path, 5, with_check)
+    assert len(store.read_rows(tmp_path)) == 5  # readable as it is (the report)
     resumed = run_sweep(PLAN, tmp_path)
     assert resumed.new == 5 and not resumed.rejected
     assert [r["rms"] for r in store.read_rows(tmp_path)] == [r["rms"] for r in whole.rows]
-    assert results(tmp_path).splitlines()[0].endswith(",check")  # rewritten with checks
+    assert results(tmp_path).splitlines()[0] == ",".join(store.COLUMNS)  # rewritten, checked
+    prov = store.read_provenance(tmp_path)
+    assert prov["format"] == store.FORMAT and prov["upgraded"][0]["from"] == store.FORMAT_1
 
 
 # -- runs that crawl or hang --------------------------------------------------

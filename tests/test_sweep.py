@@ -100,8 +100,8 @@ def test_a_different_sweep_is_refused(tmp_path):
         "params": Plan(params=("k_rt", "m"), levels=PLAN.levels, options=SHORT),
         "parameter set differs: A": Plan(params=PLAN.params, levels=PLAN.levels, options=SHORT,
                                          base=nominal().replace(A=0.01)),
-        "options differ": Plan(params=PLAN.params, levels=PLAN.levels,
-                                      options={**SHORT, "rtol": 1e-6}),
+        "analytic settings differ: rtol": Plan(params=PLAN.params, levels=PLAN.levels,
+                                               options={**SHORT, "rtol": 1e-6}),
         "models": Plan(models=("analytic", "mbs"), params=PLAN.params, levels=PLAN.levels,
                        options=SHORT),
     }
