@@ -1,11 +1,18 @@
 import os
 import sys
 
-from .cli import main
+from .interrupts import EXIT_INTERRUPTED, install
 
+install()  # before the tool's imports: Ctrl-C during start-up is an interrupt, not a traceback
 try:
-    sys.exit(main())
+    from .cli import main
+
+    code = main()
+except KeyboardInterrupt:
+    print("interrupted", file=sys.stderr)
+    code = EXIT_INTERRUPTED
 except BrokenPipeError:
     # The reader went away (e.g. `| head`): not an error of ours, and no traceback.
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    sys.exit(1)
+    code = 1
+sys.exit(code)

@@ -12,14 +12,13 @@ import argparse
 import json
 import math
 import shlex
-import signal
 import sys
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
 from analytic_model.parameters import NAMES, ParameterSet, nominal, validate_value
 
-from . import calibrate, executors, models, report, reproduce, store
+from . import calibrate, executors, interrupts, models, report, reproduce, store
 from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
@@ -48,12 +47,25 @@ def parse_assignment(text: str) -> tuple[str, float]:
         raise UsageError(str(exc)) from None
 
 
+MAX_PARAMETER_FILE_BYTES = 1 << 20  # a parameter set is a few hundred bytes
+
+
+def load_parameter_file(path: str) -> ParameterSet:
+    """FILE.toml over nominal: a regular UTF-8 file (a byte-order mark is accepted) of at
+    most MAX_PARAMETER_FILE_BYTES; UsageError naming the file otherwise."""
+    try:
+        text = store.decode_text(store.read_regular_file(path, MAX_PARAMETER_FILE_BYTES), path)
+    except ValueError as exc:
+        raise UsageError(f"parameter file: {exc}") from None
+    try:
+        return ParameterSet.from_toml(text, base=nominal())
+    except ValueError as exc:
+        raise UsageError(f"parameter file {path!r}: {exc}") from None
+
+
 def base_parameters(params_file: str | None, assignments: list[str]) -> ParameterSet:
     """The parameter set a command runs on: nominal, or FILE.toml over nominal, then --set."""
-    try:
-        base = ParameterSet.load(params_file, base=nominal()) if params_file else nominal()
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    base = load_parameter_file(params_file) if params_file is not None else nominal()
     changes: dict[str, float] = {}
     for text in assignments:
         name, value = parse_assignment(text)
@@ -68,8 +80,19 @@ def add_parameter_options(p: argparse.ArgumentParser,
     """--set and the parameter-file option (sweep uses --params for names: --param-file only)."""
     p.add_argument("--set", dest="assignments", action="append", default=[],
                    metavar="NAME=VALUE", help="change one parameter (v in km/h); repeatable")
-    p.add_argument(*file_flags, dest="params_file", metavar="FILE.toml",
+    p.add_argument(*file_flags, dest="params_file", metavar="FILE.toml", action=_Once,
                    help="parameter set file ([parameters] table; missing names stay nominal)")
+
+
+class _Once(argparse.Action):
+    """An option that may be given once: a second value (or its alias) is refused, not
+    silently preferred (`--params a.toml --param-file b.toml`)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if getattr(namespace, self.dest) is not None:
+            raise UsageError(f"{option_string} {values}: a parameter file is already given "
+                             f"({getattr(namespace, self.dest)}); give one")
+        setattr(namespace, self.dest, values)
 
 
 MAX_STEPS_LIMIT = 10**12  # the compiled solver counts steps in a 64-bit integer
@@ -152,11 +175,15 @@ def sweep_plan(args) -> Plan:
     return plan
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+def _directory(text: str, option: str) -> str:
+    """A store directory argument: an empty one would silently mean the current directory."""
+    if not text.strip():
+        raise UsageError(f"{option} is empty: give a directory")
+    return text
 
 
 def cmd_sweep(args) -> int:
+    _directory(args.out, "--out")
     try:
         make_executor = executors.executor_factory(args.jobs, args.executor)
     except ValueError as exc:
@@ -169,8 +196,9 @@ def cmd_sweep(args) -> int:
                          "sweep (--max-steps and --max-wall-s still stop a run)")
     plan = sweep_plan(args)
     hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
-    # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does.
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does; a second
+    # signal exits at once (compare.interrupts).
+    previous = interrupts.install()
     try:
         result = run_sweep(plan, args.out, make_executor=make_executor,
                            hard_wall_s=hard_wall_s, progress=not args.quiet)
@@ -191,7 +219,10 @@ def cmd_sweep(args) -> int:
               f"{args.out}; rerun the same command to resume", file=sys.stderr)
         return EXIT_FAILED
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        interrupts.restore(previous)
+    if result.lock_problem:
+        print(f"warning: the store was not locked ({result.lock_problem}): a second sweep "
+              "into it at the same time would not have been refused", file=sys.stderr)
     if result.rejected:
         print(f"warning: {len(result.rejected)} row(s) of the store were not trusted and were "
               f"rerun; first: {result.rejected[0]}", file=sys.stderr)
@@ -210,8 +241,8 @@ def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
     p.add_argument("--params", metavar="NAME,NAME...",
                    help="parameters to sweep, in this order (default all 23, Table 2 order)")
     p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
-                   help="levels in whole percent of the base value, STOP included "
-                        "(default 1:200:1)")
+                   help="levels in whole percent of the base value; STOP is always the last "
+                        "level (1:10:4 is 1, 5, 9, 10) (default 1:200:1)")
     where = p.add_mutually_exclusive_group()  # one way to run: --jobs here, or --executor
     where.add_argument("--jobs", type=int, default=1, metavar="N",
                        help="worker processes (default 1: serial, in this process)")
@@ -227,7 +258,7 @@ def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
 
 
 def cmd_reproduce(args) -> int:
-    out = Path(args.out)
+    out = Path(_directory(args.out, "--out"))
     command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
     args.out = str(out / "study")
     code = cmd_sweep(args)
@@ -285,6 +316,7 @@ def _rear_road(text: str) -> str:
 
 
 def cmd_report(args) -> int:
+    _directory(args.directory, "DIR")
     try:
         rep, text = report.write(args.directory)
     except store.StoreWriteError as exc:
@@ -292,6 +324,10 @@ def cmd_report(args) -> int:
         return EXIT_STORE_WRITE
     except store.StoreError as exc:
         raise UsageError(str(exc)) from None
+    if rep["in_progress"] is not None:
+        print(f"note: a sweep is writing into {args.directory} now "
+              f"({store.describe_holder(rep['in_progress'])}): the report is a snapshot of "
+              f"{len(rep['rows'])} runs, {rep['missing']} still missing", file=sys.stderr)
     if args.json:
         print(json.dumps(report.to_json(rep), allow_nan=False))
     else:
@@ -366,3 +402,6 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

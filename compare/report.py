@@ -2,7 +2,10 @@
 
 `build(directory)` reads the store and computes everything (a plain dict);
 `to_json`, `markdown` and `figures` present it; `write(directory)` writes
-report.md, report.json, rms.png and si.png into the store.
+report.md, report.json, rms.png and si.png into the store, each atomically as
+the store's own files (a full disk or an unwritable file: StoreWriteError, the
+previous file intact). A store that a sweep is writing into may be reported:
+the report says so (`in_progress`, the writer's host, pid and start).
 """
 
 from __future__ import annotations
@@ -15,13 +18,16 @@ from analytic_model.parameters import SPEC_BY_NAME
 
 from . import paper, store
 from .agreement import agreement
-from .sensitivity import THRESHOLDS, analyze_table, dominant_set, most_sensitive
+from .plan import level_value
+from .sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
+                          uncertain_steps)
 
 REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
 STYLES = ("-", "--")  # first model solid, second dashed: visible where they coincide
 
 
 def build(directory) -> dict:
+    in_progress = store.writer(directory)  # before reading: a snapshot of a running sweep
     provenance = store.read_provenance(directory)
     rows = store.read_rows(directory, provenance)
     plan = provenance["plan"]
@@ -32,6 +38,8 @@ def build(directory) -> dict:
         "provenance": provenance,
         "rows": rows,
         "results": results,
+        "in_progress": in_progress,
+        "uncertain": uncertain_steps(rows, plan["models"], plan["params"], plan["levels"]),
         "agreement": (agreement(results[pair[0]], results[pair[1]], tuple(pair))
                       if len(pair) == 2 else None),
         "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
@@ -62,6 +70,8 @@ def to_json(report: dict) -> dict:
         "paper": {p: {"si_worst": si, "membership": mem}
                   for p, (si, mem) in paper.TABLE2.items()},
         "missing_runs": report["missing"],
+        "in_progress": report["in_progress"],
+        "uncertain_steps": report["uncertain"]["steps"],
     })
 
 
@@ -111,6 +121,23 @@ def agreement_table(agr: dict) -> list[str]:
     return _table(header, rows)
 
 
+def uncertain_section(uncertain: dict) -> list[str]:
+    """The steps whose fuzzy set could change within the runs' error estimates."""
+    steps, judged, not_judged = uncertain["steps"], uncertain["judged"], uncertain["not_judged"]
+    lines = ["", "## Steps whose set could change within the error estimates", "",
+             f"{len(steps)} of {judged} steps with error estimates (SI from RMS (1 +- "
+             "error_estimate) spans more than one set)"
+             + (f"; {not_judged} steps have a run without an error estimate and are not "
+                "judged" if not_judged else "") + "."]
+    if steps:
+        lines += [""] + _table(
+            ["model", "param", "step (%)", "SI", "SI low", "SI high", "sets"],
+            [[s["model"], f"`{s['param']}`", f"{s['level_pct']}-{s['level_next']}", _g(s["si"]),
+              _g(s["si_low"]), _g(s["si_high"]), f"{s['sets'][0]}-{s['sets'][1]}"]
+             for s in steps])
+    return lines
+
+
 def markdown(report: dict) -> str:
     prov, results, agr = report["provenance"], report["results"], report["agreement"]
     plan, pset = prov["plan"], prov["parameter_set"]
@@ -126,6 +153,12 @@ def markdown(report: dict) -> str:
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
+    ]
+    if report["in_progress"] is not None:
+        lines.append(f"- **In progress**: a sweep is writing into this store "
+                     f"({store.describe_holder(report['in_progress'])}); this report is a "
+                     "snapshot of the runs saved so far")
+    lines += [
         "",
         "SI_i = 100 |RMS(p_i+1) - RMS(p_i)| / RMS(p_i) per 1 % step; sets: 1 SI <= 0.1, "
         "2 0.1 < SI <= 0.6, 3 0.6 < SI < 2, 4 SI >= 2. Memberships are over the steps with "
@@ -141,6 +174,10 @@ def markdown(report: dict) -> str:
         if top:
             lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
                       f"{_f(by_param[top]['membership'][3])}); the paper's is `s_rs` (0.7).", ""]
+        elif any(r["membership"] is not None for r in by_param.values()):
+            ok = [r["rms"] for r in report["rows"] if r["model"] == m and r["status"] == "ok"]
+            why = "every RMS is zero" if ok and not any(ok) else "every SI is 0"
+            lines += [f"No sensitive parameter: {why} (nothing changes from step to step).", ""]
         lines += model_table(by_param)
     if agr:
         a, b = agr["models"]
@@ -150,6 +187,7 @@ def markdown(report: dict) -> str:
                   f"{_g(agr['max_rms_rel_diff'], 3)}; worst parameter (largest membership "
                   f"difference): `{agr['worst_param']}`.", ""]
         lines += agreement_table(agr)
+    lines += uncertain_section(report["uncertain"])
     lines += ["", "## Figures", "", f"![RMS against parameter value]({RMS_PNG})", "",
               f"![SI per step with the set thresholds]({SI_PNG})", "",
               f"The paper's numbers: {paper.CITATION}."]
@@ -174,7 +212,13 @@ def _grid(n: int):
 
 def _values(prov: dict, param: str, levels) -> list[float]:
     p0 = prov["parameter_set"]["values"][param]
-    return [level / 100 * p0 for level in levels]
+    return [level_value(p0, level) for level in levels]
+
+
+def _save(fig, path: Path) -> None:
+    """Save a figure as the store saves its files: a temporary file, then a rename."""
+    with store.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
 
 
 def figures(report: dict, directory) -> list[Path]:
@@ -199,7 +243,7 @@ def figures(report: dict, directory) -> list[Path]:
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7)
     paths.append(Path(directory) / RMS_PNG)
-    fig.savefig(paths[-1], dpi=100)
+    _save(fig, paths[-1])
 
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
@@ -218,7 +262,7 @@ def figures(report: dict, directory) -> list[Path]:
     axes[0].legend(fontsize=7, title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
                    title_fontsize=7)
     paths.append(Path(directory) / SI_PNG)
-    fig.savefig(paths[-1], dpi=100)
+    _save(fig, paths[-1])
     return paths
 
 

@@ -19,7 +19,13 @@ Definitions (spec section 7), with what the spec leaves open made explicit:
 - Membership in a set = its share of the steps with an SI (they sum to 1);
   None when no step has one. SI worst = the largest SI.
 - The most sensitive parameter has the largest set-4 membership (ties: the
-  larger SI worst, then plan order).
+  larger SI worst, then plan order); there is none when every SI is 0 (e.g. all
+  RMS zero, A = 0: nothing moves, so nothing is sensitive).
+- Uncertain steps: with each run's relative RMS error estimate e (the store's
+  `error_estimate`), the true RMS is taken to lie in RMS (1 +- e); a step is
+  uncertain when the SI over those intervals spans more than one set, i.e. its
+  set could change within the error bars. Steps with an endpoint without an
+  estimate are not judged (counted as such).
 """
 
 from __future__ import annotations
@@ -97,7 +103,53 @@ def dominant_set(membership) -> int | None:
 
 
 def most_sensitive(results: dict) -> str | None:
-    """The parameter with the largest set-4 membership (ties: larger SI worst, plan order)."""
+    """The parameter with the largest set-4 membership (ties: larger SI worst, plan order);
+    None when no step has an SI above 0."""
     scored = [(r["membership"][3], r["si_worst"], -i, p)
               for i, (p, r) in enumerate(results.items()) if r["membership"] is not None]
-    return max(scored)[3] if scored else None
+    best = max(scored, default=None)
+    return best[3] if best and best[1] > 0 else None
+
+
+def si_bounds(rms_i: float, rms_next: float, err_i: float, err_next: float,
+              step_pct: int = 1) -> tuple[float, float]:
+    """The smallest and largest SI of a step when each RMS lies within RMS (1 +- err).
+
+    SI is 100 |r - 1| / step with r = RMS(p_i+1) / RMS(p_i), so its extremes over the box are
+    at the box's corners r_low = lowest next / highest this, r_high = highest next / lowest
+    this, and its minimum is 0 when r = 1 lies between them.
+    """
+    low_i, high_i = max(rms_i * (1 - err_i), 0.0), rms_i * (1 + err_i)
+    low_next, high_next = max(rms_next * (1 - err_next), 0.0), rms_next * (1 + err_next)
+    corners = (step_si(high_i, low_next, step_pct), step_si(low_i, high_next, step_pct))
+    crosses = low_next <= high_i and low_i <= high_next  # some r = 1 inside the box
+    return (0.0 if crosses else min(corners)), max(corners)
+
+
+def uncertain_steps(rows, models, params, levels) -> dict:
+    """The steps whose fuzzy set could change within the runs' error estimates.
+
+    Returns {"steps": [{model, param, level_pct, level_next, si, si_low, si_high, sets}...],
+    "judged": steps with both error estimates, "not_judged": steps with an SI but an
+    endpoint without one}.
+    """
+    by_key = {(r["model"], r["param"], r["level_pct"]): r for r in rows if r["status"] == "ok"}
+    found, judged, not_judged = [], 0, 0
+    for m in models:
+        for p in params:
+            for a, b in zip(levels, levels[1:]):
+                ra, rb = by_key.get((m, p, a)), by_key.get((m, p, b))
+                if ra is None or rb is None:
+                    continue  # no SI: a failed or missing run
+                if ra.get("error_estimate") is None or rb.get("error_estimate") is None:
+                    not_judged += 1
+                    continue
+                judged += 1
+                low, high = si_bounds(ra["rms"], rb["rms"], ra["error_estimate"],
+                                      rb["error_estimate"], b - a)
+                if fuzzy_set(low) != fuzzy_set(high):
+                    found.append({"model": m, "param": p, "level_pct": a, "level_next": b,
+                                  "si": step_si(ra["rms"], rb["rms"], b - a),
+                                  "si_low": low, "si_high": high,
+                                  "sets": [fuzzy_set(low), fuzzy_set(high)]})
+    return {"steps": found, "judged": judged, "not_judged": not_judged}

@@ -108,13 +108,18 @@ _FILE_MODE = 0o666 & ~_UMASK  # what open() would give a new file
 
 # -- files ----------------------------------------------------------------------
 
+class _Exists(Exception):
+    """An exclusive write found the file already there."""
+
+
 @contextlib.contextmanager
-def atomic_path(path: Path):
+def atomic_path(path: Path, *, exclusive: bool = False):
     """A temporary path in `path`'s directory; on a clean exit it replaces `path` at once.
 
     For writers that need a file name (matplotlib's savefig): readers see the old or the new
-    file, never a part. OSError (disk full, unwritable) becomes StoreWriteError; the
-    temporary file is removed whatever happens.
+    file, never a part. With `exclusive`, `path` is only created, never replaced (a hard
+    link fails if it exists; _Exists). OSError (disk full, unwritable) becomes
+    StoreWriteError; the temporary file is removed whatever happens.
     """
     path = Path(path)
     tmp = None
@@ -125,20 +130,45 @@ def atomic_path(path: Path):
         with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.chmod(tmp, _FILE_MODE)  # mkstemp makes it 0600; a store is meant to be shared
-        os.replace(tmp, path)
+        if exclusive:
+            _link_new(Path(tmp), path)
+        else:
+            os.replace(tmp, path)
     except BaseException as exc:
-        if tmp and os.path.exists(tmp):
-            os.unlink(tmp)
         if isinstance(exc, OSError):
             raise StoreWriteError(f"cannot write {path}: {exc.strerror or exc}") from None
         raise
+    finally:
+        if tmp and os.path.exists(tmp):
+            os.unlink(tmp)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write `text` to `path` so that readers see the old or the new file, never a part."""
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+def _link_new(tmp: Path, path: Path) -> None:
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        raise _Exists from None
+    except OSError as exc:
+        if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
+            raise
+        if path.exists():  # a file system without hard links: as exclusive as it can be
+            raise _Exists from None
+        os.replace(tmp, path)
+
+
+def write_atomic(path: Path, text: str, *, exclusive: bool = False) -> bool:
+    """Write `text` to `path` so that readers see the old or the new file, never a part.
+
+    With `exclusive`, only if `path` does not exist yet; returns False (nothing written) if
+    it does.
+    """
+    try:
+        with atomic_path(path, exclusive=exclusive) as tmp:
+            with open(tmp, "w", encoding="utf-8", newline="") as f:
+                f.write(text)
+    except _Exists:
+        return False
+    return True
 
 
 def read_regular_file(path: str | Path, max_bytes: int | None = None) -> bytes:
@@ -643,8 +673,9 @@ def _short(value) -> str:
     return repr(value)
 
 
-def _write_provenance(directory: Path, provenance: dict) -> None:
-    write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n")
+def _write_provenance(directory: Path, provenance: dict, *, exclusive: bool = False) -> bool:
+    return write_atomic(directory / PROVENANCE, json.dumps(provenance, indent=2) + "\n",
+                        exclusive=exclusive)
 
 
 def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[str]]:
@@ -652,41 +683,43 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
 
     Returns the trusted rows on disk and one message per row set aside (see
     `load_rows`); the table is rewritten at once without those rows, which also
-    proves that the store is writable before any run starts. A format 1 store is
-    upgraded (table first, then provenance: a crash between leaves a readable
-    store). A directory that holds a different sweep raises StoreError naming the
-    difference.
+    proves that the store is writable before any run starts. The provenance of a
+    new store is created exclusively: of two writers creating one store at the same
+    time without the lock, the second finds the first's and is compared with it. A
+    format 1 store is upgraded (table first, then provenance: a crash between
+    leaves a readable store). A directory that holds a different sweep raises
+    StoreError naming the difference.
     """
     directory = Path(directory)
-    if (directory / PROVENANCE).exists() or (directory / RESULTS).exists():
-        stored = read_provenance(directory)
-        diff = difference(stored, record)
-        if diff:
-            raise StoreError(f"{directory} holds a different sweep: {diff}; "
-                             "use another --out directory")
-        rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
-                          else ([], []))
-        write_atomic(directory / RESULTS, format_rows(sort_rows(rows, record), record))
-        if stored["format"] != FORMAT:
-            stored["upgraded"] = [*stored.get("upgraded", []),
-                                  {"from": stored["format"], "at": now()}]
-            stored["format"] = FORMAT
-            _write_provenance(directory, stored)
-        return rows, rejected
-    _make_dir(directory)
-    models_ = record["plan"]["models"]
-    provenance = {
-        "format": FORMAT,
-        "created": now(),
-        **record,
-        "versions": versions("mbs" if "mbs" in models_ else "analytic"),
-        "platform": platform_record(),
-        "git_revision": git_revision(),
-        "sessions": [],
-    }
-    _write_provenance(directory, provenance)
-    write_rows(directory, [], record)
-    return [], []
+    if not (directory / PROVENANCE).exists() and not (directory / RESULTS).exists():
+        _make_dir(directory)
+        models_ = record["plan"]["models"]
+        provenance = {
+            "format": FORMAT,
+            "created": now(),
+            **record,
+            "versions": versions("mbs" if "mbs" in models_ else "analytic"),
+            "platform": platform_record(),
+            "git_revision": git_revision(),
+            "sessions": [],
+        }
+        if _write_provenance(directory, provenance, exclusive=True):
+            write_rows(directory, [], record)
+            return [], []
+    stored = read_provenance(directory)
+    diff = difference(stored, record)
+    if diff:
+        raise StoreError(f"{directory} holds a different sweep: {diff}; "
+                         "use another --out directory")
+    rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
+                      else ([], []))
+    write_atomic(directory / RESULTS, format_rows(sort_rows(rows, record), record))
+    if stored["format"] != FORMAT:
+        stored["upgraded"] = [*stored.get("upgraded", []),
+                              {"from": stored["format"], "at": now()}]
+        stored["format"] = FORMAT
+        _write_provenance(directory, stored)
+    return rows, rejected
 
 
 def log_session(directory: str | Path, started: str, new_runs: int,

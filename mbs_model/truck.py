@@ -290,7 +290,14 @@ class Truck:
         try:
             self.mbs.Assemble()  # picks up the changed masses; well under 1 ms
             success = self.solver.SolveSystem(self.mbs, ss)
+        except (KeyboardInterrupt, SystemExit) as exc:
+            raise KeyboardInterrupt(str(exc)) from exc  # an interrupt, never a failed run
         except Exception as exc:  # exudyn.SolverError and friends: a reason, not a traceback
+            # Exudyn wraps an interrupt raised inside its solve (SystemError "returned a
+            # result with an exception set", or an error of a Python user function) with the
+            # interrupt as its cause: that is still an interrupt.
+            if isinstance(exc.__cause__ or exc.__context__, (KeyboardInterrupt, SystemExit)):
+                raise KeyboardInterrupt(str(exc.__cause__ or exc.__context__)) from exc
             raise SolveFailed(f"Exudyn {method} h={h:g}: {type(exc).__name__}: "
                               f"{str(exc).strip() or 'no message'}") from None
         wall = time.perf_counter() - start

@@ -323,16 +323,20 @@ def test_an_unusable_out_directory_is_one_line_exit_2(tmp_path):
 
 
 def _disk_fills_after(monkeypatch, n_replaces: int) -> None:
-    """os.replace succeeds n times, then fails as on a full disk."""
-    real, calls = os.replace, [0]
+    """Files can be put in place (os.replace, or os.link for a new one) n times, then that
+    fails as on a full disk."""
+    calls = [0]
 
-    def replace(src, dst):
-        calls[0] += 1
-        if calls[0] > n_replaces:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        real(src, dst)
+    def failing(real):
+        def put(src, dst):
+            calls[0] += 1
+            if calls[0] > n_replaces:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            real(src, dst)
+        return put
 
-    monkeypatch.setattr(os, "replace", replace)
+    monkeypatch.setattr(os, "replace", failing(os.replace))
+    monkeypatch.setattr(os, "link", failing(os.link))
 
 
 def test_a_full_disk_mid_sweep_is_exit_3_and_claims_nothing_partial(tmp_path, monkeypatch,

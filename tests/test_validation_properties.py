@@ -130,6 +130,8 @@ def expected_levels(text):
             or stop > MAX_LEVEL_PCT:
         return None
     levels = tuple(range(start, stop + 1, step))
+    if levels[-1] != stop:  # STOP is always the last level
+        levels += (stop,)
     return levels if len(levels) >= 2 else None
 
 
