@@ -37,8 +37,17 @@ class OutputGrid:
 
 
 def rms(values: np.ndarray) -> float:
-    """Root mean square, spec section 5."""
-    return float(np.sqrt(np.mean(np.square(values))))
+    """Root mean square, spec section 5.
+
+    Squares of values below about 1e-154 underflow (an RMS of exactly 0, then SI = inf)
+    and above 1e154 overflow: outside (1e-150, 1e150) the values are scaled by max |a|
+    first. Inside, the plain formula (results stay bit-identical to it).
+    """
+    a = np.asarray(values, dtype=float)
+    scale = float(np.max(np.abs(a))) if a.size else 0.0
+    if scale == 0.0 or not math.isfinite(scale) or 1e-150 < scale < 1e150:
+        return float(np.sqrt(np.mean(np.square(a))))
+    return scale * float(np.sqrt(np.mean(np.square(a / scale))))
 
 
 @dataclass
