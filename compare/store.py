@@ -487,7 +487,10 @@ def load_rows(directory: str | Path, provenance: dict | None = None
     if data.startswith(b"\xef\xbb\xbf"):
         raise StoreError(f"{path}: begins with a byte-order mark (this tool writes none)")
     lines = data.decode("utf-8", errors="replace").split("\n")
-    header = tuple(next(csv.reader(lines[:1]), []))
+    try:
+        header = tuple(next(csv.reader(lines[:1]), []))
+    except csv.Error as exc:  # e.g. a carriage return in it
+        raise StoreError(f"{path}: the header is not a CSV line ({exc})") from None
     if header not in HEADERS:
         raise StoreError(f"{path}: unexpected header {list(header)}; expected {list(COLUMNS)}")
     columns, checked, with_identity = HEADERS[header]
