@@ -1,0 +1,292 @@
+"""Inputs and environments a hostile (or unlucky) user gives the tool: empty --out, defaults
+written out, special files as parameter files, encodings, tiny responses, an all-zero study,
+full or unwritable report files, an unwritable HOME and install.
+
+Each test names its truth; most are refusals (exit 2, one line naming what is wrong).
+"""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analytic_model.response import rms
+from compare import cli, report, store
+from compare.plan import Plan, parse_levels
+from compare.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
+from test_faults import _disk_fills_after, one_line_error
+
+SWEEP = ["sweep", "--params", "m_f", "--levels", "99:100", "--quiet"]
+
+
+def exit_2_one_line(capsys, argv, what):
+    code = cli.main(argv)
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_BAD_INPUT, err
+    one_line_error(err)
+    assert what in err, err
+
+
+# -- command line -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv", [[*SWEEP, "--out", ""], [*SWEEP, "--out", "  "],
+                                  ["reproduce", "--out", ""], ["report", ""]])
+def test_an_empty_directory_argument_is_refused(tmp_path, capsys, argv, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # it used to write the store here
+    exit_2_one_line(capsys, argv, "is empty")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_default_written_out_on_resume_is_the_same_sweep(tmp_path, capsys):
+    assert cli.main([*SWEEP, "--out", str(tmp_path)]) == cli.EXIT_OK
+    # The analytic defaults (analytic_model.Settings): rtol 1e-9, max_wall_s 600 s.
+    assert cli.main([*SWEEP, "--rtol", "1e-9", "--max-wall-s", "600",
+                     "--out", str(tmp_path)]) == cli.EXIT_OK
+    assert len(store.read_provenance(tmp_path)["sessions"]) == 1  # nothing was rerun
+    capsys.readouterr()
+    exit_2_one_line(capsys, [*SWEEP, "--rtol", "1e-8", "--out", str(tmp_path)],
+                    "analytic settings differ: rtol = 1e-09 stored, 1e-08 requested")
+
+
+def test_stop_is_always_the_last_level():
+    assert parse_levels("1:10:4") == (1, 5, 9, 10)
+    assert parse_levels("1:200:10")[-2:] == (191, 200)
+    assert parse_levels("10:200:10")[-1] == 200 and parse_levels("1:5") == (1, 2, 3, 4, 5)
+
+
+def test_a_short_last_step_gives_an_si_per_1_percent(tmp_path):
+    # Truth: the SI definition itself, RMS change in percent per 1 % of the parameter.
+    assert cli.main(["sweep", "--params", "m_f", "--levels", "90:100:4", "--quiet",
+                     "--out", str(tmp_path)]) == cli.EXIT_OK
+    rows = {r["level_pct"]: r["rms"] for r in store.read_rows(tmp_path)}
+    assert sorted(rows) == [90, 94, 98, 100]
+    si = report.build(tmp_path)["results"]["analytic"]["m_f"]["si"]
+    assert si[-1] == 100 * abs(rows[100] - rows[98]) / rows[98] / 2
+
+
+# -- parameter files ----------------------------------------------------------------------
+
+def test_a_fifo_or_a_device_is_not_a_parameter_file(tmp_path):
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    for path, what in ((fifo, "is a FIFO"), ("/dev/zero", "is a device"),
+                       (tmp_path, "is a directory")):
+        done = subprocess.run([sys.executable, "-m", "compare", "simulate", "--params",
+                               str(path)], capture_output=True, text=True, timeout=120)
+        assert done.returncode == cli.EXIT_BAD_INPUT, done.stderr  # (it hung, or grew)
+        one_line_error(done.stderr)
+        assert what in done.stderr and str(path) in done.stderr
+
+
+def test_a_huge_parameter_file_is_refused(tmp_path, capsys):
+    big = tmp_path / "big.toml"
+    big.write_text("[parameters]\n" + "# padding\n" * 200_000)
+    exit_2_one_line(capsys, ["simulate", "--params", str(big)], "larger than")
+
+
+def test_a_non_utf8_parameter_file_is_named(tmp_path, capsys):
+    bad = tmp_path / "latin.toml"
+    bad.write_bytes("name = 'Küti'\n[parameters]\nm = 3000\n".encode("latin-1"))
+    exit_2_one_line(capsys, ["simulate", "--params", str(bad)], "latin.toml' is not UTF-8")
+
+
+def test_a_toml_error_names_the_file(tmp_path, capsys):
+    bad = tmp_path / "broken.toml"
+    bad.write_text("[parameters\nm = 3000\n")
+    exit_2_one_line(capsys, ["simulate", "--params", str(bad)], "broken.toml': invalid TOML")
+
+
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path, capsys):
+    # Truth: the same file without the mark.
+    text = "name = 'heavy'\n[parameters]\nm = 3500.0\n"
+    plain, marked = tmp_path / "plain.toml", tmp_path / "marked.toml"
+    plain.write_text(text, encoding="utf-8")
+    marked.write_text(text, encoding="utf-8-sig")
+    assert marked.read_bytes().startswith(b"\xef\xbb\xbf")
+    results = []
+    for path in (plain, marked):
+        assert cli.main(["simulate", "--params", str(path), "--json"]) == cli.EXIT_OK
+        results.append(json.loads(capsys.readouterr().out))
+    assert results[0]["rms"] == results[1]["rms"] and results[1]["params"]["m"] == 3500.0
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "--params", "a.toml", "--param-file", "b.toml"],
+    ["simulate", "--param-file", "a.toml", "--params", "b.toml"],
+    ["sweep", "--param-file", "a.toml", "--param-file", "b.toml", "--out", "x"],
+])
+def test_two_parameter_files_are_refused(tmp_path, capsys, argv, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("a.toml", "b.toml"):
+        (tmp_path / name).write_text("[parameters]\n")
+    exit_2_one_line(capsys, argv, "a parameter file is already given (a.toml)")
+
+
+# -- numbers ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("c", [1e-170, 3e-160, 1e-300, 5e-324, 1e170, 1e300, 0.3])
+def test_the_rms_of_tiny_and_huge_values_is_exact(c):
+    # Truth: the RMS of +-c is |c|; of c at n and 0 at 3n it is |c|/2.
+    assert rms(np.array([c, -c] * 2500)) == c
+    assert rms(np.array([c] * 1000 + [0.0] * 3000)) == pytest.approx(c / 2, rel=1e-12)
+
+
+def test_a_tiny_response_gives_a_finite_si():
+    # Below 1e-154 the squares underflowed to an RMS of exactly 0, then SI = inf.
+    a = np.sin(np.linspace(0, 20, 5001)) * 1e-170
+    assert step_si(rms(a), rms(1.01 * a)) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_an_all_zero_study_has_no_most_sensitive_parameter(tmp_path, capsys):
+    # Truth: A = 0 is a flat road; the truck does not move, every RMS is 0, so is every SI.
+    assert cli.main(["sweep", "--set", "A=0", "--params", "m,k_rs", "--levels", "99:101",
+                     "--quiet", "--out", str(tmp_path)]) == cli.EXIT_OK
+    assert {r["rms"] for r in store.read_rows(tmp_path)} == {0.0}
+    assert cli.main(["report", str(tmp_path), "--json"]) == cli.EXIT_OK
+    got = json.loads(capsys.readouterr().out)
+    assert got["most_sensitive"] == {"analytic": None}
+    text = (tmp_path / report.REPORT_MD).read_text()
+    assert "No sensitive parameter: every RMS is zero" in text
+    assert "Most sensitive parameter" not in text
+
+
+# -- uncertain steps ----------------------------------------------------------------------
+
+def test_si_bounds_are_the_extremes_over_the_error_box():
+    # Truth: brute force over a grid of the box RMS (1 +- e).
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        a, b = rng.uniform(0.1, 2.0, 2)
+        ea, eb = rng.uniform(0, 0.05, 2)
+        low, high = si_bounds(a, b, ea, eb, 1)
+        grid_a = a * (1 + ea * np.linspace(-1, 1, 201))
+        grid_b = b * (1 + eb * np.linspace(-1, 1, 201))
+        si = 100 * np.abs(grid_b[None, :] - grid_a[:, None]) / grid_a[:, None]
+        assert low == pytest.approx(si.min(), abs=1e-9 + 1e-3 * si.max())
+        assert high == pytest.approx(si.max(), rel=1e-9)
+        assert low <= step_si(a, b) <= high
+
+
+def test_the_report_lists_steps_whose_set_could_change(tmp_path):
+    # A hand-made store: step 1-2 has SI 0.1 (set 1, at the boundary) with error estimates
+    # of 1e-3: the set could be 1 or 2. Step 2-3 has SI 5 (set 4) and stays set 4 within
+    # 1e-4. Step 3-4 has no estimate at its end: not judged.
+    plan = Plan(params=("m",), levels=(1, 2, 3, 4))
+    record = plan.record()
+    store.open_store(tmp_path, record)
+    values = {1: (1.0, 1e-3), 2: (1.001, 1e-3), 3: (1.001 * 1.05, 1e-4), 4: (1.1, None)}
+    store.write_rows(tmp_path, [
+        {"model": "analytic", "kinematics": "small-angle", "param": "m", "level_pct": lv,
+         "value": plan.value("m", lv), "rms": r, "status": "ok", "reason": "", "wall_s": 0.0,
+         "steps": 1, "function_evaluations": 1, "error_estimate": e}
+        for lv, (r, e) in values.items()], record)
+    rep, text = report.write(tmp_path)
+    steps = json.loads((tmp_path / report.REPORT_JSON).read_text())["uncertain_steps"]
+    assert [(s["level_pct"], s["level_next"], s["sets"]) for s in steps] == [(1, 2, [1, 2])]
+    assert fuzzy_set(steps[0]["si"]) == 1 and steps[0]["si_high"] > 0.1
+    assert rep["uncertain"]["judged"] == 2 and rep["uncertain"]["not_judged"] == 1
+    assert "1 of 2 steps with error estimates" in text and "| analytic | `m` | 1-2 |" in text
+    assert uncertain_steps(rep["rows"], ["analytic"], ["m"], [1, 2, 3, 4]) == rep["uncertain"]
+
+
+# -- report files -------------------------------------------------------------------------
+
+def _small_store(directory: Path) -> None:
+    assert cli.main([*SWEEP, "--out", str(directory)]) == cli.EXIT_OK
+
+
+def test_a_full_disk_while_writing_a_figure_is_exit_3_and_keeps_the_old_one(tmp_path, capsys,
+                                                                             monkeypatch):
+    _small_store(tmp_path)
+    assert cli.main(["report", str(tmp_path)]) == cli.EXIT_OK
+    before = (tmp_path / report.RMS_PNG).read_bytes()
+    capsys.readouterr()
+    _disk_fills_after(monkeypatch, 2)  # report.md, report.json; then rms.png: disk full
+    assert cli.main(["report", str(tmp_path)]) == cli.EXIT_STORE_WRITE
+    err = capsys.readouterr().err
+    one_line_error(err)
+    assert "rms.png" in err and "No space left" in err
+    assert (tmp_path / report.RMS_PNG).read_bytes() == before  # whole, the previous one
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def _without_privileges() -> list[str]:
+    """A command prefix that runs without root's power to write anywhere (or [] if the tests
+    do not run as root); None if that is not possible here."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        return None
+    return [setpriv, "--bounding-set=-all", "--inh-caps=-all"]
+
+
+def test_an_unwritable_store_directory_is_exit_3_for_the_report(tmp_path):
+    prefix = _without_privileges()
+    if prefix is None:
+        pytest.skip("needs setpriv to drop root's privileges")
+    _small_store(tmp_path / "s")
+    (tmp_path / "s").chmod(0o555)
+    try:
+        done = subprocess.run([*prefix, sys.executable, "-m", "compare", "report",
+                               str(tmp_path / "s")], capture_output=True, text=True,
+                              timeout=300)
+    finally:
+        (tmp_path / "s").chmod(0o755)
+    assert done.returncode == cli.EXIT_STORE_WRITE, done.stderr
+    one_line_error(done.stderr)
+    assert "report.md" in done.stderr and "Permission denied" in done.stderr
+
+
+# -- any user -----------------------------------------------------------------------------
+
+def test_the_tool_starts_with_a_read_only_install_and_an_unwritable_home(tmp_path):
+    """A shared install: the package directories and HOME are not writable (checked by
+    running without root's privileges), so numba has neither of its cache places."""
+    prefix = _without_privileges()
+    if prefix is None:
+        pytest.skip("needs setpriv to drop root's privileges")
+    root = Path(__file__).resolve().parent.parent
+    install, home, tmp = tmp_path / "install", tmp_path / "home", tmp_path / "tmp"
+    for package in ("analytic_model", "compare", "mbs_model"):
+        shutil.copytree(root / package, install / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    home.mkdir()
+    tmp.mkdir()
+    for path in [install, *install.rglob("*"), home]:
+        path.chmod(path.stat().st_mode & ~0o222)
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(home),
+           "TMPDIR": str(tmp), "PYTHONPATH": str(install)}
+    try:
+        done = subprocess.run([*prefix, sys.executable, "-m", "compare", "simulate", "--json"],
+                              capture_output=True, text=True, timeout=600, env=env,
+                              cwd=tmp)
+    finally:
+        for path in [install, *install.rglob("*"), home]:
+            path.chmod(path.stat().st_mode | 0o200)
+    assert done.returncode == cli.EXIT_OK, done.stderr
+    assert json.loads(done.stdout)["status"] == "ok"
+    assert not (install / "analytic_model" / "__pycache__").exists()
+    cache, = tmp.glob("numba-cache-*")  # where the compiled functions went
+    assert cache.stat().st_mode & 0o777 == 0o700 and any(cache.rglob("*.nbi"))
+    assert math.isfinite(json.loads(done.stdout)["rms"])
+
+
+def test_the_temporary_numba_cache_is_private(tmp_path):
+    # Truth: a directory numba loads machine code from must be this user's alone.
+    from analytic_model import _private_dir
+
+    assert _private_dir(tmp_path / "fresh")
+    assert (tmp_path / "fresh").stat().st_mode & 0o777 == 0o700
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)  # another user could have put files there
+    assert not _private_dir(shared)
+    (tmp_path / "link").symlink_to(tmp_path / "fresh")
+    assert not _private_dir(tmp_path / "link")
