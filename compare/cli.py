@@ -220,6 +220,9 @@ def cmd_sweep(args) -> int:
         return EXIT_FAILED
     finally:
         interrupts.restore(previous)
+    if result.stale_lock:
+        print(f"note: took over the lock of a sweep that ended without releasing it "
+              f"({store.describe_holder(result.stale_lock)}; killed?)", file=sys.stderr)
     if result.lock_problem:
         print(f"warning: the store was not locked ({result.lock_problem}): a second sweep "
               "into it at the same time would not have been refused", file=sys.stderr)
