@@ -21,6 +21,12 @@ from compare import cli, store
 from mbs_model.truck import SolveFailed, Truck
 from test_faults import wait_for_first_flush, without_timing
 
+def sigint_as_in_a_terminal():
+    """A test run started in the background (`cmd &` in a script) inherits SIGINT ignored, and
+    the sweep keeps a signal ignored at its start: restore it, as a terminal has it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 # 16 MBS runs near nominal (about 0.4 s each): a first save after 2 s, more than 2 s left.
 MBS = ["sweep", "--model", "mbs", "--params", "m", "--levels", "95:110", "--quiet"]
 
@@ -70,7 +76,8 @@ def test_a_signal_during_mbs_runs_stops_the_sweep_and_the_resume_is_the_same_tab
     out = tmp_path / "s"
     proc = subprocess.Popen([sys.executable, "-m", "compare", *MBS, "--jobs", str(jobs),
                              "--out", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=sigint_as_in_a_terminal)
     wait_for_first_flush(proc, out, timeout_s=180)
     assert proc.poll() is None, "the sweep ended before the signal"
     if signum == signal.SIGINT:
@@ -97,7 +104,8 @@ def _mapped(pid: int, name: str) -> bool:
 def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--params", "m",
                              "--levels", "99:100", "--quiet", "--out", str(tmp_path / "s")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_as_in_a_terminal)
     deadline = time.time() + 60
     while not _mapped(proc.pid, "numba") and proc.poll() is None and time.time() < deadline:
         time.sleep(0.002)  # until it is importing numba: the middle of the start-up
@@ -123,3 +131,17 @@ def test_a_second_sigterm_while_stopping_exits_130(tmp_path):
     assert err.startswith("interrupted") and "Traceback" not in err, err
     assert "interrupted again (SIGTERM): exiting now" in err  # the second one did it
     assert 0 < len(store.read_rows(out)) < 400  # the last complete table
+
+
+def test_a_signal_ignored_at_start_stays_ignored():
+    from compare import interrupts
+
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a background job
+    try:
+        previous = interrupts.install()
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL  # handled
+        interrupts.restore(previous)
+        assert signal.getsignal(signal.SIGTERM) is previous[signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGINT, before)
