@@ -1,9 +1,10 @@
 """Command line: python -m compare simulate | sweep | report ...
 
 Exit codes: 0 ok, 1 the solve failed (simulate) or no run of a sweep succeeded,
-2 bad input (the message names what is wrong), 3 the results store cannot be
-written (disk full, read-only; the last complete table stays), 130 interrupted
-(Ctrl-C or SIGTERM).
+2 bad input (the message names what is wrong; also a damaged store, a different
+sweep in --out, or another sweep writing into it), 3 a file cannot be written
+(disk full, read-only; the last complete file stays), 130 interrupted (Ctrl-C or
+SIGTERM; a second one exits at once). docs/faults.md says what is guaranteed.
 """
 
 from __future__ import annotations

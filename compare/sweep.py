@@ -7,9 +7,12 @@ Settings once per process (`_settings` is cached) and otherwise only calls
 `compare.models.simulate`, so a model that caches its system per process (the
 MBS model) reuses it across tasks.
 
-A task that raises becomes a failed row with the exception text as its reason.
-Finished rows are saved (atomically, the whole table) at least every `flush_s`
-seconds and when the sweep ends or is interrupted, so a rerun resumes.
+A task that raises becomes a failed row with the exception text as its reason
+(an interrupt is not a task's failure: it stops the sweep and leaves no row).
+Finished rows are saved (atomically, the whole table, merged with what is on
+disk) at least every `flush_s` seconds and when the sweep ends or is
+interrupted, so a rerun resumes. The sweep holds the store's lock throughout
+(`compare.store.locked`): a second sweep into the same directory is refused.
 
 Faults the engine survives when it owns its executor (`make_executor`, see
 `compare.executors`):
@@ -166,7 +169,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     only with `make_executor` and a killable pool). `task_fn` runs one task
     (picklable, importable by the workers).
 
-    Raises store.StoreError if the directory holds a different sweep, and
+    Raises store.StoreError if the directory holds a different sweep (or a
+    damaged one), store.StoreLocked if another sweep is writing into it, and
     store.StoreWriteError if the store cannot be written. If the sweep is
     interrupted (or a caller's executor breaks), the finished rows are saved
     before the exception propagates; rerunning the same call resumes.
@@ -177,143 +181,152 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     record = plan.record()
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
-        on_disk, rejected = store.open_store(directory, record)
-        rows = {store.row_key(r): r for r in on_disk}
-        todo = deque(tasks(plan, set(rows)))
-        suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
-        owned = executor is None
-        factory = make_executor or InlineExecutor
-        pool = executor if executor is not None else factory()
-        limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
-        # A bounded number of tasks in flight: results are saved as they come, and an
-        # interrupt does not leave thousands of queued tasks behind.
-        max_pending = max_pending or executors.max_in_flight(pool)
-        pending: dict[Future, Task] = {}
-        first_running: dict[Future, float] = {}  # when each task was first seen running
-        solo = False  # True while the one task in flight is a suspect run alone
-        new, deaths, last_flush = 0, 0, time.perf_counter()
+        return _sweep(plan, directory, record, lock, started, start, executor=executor,
+                      make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
+                      progress=progress, flush_s=flush_s, max_pending=max_pending)
 
-        bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
-                   smoothing=0.05)
 
-        def enforcing() -> bool:
-            return owned and limit > 0 and executors.can_kill(pool)
+def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, start: float, *,
+           executor, make_executor, hard_wall_s, task_fn, progress, flush_s,
+           max_pending) -> SweepResult:
+    """run_sweep's work, under the store's lock."""
+    on_disk, rejected = store.open_store(directory, record)
+    rows = {store.row_key(r): r for r in on_disk}
+    todo = deque(tasks(plan, set(rows)))
+    suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
+    owned = executor is None
+    factory = make_executor or InlineExecutor
+    pool = executor if executor is not None else factory()
+    limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
+    # A bounded number of tasks in flight: results are saved as they come, and an
+    # interrupt does not leave thousands of queued tasks behind.
+    max_pending = max_pending or executors.max_in_flight(pool)
+    pending: dict[Future, Task] = {}
+    first_running: dict[Future, float] = {}  # when each task was first seen running
+    solo = False  # True while the one task in flight is a suspect run alone
+    new, deaths, last_flush = 0, 0, time.perf_counter()
 
-        def add(row: dict) -> None:
-            nonlocal new
-            rows[store.row_key(row)] = row
-            new += 1
-            bar.update(1)
+    bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
+               smoothing=0.05)
 
-        def submit(task: Task, queue: deque) -> bool:
-            """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
-            try:
-                pending[pool.submit(task_fn, task)] = task
-                return True
-            except BrokenExecutor:
-                queue.appendleft(task)
-                return False
+    def enforcing() -> bool:
+        return owned and limit > 0 and executors.can_kill(pool)
 
-        def replace_pool() -> None:
-            nonlocal pool, deaths
-            if not owned:  # the caller's executor: not ours to replace
-                raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
-                                     "to replace it")
-            executors.shutdown(pool, kill=True)
-            pool, deaths = factory(), deaths + 1
+    def add(row: dict) -> None:
+        nonlocal new
+        rows[store.row_key(row)] = row
+        new += 1
+        bar.update(1)
 
-        def collect(done) -> list[Task]:
-            """Harvest finished futures into rows; returns the tasks a broken pool lost."""
-            lost = []
-            for future in done:
-                task = pending.pop(future)
-                first_running.pop(future, None)
-                try:
-                    add(future.result())
-                except BrokenExecutor:
-                    lost.append(task)
-                except Exception as exc:  # e.g. the task could not be sent to a worker
-                    add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
-            return lost
-
-        def overdue() -> list[Future]:
-            if not enforcing():
-                return []
-            now = time.perf_counter()
-            for future in pending:
-                if future.running():
-                    first_running.setdefault(future, now)
-            return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
-
+    def submit(task: Task, queue: deque) -> bool:
+        """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
         try:
-            while todo or suspects or pending:
-                if not pending and suspects:
-                    solo = True
-                    if not submit(suspects.popleft(), suspects):
-                        replace_pool()  # it broke while idle; the suspect keeps its turn
-                        continue
-                elif not solo:
-                    while todo and len(pending) < max_pending:
-                        if not submit(todo.popleft(), todo):
-                            break  # the pool broke: what is in flight will tell
-                    if not pending:  # broken before anything could be sent
-                        replace_pool()
-                        continue
-                poll = min(1.0, limit / 10) if enforcing() else None
-                done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
-                lost = collect(done)
-                hung = overdue()
-                if hung:
-                    executors.kill_workers(pool)
-                    for future in hung:
-                        task = pending.pop(future)
-                        first_running.pop(future)
-                        add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
-                                              "(worker killed)", wall_s=limit))
-                if lost or hung:
-                    # The pool is unusable: every task still in flight ends, broken or
-                    # (if it finished just before) with its result.
-                    lost += collect(wait(pending, timeout=60)[0])
-                    lost += [pending.pop(f) for f in list(pending)]  # should not happen
-                    first_running.clear()
-                    if hung:
-                        todo.extendleft(reversed(lost))  # killed by us, not by themselves
-                    elif solo:  # it broke a pool again, alone: it is the cause
-                        codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
-                        for culprit in lost:
-                            add(_row(culprit, reason=f"worker process died ({codes}), "
-                                                     "again when rerun alone"))
-                    else:
-                        suspects.extend(lost)
+            pending[pool.submit(task_fn, task)] = task
+            return True
+        except BrokenExecutor:
+            queue.appendleft(task)
+            return False
+
+    def replace_pool() -> None:
+        nonlocal pool, deaths
+        if not owned:  # the caller's executor: not ours to replace
+            raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
+                                 "to replace it")
+        executors.shutdown(pool, kill=True)
+        pool, deaths = factory(), deaths + 1
+
+    def collect(done) -> list[Task]:
+        """Harvest finished futures into rows; returns the tasks a broken pool lost."""
+        lost = []
+        for future in done:
+            task = pending.pop(future)
+            first_running.pop(future, None)
+            try:
+                add(future.result())
+            except BrokenExecutor:
+                lost.append(task)
+            except Exception as exc:  # e.g. the task could not be sent to a worker
+                add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
+        return lost
+
+    def overdue() -> list[Future]:
+        if not enforcing():
+            return []
+        now = time.perf_counter()
+        for future in pending:
+            if future.running():
+                first_running.setdefault(future, now)
+        return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
+
+    try:
+        while todo or suspects or pending:
+            if not pending and suspects:
+                solo = True
+                if not submit(suspects.popleft(), suspects):
+                    replace_pool()  # it broke while idle; the suspect keeps its turn
+                    continue
+            elif not solo:
+                while todo and len(pending) < max_pending:
+                    if not submit(todo.popleft(), todo):
+                        break  # the pool broke: what is in flight will tell
+                if not pending:  # broken before anything could be sent
                     replace_pool()
-                if not pending:
-                    solo = False
-                if time.perf_counter() - last_flush >= flush_s:
-                    store.write_rows(directory, rows.values(), record)
-                    last_flush = time.perf_counter()
-        except BaseException as exc:
-            # Keep what finished (a future holding e.g. the interrupt itself is not a result).
-            collect([f for f in pending if f.done() and not f.cancelled() and
-                     isinstance(f.exception(), (Exception, type(None)))])
-            bar.close()
-            for future in pending:
-                future.cancel()
-            if owned:
-                executors.shutdown(pool, kill=True)
-            if not isinstance(exc, store.StoreWriteError):  # that write has just failed
+                    continue
+            poll = min(1.0, limit / 10) if enforcing() else None
+            done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
+            lost = collect(done)
+            hung = overdue()
+            if hung:
+                executors.kill_workers(pool)
+                for future in hung:
+                    task = pending.pop(future)
+                    first_running.pop(future)
+                    add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
+                                          "(worker killed)", wall_s=limit))
+            if lost or hung:
+                # The pool is unusable: every task still in flight ends, broken or
+                # (if it finished just before) with its result.
+                lost += collect(wait(pending, timeout=60)[0])
+                lost += [pending.pop(f) for f in list(pending)]  # should not happen
+                first_running.clear()
+                if hung:
+                    todo.extendleft(reversed(lost))  # killed by us, not by themselves
+                elif solo:  # it broke a pool again, alone: it is the cause
+                    codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
+                    for culprit in lost:
+                        add(_row(culprit, reason=f"worker process died ({codes}), "
+                                                 "again when rerun alone"))
+                else:
+                    suspects.extend(lost)
+                replace_pool()
+            if not pending:
+                solo = False
+            if time.perf_counter() - last_flush >= flush_s:
                 store.write_rows(directory, rows.values(), record)
-                if new:
-                    store.log_session(directory, started, new,
-                                      _engine(pool, limit, deaths, True, lock))
-            raise
+                last_flush = time.perf_counter()
+    except BaseException as exc:
+        # Keep what finished (a future holding e.g. the interrupt itself is not a result).
+        collect([f for f in pending if f.done() and not f.cancelled() and
+                 isinstance(f.exception(), (Exception, type(None)))])
         bar.close()
+        for future in pending:
+            future.cancel()
         if owned:
-            executors.shutdown(pool)
-        table = store.write_rows(directory, rows.values(), record)
-        if new:
-            store.log_session(directory, started, new, _engine(pool, limit, deaths, False, lock))
-        return SweepResult(table, new, time.perf_counter() - start, rejected, deaths,
-                           lock.problem, lock.stale)
+            executors.shutdown(pool, kill=True)
+        if not isinstance(exc, store.StoreWriteError):  # that write has just failed
+            store.write_rows(directory, rows.values(), record)
+            if new:
+                store.log_session(directory, started, new,
+                                  _engine(pool, limit, deaths, True, lock))
+        raise
+    bar.close()
+    if owned:
+        executors.shutdown(pool)
+    table = store.write_rows(directory, rows.values(), record)
+    if new:
+        store.log_session(directory, started, new, _engine(pool, limit, deaths, False, lock))
+    return SweepResult(table, new, time.perf_counter() - start, rejected, deaths,
+                       lock.problem, lock.stale)
 
 
 def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool,
