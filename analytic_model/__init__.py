@@ -38,12 +38,15 @@ def _ensure_numba_cache() -> None:
     that name is taken by someone else). NUMBA_CACHE_DIR, when set, is the user's choice.
     """
     from numba.core import config
-    from numba.misc.appdirs import AppDirs
 
     if config.CACHE_DIR:
         return
-    default = (Path(__file__).resolve().parent / "__pycache__",
-               Path(AppDirs(appname="numba", appauthor=False).user_cache_dir))
+    try:
+        from numba.misc.appdirs import AppDirs  # what numba's user-wide locator uses
+        user_cache = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+    except ImportError:  # (an internal module) its Linux value
+        user_cache = Path(os.environ.get("XDG_CACHE_HOME") or "~/.cache").expanduser() / "numba"
+    default = (Path(__file__).resolve().parent / "__pycache__", user_cache)
     if any(_writable_dir(d) for d in default):
         return
     try:
