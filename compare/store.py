@@ -541,6 +541,16 @@ def read_rows(directory: str | Path, provenance: dict | None = None) -> list[dic
     return rows
 
 
+# What this process last wrote to each table: (file signature, sweep digest, its rows). Every
+# write makes a new file (a rename), so an unchanged signature means nobody else wrote since.
+_written: dict[str, tuple[tuple, str, list[dict]]] = {}
+
+
+def _signature(path: Path) -> tuple:
+    st = os.stat(path)
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
 def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
     """Merge `rows` into the table on disk and write it; returns the merged table.
 
@@ -549,17 +559,24 @@ def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
     different sweep, StoreError: nothing is written.
     """
     directory = Path(directory)
+    path = directory / RESULTS
     stored = read_provenance(directory)
     diff = difference(stored, record)
     if diff:
         raise StoreError(f"{directory} now holds a different sweep ({diff}): another process "
                          "wrote into it; stopping without writing")
-    merged = {}
-    if (directory / RESULTS).exists():
-        merged = {row_key(r): r for r in load_rows(directory, stored)[0]}
+    sweep, merged = digest(record), {}
+    if path.exists():
+        last = _written.get(str(path.resolve()))
+        if last and last[:2] == (_signature(path), sweep):  # as we left it: no need to read
+            on_disk = last[2]
+        else:
+            on_disk = load_rows(directory, stored)[0]
+        merged = {row_key(r): r for r in on_disk}
     merged.update((row_key(r), r) for r in rows)
     table = sort_rows(merged.values(), record)
-    write_atomic(directory / RESULTS, format_rows(table, record))
+    write_atomic(path, format_rows(table, record))
+    _written[str(path.resolve())] = (_signature(path), sweep, table)
     return table
 
 
