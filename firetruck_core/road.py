@@ -37,6 +37,8 @@ ISO8608_GD0 = {c: 16e-6 * 4.0 ** i for i, c in enumerate("ABCDEFGH")}
 # tires filter shorter waves (contact patch ~0.2 m); longer ones are slope, not roughness.
 ISO8608_BAND = (0.01, 4.0)
 SAMPLE_SPACING = 0.05  # m, of generated and written profiles
+ROAD_LEAD = 20.0  # m of generated road behind s = 0, where the rear wheel starts (s = -L)
+ISO8608_SAMPLES = 2**16  # a generated profile spans 3276.8 m: 50 s at up to 234 km/h
 MAX_PROFILE_BYTES = 200 * 2**20  # a measured profile larger than this is refused
 
 
@@ -158,26 +160,24 @@ def read_profile_csv(path: str | Path) -> ProfileRoad:
     return ProfileRoad(float(data[0, 0]), spacing, data[:, 1], source=f"csv:{path}")
 
 
-def iso8608(road_class: str, length: float, seed: int, start: float = -10.0,
-            band: tuple[float, float] = ISO8608_BAND, spacing: float = SAMPLE_SPACING) -> ProfileRoad:
-    """A random ISO 8608 profile of `road_class` over [start, start + length] m.
+def iso8608(road_class: str, seed: int, band: tuple[float, float] = ISO8608_BAND) -> ProfileRoad:
+    """A random ISO 8608 profile of `road_class` over ISO8608_SPAN from s = -ROAD_LEAD.
 
-    Harmonic superposition on the FFT grid of the profile (frequency step 1 / span):
+    Harmonic superposition on the FFT grid of the span (frequency step 1 / span):
     amplitude sqrt(2 Gd(n_k) dn) per harmonic inside `band`, phases uniform from the
     seed, so the one-sided PSD of the profile is Gd(n) = Gd(n0) (n / n0)**-2 there.
+    The span is fixed, so a seed gives the same road whatever the speed or wheelbase
+    of the run that drives on it (a sweep over v or a does not change the road).
     """
     road_class = road_class.strip().upper()
     if road_class not in ISO8608_GD0:
         raise ValueError(f"ISO 8608 road class {road_class!r}: choose one of A-H")
-    if not (math.isfinite(length) and length > 0):
-        raise ValueError(f"road length {length!r} must be finite and > 0 (m)")
     low, high = band
-    if not 0 < low < high <= 0.5 / spacing:
-        raise ValueError(f"ISO 8608 band {band!r}: need 0 < low < high <= {0.5 / spacing:g} "
-                         "cycles/m (the sampling's Nyquist limit)")
-    n_samples = int(math.ceil(length / spacing)) + 1
-    n_fft = 1 << max(int(math.ceil(math.log2(n_samples))), int(math.ceil(math.log2(2.0 / (low * spacing)))))
-    dn = 1.0 / (n_fft * spacing)
+    if not 0 < low < high <= 0.5 / SAMPLE_SPACING:
+        raise ValueError(f"ISO 8608 band {band!r}: need 0 < low < high <= "
+                         f"{0.5 / SAMPLE_SPACING:g} cycles/m (the sampling's Nyquist limit)")
+    n_fft = ISO8608_SAMPLES
+    dn = 1.0 / (n_fft * SAMPLE_SPACING)
     n = np.arange(n_fft // 2 + 1) * dn
     inside = (n >= low) & (n <= high)
     gd = np.zeros_like(n)
@@ -185,9 +185,8 @@ def iso8608(road_class: str, length: float, seed: int, start: float = -10.0,
     amplitude = np.sqrt(2.0 * gd * dn)
     phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, n.size)
     # z_j = sum_k amplitude_k cos(2 pi n_k s_j + phase_k), by an inverse real FFT
-    spectrum = 0.5 * n_fft * amplitude * np.exp(1j * phase)
-    z = np.fft.irfft(spectrum, n_fft)[:n_samples]
-    return ProfileRoad(start, spacing, z,
+    z = np.fft.irfft(0.5 * n_fft * amplitude * np.exp(1j * phase), n_fft)
+    return ProfileRoad(-ROAD_LEAD, SAMPLE_SPACING, z,
                        source=f"iso8608:{road_class} seed {seed} band {low:g}-{high:g} cycles/m")
 
 
@@ -205,12 +204,12 @@ class RoadSpec:
         """A and lambda are parameters of the sine road only."""
         return self.kind == "sine"
 
-    def road(self, p: ParameterSet, length: float) -> SineRoad | ProfileRoad:
-        """The road for parameter set `p`, covering at least [-L, length] m."""
+    def road(self, p: ParameterSet) -> SineRoad | ProfileRoad:
+        """The road for parameter set `p` (A and lambda are the sine's)."""
         if self.kind == "sine":
             return SineRoad(p.A, p["lambda"])
         if self.kind == "iso8608":
-            return iso8608(self.road_class, length + p.L + 20.0, self.seed, start=-(p.L + 10.0))
+            return iso8608(self.road_class, self.seed)
         return read_profile_csv(self.path)
 
     def text(self) -> str:
@@ -254,6 +253,16 @@ class Drive:
         """The parameter set's truck at its speed on `road` (default the spec's sine)."""
         return cls(road if road is not None else SineRoad(p.A, p["lambda"]), p.v_ms, p.L,
                    rear_road)
+
+    def check_covers(self, t_end: float) -> None:
+        """ValueError unless the profile holds both wheels' paths over [0, t_end] s."""
+        if isinstance(self.road, SineRoad):
+            return
+        low, high = -self.wheelbase, self.speed * t_end
+        if self.road.start > low + 1e-9 or self.road.end < high - 1e-9:
+            raise ValueError(
+                f"the road profile covers s = {self.road.start:g}..{self.road.end:g} m; this "
+                f"run needs {low:g}..{high:g} m (rear wheel at -L, front wheel at v t_end)")
 
     @property
     def omega(self) -> float:

@@ -51,7 +51,7 @@ def test_weighting_of_nothing_is_nothing():
 @pytest.mark.parametrize("road_class,seed", [("A", 1), ("C", 2), ("E", 3)])
 def test_iso8608_profiles_have_the_class_psd(road_class, seed):
     """Truth: Gd(n) = Gd(n0) (n/n0)**-2: level and slope of the averaged PSD over the band."""
-    road = iso8608(road_class, 4000.0, seed)
+    road = iso8608(road_class, seed)
     n, psd = welch(road.z, fs=1 / road.spacing, nperseg=8192)
     band = (n >= 0.03) & (n <= 2.0)
     slope, intercept = np.polyfit(np.log(n[band] / ISO8608_N0), np.log(psd[band]), 1)
@@ -60,7 +60,7 @@ def test_iso8608_profiles_have_the_class_psd(road_class, seed):
 
 
 def test_iso8608_is_reproducible_from_its_seed():
-    a, b, c = iso8608("C", 100.0, 7), iso8608("C", 100.0, 7), iso8608("C", 100.0, 8)
+    a, b, c = iso8608("C", 7), iso8608("C", 7), iso8608("C", 8)
     np.testing.assert_array_equal(a.z, b.z)
     assert not np.allclose(a.z, c.z)
 
@@ -79,11 +79,19 @@ def test_profile_of_a_sine_interpolates_the_sine(tmp_path):
 
 def test_drive_on_a_profile_delays_the_rear_wheel_by_the_wheelbase():
     p = nominal()
-    drive = Drive.of(p, road=iso8608("C", 800.0, 1, start=-10.0))
+    drive = Drive.of(p, road=iso8608("C", 1))
+    drive.check_covers(50.0)
     t = np.linspace(1.0, 20.0, 50)
     u_f, _ = drive.front(t)
     u_r, _ = drive.rear(t + p.L / p.v_ms)
     np.testing.assert_allclose(u_r, u_f, atol=1e-12)
+
+
+def test_a_run_that_drives_off_the_profile_is_refused():
+    p = nominal()
+    short = ProfileRoad(-10.0, 0.05, np.zeros(2000))  # up to 89.95 m
+    with pytest.raises(ValueError, match="this run needs"):
+        Drive.of(p, road=short).check_covers(50.0)
 
 
 @pytest.mark.parametrize("text,message", [
