@@ -15,6 +15,10 @@ Gravity with static pre-load (option): the reference configuration is the truck
 at rest, level, on a flat road under gravity; each spring carries its static
 share of the weight, so its force is evaluated at D0 + D with D0 < 0.
 
+Road: the spec's sine from A, omega and T_d, or a sampled profile (firetruck_core.road:
+a measured or ISO 8608 road) as the C2 cubic pieces of its spline, appended to the
+packed vector after N_PACKED; the front wheel is at s = v t, the rear at s = v t - L.
+
 Linear core (option, a stated regularisation, off by default): an exponent
 below 1 makes the force law's slope infinite at zero, and explicit integrators
 crawl through every zero crossing. With `linear_core` = delta > 0, each such law
@@ -32,32 +36,45 @@ import numpy as np
 from numba import njit
 
 from firetruck_core import G, KINEMATICS, REAR_ROAD, Drive, ParameterSet, static_deflections
+from firetruck_core.road import ProfileRoad, SineRoad
 
 # Layout of the packed parameter vector.
 (P_M, P_J, P_MF, P_MR, P_KFS, P_KRS, P_KFT, P_KRT, P_CFS, P_CRS, P_CFT, P_CRT,
  P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
  P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
- P_CORE) = range(31)
-N_PACKED = 31
+ P_CORE, P_PROFILE, P_SPEED, P_WHEELBASE, P_PROFILE_START, P_PROFILE_DS,
+ P_PROFILE_N) = range(37)
+N_PACKED = 37  # the profile's coefficients follow, 4 per interval (ascending powers)
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
-         rear_road: str = "as-written", linear_core: float = 0.0) -> np.ndarray:
-    """The float64 parameter vector the compiled equations read."""
+         rear_road: str = "as-written", linear_core: float = 0.0,
+         road: SineRoad | ProfileRoad | None = None) -> np.ndarray:
+    """The float64 parameter vector the compiled equations read (road: default the sine)."""
     if not (math.isfinite(linear_core) and 0.0 <= linear_core <= 1e-2):
         raise ValueError(f"linear_core {linear_core!r} must be finite and in [0, 0.01] (m, m/s)")
     if kinematics not in KINEMATICS:
         raise ValueError(f"kinematics {kinematics!r} is not one of {', '.join(KINEMATICS)}")
     if rear_road not in REAR_ROAD:
         raise ValueError(f"rear_road {rear_road!r} is not one of {', '.join(REAR_ROAD)}")
-    q = np.zeros(N_PACKED)
+    profile = road if isinstance(road, ProfileRoad) else None
+    q = np.zeros(N_PACKED + (profile.coefficients.size if profile else 0))
     q[:20] = [p[n] for n in ("m", "J", "m_f", "m_r", "k_fs", "k_rs", "k_ft", "k_rt",
                              "c_fs", "c_rs", "c_ft", "c_rt", "a", "b",
                              "s_fs", "s_rs", "d_fs", "d_rs", "s_ft", "s_rt")]
-    drive = Drive.of(p, rear_road)
-    q[P_AMP] = p.A
-    q[P_OMEGA] = drive.omega
+    drive = Drive.of(p, rear_road, road)
     q[P_TD] = drive.delay
+    q[P_SPEED] = drive.speed
+    q[P_WHEELBASE] = drive.wheelbase
+    if profile:
+        q[P_PROFILE] = 1.0
+        q[P_PROFILE_START] = profile.start
+        q[P_PROFILE_DS] = profile.spacing
+        q[P_PROFILE_N] = profile.z.size
+        q[N_PACKED:] = profile.coefficients.ravel()
+    else:
+        q[P_AMP] = drive.road.A
+        q[P_OMEGA] = drive.omega
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G
@@ -91,11 +108,34 @@ def power_law_energy(k, n, D, core):
 
 
 @njit(cache=True)
+def profile_at(s, q):
+    """Elevation and slope dz/ds of the packed profile at distance s (flat beyond its ends)."""
+    start, ds, n = q[P_PROFILE_START], q[P_PROFILE_DS], int(q[P_PROFILE_N])
+    if s <= start:
+        return q[N_PACKED], 0.0
+    i = int((s - start) / ds)
+    if i >= n - 1:  # at or past the last sample: its elevation
+        c = N_PACKED + 4 * (n - 2)
+        return q[c] + ds * (q[c + 1] + ds * (q[c + 2] + ds * q[c + 3])), 0.0
+    x = s - (start + i * ds)
+    c = N_PACKED + 4 * i
+    return (q[c] + x * (q[c + 1] + x * (q[c + 2] + x * q[c + 3])),
+            q[c + 1] + x * (2.0 * q[c + 2] + 3.0 * x * q[c + 3]))
+
+
+@njit(cache=True)
 def road(t, q):
     """Road heights and rates under the front and rear tire: (u_f, u_f', u_r, u_r')."""
+    tr = t - q[P_TD]
+    if q[P_PROFILE] != 0.0:
+        v = q[P_SPEED]
+        z_f, slope_f = profile_at(v * t, q)
+        if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:
+            return z_f, v * slope_f, 0.0, 0.0
+        z_r, slope_r = profile_at(v * t - q[P_WHEELBASE], q)
+        return z_f, v * slope_f, z_r, v * slope_r
     A = q[P_AMP]
     w = q[P_OMEGA]
-    tr = t - q[P_TD]
     u_f = A * math.sin(w * t)
     du_f = A * w * math.cos(w * t)
     if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:

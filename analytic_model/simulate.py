@@ -10,7 +10,9 @@ import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
 from . import equations, fast
-from firetruck_core import OutputGrid, ParameterSet, Response, SolverStats, failed, rms_of
+from firetruck_core import Drive, OutputGrid, ParameterSet, Response, SolverStats, failed
+from firetruck_core.metrics import metrics_of
+from firetruck_core.road import RoadSpec
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
            "LSODA": LSODA}
@@ -25,7 +27,9 @@ class Settings:
     `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
     "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
     RMS; 0 = the spec's whole record), `linear_core` (the regularisation of
-    exponents below 1 described in `equations`; 0 = off, the spec's model).
+    exponents below 1 described in `equations`; 0 = off, the spec's model), `road`
+    (firetruck_core.road.RoadSpec: the spec's sine by default, an ISO 8608 class or a
+    measured profile).
     Solver: `backend` "numba" (compiled DOP853, the default) or "scipy" (any of
     METHODS through scipy's OdeSolver classes), tolerances, and the budgets that
     stop a run that crawls (`max_steps`, `max_wall_s`).
@@ -37,6 +41,7 @@ class Settings:
     grid: OutputGrid = field(default_factory=OutputGrid)
     rms_t_start: float = 0.0
     linear_core: float = 0.0
+    road: RoadSpec = field(default_factory=RoadSpec)
     method: str = "DOP853"
     backend: str = "numba"
     rtol: float = 1e-9
@@ -81,6 +86,7 @@ class Settings:
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
+                "road": self.road.text(), "road_seed": self.road.seed,
                 "grid": asdict(self.grid)}
 
 
@@ -129,8 +135,13 @@ def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
     """Simulate the reference ODE; see `Settings` for the options."""
     settings = settings or Settings()
+    road = settings.road.road(params)
+    try:
+        Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
+    except ValueError as exc:
+        return failed("analytic", settings.kinematics, params, settings.solver_record(), str(exc))
     q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
-                       settings.linear_core)
+                       settings.linear_core, road)
     t_grid = settings.grid.times()
     if settings.backend == "numba":
         Y, stats, reason = fast.integrate_compiled(q, t_grid, settings.rtol, settings.atol,
@@ -144,6 +155,7 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     if not np.all(np.isfinite(acc)):
         return failed("analytic", settings.kinematics, params, solver,
                       "non-finite body acceleration", stats)
+    metrics = metrics_of(t_grid, acc, settings.rms_t_start)
     return Response(model="analytic", kinematics=settings.kinematics, params=params,
                     solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
-                    rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats)
+                    rms=metrics["rms"], metrics=metrics, stats=stats)

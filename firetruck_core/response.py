@@ -65,6 +65,7 @@ class Response:
     states: np.ndarray | None = None  # shape (n_samples, 8), columns STATE_NAMES
     rms: float | None = None  # m/s^2
     error_estimate: float | None = None
+    metrics: dict = field(default_factory=dict)  # firetruck_core.metrics.METRICS, when ok
     stats: SolverStats = field(default_factory=SolverStats)
 
     @property
@@ -126,6 +127,7 @@ class Response:
             "reason": self.reason,
             "rms": self.rms,
             "error_estimate": self.error_estimate,
+            "metrics": self.metrics,
             "params": self.params.to_dict(),
             "param_set": self.params.name,
             "solver": self.solver,

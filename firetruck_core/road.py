@@ -19,6 +19,7 @@ coefficients (`ProfileRoad.coefficients`), so both see the same road.
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import os
 import stat
@@ -39,6 +40,7 @@ ISO8608_BAND = (0.01, 4.0)
 SAMPLE_SPACING = 0.05  # m, of generated and written profiles
 ROAD_LEAD = 20.0  # m of generated road behind s = 0, where the rear wheel starts (s = -L)
 ISO8608_SAMPLES = 2**16  # a generated profile spans 3276.8 m: 50 s at up to 234 km/h
+ISO8608_RAMP = 20.0  # m after s = 0 over which a generated road rises from level ground
 MAX_PROFILE_BYTES = 200 * 2**20  # a measured profile larger than this is refused
 
 
@@ -167,7 +169,9 @@ def iso8608(road_class: str, seed: int, band: tuple[float, float] = ISO8608_BAND
     amplitude sqrt(2 Gd(n_k) dn) per harmonic inside `band`, phases uniform from the
     seed, so the one-sided PSD of the profile is Gd(n) = Gd(n0) (n / n0)**-2 there.
     The span is fixed, so a seed gives the same road whatever the speed or wheelbase
-    of the run that drives on it (a sweep over v or a does not change the road).
+    of the run that drives on it (a sweep over v or a does not change the road). The
+    road is level (z = 0) up to s = 0 and rises to its full roughness over ISO8608_RAMP
+    (a half-cosine), so the truck starts at rest on level ground, as on the sine road.
     """
     road_class = road_class.strip().upper()
     if road_class not in ISO8608_GD0:
@@ -186,6 +190,8 @@ def iso8608(road_class: str, seed: int, band: tuple[float, float] = ISO8608_BAND
     phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, n.size)
     # z_j = sum_k amplitude_k cos(2 pi n_k s_j + phase_k), by an inverse real FFT
     z = np.fft.irfft(0.5 * n_fft * amplitude * np.exp(1j * phase), n_fft)
+    s = -ROAD_LEAD + SAMPLE_SPACING * np.arange(n_fft)
+    z *= 0.5 - 0.5 * np.cos(math.pi * np.clip(s / ISO8608_RAMP, 0.0, 1.0))
     return ProfileRoad(-ROAD_LEAD, SAMPLE_SPACING, z,
                        source=f"iso8608:{road_class} seed {seed} band {low:g}-{high:g} cycles/m")
 
@@ -209,12 +215,30 @@ class RoadSpec:
         if self.kind == "sine":
             return SineRoad(p.A, p["lambda"])
         if self.kind == "iso8608":
-            return iso8608(self.road_class, self.seed)
-        return read_profile_csv(self.path)
+            return _iso8608_cached(self.road_class, self.seed)
+        return _csv_cached(self.path, *_file_signature(self.path))
 
     def text(self) -> str:
         return {"sine": "sine", "iso8608": f"iso8608:{self.road_class}",
                 "csv": f"csv:{self.path}"}[self.kind]
+
+
+@functools.lru_cache(maxsize=8)
+def _iso8608_cached(road_class: str, seed: int) -> ProfileRoad:
+    return iso8608(road_class, seed)  # ~10 ms: once per process and road, not per run
+
+
+def _file_signature(path: str) -> tuple:
+    try:
+        info = os.stat(path)
+    except OSError:
+        return (None, None)
+    return (info.st_mtime_ns, info.st_size)
+
+
+@functools.lru_cache(maxsize=8)
+def _csv_cached(path: str, mtime_ns, size) -> ProfileRoad:  # re-read when the file changes
+    return read_profile_csv(path)
 
 
 def parse_road(text: str, seed: int = 0) -> RoadSpec:

@@ -123,3 +123,40 @@ def test_non_utf8_and_non_regular_profiles_are_refused(tmp_path):
         read_profile_csv(path)
     with pytest.raises(ValueError, match="not a regular file"):
         read_profile_csv(tmp_path)
+
+
+def test_compiled_road_is_the_core_road():
+    """Truth: the core's Drive (numpy) against the analytic model's compiled road lookup."""
+    from analytic_model import equations
+
+    p = nominal()
+    road = iso8608("C", 1)
+    q = equations.pack(p, road=road)
+    drive = Drive.of(p, road=road)
+    for t in (0.0, 0.3, 7.77, 49.9):
+        u_f, du_f, u_r, du_r = equations.road(t, q)
+        assert (u_f, du_f) == pytest.approx(tuple(map(float, drive.front(t))), abs=1e-15)
+        assert (u_r, du_r) == pytest.approx(tuple(map(float, drive.rear(t))), abs=1e-15)
+
+
+def test_generated_road_starts_level():
+    road = iso8608("D", 3)
+    s = np.linspace(-20.0, 0.0, 101)
+    # the spline through the level samples rings a little ahead of the rise: below 1 um
+    assert np.max(np.abs(road.elevation(s))) < 1e-6 and np.max(np.abs(road.slope(s))) < 1e-5
+
+
+def test_a_csv_of_the_sine_road_gives_the_sine_response(tmp_path):
+    """Truth: the sine road itself (spline error ~1e-11 m): same RMS to 1e-7 relative."""
+    from analytic_model import Settings, simulate
+
+    p = nominal()
+    sine = SineRoad(p.A, p["lambda"])
+    s = np.arange(-20.0, p.v_ms * 10.0 + 1.0, 0.05)
+    path = tmp_path / "sine.csv"
+    ProfileRoad(s[0], 0.05, sine.elevation(s)).to_csv(path)
+    grid = __import__("firetruck_core").OutputGrid(t_end=10.0)
+    reference = simulate(p, Settings(grid=grid))
+    from_csv = simulate(p, Settings(grid=grid, road=parse_road(f"csv:{path}")))
+    assert from_csv.ok and from_csv.rms == pytest.approx(reference.rms, rel=1e-7)
+    assert from_csv.metrics["rms_wk"] == pytest.approx(reference.metrics["rms_wk"], rel=1e-7)
