@@ -18,10 +18,13 @@ import time
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
+import numpy as np
+
 from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_value
+from firetruck_core.road import ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad, parse_road, write_profile_csv
 
 from . import calibrate, executors, interrupts, models, report, reproduce, store, verify
-from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
+from .plan import MODEL_CHOICES, Plan, default_params, parse_levels, parse_param_names
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
 
@@ -119,6 +122,12 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="rear road input before the wheelbase delay (default as-written)")
     p.add_argument("--rms-t-start", type=float, metavar="SECONDS",
                    help="discard the first SECONDS from the RMS (default 0)")
+    p.add_argument("--road", metavar="sine|iso8608:CLASS|csv:FILE",
+                   help="the road: the spec's sine from A and lambda (default), a random ISO "
+                        "8608 profile of class A-H, or a measured profile (columns "
+                        "distance_m,elevation_m)")
+    p.add_argument("--road-seed", type=int, metavar="N",
+                   help="seed of the random road (default 0): the same seed, the same road")
     p.add_argument("--linear-core", type=float, metavar="DELTA",
                    help="analytic: linear core |x| < DELTA for exponents below 1 "
                         "(a stated regularisation; default 0 = off)")
@@ -130,9 +139,20 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
 
 
+def road_option(args):
+    """--road / --road-seed as a RoadSpec (None: neither given, the model's default sine)."""
+    if args.road is None and args.road_seed is None:
+        return None
+    try:
+        return parse_road(args.road or "sine", 0 if args.road_seed is None else args.road_seed)
+    except ValueError as exc:
+        raise UsageError(f"--road: {exc}") from None
+
+
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
+                road=road_option(args),
                 linear_core=args.linear_core, method=args.method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
@@ -168,7 +188,8 @@ def sweep_plan(args) -> Plan:
     base = base_parameters(args.params_file, args.assignments)
     try:
         plan = Plan(models=MODEL_CHOICES[args.model],
-                    params=parse_param_names(args.params) if args.params is not None else NAMES,
+                    params=(parse_param_names(args.params) if args.params is not None
+                            else default_params(road_option(args))),
                     levels=parse_levels(args.levels), base=base, kinematics=args.kinematics,
                     options=model_options(args))
         plan.record()  # builds each model's Settings once: bad options fail here
@@ -362,6 +383,23 @@ def cmd_verify(args) -> int:
     return verify.exit_code(rungs)
 
 
+def cmd_road(args) -> int:
+    """Write the road as distance_m,elevation_m from s = -ROAD_LEAD to --length, 0.05 m apart."""
+    if not (math.isfinite(args.length) and 0 < args.length <= 1e6):
+        raise UsageError(f"--length {args.length!r}: must be in (0, 1e6] m")
+    road = road_option(args) or parse_road("sine")
+    profile = road.road(base_parameters(args.params_file, args.assignments))
+    if not isinstance(profile, SineRoad) and profile.end < args.length:
+        raise UsageError(f"--length {args.length:g} m: the profile ends at {profile.end:g} m")
+    s = np.arange(-ROAD_LEAD, args.length + 1e-9, ROAD_SPACING)
+    try:
+        write_profile_csv(_directory(args.out, "--out"), s, profile.elevation(s))
+    except OSError as exc:
+        print(f"error: cannot write {args.out}: {exc.strerror}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m compare",
                      description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
@@ -407,6 +445,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="per-run step budget (default 100000: crawling runs fail fast)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("road", help="write a road profile as CSV (distance_m,elevation_m)")
+    p.add_argument("--road", metavar="sine|iso8608:CLASS|csv:FILE", default="sine",
+                   help="the road (default the sine of the parameter set's A and lambda)")
+    p.add_argument("--road-seed", type=int, metavar="N", help="seed of a random road (default 0)")
+    p.add_argument("--length", type=float, required=True, metavar="METERS",
+                   help="write the road up to this distance (from -20 m, behind the start)")
+    p.add_argument("--out", required=True, metavar="FILE.csv")
+    add_parameter_options(p)
+    p.set_defaults(func=cmd_road)
 
     p = sub.add_parser("report", help="tables, agreement and figures of a results store")
     p.add_argument("directory", metavar="DIR")

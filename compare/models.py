@@ -16,6 +16,9 @@ import dataclasses
 import importlib
 
 MODELS = ("analytic", "mbs")
+# Options that say what is simulated (not how): in a plan of several models each must
+# take them, or the models would answer different questions.
+MODEL_DEFINING = ("gravity", "rear_road", "road", "rms_t_start", "grid")
 PACKAGE = {"analytic": "analytic_model", "mbs": "mbs_model"}
 # Kinematics each model offers; the first is its default.
 KINEMATICS = {"analytic": ("small-angle", "exact"), "mbs": ("exact",)}

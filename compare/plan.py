@@ -18,9 +18,17 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_val
 
 from . import models
 
+SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
+
+
+def default_params(road=None) -> tuple[str, ...]:
+    """All 23 parameters in Table 2 order; without A and lambda on a road that is not the sine."""
+    if road is None or road.uses_sine_parameters:
+        return NAMES
+    return tuple(n for n in NAMES if n not in SINE_ROAD_PARAMS)
 
 
 def parse_levels(text: str) -> tuple[int, ...]:
@@ -99,6 +107,12 @@ class Plan:
         if len(set(self.models)) != len(self.models) or not self.models:
             raise ValueError(f"models {self.models!r}: need one or more distinct models")
         check_param_names(self.params)
+        road = self.options.get("road")
+        if road is not None and not road.uses_sine_parameters:
+            for name in SINE_ROAD_PARAMS:
+                if name in self.params:
+                    raise ValueError(f"parameter {name!r} belongs to the sine road and means "
+                                     f"nothing on road {road.text()!r}; leave it out of --params")
         if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
                 or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
             raise ValueError("levels must be two or more increasing whole percents "
@@ -115,9 +129,14 @@ class Plan:
         # none of the plan's models is an error (a single model: the model's own message).
         if len(self.models) > 1:
             for option in self.options:
-                if not any(option in models.option_names(m) for m in self.models):
+                takers = [m for m in self.models if option in models.option_names(m)]
+                if not takers:
                     raise ValueError(f"option {option!r} is not an option of any model of the "
                                      f"plan ({', '.join(self.models)})")
+                if option in models.MODEL_DEFINING and len(takers) < len(self.models):
+                    raise ValueError(f"option {option!r} changes what is simulated, and model "
+                                     f"{', '.join(m for m in self.models if m not in takers)} "
+                                     "does not offer it")
             if self.kinematics and not any(self.kinematics in models.KINEMATICS[m]
                                            for m in self.models):
                 raise ValueError(f"kinematics {self.kinematics!r} is not available for any "
