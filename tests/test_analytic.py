@@ -103,7 +103,8 @@ def test_compiled_and_scipy_dop853_agree(changes):
 
 def test_compiled_backend_budgets_and_failures():
     r = simulate(nominal(), Settings(max_steps=50))
-    assert r.status == "failed" and "step budget" in r.reason and r.rms is None
+    assert r.status == "failed" and "step budget" in r.reason
+    assert r.rms is None and r.body_acceleration is None
     r = simulate(nominal().replace(k_ft=1e9), Settings(rtol=1e-13, atol=1e-16, max_wall_s=1e-3))
     assert r.status == "failed" and "wall-time budget" in r.reason
 
@@ -135,19 +136,29 @@ def test_rms_t_start_discards_the_transient():
 
 
 def test_rear_road_zero_before_delay_changes_only_the_start():
-    p = nominal()
-    r = simulate(p, Settings(rear_road="zero-before-delay", grid=OutputGrid(t_end=1.0)))
-    T_d = p.L / p.v_ms
-    assert r.ok and T_d < 1.0
-    # before the rear wheel reaches the road's start, only the front input drives
-    w = simulate(p, Settings(grid=OutputGrid(t_end=1.0)))
-    assert not np.allclose(r.body_acceleration, w.body_acceleration)
-
-
-def test_step_budget_gives_failed_status_with_reason():
-    r = simulate(nominal(), Settings(max_steps=50))
-    assert r.status == "failed" and "step budget" in r.reason
-    assert r.rms is None and r.body_acceleration is None
+    # Truth: superposition in the linear limit. The two rear roads differ only before T_d,
+    # so after T_d the difference of the responses is a free vibration of the truck: it
+    # decays at least as fast as its slowest mode, and both runs end in the closed-form
+    # steady state. The front road and the parameters are the same in both.
+    p = linear.linearised(nominal())
+    zero = simulate(p, Settings(rear_road="zero-before-delay", **TIGHT))
+    written = simulate(p, Settings(**TIGHT))
+    T_d, rate = p.L / p.v_ms, linear.slowest_decay_rate(p)
+    diff = np.abs(zero.body_acceleration - written.body_acceleration)
+    after = diff[zero.time >= T_d].max()
+    # what changes: the start, by as much as the response itself
+    assert diff[zero.time <= T_d].max() > 0.5 * np.max(np.abs(written.body_acceleration))
+    # and how it dies out: within the slowest mode's envelope (factor 10 for the modes'
+    # phases at T_d)
+    for t in (2.0, 5.0, 10.0):
+        assert diff[zero.time >= t].max() < 10 * after * math.exp(-rate * (t - T_d))
+    # what does not change: the steady state, amplitude and phase
+    omega = 2 * math.pi * p.v_ms / p["lambda"]
+    expected = linear.steady_state_body_acceleration(p)
+    late = zero.time >= 35.0
+    for r in (zero, written):
+        measured = fit_harmonic(r.time[late], r.body_acceleration[late], omega)
+        assert abs(measured - expected) < 1e-6 * abs(expected)
 
 
 def test_wall_budget_gives_failed_status_with_reason():

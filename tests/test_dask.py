@@ -3,8 +3,8 @@ worker that dies has its tasks rerun by Dask; a task that always kills its worke
 failed row; the cluster is torn down at the end and on Ctrl-C; a missing extra is one
 line, exit 2.
 
-As in test_faults.py: the plan is small, the record 2 s, and the crashes come from
-tests/fault_helpers.py (importable by the workers).
+As in test_faults.py: the plan is small, the record 2 s (the `small_plan` fixture), and
+the crashes come from the `faults` fixture (tests/conftest.py: importable by the workers).
 """
 
 import logging
@@ -18,12 +18,9 @@ import dask
 import pytest
 from distributed import LocalCluster
 
-import fault_helpers
 from compare import cli, executors, store
 from compare.executors import executor_factory
 from compare.sweep import run_sweep
-from test_faults import (PLAN, _alive, _children, one_line_error, results,
-                         wait_for_first_flush, without_timing)
 
 
 @pytest.fixture(scope="module")
@@ -39,16 +36,17 @@ def dask_address(request):
 
 
 @pytest.fixture(scope="module")
-def serial(tmp_path_factory):
-    """results.csv of PLAN run serially, without its timing column."""
+def serial(tmp_path_factory, small_plan, results, without_timing):
+    """results.csv of small_plan run serially, without its timing column."""
     directory = tmp_path_factory.mktemp("serial")
-    run_sweep(PLAN, directory)
+    run_sweep(small_plan, directory)
     return without_timing(results(directory))
 
 
-def test_a_dask_cluster_gives_the_serial_table(tmp_path, dask_address, serial):
-    done = run_sweep(PLAN, tmp_path, make_executor=executor_factory(executor=dask_address))
-    assert done.new == PLAN.n_runs() and done.worker_deaths == 0
+def test_a_dask_cluster_gives_the_serial_table(tmp_path, dask_address, serial, small_plan,
+                                                results, without_timing):
+    done = run_sweep(small_plan, tmp_path, make_executor=executor_factory(executor=dask_address))
+    assert done.new == small_plan.n_runs() and done.worker_deaths == 0
     assert without_timing(results(tmp_path)) == serial
     assert store.read_provenance(tmp_path)["sessions"][0]["executor"] == "DaskExecutor"
     pool = executor_factory(executor=dask_address)()
@@ -56,55 +54,62 @@ def test_a_dask_cluster_gives_the_serial_table(tmp_path, dask_address, serial):
     pool.shutdown()  # closes the client only: the cluster stays for the next tests
 
 
-def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(tmp_path, dask_address, serial):
+def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(tmp_path, dask_address, serial, small_plan,
+                                                       faults, results, without_timing):
     marker = tmp_path / "killed"
-    run_sweep(PLAN, tmp_path / "store", make_executor=executor_factory(executor=dask_address),
-              task_fn=fault_helpers.ExitOnceOnBad(marker))
+    run_sweep(small_plan, tmp_path / "store",
+              make_executor=executor_factory(executor=dask_address),
+              task_fn=faults.ExitOnceOnBad(marker))
     assert marker.exists()  # a worker really died, running the bad task
     assert without_timing(results(tmp_path / "store")) == serial
 
 
-def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_address, serial):
-    crashed = run_sweep(PLAN, tmp_path, make_executor=executor_factory(executor=dask_address),
-                        task_fn=fault_helpers.exit_on_bad)
+def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_address, serial,
+                                                              small_plan, faults, results,
+                                                              without_timing):
+    crashed = run_sweep(small_plan, tmp_path,
+                        make_executor=executor_factory(executor=dask_address),
+                        task_fn=faults.exit_on_bad)
     bad = [r for r in crashed.rows if r["status"] == "failed"]
-    assert [(r["param"], r["level_pct"]) for r in bad] == [fault_helpers.BAD]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
     n = executors.ALLOWED_FAILURES + 1  # Dask's retries, then it gives up: never forever
     assert bad[0]["reason"] == ("WorkerDied: worker process died while running it, "
                                 f"on {n} Dask workers in turn")  # no random key or address
     good = [line for line in without_timing(results(tmp_path)).splitlines()
             if ",failed," not in line]
     assert good == [line for line in serial.splitlines()
-                    if not line.startswith("analytic,small-angle,m,75,")]
+                    if not line.startswith("analytic,small-angle,{},{},".format(*faults.BAD))]
 
 
-def _descendants(pid: int) -> set[int]:
+def _descendants(processes, pid: int) -> set[int]:
     found, todo = set(), [pid]
     while todo:
-        kids = _children(todo.pop())
+        kids = processes.children(todo.pop())
         found |= kids
         todo += kids
     return found
 
 
-def _none_alive(pids, within_s: float = 10.0) -> bool:
+def _none_alive(processes, pids, within_s: float = 10.0) -> bool:
     deadline = time.time() + within_s
-    while any(_alive(p) for p in pids) and time.time() < deadline:
+    while any(processes.alive(p) for p in pids) and time.time() < deadline:
         time.sleep(0.1)
-    return not any(_alive(p) for p in pids)
+    return not any(processes.alive(p) for p in pids)
 
 
-def test_dask_local_from_the_cli_gives_the_serial_table_and_stops_its_workers(tmp_path):
+def test_dask_local_from_the_cli_gives_the_serial_table_and_stops_its_workers(
+        tmp_path, processes, results, without_timing):
     args = ["sweep", "--params", "m_f", "--levels", "96:100", "--quiet"]
-    before = _descendants(os.getpid())
+    before = _descendants(processes, os.getpid())
     assert cli.main([*args, "--executor", "dask-local:2", "--out", str(tmp_path / "d")]) == 0
-    started = _descendants(os.getpid()) - before
-    assert _none_alive(started)
+    started = _descendants(processes, os.getpid()) - before
+    assert _none_alive(processes, started)
     assert cli.main([*args, "--out", str(tmp_path / "s")]) == cli.EXIT_OK
     assert without_timing(results(tmp_path / "d")) == without_timing(results(tmp_path / "s"))
 
 
-def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
+def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path, processes,
+                                                                wait_for_first_flush):
     # Its own session, so that SIGINT goes to the whole group, as Ctrl-C in a terminal.
     # 800 quick runs (about 20 ms each): still running at the interrupt however idle the
     # machine (a 200-run plan finished first once: exit 0), and no slow run in flight to wait
@@ -118,17 +123,17 @@ def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path):
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     wait_for_first_flush(proc, tmp_path)  # then the workers are running
-    workers = _descendants(proc.pid)
+    workers = _descendants(processes, proc.pid)
     assert proc.poll() is None and workers
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == cli.EXIT_INTERRUPTED and err.startswith("interrupted:")
     assert "Traceback" not in err  # the workers leave stopping to the sweep
-    assert _none_alive(workers)
+    assert _none_alive(processes, workers)
     assert 0 < len(store.read_rows(tmp_path)) < 800
 
 
-def test_missing_dask_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
+def test_missing_dask_is_one_line_exit_2(tmp_path, monkeypatch, capsys, one_line_error):
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` fails
     code = cli.main(["sweep", "--executor", "dask-local:2", "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
@@ -138,7 +143,8 @@ def test_missing_dask_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "x").exists()
 
 
-def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
+def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, monkeypatch, capsys,
+                                                     one_line_error):
     monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1)
     code = cli.main(["sweep", "--params", "m_f", "--levels", "99:100", "--quiet",
                      "--executor", "dask://127.0.0.1:9", "--out", str(tmp_path)])
@@ -155,7 +161,8 @@ def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, monkeypatch, caps
     (["--executor", "dask-local:2", "--jobs", "2"], "not allowed with argument"),
     (["--executor", "dask-local:2", "--hard-wall-s", "9"], "Dask workers cannot be killed"),
 ])
-def test_bad_executor_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+def test_bad_executor_input_exits_2_with_one_line(tmp_path, capsys, argv, message,
+                                                  one_line_error):
     code = cli.main(["sweep", "--out", str(tmp_path / "x"), "--quiet", *argv])
     err = capsys.readouterr().err
     assert code == cli.EXIT_BAD_INPUT

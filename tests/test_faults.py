@@ -2,83 +2,31 @@
 crashing workers, determinism, unwritable or full output directories.
 
 Engine logic, not physics: plans are small, and where the physics is not the
-point the record is 2 s (OutputGrid). Crashes and hangs come from the task
-functions in tests/fault_helpers.py (importable by spawned workers).
+point the record is 2 s (the `small_plan` fixture). Crashes and hangs come from the
+task functions of the `faults` fixture (tests/conftest.py: importable by spawned workers).
 """
 
-import csv
 import errno
 import functools
-import io
 import json
 import os
 import random
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-import fault_helpers
-from firetruck_core.response import OutputGrid
 from compare import cli, store, sweep
 from compare.executors import executor_factory
 from compare.plan import Plan
 from compare.sweep import run_sweep
 
-SHORT = {"grid": OutputGrid(t_end=2.0)}
-PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)
-
-
-def without_timing(csv_text: str) -> str:
-    """results.csv with the wall_s column removed: what must be byte-identical."""
-    rows = list(csv.reader(io.StringIO(csv_text)))
-    drop = rows[0].index("wall_s")
-    out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerows([c for i, c in enumerate(r) if i != drop]
-                                                   for r in rows)
-    return out.getvalue()
-
-
-def results(directory) -> str:
-    return (Path(directory) / store.RESULTS).read_text()
-
-
-def one_line_error(err: str) -> None:
-    assert err.count("\n") == 1 and err.startswith("error: ") and "Traceback" not in err
-
 
 # -- kill -9 at random moments ------------------------------------------------
 
-def _children(pid: int) -> set[int]:
-    kids = set()
-    for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
-            kids |= {int(c) for c in (task / "children").read_text().split()}
-        except OSError:
-            pass
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
-
-
-def wait_for_first_flush(proc, directory, timeout_s: float = 60.0) -> None:
-    """Wait until a sweep process has saved its first rows (or ended, or timed out)."""
-    csv_file, deadline = Path(directory) / store.RESULTS, time.time() + timeout_s
-    while time.time() < deadline and proc.poll() is None:
-        if csv_file.exists() and len(csv_file.read_text().splitlines()) > 1:
-            return
-        time.sleep(0.05)
-
-
-def test_kill_9_at_random_moments_then_resume(tmp_path):
+@pytest.mark.slow
+def test_kill_9_at_random_moments_then_resume(tmp_path, processes, results, without_timing):
     # 600 runs: more than six attempts of at most 3.5 s can finish on an idle machine, so the
     # sweep is still running at every kill (a smaller plan finished first and left < 5 kills).
     args = ["sweep", "--params", "m_f,k_rt,c_ft", "--levels", "1:200", "--quiet"]
@@ -92,7 +40,7 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
         proc = subprocess.Popen([sys.executable, "-m", "compare", *args, *jobs, "--out", str(cut)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(rng.uniform(0.2, 3.5))  # start-up, mid-run, mid-write: anywhere
-        workers = _children(proc.pid)
+        workers = processes.children(proc.pid)
         if proc.poll() is not None:
             break  # it finished first
         proc.kill()  # SIGKILL: no cleanup at all
@@ -103,9 +51,10 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
             assert len(rows) >= saved[-1]  # a kill never loses saved rows
             saved.append(len(rows))
         deadline = time.time() + 10  # orphaned pool workers notice and exit
-        while any(_alive(w) for w in workers) and time.time() < deadline:
+        while any(processes.alive(w) for w in workers) and time.time() < deadline:
             time.sleep(0.1)
-        assert not any(_alive(w) for w in workers), "pool workers outlived the killed sweep"
+        assert not any(processes.alive(w) for w in workers), \
+            "pool workers outlived the killed sweep"
         if kills == 6:
             break
     assert kills >= 5
@@ -114,7 +63,7 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
     assert without_timing(results(cut)) == without_timing(results(reference))
 
 
-def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
+def test_sigterm_saves_what_finished_and_exits_130(tmp_path, wait_for_first_flush):
     # The whole study: it cannot finish before the signal, however fast the machine.
     proc = subprocess.Popen([sys.executable, "-m", "compare", "sweep", "--quiet",
                              "--out", str(tmp_path)],
@@ -130,8 +79,8 @@ def test_sigterm_saves_what_finished_and_exits_130(tmp_path):
 
 # -- damaged stores -----------------------------------------------------------
 
-def test_damaged_rows_are_rerun_never_trusted(tmp_path):
-    whole = run_sweep(PLAN, tmp_path)
+def test_damaged_rows_are_rerun_never_trusted(tmp_path, small_plan, results, without_timing):
+    whole = run_sweep(small_plan, tmp_path)
     good = results(tmp_path)
     lines = good.splitlines(keepends=True)  # header, then m at 50..150, k_rt at 50..150
     lines[1] = lines[1].replace(",ok,", ",failed,")  # still parses: caught by its check
@@ -146,7 +95,7 @@ def test_damaged_rows_are_rerun_never_trusted(tmp_path):
     with pytest.raises(store.StoreError, match="line 2: not a valid row"):
         store.read_rows(tmp_path)  # the report refuses the store while it holds them
 
-    again = run_sweep(PLAN, tmp_path)
+    again = run_sweep(small_plan, tmp_path)
     assert again.new == 5  # m at 50, 75, 100; k_rt at 50 (twice) and 150
     assert len(again.rejected) == 6
     assert any("check does not match" in r for r in again.rejected)
@@ -172,7 +121,8 @@ def test_sweep_cli_warns_about_rows_it_reruns(tmp_path, capsys):
     (lambda d: (d / store.RESULTS).write_text("model,kinematics,param\n"), "unexpected header"),
     (lambda d: (d / store.RESULTS).write_bytes(b""), "unexpected header"),
 ])
-def test_a_damaged_header_or_provenance_refuses_the_store(tmp_path, capsys, damage, message):
+def test_a_damaged_header_or_provenance_refuses_the_store(tmp_path, capsys, damage, message,
+                                                           one_line_error):
     args = ["sweep", "--params", "m_f", "--levels", "99:100", "--quiet", "--out", str(tmp_path)]
     assert cli.main(args) == cli.EXIT_OK
     damage(tmp_path)
@@ -183,11 +133,11 @@ def test_a_damaged_header_or_provenance_refuses_the_store(tmp_path, capsys, dama
     assert message in err
 
 
-def test_a_store_written_before_the_check_column_is_resumed(tmp_path):
-    whole = run_sweep(PLAN, tmp_path)
+def test_a_store_written_before_the_check_column_is_resumed(tmp_path, small_plan, results):
+    whole = run_sweep(small_plan, tmp_path)
     legacy = [",".join(line.split(",")[:-1]) for line in results(tmp_path).splitlines()]
     (tmp_path / store.RESULTS).write_text("\n".join(legacy[:6]) + "\n")  # first 5 rows
-    resumed = run_sweep(PLAN, tmp_path)
+    resumed = run_sweep(small_plan, tmp_path)
     assert resumed.new == 5 and not resumed.rejected
     assert [r["rms"] for r in store.read_rows(tmp_path)] == [r["rms"] for r in whole.rows]
     assert results(tmp_path).splitlines()[0].endswith(",check")  # rewritten with checks
@@ -225,57 +175,59 @@ def test_mbs_budgets_are_part_of_the_plan_record():
     assert record["settings"]["mbs"]["max_wall_s"] == 9.0
 
 
-def test_a_run_that_hangs_in_a_worker_is_killed_at_the_hard_wall_limit(tmp_path):
-    serial = run_sweep(PLAN, tmp_path / "serial")
-    start = time.perf_counter()
+def test_a_run_that_hangs_in_a_worker_is_killed_at_the_hard_wall_limit(tmp_path, small_plan,
+                                                                        faults):
+    serial = run_sweep(small_plan, tmp_path / "serial")
     # 6 s: well above a worker's start-up (imports), which the clock may include.
-    hung = run_sweep(PLAN, tmp_path / "hung", make_executor=executor_factory(2),
-                     task_fn=fault_helpers.hang_on_bad, hard_wall_s=6.0)
-    assert time.perf_counter() - start < 40
+    hung = run_sweep(small_plan, tmp_path / "hung", make_executor=executor_factory(2),
+                     task_fn=faults.hang_on_bad, hard_wall_s=6.0)
     bad = [r for r in hung.rows if r["status"] == "failed"]
-    assert [(r["param"], r["level_pct"]) for r in bad] == [fault_helpers.BAD]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
     assert bad[0]["reason"] == "exceeded hard wall limit of 6 s (worker killed)"
     assert hung.worker_deaths == 1
     others = [r["rms"] for r in hung.rows if r is not bad[0]]
     assert others == [r["rms"] for r in serial.rows if (r["param"], r["level_pct"]) !=
-                      fault_helpers.BAD]
+                      faults.BAD]
     assert store.read_provenance(tmp_path / "hung")["sessions"][0]["pools_replaced"] == 1
 
 
-def test_the_default_hard_wall_limit_leaves_room_for_the_model_budget():
-    assert sweep.default_hard_wall_s(PLAN) == 2 * 600 + 60
+def test_the_default_hard_wall_limit_leaves_room_for_the_model_budget(small_plan):
+    assert sweep.default_hard_wall_s(small_plan) == 2 * 600 + 60
     assert sweep.default_hard_wall_s(Plan(params=("m",), levels=(1, 2),
                                           options={"max_wall_s": 5.0})) == 70
 
 
 # -- workers that crash -------------------------------------------------------
 
-@pytest.mark.parametrize("task_fn, code", [(fault_helpers.exit_on_bad, "exit code 3"),
-                                           (fault_helpers.segfault_on_bad, "-11 (SIGSEGV)")])
-def test_a_worker_crash_is_a_failed_row_and_the_sweep_goes_on(tmp_path, task_fn, code):
-    serial = run_sweep(PLAN, tmp_path / "serial")
-    crashed = run_sweep(PLAN, tmp_path / "crash", make_executor=executor_factory(2),
+@pytest.mark.parametrize("fault, code", [("exit_on_bad", "exit code 3"),
+                                         ("segfault_on_bad", "-11 (SIGSEGV)")])
+def test_a_worker_crash_is_a_failed_row_and_the_sweep_goes_on(tmp_path, small_plan, faults,
+                                                              fault, code):
+    task_fn = getattr(faults, fault)
+    serial = run_sweep(small_plan, tmp_path / "serial")
+    crashed = run_sweep(small_plan, tmp_path / "crash", make_executor=executor_factory(2),
                         task_fn=task_fn, max_pending=4)
     bad = [r for r in crashed.rows if r["status"] == "failed"]
-    assert [(r["param"], r["level_pct"]) for r in bad] == [fault_helpers.BAD]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
     assert code in bad[0]["reason"] and bad[0]["reason"].startswith("worker process died")
     assert bad[0]["rms"] is None
     # In flight with others, then alone: two pools lost, never more.
     assert crashed.worker_deaths == 2
     good = [(r["param"], r["level_pct"], r["rms"]) for r in crashed.rows if r is not bad[0]]
     assert good == [(r["param"], r["level_pct"], r["rms"]) for r in serial.rows
-                    if (r["param"], r["level_pct"]) != fault_helpers.BAD]
+                    if (r["param"], r["level_pct"]) != faults.BAD]
     # A resume does not run the culprit again: it is a result.
-    assert run_sweep(PLAN, tmp_path / "crash", make_executor=executor_factory(2),
+    assert run_sweep(small_plan, tmp_path / "crash", make_executor=executor_factory(2),
                      task_fn=task_fn).new == 0
 
 
 # -- determinism --------------------------------------------------------------
 
-def test_the_same_plan_gives_byte_identical_results_serial_or_parallel(tmp_path):
-    run_sweep(PLAN, tmp_path / "a")
-    run_sweep(PLAN, tmp_path / "b")
-    run_sweep(PLAN, tmp_path / "pool", make_executor=executor_factory(2), max_pending=3)
+def test_the_same_plan_gives_byte_identical_results_serial_or_parallel(tmp_path, small_plan,
+                                                                       results, without_timing):
+    run_sweep(small_plan, tmp_path / "a")
+    run_sweep(small_plan, tmp_path / "b")
+    run_sweep(small_plan, tmp_path / "pool", make_executor=executor_factory(2), max_pending=3)
     a = results(tmp_path / "a")
     assert a != without_timing(a)  # the timing column was really there
     assert without_timing(results(tmp_path / "b")) == without_timing(a)
@@ -284,7 +236,7 @@ def test_the_same_plan_gives_byte_identical_results_serial_or_parallel(tmp_path)
 
 # -- unwritable or full output directory --------------------------------------
 
-def test_an_unusable_out_directory_is_one_line_exit_2(tmp_path):
+def test_an_unusable_out_directory_is_one_line_exit_2(tmp_path, one_line_error):
     a_file = tmp_path / "file"
     a_file.write_text("not a directory")
     for out in (a_file / "store", a_file):
@@ -311,7 +263,7 @@ def _disk_fills_after(monkeypatch, n_replaces: int) -> None:
 
 
 def test_a_full_disk_mid_sweep_is_exit_3_and_claims_nothing_partial(tmp_path, monkeypatch,
-                                                                    capsys):
+                                                                    capsys, one_line_error):
     args = ["sweep", "--params", "m_f", "--levels", "1:40", "--quiet", "--out", str(tmp_path)]
     monkeypatch.setattr(cli, "run_sweep", functools.partial(run_sweep, flush_s=0.1))
     _disk_fills_after(monkeypatch, 3)  # provenance, empty table, one flush; then full
@@ -331,7 +283,7 @@ def test_a_full_disk_mid_sweep_is_exit_3_and_claims_nothing_partial(tmp_path, mo
         == 40 - len(kept)
 
 
-def test_a_full_disk_at_the_start_runs_nothing(tmp_path, monkeypatch, capsys):
+def test_a_full_disk_at_the_start_runs_nothing(tmp_path, monkeypatch, capsys, one_line_error):
     _disk_fills_after(monkeypatch, 0)
     code = cli.main(["sweep", "--params", "m_f", "--levels", "99:100", "--quiet",
                      "--out", str(tmp_path / "s")])

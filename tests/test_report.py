@@ -1,7 +1,6 @@
 """The report: CLI end to end on both models, and its JSON against the CSV it came from."""
 
 import csv
-import importlib
 import json
 import math
 import subprocess
@@ -11,13 +10,6 @@ import pytest
 
 from compare import report, store
 from compare.plan import Plan
-
-
-def mbs_available() -> bool:
-    try:
-        return hasattr(importlib.import_module("mbs_model"), "simulate")
-    except ImportError:
-        return False
 
 
 def run_cli(*args):
@@ -50,9 +42,8 @@ def si_from_csv(path):
     return rows, out
 
 
-@pytest.mark.skipif(not mbs_available(), reason="mbs_model (Exudyn) is not available yet: "
-                    "the both-model end-to-end test needs it")
 def test_cli_end_to_end_both_models(tmp_path):
+    import mbs_model  # noqa: F401  the MBS is part of the tool: if it cannot load, this fails
     out = tmp_path / "study"
     done = run_cli("sweep", "--model", "both", "--params", "m,k_rs", "--levels", "96:104:2",
                    "--quiet", "--out", str(out))

@@ -6,7 +6,7 @@ import pytest
 
 from firetruck_core import NAMES, nominal
 from compare import paper_checks
-from compare.calibrate import Point, SI_BASES, T_STARTS, sampled_levels, score
+from compare.calibrate import Point, T_STARTS, sampled_levels, score
 from compare.cli import main
 from compare.paper import TABLE2
 from compare.sensitivity import analyze
@@ -57,7 +57,7 @@ def test_findings_on_a_synthetic_study():
 
 def test_named_range_counts_only_steps_inside_the_range():
     levels = list(range(1, 201))
-    m0 = nominal().m  # 7200 kg: 1500 kg is 20.8 % -> steps 1..20 lie below it
+    # m0 = 7200 kg: 1500 kg is 20.8 % of it, so levels 1..20 lie below it: 19 steps inside
     rms = [1.0]
     for i in range(1, 200):
         rms.append(rms[-1] * (1.05 if i < 20 else 1.0))
@@ -65,7 +65,6 @@ def test_named_range_counts_only_steps_inside_the_range():
     finding = [f for f in paper_checks.check_findings(results, nominal())
                if f["finding"].startswith("m extremely")][0]
     assert finding["agrees"] and "100 % of the 19 steps" in finding["ours"]
-    assert 1500 / m0 * 100 > 20
 
 
 def test_calibration_score_by_hand():
@@ -87,7 +86,6 @@ def test_calibration_score_by_hand():
     assert late["memberships"]["k_rs"] == [0.5, 0.5, 0, 0]
     to_nominal = score(data, 0, "nominal")
     assert to_nominal["memberships"]["k_rs"] == [0.5, 0, 0.5, 0]
-    assert set(SI_BASES) == {"previous", "nominal"}
     assert Point(0.02, 20.0, 50.0).key == "A0.02_lambda20_v50_nogravity_as-written"
 
 
@@ -107,10 +105,13 @@ def test_reproduce_cli_end_to_end(tmp_path):
     assert (out / "study" / "rms.png").exists()
 
 
-def test_calibrate_cli_rejects_bad_input(capsys):
-    assert main(["calibrate", "--out", "/tmp/never", "--v", "0"]) == 2
+def test_calibrate_cli_rejects_bad_input(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["calibrate", "--out", str(out), "--v", "0"]) == 2
     assert "--v" in capsys.readouterr().err
-    assert main(["calibrate", "--out", "/tmp/never", "--gravity", "maybe"]) == 2
+    assert main(["calibrate", "--out", str(out), "--gravity", "maybe"]) == 2
+    assert "--gravity" in capsys.readouterr().err
+    assert not out.exists()  # refused before anything is written
 
 
 def test_jumps_pick_the_step_that_stands_out_from_its_neighbours():

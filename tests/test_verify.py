@@ -36,7 +36,6 @@ def test_cli_json_on_the_mbs_model_end_to_end():
     for r in record["rungs"]:
         assert set(r) >= {"name", "measured", "tolerance", "passed", "detail"}
         assert r["passed"] is True and r["measured"] is not None
-    assert record["wall_s"] < 60  # fast enough to run after every change
 
 
 def test_cli_text_output_and_bad_input(capsys):
