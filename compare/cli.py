@@ -322,6 +322,26 @@ def cmd_verify(args) -> int:
     return verify.exit_code(rungs)
 
 
+def cmd_animate(args) -> int:
+    from . import animation  # matplotlib and Pillow only when animating
+
+    params = base_parameters(args.params_file, args.assignments)
+    try:
+        out = animation.animate(args.out, params, seconds=args.seconds, fps=args.fps,
+                                exaggeration=args.exaggerate, kinematics=args.kinematics)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    except animation.RunFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as exc:
+        print(f"error: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB: {args.seconds:g} s at "
+          f"{args.fps} frames/s, vertical motion x{args.exaggerate:g})")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m compare",
                      description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
@@ -379,6 +399,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("animate", help="a GIF of the truck riding the road, the ODE and the "
+                                       "MBS overlaid")
+    p.add_argument("--out", required=True, metavar="FILE.gif")
+    p.add_argument("--seconds", type=float, default=8.0,
+                   help="simulated seconds shown, in real time (default 8)")
+    p.add_argument("--fps", type=int, default=12, help="frames per second (default 12)")
+    p.add_argument("--exaggerate", type=float, default=10.0, metavar="K",
+                   help="vertical motion drawn K times its size (default 10; stated in the "
+                        "title)")
+    p.add_argument("--kinematics", choices=("small-angle", "exact"),
+                   help="of the ODE (default small-angle, the paper's); the MBS is exact")
+    add_parameter_options(p)
+    p.set_defaults(func=cmd_animate)
     return parser
 
 
