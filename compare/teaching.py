@@ -386,6 +386,13 @@ def _overlay(c: Comparison, pngs: list[str]) -> list[str]:
         "",
         f"![their differences]({FIGURES}/{pngs[1]})",
         "",
+        "The same two models riding the road ([truck.gif](truck.gif), made by "
+        "`python -m compare animate --out docs/truck.gif`; vertical motion drawn 10 times "
+        "its size), and [teaching.ipynb](teaching.ipynb), a notebook that builds, overlays "
+        "and compares them through the Python API:",
+        "",
+        "![the truck riding the road, ODE and MBS overlaid](truck.gif)",
+        "",
         "At nominal parameters, 0-50 s (analytic solved tightly, DOP853 rtol "
         f"{verify.TIGHT['rtol']:g}; MBS at its defaults, RK44 h = {acc['step_size']:g} s):",
         "",
