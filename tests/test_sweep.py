@@ -17,7 +17,6 @@ from firetruck_core.response import OutputGrid
 from compare import cli, models, store
 from compare.plan import Plan, parse_levels, parse_param_names
 from compare.sweep import InlineExecutor, run_sweep, tasks
-from test_faults import wait_for_first_flush
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}
 PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)
@@ -59,7 +58,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     assert [s["new_runs"] for s in store.read_provenance(tmp_path / "cut")["sessions"]] == [4, 6]
 
 
-def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path):
+def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path, wait_for_first_flush):
     # 400 runs (8 s or more): still running when the first batch is saved, however idle
     args = ["sweep", "--params", "m_f,m_r", "--levels", "1:200", "--quiet"]
     proc = subprocess.Popen([sys.executable, "-m", "compare", *args, "--out", str(tmp_path / "cut")])
