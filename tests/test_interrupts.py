@@ -19,7 +19,7 @@ import pytest
 from firetruck_core.parameters import nominal
 from compare import cli, store
 from mbs_model.truck import SolveFailed, Truck
-from test_faults import wait_for_first_flush, without_timing
+from helpers import wait_for_first_flush, without_timing
 
 def sigint_as_in_a_terminal():
     """A test run started in the background (`cmd &` in a script) inherits SIGINT ignored, and

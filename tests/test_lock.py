@@ -19,7 +19,7 @@ from firetruck_core.response import OutputGrid
 from compare import cli, store
 from compare.plan import Plan
 from compare.sweep import run_sweep
-from test_faults import one_line_error, wait_for_first_flush, without_timing
+from helpers import one_line_error, wait_for_first_flush, without_timing
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}
 PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)

@@ -25,7 +25,7 @@ from firetruck_core.response import OutputGrid
 from compare import cli, models, report, store
 from compare.plan import Plan
 from compare.sweep import run_sweep
-from test_faults import one_line_error, without_timing
+from helpers import one_line_error, without_timing
 
 SWEEP = ["sweep", "--params", "m_f,k_rt", "--levels", "99:100", "--quiet"]
 SHORT = {"grid": OutputGrid(t_end=2.0)}
