@@ -102,6 +102,19 @@ def power_law(k, n, D, core):
 
 
 @njit(cache=True)
+def power_law_slope(k, n, D, core):
+    """d power_law / dD = k n |D|**(n-1); k core**(n-1) inside the linear core.
+
+    Infinite at D = 0 for n < 1 without a core (the stiff path always has one).
+    """
+    if n < 1.0 and abs(D) < core:
+        return k * core ** (n - 1.0)
+    if D == 0.0:
+        return k if n == 1.0 else (0.0 if n > 1.0 else math.inf)
+    return k * n * abs(D) ** (n - 1.0)
+
+
+@njit(cache=True)
 def power_law_energy(k, n, D, core):
     """Energy stored in a power-law spring: k |D|**(n+1) / (n+1) (and its linear core)."""
     if n < 1.0 and abs(D) < core:
@@ -191,6 +204,49 @@ def rhs(t, y, q):
     dy = np.empty(8)
     rhs_into(t, y, q, dy)
     return dy
+
+
+@njit(cache=True)
+def jacobian_into(t, y, q, J):
+    """d rhs / d y (8 x 8) written into J: the analytic Jacobian the stiff path uses.
+
+    Chain rule through `deflections` and `forces`; with exact kinematics the
+    angle also enters through sin(phi) in D_s and cos(phi) in D_s' and the moment arm.
+    """
+    D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
+    F_sf, F_sr, F_tf, F_tr, c = forces(t, y, q)
+    a = q[P_A_ARM]
+    b = q[P_B_ARM]
+    core = q[P_CORE]
+    w_phi = y[5]
+    dc = -math.sin(y[1]) if q[P_EXACT] != 0.0 else 0.0  # d cos(phi) / d phi (c = 1 small-angle)
+    k_sf = power_law_slope(q[P_KFS], q[P_SFS], D_sf, core)
+    k_sr = power_law_slope(q[P_KRS], q[P_SRS], D_sr, core)
+    k_tf = power_law_slope(q[P_KFT], q[P_SFT], D_tf, core)
+    k_tr = power_law_slope(q[P_KRT], q[P_SRT], D_tr, core)
+    c_sf = power_law_slope(q[P_CFS], q[P_DFS], dD_sf, core)
+    c_sr = power_law_slope(q[P_CRS], q[P_DRS], dD_sr, core)
+    # Gradients of the four connector forces over (x_m, phi, x_f, x_r, v_m, w, v_f, v_r);
+    # d D_sf / d phi = -a c, d D_sf' / d phi = -a dc w (and +b for the rear).
+    G_sf = (k_sf, -a * c * k_sf - a * dc * w_phi * c_sf, -k_sf, 0.0, c_sf, -a * c * c_sf, -c_sf, 0.0)
+    G_sr = (k_sr, b * c * k_sr + b * dc * w_phi * c_sr, 0.0, -k_sr, c_sr, b * c * c_sr, 0.0, -c_sr)
+    G_tf = (0.0, 0.0, k_tf, 0.0, 0.0, 0.0, q[P_CFT], 0.0)
+    G_tr = (0.0, 0.0, 0.0, k_tr, 0.0, 0.0, 0.0, q[P_CRT])
+    moment = (a * F_sf - b * F_sr) / q[P_J]
+    for j in range(8):
+        J[0, j] = 0.0
+        J[1, j] = 0.0
+        J[2, j] = 0.0
+        J[3, j] = 0.0
+        J[4, j] = (-G_sf[j] - G_sr[j]) / q[P_M]
+        J[5, j] = c * (a * G_sf[j] - b * G_sr[j]) / q[P_J]
+        J[6, j] = (G_sf[j] - G_tf[j]) / q[P_MF]
+        J[7, j] = (G_sr[j] - G_tr[j]) / q[P_MR]
+    J[5, 1] += dc * moment
+    J[0, 4] = 1.0
+    J[1, 5] = 1.0
+    J[2, 6] = 1.0
+    J[3, 7] = 1.0
 
 
 @njit(cache=True)

@@ -1,4 +1,14 @@
-"""Simulation of the reference ODE with scipy's integrators."""
+"""Simulation of the reference ODE: the explicit path, the stiff path and the choice between them.
+
+explicit  compiled DOP853 (`fast`, the default for exponents of 1 and above) or
+          any scipy method (backend "scipy"), on the spec's model as written.
+stiff     compiled Radau IIA 5 (`stiff`) on the model with a linear core of width
+          DELTA (see `equations`), continued in DELTA towards 0: the spec's model
+          is the limit, and the run returns the last RMS with an error estimate.
+
+Which path runs is decided from the force-law exponents (`choose_path`), never
+from which parameter is being varied, and recorded in `Response.solver`.
+"""
 
 from __future__ import annotations
 
@@ -9,13 +19,20 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
-from . import equations, fast
-from .parameters import ParameterSet
+from . import equations, fast, stiff
+from .parameters import EXPONENT_NAMES, ParameterSet
 from .response import OutputGrid, Response, SolverStats, failed, rms
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
            "LSODA": LSODA}
 BACKENDS = ("numba", "scipy")  # numba: the compiled DOP853 of fast.py; scipy: any METHODS
+PATHS = ("auto", "explicit", "stiff")
+ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-4 of it
+
+# Measured choices of the paths (the figures: README, low-exponent region).
+STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
+DELTAS = tuple(10.0 ** -k for k in range(4, 11))  # the continuation: 1e-4 m (m/s) down to 1e-10
+EXPLICIT_ERROR_PER_RTOL = 100.0  # the explicit path's relative RMS error per unit rtol
 
 
 @dataclass(frozen=True)
@@ -27,9 +44,14 @@ class Settings:
     "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
     RMS; 0 = the spec's whole record), `linear_core` (the regularisation of
     exponents below 1 described in `equations`; 0 = off, the spec's model).
-    Solver: `backend` "numba" (compiled DOP853, the default) or "scipy" (any of
-    METHODS through scipy's OdeSolver classes), tolerances, and the budgets that
-    stop a run that crawls (`max_steps`, `max_wall_s`).
+    Solver: `path` "auto" (the default: `choose_path`), "explicit" or "stiff"
+    (see the module docstring); `accuracy`, the relative RMS error the run aims
+    at (the stiff path's stopping tolerance; it also sets the stiff path's
+    integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
+    "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
+    scipy's OdeSolver classes) and its tolerances `rtol`, `atol`; the budgets that
+    stop a run that crawls (`max_steps` per solve, `max_wall_s` per run). A
+    `linear_core` > 0 fixes DELTA (no continuation) on either path.
     """
 
     kinematics: str = "small-angle"
@@ -44,6 +66,8 @@ class Settings:
     atol: float = 1e-12
     max_steps: int = 2_000_000
     max_wall_s: float = 600.0
+    path: str = "auto"
+    accuracy: float = 1e-7
 
     def __post_init__(self):
         if self.kinematics not in equations.KINEMATICS:
@@ -56,6 +80,14 @@ class Settings:
             raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)}")
         if self.backend not in BACKENDS:
             raise ValueError(f"backend {self.backend!r} is not one of {', '.join(BACKENDS)}")
+        if self.path not in PATHS:
+            raise ValueError(f"path {self.path!r} is not one of {', '.join(PATHS)}")
+        if self.path == "stiff" and self.backend != "numba":
+            raise ValueError("path 'stiff' is the compiled Radau of analytic_model.stiff: "
+                             "it needs backend 'numba'")
+        if not (math.isfinite(self.accuracy) and ACCURACY_RANGE[0] <= self.accuracy <= ACCURACY_RANGE[1]):
+            raise ValueError(f"accuracy = {self.accuracy!r} must be in "
+                             f"[{ACCURACY_RANGE[0]:g}, {ACCURACY_RANGE[1]:g}] (relative RMS error)")
         if self.backend == "numba" and self.method != "DOP853":
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
@@ -82,7 +114,7 @@ class Settings:
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
-                "grid": asdict(self.grid)}
+                "path": self.path, "accuracy": self.accuracy, "grid": asdict(self.grid)}
 
 
 def rms_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float) -> float:
@@ -133,9 +165,47 @@ def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
     return Y, stats, reason
 
 
+def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
+    """The path a run takes, and why (recorded in the result)."""
+    if settings.path != "auto":
+        return settings.path, "asked for"
+    if settings.backend == "scipy":
+        return "explicit", "backend 'scipy' (the scipy method asked for)"
+    n_min = min(params[n] for n in EXPONENT_NAMES)
+    if n_min < STIFF_BELOW:
+        return "stiff", f"smallest force-law exponent {n_min:g} < {STIFF_BELOW:g}"
+    return "explicit", f"smallest force-law exponent {n_min:g} >= {STIFF_BELOW:g}"
+
+
+def stiff_tolerances(accuracy: float) -> tuple[float, float]:
+    """(rtol, atol) of the stiff path: the integrator's RMS error well below `accuracy`.
+
+    Measured on the low-exponent study points: at rtol = 1e-4 accuracy the RMS
+    moves by less than about accuracy/10 against a 10x tighter solve, except
+    where the response itself is tolerance-sensitive (irregular; the DELTA
+    continuation's spread then covers it).
+    """
+    rtol = 1e-4 * accuracy
+    return rtol, 0.1 * rtol
+
+
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
-    """Simulate the reference ODE; see `Settings` for the options."""
+    """Simulate the reference ODE; see `Settings` for the options and the module for the paths."""
     settings = settings or Settings()
+    path, why = choose_path(params, settings)
+    if path == "explicit":
+        response = _explicit(params, settings, why)
+        # The explicit path stops early (pro rata) when it crawls; in auto mode a
+        # crawl caused by an exponent below 1 goes to the stiff path instead.
+        n_min = min(params[n] for n in EXPONENT_NAMES)
+        if (settings.path == "auto" and settings.backend == "numba" and not response.ok
+                and response.reason.startswith("step budget") and n_min < 1.0):
+            return _stiff(params, settings, f"the explicit path stopped ({response.reason})")
+        return response
+    return _stiff(params, settings, why)
+
+
+def _explicit(params: ParameterSet, settings: Settings, why: str) -> Response:
     q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
                        settings.linear_core)
     t_grid = settings.grid.times()
@@ -144,13 +214,119 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                                                    settings.max_steps, settings.max_wall_s)
     else:
         Y, stats, reason = integrate_scipy(q, t_grid, settings)
-    solver = settings.solver_record()
+    estimate = EXPLICIT_ERROR_PER_RTOL * settings.rtol
+    solver = {**settings.solver_record(), "path": "explicit", "path_reason": why,
+              "error_estimate": estimate,
+              "error_estimate_basis": f"{EXPLICIT_ERROR_PER_RTOL:g} x rtol, measured against "
+                                      "rtol 1e-12 on the study points (exponents >= "
+                                      f"{STIFF_BELOW:g})"}
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)
+    return _response(params, settings, q, t_grid, Y, stats, solver, estimate)
+
+
+def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Response:
     acc = equations.body_acceleration_series(t_grid, Y, q)
     if not np.all(np.isfinite(acc)):
         return failed("analytic", settings.kinematics, params, solver,
                       "non-finite body acceleration", stats)
     return Response(model="analytic", kinematics=settings.kinematics, params=params,
                     solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
-                    rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats)
+                    rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats,
+                    error_estimate=estimate)
+
+
+def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
+    """Radau at a sequence of rungs (DELTA, rtol), each one a full run; the last one is returned.
+
+    Continuation (linear_core = 0): DELTA = DELTAS[0], DELTAS[1], ... until two
+    consecutive RMS differ by at most `accuracy` (relative), see `_limit`. Fixed
+    DELTA (linear_core > 0): the run at rtol and a check at rtol/10.
+    """
+    rtol, atol = stiff_tolerances(settings.accuracy)
+    if settings.linear_core > 0:
+        rungs = [(settings.linear_core, rtol, atol), (settings.linear_core, rtol / 10, atol / 10)]
+    else:
+        rungs = [(delta, rtol, atol) for delta in DELTAS]
+    t_grid = settings.grid.times()
+    start = time.perf_counter()
+    total = SolverStats()
+    levels = []
+    stop = ""
+    last = None
+    for delta, level_rtol, level_atol in rungs:
+        q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road, delta)
+        wall_left = settings.max_wall_s - (time.perf_counter() - start)
+        Y, stats, counts, reason = stiff.integrate(stiff.TRUCK, q, t_grid, np.zeros(8), level_rtol,
+                                                   level_atol, settings.max_steps, wall_left)
+        total.steps += stats.steps
+        total.function_evaluations += stats.function_evaluations
+        if not reason:
+            response = _response(params, settings, q, t_grid, Y, stats, {}, None)
+            reason = response.reason
+        if reason:
+            stop = f"DELTA {delta:g} m, rtol {level_rtol:g}: {reason}"
+            break
+        last = response
+        levels.append({"delta": delta, "rtol": level_rtol, "atol": level_atol, "rms": last.rms,
+                       "steps": stats.steps, "wall_s": round(stats.wall_s, 4), **counts})
+        if settings.linear_core == 0 and _converged(levels, settings.accuracy):
+            break
+    total.wall_s = time.perf_counter() - start
+    estimate, verdict = _limit(levels, settings.accuracy, fixed=settings.linear_core > 0)
+    solver = {**settings.solver_record(), "path": "stiff", "path_reason": why,
+              "library": "analytic_model.stiff (numba)", "method": "Radau IIA 5",
+              "rtol": rtol, "atol": atol,
+              "linear_core": levels[-1]["delta"] if levels else None,
+              "continuation": "fixed DELTA, tolerance check" if settings.linear_core > 0
+              else "DELTA -> 0", "levels": levels, "stopped_by": stop, "verdict": verdict,
+              "error_estimate": estimate}
+    if estimate is None:
+        return failed("analytic", settings.kinematics, params, solver,
+                      f"{verdict}; {stop}" if stop else verdict, total)
+    last.solver = solver
+    last.stats = total
+    last.error_estimate = estimate
+    return last
+
+
+def _differences(levels) -> list[float]:
+    """Relative RMS change from each level to the next."""
+    return [abs(b["rms"] - a["rms"]) / abs(b["rms"]) if b["rms"] else abs(b["rms"] - a["rms"])
+            for a, b in zip(levels, levels[1:])]
+
+
+def _converged(levels, accuracy: float) -> bool:
+    """Two differences at least (three levels), the last within accuracy and smaller than the one before."""
+    d = _differences(levels)
+    return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
+
+
+def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
+    """(error estimate, verdict) of a finished sequence of levels; estimate None = failed.
+
+    Converged: the last difference, undivided (RMS(DELTA) converges roughly
+    linearly, so this overstates the error of the last level, but convergence
+    is not always monotone). Not converged (floor or budget reached) but
+    bounded, i.e. the last difference no larger than an earlier one: the larger
+    of the last two differences, an error bar for a wandering sequence. Fewer
+    than three levels, or growing differences: no bound, failed.
+    """
+    d = _differences(levels)
+    if fixed:
+        if len(d) == 1:
+            return d[0], "tolerance check: the RMS change from rtol to rtol/10"
+        return None, "fixed DELTA: the run and its tolerance check did not both finish"
+    reached = f"DELTA {levels[-1]['delta']:g}" if levels else "no DELTA"
+    if _converged(levels, accuracy):
+        return d[-1], f"converged at {reached}: last difference {d[-1]:.2g} <= accuracy {accuracy:g}"
+    if len(d) < 2:
+        return None, (f"DELTA continuation without a bound: {len(levels)} level(s) solved, "
+                      f"reached {reached}" + (f", last difference {d[-1]:.2g}" if d else ""))
+    if d[-1] > max(d[:-1]):
+        return None, (f"DELTA continuation not converging: reached {reached}, "
+                      f"last difference {d[-1]:.2g} larger than all before "
+                      f"({', '.join(f'{x:.2g}' for x in d[:-1])})")
+    estimate = max(d[-2], d[-1])
+    return estimate, (f"not converged to accuracy {accuracy:g}: reached {reached}, "
+                      f"bounded, error estimate {estimate:.2g} (the larger of the last two differences)")
