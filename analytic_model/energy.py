@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import equations
+from . import equations, stiff
 from .parameters import ParameterSet
 
 
@@ -39,13 +39,22 @@ class EnergyBalance:
 
 def energy_balance(params: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
                    t_end: float = 10.0, rtol: float = 1e-11, atol: float = 1e-14,
-                   linear_core: float = 0.0) -> EnergyBalance:
+                   linear_core: float = 0.0, integrator: str = "DOP853") -> EnergyBalance:
+    """The balance along a solve by scipy's DOP853 or by the stiff path's compiled Radau."""
     q = equations.pack(params, kinematics, gravity, linear_core=linear_core)
     t = np.linspace(0.0, t_end, int(round(t_end / 0.01)) + 1)
-    sol = solve_ivp(lambda ti, z: equations.energy_rhs(ti, z, q), (0.0, t_end), np.zeros(10),
-                    method="DOP853", t_eval=t, rtol=rtol, atol=atol)
-    if not sol.success:
-        raise RuntimeError(f"energy-balance solve failed: {sol.message}")
-    Z = sol.y.T
+    if integrator == "DOP853":
+        sol = solve_ivp(lambda ti, z: equations.energy_rhs(ti, z, q), (0.0, t_end), np.zeros(10),
+                        method="DOP853", t_eval=t, rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"energy-balance solve failed: {sol.message}")
+        Z = sol.y.T
+    elif integrator == "Radau":
+        Z, _, _, reason = stiff.integrate(stiff.TRUCK_ENERGY, q, t, np.zeros(10), rtol, atol,
+                                          max_steps=10**8, max_wall_s=600.0)
+        if reason:
+            raise RuntimeError(f"energy-balance solve failed: {reason}")
+    else:
+        raise ValueError(f"integrator {integrator!r} is not one of DOP853, Radau")
     mech = np.array([equations.mechanical_energy(ti, zi[:8], q) for ti, zi in zip(t, Z)])
     return EnergyBalance(time=t, mechanical=mech, dissipated=Z[:, 8], road_work=Z[:, 9])

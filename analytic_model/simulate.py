@@ -31,7 +31,7 @@ ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-
 
 # Measured choices of the paths (the figures: README, low-exponent region).
 STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
-DELTAS = tuple(10.0 ** -k for k in range(4, 11))  # the continuation: 1e-4 m (m/s) down to 1e-10
+DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
 EXPLICIT_ERROR_PER_RTOL = 100.0  # the explicit path's relative RMS error per unit rtol
 
 
@@ -177,16 +177,16 @@ def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
     return "explicit", f"smallest force-law exponent {n_min:g} >= {STIFF_BELOW:g}"
 
 
-def stiff_tolerances(accuracy: float) -> tuple[float, float]:
-    """(rtol, atol) of the stiff path: the integrator's RMS error well below `accuracy`.
+def stiff_tolerances(accuracy: float, delta: float) -> tuple[float, float]:
+    """(rtol, atol) of the stiff path at core width `delta`.
 
-    Measured on the low-exponent study points: at rtol = 1e-4 accuracy the RMS
-    moves by less than about accuracy/10 against a 10x tighter solve, except
-    where the response itself is tolerance-sensitive (irregular; the DELTA
-    continuation's spread then covers it).
+    rtol = 1e-4 accuracy: the kinks at |x| = delta need it (measured: rtol 1e-8
+    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100:
+    the core must be resolved (atol 1e-8 at delta 1e-8 moved the RMS by 3e-5),
+    while a smaller atol only resolves fast, tiny oscillations on stiff spring
+    cores that carry no RMS (s_fs = 0.065: 9x the steps for 1.5e-6).
     """
-    rtol = 1e-4 * accuracy
-    return rtol, 0.1 * rtol
+    return 1e-4 * accuracy, 0.01 * delta
 
 
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
@@ -243,11 +243,11 @@ def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
     consecutive RMS differ by at most `accuracy` (relative), see `_limit`. Fixed
     DELTA (linear_core > 0): the run at rtol and a check at rtol/10.
     """
-    rtol, atol = stiff_tolerances(settings.accuracy)
     if settings.linear_core > 0:
+        rtol, atol = stiff_tolerances(settings.accuracy, settings.linear_core)
         rungs = [(settings.linear_core, rtol, atol), (settings.linear_core, rtol / 10, atol / 10)]
     else:
-        rungs = [(delta, rtol, atol) for delta in DELTAS]
+        rungs = [(delta, *stiff_tolerances(settings.accuracy, delta)) for delta in DELTAS]
     t_grid = settings.grid.times()
     start = time.perf_counter()
     total = SolverStats()
@@ -256,9 +256,14 @@ def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
     last = None
     for delta, level_rtol, level_atol in rungs:
         q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road, delta)
+        # max_steps and max_wall_s are the run's budgets: each level gets what is left
         wall_left = settings.max_wall_s - (time.perf_counter() - start)
+        steps_left = settings.max_steps - total.steps
+        if wall_left <= 0 or steps_left <= 0:
+            stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
+            break
         Y, stats, counts, reason = stiff.integrate(stiff.TRUCK, q, t_grid, np.zeros(8), level_rtol,
-                                                   level_atol, settings.max_steps, wall_left)
+                                                   level_atol, steps_left, wall_left)
         total.steps += stats.steps
         total.function_evaluations += stats.function_evaluations
         if not reason:
@@ -276,7 +281,8 @@ def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
     estimate, verdict = _limit(levels, settings.accuracy, fixed=settings.linear_core > 0)
     solver = {**settings.solver_record(), "path": "stiff", "path_reason": why,
               "library": "analytic_model.stiff (numba)", "method": "Radau IIA 5",
-              "rtol": rtol, "atol": atol,
+              "rtol": levels[-1]["rtol"] if levels else None,
+              "atol": levels[-1]["atol"] if levels else None,
               "linear_core": levels[-1]["delta"] if levels else None,
               "continuation": "fixed DELTA, tolerance check" if settings.linear_core > 0
               else "DELTA -> 0", "levels": levels, "stopped_by": stop, "verdict": verdict,
@@ -308,9 +314,10 @@ def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
     Converged: the last difference, undivided (RMS(DELTA) converges roughly
     linearly, so this overstates the error of the last level, but convergence
     is not always monotone). Not converged (floor or budget reached) but
-    bounded, i.e. the last difference no larger than an earlier one: the larger
-    of the last two differences, an error bar for a wandering sequence. Fewer
-    than three levels, or growing differences: no bound, failed.
+    bounded: the larger of the last two differences, an error bar for a
+    sequence that settles or wanders in a band. Bounded means three levels at
+    least and a last difference at most twice the largest before it (a band;
+    more than that is a divergence). Otherwise no bound: failed.
     """
     d = _differences(levels)
     if fixed:
@@ -323,9 +330,9 @@ def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
     if len(d) < 2:
         return None, (f"DELTA continuation without a bound: {len(levels)} level(s) solved, "
                       f"reached {reached}" + (f", last difference {d[-1]:.2g}" if d else ""))
-    if d[-1] > max(d[:-1]):
-        return None, (f"DELTA continuation not converging: reached {reached}, "
-                      f"last difference {d[-1]:.2g} larger than all before "
+    if d[-1] > 2.0 * max(d[:-1]):
+        return None, (f"DELTA continuation diverging: reached {reached}, "
+                      f"last difference {d[-1]:.2g} more than twice all before "
                       f"({', '.join(f'{x:.2g}' for x in d[:-1])})")
     estimate = max(d[-2], d[-1])
     return estimate, (f"not converged to accuracy {accuracy:g}: reached {reached}, "

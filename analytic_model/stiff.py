@@ -60,11 +60,12 @@ P = np.array([
 NEWTON_MAXITER = 6
 MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
 EPS = np.finfo(float).eps
+STARTUP_GRACE = 0.1
 
 # Scalars the kernel keeps between chunks (float and integer vectors).
 W_T, W_T_OLD, W_H_ABS, W_H_ABS_OLD, W_ERR_OLD = range(5)  # *_OLD < 0: none yet
 (I_STEPS, I_NFEV, I_NJEV, I_NLU, I_SAMPLE, I_STATUS, I_HAS_SOL, I_LU_VALID,
- I_CURRENT_JAC) = range(9)
+ I_CURRENT_JAC, I_NEWTON_FAILED, I_REJECTED) = range(11)
 
 
 @njit(cache=True)
@@ -219,7 +220,12 @@ def _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old):
 def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 work, ints, y, f, y_old, Z, J, LUr, pivr, LUc, pivc, Y):
     """Advance from the state kept in the arrays to t_stop (or the grid's end),
-    writing the dense output at the grid times passed into Y. Status in ints."""
+    writing the dense output at the grid times passed into Y. Status in ints.
+
+    The step budget is checked pro rata of simulated time with a grace of
+    STARTUP_GRACE of the budget: the start from rest on a moving road excites
+    fast modes on the stiff cores that cost up to about that in the first seconds.
+    """
     n = y.shape[0]
     n_grid = t_grid.shape[0]
     t_end = t_grid[n_grid - 1]
@@ -296,6 +302,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                     ints[I_LU_VALID] = 0
             if not converged:
                 h_abs *= 0.5
+                ints[I_NEWTON_FAILED] += 1
                 ints[I_LU_VALID] = 0
                 continue
             for i in range(n):
@@ -329,6 +336,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 h_abs *= max(MIN_FACTOR, safety * factor)
                 ints[I_LU_VALID] = 0
                 rejected = True
+                ints[I_REJECTED] += 1
             else:
                 accepted = True
         if status != RUNNING:
@@ -375,7 +383,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 status = NON_FINITE
         steps = ints[I_STEPS]
         if status == RUNNING and t < t_end and (
-                steps >= max_steps or steps > max_steps * (t / t_end + 0.02)):
+                steps >= max_steps or steps > max_steps * (t / t_end + STARTUP_GRACE)):
             status = STEP_BUDGET
         if status != RUNNING:
             break
@@ -390,7 +398,9 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     """Solve `system` from y0 at t_grid[0] = 0 onto t_grid.
 
     Returns (states, stats, counts, reason): reason "" when ok; counts are the
-    Jacobian evaluations and LU decompositions (scipy's njev, nlu).
+    Jacobian evaluations and LU decompositions (scipy's njev, nlu), the steps
+    halved after the Newton iteration failed, and the steps rejected by the
+    error estimate.
     """
     n = N_STATES[system]
     y = np.array(y0, dtype=np.float64)
@@ -401,7 +411,7 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     _rhs(system, 0.0, y, q, f)
     _jac(system, 0.0, y, q, J)
     work = np.array([t_grid[0], 0.0, first_step, -1.0, -1.0])
-    ints = np.zeros(9, dtype=np.int64)
+    ints = np.zeros(11, dtype=np.int64)
     ints[[I_NFEV, I_NJEV, I_SAMPLE, I_CURRENT_JAC]] = 1
     ints[I_STATUS] = RUNNING
     arrays = (y, f, np.empty(n), np.empty((3, n)), J, np.empty((n, n)), np.empty(n, np.int64),
@@ -420,5 +430,6 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
                                                        max_steps=max_steps)
     stats = SolverStats(steps=int(ints[I_STEPS]), function_evaluations=int(ints[I_NFEV]),
                         wall_s=time.perf_counter() - start)
-    counts = {"jacobian_evaluations": int(ints[I_NJEV]), "lu_decompositions": int(ints[I_NLU])}
+    counts = {"jacobian_evaluations": int(ints[I_NJEV]), "lu_decompositions": int(ints[I_NLU]),
+              "newton_failures": int(ints[I_NEWTON_FAILED]), "rejected_steps": int(ints[I_REJECTED])}
     return Y, stats, counts, reason
