@@ -259,6 +259,15 @@ def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
         # max_steps and max_wall_s are the run's budgets: each level gets what is left
         wall_left = settings.max_wall_s - (time.perf_counter() - start)
         steps_left = settings.max_steps - total.steps
+        # A level costs more steps than the one before (by the last ratio, measured up
+        # to about 4 on spring cores): one that cannot fit in what is left is not started.
+        if len(levels) >= 2:
+            ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
+            expected = levels[-1]["steps"] * ratio
+            if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
+                stop = (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
+                        f"{steps_left} of the run's budget left")
+                break
         if wall_left <= 0 or steps_left <= 0:
             stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
             break

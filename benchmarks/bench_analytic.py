@@ -1,13 +1,18 @@
 """Speed and accuracy of the analytic model over the full OAT study (run by hand).
 
     python benchmarks/bench_analytic.py [--levels 1:200:1] [--params NAME,...]
-                                        [--baseline-sample 20] [--quick]
+                                        [--baseline-sample 20] [--accuracy 1e-5] [--quick]
 
 Prints, all measured in this run:
-  - the study (23 parameters x levels) on the default fast path (compiled DOP853,
-    default tolerances): wall time, runs/s, failures and their reasons;
-  - its accuracy: the largest relative RMS difference against compiled DOP853 at
-    rtol 1e-10 (the reference, itself checked against scipy's DOP853 in the tests);
+  - the study (23 parameters x levels) on the default paths (compiled DOP853 at
+    default tolerances; the stiff path below an exponent of 0.5) at the given
+    accuracy: wall time, runs/s, failures and their reasons;
+  - the low-exponent region on its own line: the runs on the stiff path (compiled
+    Radau, DELTA continuation), their wall time, the DELTA reached, the worst
+    error estimate, and how many runs stopped looser than the accuracy;
+  - the accuracy of the explicit runs: the largest relative RMS difference against
+    compiled DOP853 at rtol 1e-10 (the reference, itself checked against scipy's
+    DOP853 in the tests);
   - the baseline: per-run scipy solve_ivp (RK45, rtol 1e-6) on a sample of the
     same runs, extrapolated to the study, and the speed-up ratio;
   - the regions separately: exponents below 0.6 (infinite force-law slope at
@@ -51,6 +56,26 @@ def run_all(points, settings):
     return out, time.perf_counter() - start
 
 
+def low_exponent_line(points, results, accuracy):
+    """The runs on the stiff path: runs, wall, DELTA reached, worst error estimate."""
+    stiff = [(pt, r) for pt, r in zip(points, results) if r.solver.get("path") == "stiff"]
+    if not stiff:
+        print("  stiff path (low exponents): no runs")
+        return
+    wall = sum(r.stats.wall_s for _, r in stiff)
+    ok = [(pt, r) for pt, r in stiff if r.ok]
+    print(f"  stiff path (low exponents): {len(stiff)} runs, {wall:.1f} s "
+          f"({wall / len(stiff):.2f} s/run), {len(stiff) - len(ok)} failed")
+    if ok:
+        reached = [r.solver["linear_core"] for _, r in ok]
+        (n, lvl, _), r = max(ok, key=lambda item: item[1].error_estimate)
+        looser = sum(r_.error_estimate > accuracy for _, r_ in ok)
+        print(f"    DELTA reached {min(reached):g} .. {max(reached):g} "
+              f"(median {float(np.median(reached)):g}); worst error estimate "
+              f"{r.error_estimate:.2g} ({n} at {lvl} %); {looser} runs looser than "
+              f"the accuracy {accuracy:g}")
+
+
 def plain_python_rhs(p):
     """The spec's equations written the way a user would: plain Python, small-angle."""
     m, J, m_f, m_r, a, b = p.m, p.J, p.m_f, p.m_r, p.a, p.b
@@ -88,14 +113,18 @@ def main() -> None:
     ap.add_argument("--levels", default="1:200:1")
     ap.add_argument("--params", default=",".join(NAMES))
     ap.add_argument("--baseline-sample", type=int, default=20)
+    ap.add_argument("--accuracy", type=float, default=1e-5,
+                    help="relative RMS accuracy of the runs (the sweep's target)")
     ap.add_argument("--quick", action="store_true", help="levels 1:200:10, for a first look")
     args = ap.parse_args()
     levels = parse_levels("1:200:10" if args.quick else args.levels)
     names = parse_param_names(args.params)
     points = study_points(names, levels)
-    fast = Settings()
-    reference = Settings(rtol=1e-10, atol=1e-13)
-    simulate(nominal(), fast)  # compile (numba cache) outside the timings
+    fast = Settings(accuracy=args.accuracy)
+    reference = Settings(rtol=1e-10, atol=1e-13, path="explicit")
+    # compile (numba cache) outside the timings, both paths
+    simulate(nominal(), fast)
+    simulate(nominal().replace(d_rs=0.3), Settings(grid=OutputGrid(t_end=1.0), path="stiff"))
 
     print(f"analytic study: {len(names)} parameters x {len(levels)} levels = {len(points)} runs")
     print(f"fast path: compiled DOP853 rtol={fast.rtol:g} atol={fast.atol:g}, "
@@ -116,11 +145,14 @@ def main() -> None:
             reasons.setdefault(r.reason.split(":")[0], []).append(f"{n}@{lvl}%")
     for reason, where in reasons.items():
         print(f"    failed ({reason}): {len(where)} runs, e.g. {', '.join(where[:6])}")
+    low_exponent_line(points, results, args.accuracy)
 
-    print(f"reference: compiled DOP853 rtol={reference.rtol:g} atol={reference.atol:g}")
-    ref_results, ref_wall = run_all(points, reference)
+    print(f"reference: compiled DOP853 rtol={reference.rtol:g} atol={reference.atol:g}, "
+          "the runs on the explicit path")
+    explicit = [(pt, r) for pt, r in zip(points, results) if r.solver.get("path") == "explicit"]
+    ref_results, ref_wall = run_all([pt for pt, _ in explicit], reference)
     errors = []
-    for (n, lvl, _), r, ref in zip(points, results, ref_results):
+    for ((n, lvl, _), r), ref in zip(explicit, ref_results):
         if r.ok and ref.ok and ref.rms > 0:
             errors.append((abs(r.rms - ref.rms) / ref.rms, n, lvl))
     errors.sort(reverse=True)
