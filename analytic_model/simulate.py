@@ -1,13 +1,17 @@
 """Simulation of the reference ODE: the explicit path, the stiff path and the choice between them.
 
-explicit  compiled DOP853 (`fast`, the default for exponents of 1 and above) or
-          any scipy method (backend "scipy"), on the spec's model as written.
+explicit  compiled DOP853 (`fast`) or any scipy method (backend "scipy"), on
+          the spec's model as written; the error estimate is a measured multiple
+          of rtol.
 stiff     compiled Radau IIA 5 (`stiff`) on the model with a linear core of width
           DELTA (see `equations`), continued in DELTA towards 0: the spec's model
-          is the limit, and the run returns the last RMS with an error estimate.
+          is the limit, and the run returns the last RMS with an error estimate
+          from the continuation (`_limit`).
 
-Which path runs is decided from the force-law exponents (`choose_path`), never
-from which parameter is being varied, and recorded in `Response.solver`.
+Which path runs is decided from the force-law exponents (`choose_path`: the
+stiff path below STIFF_BELOW) and, in auto mode, from the explicit path's step
+rate (a run that crawls past its pro-rata budget goes to the stiff path), never
+from which parameter is being varied; it is recorded in `Response.solver`.
 """
 
 from __future__ import annotations
@@ -32,7 +36,15 @@ ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-
 # Measured choices of the paths (the figures: README, low-exponent region).
 STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
 DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
-EXPLICIT_ERROR_PER_RTOL = 100.0  # the explicit path's relative RMS error per unit rtol
+# The explicit path's relative RMS error per unit rtol, measured at rtol 1e-9 against
+# rtol 1e-11..1e-12 on study points: at most 1.6e-7 with every exponent >= 1 (220
+# points over the 23 parameters), 2.8e-6 with an exponent in [0.5, 1) (the slope
+# of the law is infinite at zero there; worst at s_fs = 0.5). Proportional to rtol
+# above 1e-9 (rtol 1e-8: at most 2.8e-6, resp. 1.6e-6), not below it (rtol 1e-10
+# still gave 1.7e-7, resp. 1.1e-6): RTOL_FLOOR.
+EXPLICIT_ERROR_PER_RTOL = 300.0
+EXPLICIT_ERROR_PER_RTOL_BELOW_1 = 3000.0
+RTOL_FLOOR = 1e-9
 
 
 @dataclass(frozen=True)
@@ -50,7 +62,8 @@ class Settings:
     integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
     "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
     scipy's OdeSolver classes) and its tolerances `rtol`, `atol`; the budgets that
-    stop a run that crawls (`max_steps` per solve, `max_wall_s` per run). A
+    stop a run that crawls (`max_steps`: per solve on the explicit path, for all
+    DELTA levels together on the stiff path; `max_wall_s` per run). A
     `linear_core` > 0 fixes DELTA (no continuation) on either path.
     """
 
@@ -165,13 +178,17 @@ def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
     return Y, stats, reason
 
 
+def smallest_exponent(params: ParameterSet) -> float:
+    return min(params[n] for n in EXPONENT_NAMES)
+
+
 def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
     """The path a run takes, and why (recorded in the result)."""
     if settings.path != "auto":
         return settings.path, "asked for"
     if settings.backend == "scipy":
         return "explicit", "backend 'scipy' (the scipy method asked for)"
-    n_min = min(params[n] for n in EXPONENT_NAMES)
+    n_min = smallest_exponent(params)
     if n_min < STIFF_BELOW:
         return "stiff", f"smallest force-law exponent {n_min:g} < {STIFF_BELOW:g}"
     return "explicit", f"smallest force-law exponent {n_min:g} >= {STIFF_BELOW:g}"
@@ -196,11 +213,12 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     if path == "explicit":
         response = _explicit(params, settings, why)
         # The explicit path stops early (pro rata) when it crawls; in auto mode a
-        # crawl caused by an exponent below 1 goes to the stiff path instead.
-        n_min = min(params[n] for n in EXPONENT_NAMES)
+        # crawl caused by an exponent below 1 goes to the stiff path instead, with
+        # what the attempt spent counted in the run's budgets.
         if (settings.path == "auto" and settings.backend == "numba" and not response.ok
-                and response.reason.startswith("step budget") and n_min < 1.0):
-            return _stiff(params, settings, f"the explicit path stopped ({response.reason})")
+                and response.reason.startswith("step budget") and smallest_exponent(params) < 1):
+            return _stiff(params, settings, f"the explicit path stopped ({response.reason})",
+                          spent=response.stats)
         return response
     return _stiff(params, settings, why)
 
@@ -214,12 +232,14 @@ def _explicit(params: ParameterSet, settings: Settings, why: str) -> Response:
                                                    settings.max_steps, settings.max_wall_s)
     else:
         Y, stats, reason = integrate_scipy(q, t_grid, settings)
-    estimate = EXPLICIT_ERROR_PER_RTOL * settings.rtol
+    n_min = smallest_exponent(params)
+    per_rtol = EXPLICIT_ERROR_PER_RTOL if n_min >= 1.0 else EXPLICIT_ERROR_PER_RTOL_BELOW_1
+    estimate = per_rtol * max(settings.rtol, RTOL_FLOOR)
     solver = {**settings.solver_record(), "path": "explicit", "path_reason": why,
               "error_estimate": estimate,
-              "error_estimate_basis": f"{EXPLICIT_ERROR_PER_RTOL:g} x rtol, measured against "
-                                      "rtol 1e-12 on the study points (exponents >= "
-                                      f"{STIFF_BELOW:g})"}
+              "error_estimate_basis": f"{per_rtol:g} x max(rtol, {RTOL_FLOOR:g}) (the worst "
+                                      "measured against a tight solve on the study points, "
+                                      f"exponents {'>= 1' if n_min >= 1.0 else 'below 1'})"}
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)
     return _response(params, settings, q, t_grid, Y, stats, solver, estimate)
@@ -236,12 +256,14 @@ def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Respon
                     error_estimate=estimate)
 
 
-def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
+def _stiff(params: ParameterSet, settings: Settings, why: str,
+           spent: SolverStats | None = None) -> Response:
     """Radau at a sequence of rungs (DELTA, rtol), each one a full run; the last one is returned.
 
     Continuation (linear_core = 0): DELTA = DELTAS[0], DELTAS[1], ... until two
     consecutive RMS differ by at most `accuracy` (relative), see `_limit`. Fixed
-    DELTA (linear_core > 0): the run at rtol and a check at rtol/10.
+    DELTA (linear_core > 0): the run at rtol and a check at rtol/10. `spent`: what
+    an explicit attempt before it used of the run's budgets.
     """
     if settings.linear_core > 0:
         rtol, atol = stiff_tolerances(settings.accuracy, settings.linear_core)
@@ -249,8 +271,9 @@ def _stiff(params: ParameterSet, settings: Settings, why: str) -> Response:
     else:
         rungs = [(delta, *stiff_tolerances(settings.accuracy, delta)) for delta in DELTAS]
     t_grid = settings.grid.times()
-    start = time.perf_counter()
-    total = SolverStats()
+    spent = spent or SolverStats()
+    start = time.perf_counter() - spent.wall_s
+    total = SolverStats(steps=spent.steps, function_evaluations=spent.function_evaluations)
     levels = []
     stop = ""
     last = None

@@ -205,6 +205,25 @@ def _newton(system, q, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, Z, F, ytmp
 
 
 @njit(cache=True)
+def _norm(v, scale):
+    """RMS of v / scale (scipy's norm of the scaled error)."""
+    acc = 0.0
+    for i in range(v.shape[0]):
+        acc += (v[i] / scale[i]) ** 2
+    return math.sqrt(acc / v.shape[0])
+
+
+@njit(cache=True)
+def _collocation(Z, y_old, x, i):
+    """Component i of a step's cubic collocation polynomial at x = (t - t_old)/h
+    (scipy's RadauDenseOutput: y_old + (Z.T P) [x, x^2, x^3])."""
+    Q0 = Z[0, i] * P[0, 0] + Z[1, i] * P[1, 0] + Z[2, i] * P[2, 0]
+    Q1 = Z[0, i] * P[0, 1] + Z[1, i] * P[1, 1] + Z[2, i] * P[2, 1]
+    Q2 = Z[0, i] * P[0, 2] + Z[1, i] * P[1, 2] + Z[2, i] * P[2, 2]
+    return y_old[i] + x * (Q0 + x * (Q1 + x * Q2))
+
+
+@njit(cache=True)
 def _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old):
     """Step-size factor of the predictive controller (scipy's predict_factor)."""
     if error_norm_old < 0.0 or h_abs_old < 0.0 or error_norm == 0.0:
@@ -274,10 +293,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 for r in range(3):
                     x = (t + h * C[r] - work[W_T_OLD]) / h_old
                     for i in range(n):
-                        Q0 = Z[0, i] * P[0, 0] + Z[1, i] * P[1, 0] + Z[2, i] * P[2, 0]
-                        Q1 = Z[0, i] * P[0, 1] + Z[1, i] * P[1, 1] + Z[2, i] * P[2, 1]
-                        Q2 = Z[0, i] * P[0, 2] + Z[1, i] * P[1, 2] + Z[2, i] * P[2, 2]
-                        Z0[r, i] = y_old[i] + x * (Q0 + x * (Q1 + x * Q2)) - y[i]
+                        Z0[r, i] = _collocation(Z, y_old, x, i) - y[i]
             else:
                 Z0[:, :] = 0.0
             for i in range(n):
@@ -310,11 +326,9 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 ZE[i] = (Znew[0, i] * E[0] + Znew[1, i] * E[1] + Znew[2, i] * E[2]) / h
                 err[i] = f[i] + ZE[i]
             _lu_solve(LUr, pivr, err)
-            acc = 0.0
             for i in range(n):
                 scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
-                acc += (err[i] / scale[i]) ** 2
-            error_norm = math.sqrt(acc / n)
+            error_norm = _norm(err, scale)
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
             if rejected and error_norm > 1.0:
                 for i in range(n):
@@ -324,10 +338,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 for i in range(n):
                     err[i] += ZE[i]
                 _lu_solve(LUr, pivr, err)
-                acc = 0.0
-                for i in range(n):
-                    acc += (err[i] / scale[i]) ** 2
-                error_norm = math.sqrt(acc / n)
+                error_norm = _norm(err, scale)
             if not math.isfinite(error_norm):
                 status = NON_FINITE
                 break
@@ -372,10 +383,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
         while k < n_grid and t_grid[k] <= t:
             x = (t_grid[k] - work[W_T_OLD]) / h
             for i in range(n):
-                Q0 = Z[0, i] * P[0, 0] + Z[1, i] * P[1, 0] + Z[2, i] * P[2, 0]
-                Q1 = Z[0, i] * P[0, 1] + Z[1, i] * P[1, 1] + Z[2, i] * P[2, 1]
-                Q2 = Z[0, i] * P[0, 2] + Z[1, i] * P[1, 2] + Z[2, i] * P[2, 2]
-                Y[k, i] = y_old[i] + x * (Q0 + x * (Q1 + x * Q2))
+                Y[k, i] = _collocation(Z, y_old, x, i)
             k += 1
         ints[I_SAMPLE] = k
         for i in range(n):
