@@ -334,22 +334,30 @@ def _differences(levels) -> list[float]:
             for a, b in zip(levels, levels[1:])]
 
 
+def _estimate(d: list[float]) -> float:
+    """Error estimate of the last level from the differences d (two at least).
+
+    The last difference, undivided, but at least a tenth of the one before:
+    RMS(DELTA) converges about linearly in DELTA (d_rs = 0.05 d_rs0: a tenfold
+    drop per decade, 0.12, 0.11, 0.10, 0.10), so a larger drop is partly chance
+    (spring cores wander: s_rt = 0.22 dropped 100x, then rose 3x).
+    """
+    return max(d[-1], 0.1 * d[-2])
+
+
 def _converged(levels, accuracy: float) -> bool:
-    """Two differences at least (three levels), the last within accuracy and smaller than the one before."""
     d = _differences(levels)
-    return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
+    return len(d) >= 2 and _estimate(d) <= accuracy
 
 
 def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
     """(error estimate, verdict) of a finished sequence of levels; estimate None = failed.
 
-    Converged: the last difference, undivided (RMS(DELTA) converges roughly
-    linearly, so this overstates the error of the last level, but convergence
-    is not always monotone). Not converged (floor or budget reached) but
-    bounded: the larger of the last two differences, an error bar for a
-    sequence that settles or wanders in a band. Bounded means three levels at
-    least and a last difference at most twice the largest before it (a band;
-    more than that is a divergence). Otherwise no bound: failed.
+    Converged: `_estimate` within accuracy. Not converged (floor or budget
+    reached) but bounded: `_estimate` all the same, a looser error bar. Bounded
+    means three levels at least and a last difference at most twice the
+    largest before it (the sequence settles or wanders in a band; more than
+    that is a divergence). Otherwise no bound: failed.
     """
     d = _differences(levels)
     if fixed:
@@ -358,7 +366,8 @@ def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
         return None, "fixed DELTA: the run and its tolerance check did not both finish"
     reached = f"DELTA {levels[-1]['delta']:g}" if levels else "no DELTA"
     if _converged(levels, accuracy):
-        return d[-1], f"converged at {reached}: last difference {d[-1]:.2g} <= accuracy {accuracy:g}"
+        return _estimate(d), (f"converged at {reached}: error estimate {_estimate(d):.2g} "
+                              f"<= accuracy {accuracy:g}")
     if len(d) < 2:
         return None, (f"DELTA continuation without a bound: {len(levels)} level(s) solved, "
                       f"reached {reached}" + (f", last difference {d[-1]:.2g}" if d else ""))
@@ -366,6 +375,5 @@ def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
         return None, (f"DELTA continuation diverging: reached {reached}, "
                       f"last difference {d[-1]:.2g} more than twice all before "
                       f"({', '.join(f'{x:.2g}' for x in d[:-1])})")
-    estimate = max(d[-2], d[-1])
-    return estimate, (f"not converged to accuracy {accuracy:g}: reached {reached}, "
-                      f"bounded, error estimate {estimate:.2g} (the larger of the last two differences)")
+    return _estimate(d), (f"not converged to accuracy {accuracy:g}: reached {reached}, "
+                          f"bounded, error estimate {_estimate(d):.2g}")

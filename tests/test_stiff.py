@@ -245,13 +245,35 @@ def test_auto_path_below_the_threshold_runs_the_continuation_and_records_it():
     assert deltas == list(DELTAS[:len(deltas)]) and len(deltas) >= 3
     assert r.rms == s["levels"][-1]["rms"] and s["linear_core"] == deltas[-1]
     rms = np.array([level["rms"] for level in s["levels"]])
-    last = abs(rms[-1] - rms[-2]) / rms[-1]
-    assert r.error_estimate == s["error_estimate"] == last <= 1e-5
+    d = np.abs(np.diff(rms)) / np.abs(rms[1:])
+    assert r.error_estimate == s["error_estimate"] == max(d[-1], d[-2] / 10) <= 1e-5
     assert "converged" in s["verdict"]
     # the estimate is honest: one DELTA further changes the RMS by less than it
     tighter = simulate(p, Settings(grid=SHORT, accuracy=1e-5, linear_core=deltas[-1] / 10,
                                    path="stiff"))
     assert abs(tighter.rms - r.rms) / r.rms <= r.error_estimate
+
+
+def test_continuation_verdicts():
+    from analytic_model.simulate import _limit
+
+    def levels(rms):
+        return [{"delta": d, "rms": r} for d, r in zip(DELTAS, rms)]
+
+    limit = 2.0
+    linear = [limit * (1 + 10.0 ** -k) for k in range(1, 6)]  # differences ~1e-2, 1e-3, ...
+    estimate, verdict = _limit(levels(linear), 1e-4, fixed=False)
+    assert verdict.startswith("converged") and 1e-5 < estimate < 1e-4
+    assert abs(linear[-1] - limit) / limit < estimate  # the estimate covers the error
+    # a lucky last step earns no more than a tenfold drop
+    estimate, _ = _limit(levels([1.0, 1.01, 1.0101, 1.010100001]), 1e-4, fixed=False)
+    assert estimate == pytest.approx(1e-5, rel=0.02)
+    # a band (floor or budget reached): bounded, ok with the looser estimate
+    estimate, verdict = _limit(levels([1.0, 1.02, 1.01, 1.015]), 1e-5, fixed=False)
+    assert verdict.startswith("not converged") and estimate == pytest.approx(0.005 / 1.015)
+    # growing differences, or too few levels: no bound
+    assert _limit(levels([1.0, 1.001, 1.011]), 1e-5, fixed=False)[0] is None
+    assert _limit(levels([1.0, 1.001]), 1e-5, fixed=False)[0] is None
 
 
 def test_explicit_path_that_crawls_falls_back_to_the_stiff_path():
