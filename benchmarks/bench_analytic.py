@@ -27,6 +27,7 @@ import argparse
 import math
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from analytic_model import NAMES, OutputGrid, Settings, nominal, simulate  # noqa: E402
 from analytic_model.parameters import EXPONENT_NAMES  # noqa: E402
+from analytic_model.simulate import STIFF_BELOW  # noqa: E402
 from compare.plan import parse_levels, parse_param_names  # noqa: E402
 
 
@@ -67,13 +69,12 @@ def low_exponent_line(points, results, accuracy):
     print(f"  stiff path (low exponents): {len(stiff)} runs, {wall:.1f} s "
           f"({wall / len(stiff):.2f} s/run), {len(stiff) - len(ok)} failed")
     if ok:
-        reached = [r.solver["linear_core"] for _, r in ok]
+        reached = Counter(r.solver["linear_core"] for _, r in ok)
         (n, lvl, _), r = max(ok, key=lambda item: item[1].error_estimate)
         looser = sum(r_.error_estimate > accuracy for _, r_ in ok)
-        print(f"    DELTA reached {min(reached):g} .. {max(reached):g} "
-              f"(median {float(np.median(reached)):g}); worst error estimate "
-              f"{r.error_estimate:.2g} ({n} at {lvl} %); {looser} runs looser than "
-              f"the accuracy {accuracy:g}")
+        print("    DELTA reached: " + ", ".join(f"{d:g} x{c}" for d, c in sorted(reached.items())))
+        print(f"    worst error estimate {r.error_estimate:.2g} ({n} at {lvl} %); "
+              f"{looser} runs looser than the accuracy {accuracy:g}")
 
 
 def plain_python_rhs(p):
@@ -127,8 +128,9 @@ def main() -> None:
     simulate(nominal().replace(d_rs=0.3), Settings(grid=OutputGrid(t_end=1.0), path="stiff"))
 
     print(f"analytic study: {len(names)} parameters x {len(levels)} levels = {len(points)} runs")
-    print(f"fast path: compiled DOP853 rtol={fast.rtol:g} atol={fast.atol:g}, "
-          f"step budget {fast.max_steps}")
+    print(f"default paths: compiled DOP853 rtol={fast.rtol:g} atol={fast.atol:g}; "
+          f"compiled Radau with DELTA continuation below an exponent of {STIFF_BELOW:g}, "
+          f"accuracy {fast.accuracy:g}; step budget {fast.max_steps}")
     results, wall = run_all(points, fast)
     low = np.array([low_exponent(n, p) for n, _, p in points])
     walls = np.array([r.stats.wall_s for r in results])
