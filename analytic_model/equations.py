@@ -3,8 +3,9 @@
 State vector y = [x_m, phi, x_f, x_r, x_m', phi', x_f', x_r'].
 
 The functions are compiled with numba (scalar code, no allocation in the
-right-hand side) so that scipy's integrators, the energy check and the fast
-batch integrator all evaluate the very same equations.  Parameters travel as one
+right-hand side) so that scipy's integrators, the energy check, the fast
+explicit integrator and the stiff path (with the analytic Jacobian
+`jacobian_into`) all evaluate the very same equations.  Parameters travel as one
 float64 vector built by `pack()`; its layout is the `P_*` indices below.
 
 Kinematics
