@@ -159,7 +159,8 @@ def test_tasks_are_small_and_skip_what_is_done():
     (["--levels", "a:b"], "START:STOP"),
     (["--jobs", "0"], "--jobs 0"),
     (["--set", "m=-1"], "'m'"),
-    (["--model", "both", "--kinematics", "small-angle"], "not available for model 'mbs'"),
+    # (in a plan of both, --kinematics goes to the model that offers it: that runs)
+    (["--model", "mbs", "--kinematics", "small-angle"], "not available for model 'mbs'"),
 ])
 def test_bad_sweep_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     code = cli.main(["sweep", "--out", str(tmp_path / "x"), "--quiet", *argv])
