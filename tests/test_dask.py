@@ -64,6 +64,7 @@ def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(tmp_path, dask_address, s
     assert without_timing(results(tmp_path / "store")) == serial
 
 
+@pytest.mark.slow
 def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_address, serial,
                                                               small_plan, faults, results,
                                                               without_timing):
@@ -108,6 +109,7 @@ def test_dask_local_from_the_cli_gives_the_serial_table_and_stops_its_workers(
     assert without_timing(results(tmp_path / "d")) == without_timing(results(tmp_path / "s"))
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_what_finished_and_leaves_no_worker_behind(tmp_path, processes,
                                                                 wait_for_first_flush):
     # Its own session, so that SIGINT goes to the whole group, as Ctrl-C in a terminal.

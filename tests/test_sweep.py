@@ -58,6 +58,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     assert [s["new_runs"] for s in store.read_provenance(tmp_path / "cut")["sessions"]] == [4, 6]
 
 
+@pytest.mark.slow
 def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path, wait_for_first_flush):
     # 400 runs (8 s or more): still running when the first batch is saved, however idle
     args = ["sweep", "--params", "m_f,m_r", "--levels", "1:200", "--quiet"]
