@@ -100,3 +100,15 @@ def test_run_both_covers_the_seconds_asked_for():
     assert ode.time[-1] == pytest.approx(0.35) and mbs.time.size == ode.time.size
     assert ode.kinematics == "small-angle" and mbs.kinematics == "exact"
     assert OutputGrid(t_end=0.35).n_samples == ode.time.size
+
+
+def test_a_write_that_fails_leaves_no_file(tmp_path, monkeypatch):
+    import os
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", full_disk)
+    with pytest.raises(OSError):
+        animation.write_gif([np.zeros((8, 8, 3), dtype=np.uint8)] * 2, tmp_path / "x.gif", 5)
+    assert list(tmp_path.iterdir()) == []  # neither the GIF nor a temporary file
