@@ -58,6 +58,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     assert [s["new_runs"] for s in store.read_provenance(tmp_path / "cut")["sessions"]] == [4, 6]
 
 
+@pytest.mark.slow
 def test_a_killed_cli_sweep_resumes_to_the_same_table(tmp_path, wait_for_first_flush):
     # 400 runs (8 s or more): still running when the first batch is saved, however idle
     args = ["sweep", "--params", "m_f,m_r", "--levels", "1:200", "--quiet"]
@@ -159,6 +160,7 @@ def test_tasks_are_small_and_skip_what_is_done():
     (["--levels", "a:b"], "START:STOP"),
     (["--jobs", "0"], "--jobs 0"),
     (["--set", "m=-1"], "'m'"),
+    # (in a plan of both, --kinematics goes to the model that offers it: that runs)
     (["--model", "mbs", "--kinematics", "small-angle"], "not available for model 'mbs'"),
 ])
 def test_bad_sweep_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
