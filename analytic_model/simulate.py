@@ -302,7 +302,7 @@ def _stiff(params: ParameterSet, settings: Settings, why: str,
             response = _response(params, settings, q, t_grid, Y, stats, {}, None)
             reason = response.reason
         if reason:
-            stop = f"DELTA {delta:g} m, rtol {level_rtol:g}: {reason}"
+            stop = f"{reason} (at DELTA {delta:g} m, rtol {level_rtol:g})"
             break
         last = response
         levels.append({"delta": delta, "rtol": level_rtol, "atol": level_atol, "rms": last.rms,
@@ -321,7 +321,7 @@ def _stiff(params: ParameterSet, settings: Settings, why: str,
               "error_estimate": estimate}
     if estimate is None:
         return failed("analytic", settings.kinematics, params, solver,
-                      f"{verdict}; {stop}" if stop else verdict, total)
+                      f"{stop}; {verdict}" if stop else verdict, total)
     last.solver = solver
     last.stats = total
     last.error_estimate = estimate
