@@ -27,7 +27,7 @@ from pathlib import Path
 from firetruck_core import NAMES, ParameterSet, Response, nominal
 
 from . import executors, models, report, verify
-from .plan import MODEL_CHOICES, Plan
+from .plan import MODEL_CHOICES, Plan, with_study_accuracy
 from .sensitivity import SET_NAMES, SETS
 from .sweep import run_sweep
 
@@ -79,7 +79,7 @@ class OAT:
 
     `levels` in whole percent of the base value (default 1..200); `base` a parameter
     set or changes over nominal; `options` the models' settings options (each model
-    takes its own, as with the CLI).
+    takes its own, as with the CLI; `accuracy` defaults to plan.STUDY_ACCURACY).
     """
 
     models: str | Sequence[str] = "analytic"
@@ -90,9 +90,10 @@ class OAT:
     options: dict = field(default_factory=dict)
 
     def plan(self) -> Plan:
-        return Plan(models=_model_names(self.models), params=tuple(self.params),
-                    levels=tuple(self.levels), base=parameters(self.base),
-                    kinematics=self.kinematics, options=dict(self.options))
+        names = _model_names(self.models)
+        return Plan(models=names, params=tuple(self.params), levels=tuple(self.levels),
+                    base=parameters(self.base), kinematics=self.kinematics,
+                    options=with_study_accuracy(names, dict(self.options)))
 
     def n_runs(self) -> int:
         return self.plan().n_runs()

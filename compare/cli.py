@@ -24,7 +24,8 @@ from firetruck_core.parameters import ParameterSet, nominal, validate_value
 from firetruck_core.road import ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad, parse_road, write_profile_csv
 
 from . import calibrate, executors, interrupts, models, report, reproduce, store, verify
-from .plan import MODEL_CHOICES, Plan, default_params, parse_levels, parse_param_names
+from .plan import (MODEL_CHOICES, STUDY_ACCURACY as SWEEP_ACCURACY, Plan, default_params,
+                   parse_levels, parse_param_names, with_study_accuracy)
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
 
@@ -133,8 +134,12 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                         "(a stated regularisation; default 0 = off)")
     p.add_argument("--method", help="solver method (analytic: a scipy method, default DOP853)")
     p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
-    p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
-    p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
+    p.add_argument("--accuracy", type=float, metavar="E",
+                   help="relative RMS error a run aims at and checks (the analytic stiff path's "
+                        "continuation, the MBS accuracy check); sweep, reproduce and gsa "
+                        f"default to {SWEEP_ACCURACY:g}, simulate to each model's tight default")
+    p.add_argument("--rtol", type=float, help="analytic: relative tolerance of the explicit integrator")
+    p.add_argument("--atol", type=float, help="analytic: absolute tolerance of the explicit integrator")
     p.add_argument("--max-steps", type=_step_budget, help="per-run step budget; exceeded = failed")
     p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
 
@@ -152,7 +157,7 @@ def road_option(args):
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                road=road_option(args),
+                road=road_option(args), accuracy=args.accuracy,
                 linear_core=args.linear_core, method=args.method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
@@ -184,6 +189,10 @@ def cmd_simulate(args) -> int:
     return EXIT_OK if response.ok else EXIT_FAILED
 
 
+def study_options(args) -> dict:
+    return with_study_accuracy(MODEL_CHOICES[args.model], model_options(args))
+
+
 def sweep_plan(args) -> Plan:
     base = base_parameters(args.params_file, args.assignments)
     try:
@@ -191,7 +200,7 @@ def sweep_plan(args) -> Plan:
                     params=(parse_param_names(args.params) if args.params is not None
                             else default_params(road_option(args))),
                     levels=parse_levels(args.levels), base=base, kinematics=args.kinematics,
-                    options=model_options(args))
+                    options=study_options(args))
         plan.record()  # builds each model's Settings once: bad options fail here
     except ValueError as exc:
         raise UsageError(str(exc)) from None

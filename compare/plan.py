@@ -19,9 +19,20 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_val
 from . import models
 
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
+# The relative RMS error a study run needs: an error e per RMS moves an SI by at most about
+# 200 e, so 1e-5 moves it by 0.002, fifty times below the smallest set threshold (0.1).
+STUDY_ACCURACY = 1e-5
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
+
+
+def with_study_accuracy(model_names, options: dict) -> dict:
+    """`options` with accuracy = STUDY_ACCURACY unless given (where every model takes it)."""
+    if options.get("accuracy") is None and all("accuracy" in models.option_names(m)
+                                               for m in model_names):
+        return {**options, "accuracy": STUDY_ACCURACY}
+    return options
 
 
 def default_params(road=None) -> tuple[str, ...]:
