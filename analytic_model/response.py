@@ -67,6 +67,7 @@ class Response:
     states: np.ndarray | None = None  # shape (n_samples, 8), columns STATE_NAMES
     rms: float | None = None  # m/s^2
     stats: SolverStats = field(default_factory=SolverStats)
+    error_estimate: float | None = None  # the run's estimated relative RMS error (None: unknown)
 
     @property
     def ok(self) -> bool:
@@ -84,6 +85,7 @@ class Response:
             "status": self.status,
             "reason": self.reason,
             "rms": self.rms,
+            "error_estimate": self.error_estimate,
             "params": self.params.to_dict(),
             "param_set": self.params.name,
             "solver": self.solver,

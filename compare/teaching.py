@@ -371,7 +371,7 @@ def document(m: dict, pngs: list[str]) -> str:
         f"at most {num_series:.2e} m/s² in the series - RK44's error at h = "
         f"{acc['step_size']:g} s. Its own step-halving estimate was "
         f"{acc['rms_estimate_rel']:.2e} (RMS, relative) and {acc['series_estimate']:.2e} "
-        f"m/s² (series), accepted against rtol {ms.rtol:g} and series_atol "
+        f"m/s² (series), accepted against accuracy {ms.accuracy:g} and series_atol "
         f"{ms.series_atol:g}. This part does shrink with h: under halving the MBS error "
         f"fell with observed order {conv['mbs'].measured:.2f} ({conv['mbs'].detail.split(';')[0]}). "
         f"RK44 is fourth order only for smooth forces; `|D|**n` is not smooth at zero "

@@ -1,6 +1,17 @@
-"""Simulation of the multibody model: fixed-step explicit RK with a step-halving accuracy check.
+"""Simulation of the multibody model: two paths, chosen per run, each with an accuracy check.
 
-Why this solver: the road enters as a function of time inside the tire force laws, so the
+explicit  fixed-step explicit RK (RK44) on the spec's force laws, with a step-halving accuracy
+          check (below). The default wherever the force-law exponents allow it.
+stiff     the spec's model as the limit DELTA -> 0 of the model with a linear core of width
+          DELTA (`truck.core_values`), for force-law exponents well below 1 (and for runs the
+          explicit check refuses): a DELTA continuation, then step halving at the last DELTA;
+          the run returns the last RMS with `error_estimate` (see `_stiff`).
+
+Which path runs (`choose_path`) follows from the force-law exponents and from the explicit
+path failing its check, never from which parameter is varied; it is recorded in
+`Response.solver` ("path", "path_reason").
+
+Why the explicit path: the road enters as a function of time inside the tire force laws, so the
 model is a plain ODE2 system without constraints, which explicit solvers integrate exactly
 as written. A fixed step lands every sensor sample on the 0.01 s output grid (adaptive
 DOPRI5/ODE23 do not) and bounds the work in advance (no hang at a minimum step size).
@@ -9,7 +20,7 @@ Why the check: fixed-step RK can be silently wrong at extreme parameters (expone
 below 1 make the force law's slope infinite at zero; light axles make the system stiff).
 Every result is therefore computed twice, at h and at 2h; the run is accepted when
 
-    dRMS(h, 2h) <= rtol * RMS(h) + atol      and
+    dRMS(h, 2h) <= accuracy * RMS(h) + atol      and
     max_i |a_i(h) - a_i(2h)| <= series_atol,
 
 where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`). Both
@@ -17,9 +28,10 @@ left-hand sides bound the error of the h result for any method order >= 1
 (err(h) ~ |X(h) - X(2h)| / (2**p - 1)); the power-law forces are not smooth at zero
 deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2:
 measured on 38 study points, the actual error reached 1.15x the undivided estimate, so the
-estimate is not divided by 2**p - 1 (Richardson) and is a guide, not a strict bound.
+estimate is not divided by 2**p - 1 (Richardson) and is a guide, not a strict bound; it is
+the run's `error_estimate`.
 Otherwise the step is halved (comparing with the previous run) up to `max_refinements` times, then the run is reported failed with the
-estimate, never as a number. A step that is unstable (non-finite result at h or 2h) is
+estimate, never as a number (or, with path "auto", handed to the stiff path). A step that is unstable (non-finite result at h or 2h) is
 halved in the same way. The default first step, 1.25 ms, is the largest at which almost
 every point of the study passes (at 2.5 ms against 5 ms hardly any does).
 """
@@ -36,11 +48,22 @@ import numpy as np
 from analytic_model.parameters import ParameterSet
 from analytic_model.response import OutputGrid, Response, SolverStats, failed, rms
 
-from .truck import METHODS, USER_FUNCTIONS, Diverged, SolveFailed, Truck
+from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, USER_FUNCTIONS,
+                    Diverged, SolveFailed, Truck, core_frequency)
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
 REAR_ROAD = ("as-written", "zero-before-delay")
+PATHS = ("auto", "explicit", "stiff")
+
+# Measured choices of the stiff path (figures: README, low-exponent region).
+STIFF_BELOW = 0.6  # auto: the stiff path when the smallest force-law exponent is below this
+# The continuation, 1e-4 m (m/s) down to 1e-8 (RK44) or 1e-7 (the implicit trapezoidal
+# rule: at d_rs = 0.11, DELTA = 1e-8 took 860k steps and 9.5M Newton iterations for 50 s,
+# 261 s, against 2 s at 1e-7; at 1e-9 Newton failed at its minimum step).
+DELTAS = {"RK44": (1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e-5, 1e-6, 1e-7)}
+# RK44 on a spring core: the first step resolves its oscillation, omega * h <= this.
+CORE_STEP_PHASE = 0.5
 
 
 @dataclass(frozen=True)
@@ -48,33 +71,46 @@ class Settings:
     """What to simulate and how (the same model options as analytic_model.Settings).
 
     Model options: `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
-    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the RMS).
-    Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python"), the
-    explicit `method` ("RK44", "RK67") and its fixed `step_size` (must divide the output
-    step); x_m'' from the suspension force sensors, or with `end_of_step_accelerations` from
-    the body's acceleration sensor at one more RHS evaluation per step (same values to
-    round-off). `REFERENCE` holds the previous default (1 ms, end-of-step accelerations),
-    the slower path that tests compare the default against. Accuracy check (see module
-    doc): `rtol`/`atol` on the RMS, `series_atol` on the
-    acceleration series, `max_refinements` step halvings; `accuracy_check=False` runs once
-    at `step_size` without any check (the solver record says so). Budgets over all runs of
-    one call: `max_steps` and `max_wall_s` (exceeded = failed).
+    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the RMS),
+    `linear_core` (DELTA > 0: each force law with exponent below 1 is the straight line
+    through 0 that meets it at |x| = DELTA, a stated regularisation, on either path, without
+    continuation; 0 = the spec's laws, reached on the stiff path as the limit DELTA -> 0).
+    Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python").
+    `path`: "auto" (`choose_path`, the default), "explicit" or "stiff" (module doc).
+    Explicit path: `method` ("RK44", "RK67") and its fixed first `step_size` (must divide
+    the output step); x_m'' from the suspension force sensors, or with
+    `end_of_step_accelerations` from the body's acceleration sensor at one more RHS
+    evaluation per step (same values to round-off). `REFERENCE` holds the previous default
+    (1 ms, end-of-step accelerations), the slower path that tests compare the default
+    against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
+    explicit check's tolerance on the RMS, with `atol`, and the stiff path's stopping
+    tolerance), `series_atol` the explicit check's tolerance on the acceleration series,
+    `max_refinements` the step halvings of the explicit check; `accuracy_check=False` runs the
+    explicit path once at `step_size` without any check (the solver record says so).
+    Stiff path: `stiff_step`, the first step of its integrator (must divide the output
+    step), and `stiff_refinements`, the step halvings of its check (each doubles the cost of
+    the run before; the default 2 ends the implicit trapezoidal rule at 0.125 ms). Budgets over all runs of one call: `max_steps` and `max_wall_s` (exceeded =
+    failed, or on the stiff path: the continuation stops where it is, see `_stiff`).
     """
 
     gravity: bool = False
     rear_road: str = "as-written"
     grid: OutputGrid = field(default_factory=OutputGrid)
     rms_t_start: float = 0.0
+    linear_core: float = 0.0
     user_functions: str = "symbolic"
+    path: str = "auto"
     method: str = "RK44"
     step_size: float = 1.25e-3
     end_of_step_accelerations: bool = False
-    rtol: float = 1e-6
+    accuracy: float = 1e-6
     atol: float = 1e-12
     series_atol: float = 1e-4
     max_refinements: int = 3
     accuracy_check: bool = True
-    max_steps: int = 1_000_000
+    stiff_step: float = 5e-4
+    stiff_refinements: int = 2
+    max_steps: int = 2_000_000
     max_wall_s: float = 600.0
 
     def __post_init__(self):
@@ -85,26 +121,35 @@ class Settings:
         if self.user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {self.user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
+        if self.path not in PATHS:
+            raise ValueError(f"path {self.path!r} is not one of {', '.join(PATHS)}")
         if self.method not in METHODS:
             raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)} "
                              "(fixed-step explicit Exudyn solvers)")
         dt = self.grid.dt
-        per_sample = dt / self.step_size if self.step_size > 0 else math.nan
-        if not (math.isfinite(self.step_size) and 0 < self.step_size <= dt
-                and abs(per_sample - round(per_sample)) < 1e-9 * per_sample):
-            raise ValueError(f"step_size = {self.step_size!r} must be in (0, {dt:g}] s and divide "
-                             f"the output step dt = {dt:g} s a whole number of times")
-        if not (isinstance(self.rtol, (int, float)) and math.isfinite(self.rtol)
-                and 0 < self.rtol < 1):
-            raise ValueError(f"rtol = {self.rtol!r} must be finite and in (0, 1) "
+        for name in ("step_size", "stiff_step"):
+            h = getattr(self, name)
+            per_sample = dt / h if isinstance(h, (int, float)) and h > 0 else math.nan
+            if not (math.isfinite(per_sample) and 0 < h <= dt
+                    and abs(per_sample - round(per_sample)) < 1e-9 * per_sample):
+                raise ValueError(f"{name} = {h!r} must be in (0, {dt:g}] s and divide "
+                                 f"the output step dt = {dt:g} s a whole number of times")
+        if not (isinstance(self.accuracy, (int, float)) and math.isfinite(self.accuracy)
+                and 0 < self.accuracy < 1):
+            raise ValueError(f"accuracy = {self.accuracy!r} must be finite and in (0, 1) "
                              "(relative RMS tolerance of the accuracy check)")
+        if not (isinstance(self.linear_core, (int, float)) and math.isfinite(self.linear_core)
+                and 0 <= self.linear_core <= MAX_LINEAR_CORE):
+            raise ValueError(f"linear_core = {self.linear_core!r} must be in "
+                             f"[0, {MAX_LINEAR_CORE:g}] (m, m/s; 0 = the spec's force laws)")
         for name in ("atol", "series_atol"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be finite and > 0 (m/s^2)")
-        if not (isinstance(self.max_refinements, int) and 0 <= self.max_refinements <= 10):
-            raise ValueError(f"max_refinements = {self.max_refinements!r} must be an integer "
-                             "in [0, 10]")
+        for name in ("max_refinements", "stiff_refinements"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and 0 <= value <= 10):
+                raise ValueError(f"{name} = {value!r} must be an integer in [0, 10]")
         if not isinstance(self.end_of_step_accelerations, bool):
             raise ValueError(f"end_of_step_accelerations = {self.end_of_step_accelerations!r} "
                              "must be True or False")
@@ -125,13 +170,14 @@ class Settings:
                 "step_size": self.step_size, "user_functions": self.user_functions,
                 "end_of_step_accelerations": self.end_of_step_accelerations,
                 "road": "prescribed u(t), u'(t) inside the tire force laws",
-                "accuracy_check": self.accuracy_check, "rtol": self.rtol, "atol": self.atol,
-                "series_atol": self.series_atol, "max_refinements": self.max_refinements,
+                "path": self.path, "linear_core": self.linear_core,
+                "accuracy_check": self.accuracy_check, "accuracy": self.accuracy,
+                "atol": self.atol, "series_atol": self.series_atol,
+                "max_refinements": self.max_refinements, "stiff_step": self.stiff_step,
+                "stiff_refinements": self.stiff_refinements,
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "grid": asdict(self.grid)}
-
-
 # The previous default, kept as the reference path: Settings(**REFERENCE).
 REFERENCE = {"step_size": 1e-3, "end_of_step_accelerations": True}
 
@@ -175,39 +221,95 @@ def rms_change(fine, coarse, t_start: float) -> float:
     return change / (2.0 * a.size * fine[3])
 
 
+def exponents_below_one(params: ParameterSet, laws=POWER_LAWS) -> list[str]:
+    """Names of the exponents of `laws` that are below 1 (those laws get a linear core)."""
+    return [n for _, n in laws if params[n] < 1.0]
+
+
+def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
+    """The path a run starts on, and why (recorded in the result).
+
+    "auto" takes the stiff path when the smallest force-law exponent is below STIFF_BELOW
+    (where the explicit check fails almost always, measured on the study), otherwise the
+    explicit path; `simulate` hands an explicit run that fails its check after step halving
+    to the stiff path."""
+    if settings.path != "auto":
+        return settings.path, "asked for"
+    n_min = min(params[n] for _, n in POWER_LAWS)
+    if n_min < STIFF_BELOW:
+        return "stiff", f"smallest force-law exponent {n_min:g} < {STIFF_BELOW:g}"
+    return "explicit", f"smallest force-law exponent {n_min:g} >= {STIFF_BELOW:g}"
+
+
+class _Budget:
+    """The step and wall-time budgets over all integrations of one `simulate` call."""
+
+    def __init__(self, settings: Settings, stats: SolverStats):
+        self.settings, self.stats, self.start = settings, stats, time.perf_counter()
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def check(self, n_steps: int, h: float) -> None:
+        """SolveFailed when a run of n_steps would exceed a budget."""
+        s = self.settings
+        if self.stats.steps + n_steps > s.max_steps:
+            raise SolveFailed(f"step budget exceeded: a run at h = {h:g} s needs {n_steps} "
+                              f"steps, {s.max_steps - self.stats.steps} of max_steps = "
+                              f"{s.max_steps} left")
+        if self.stats.steps and self.elapsed() * (1 + n_steps / self.stats.steps) > s.max_wall_s:
+            raise SolveFailed(f"wall-time budget exceeded: a run at h = {h:g} s would end "
+                              f"after max_wall_s = {s.max_wall_s:g} s")
+
+    def add(self, steps: int, evaluations: int, h: float) -> None:
+        self.stats.steps += steps
+        self.stats.function_evaluations += evaluations
+        if self.elapsed() > self.settings.max_wall_s:
+            raise SolveFailed(f"wall-time budget exceeded: {self.settings.max_wall_s:g} s "
+                              f"at h = {h:g} s")
+
+
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
-    """Simulate the multibody model; see `Settings` and the module doc for the accuracy check."""
+    """Simulate the multibody model; see `Settings` and the module doc for the paths."""
     settings = settings or Settings()
-    solver = settings.solver_record()
     stats = SolverStats()
-    start = time.perf_counter()
-    grid = settings.grid
-
-    def fail(reason: str) -> Response:
-        stats.wall_s = time.perf_counter() - start
-        return failed(MODEL, KINEMATICS, params, solver, reason, stats)
-
+    budget = _Budget(settings, stats)
     system = truck(settings.user_functions, settings.gravity, settings.rear_road)
-    system.set_parameters(params, settings.gravity, settings.rear_road)
+    system.set_parameters(params, settings.gravity, settings.rear_road, settings.linear_core)
+    path, why = choose_path(params, settings)
+    if path == "explicit":
+        response, refused, finest = _explicit(params, settings, system, budget, why)
+        if not (settings.path == "auto" and refused):
+            return response
+        # Refused by its check after step halving (the error does not fall fast enough, or
+        # every step tried was unstable): the stiff path, which records this attempt.
+        explicit = {k: response.solver[k] for k in ("accuracy", "steps_tried")}
+        return _stiff(params, settings, system, budget,
+                      f"the explicit path failed its check: {response.reason}",
+                      {**explicit, "reason": response.reason}, finest)
+    return _stiff(params, settings, system, budget, why, None, None)
+
+
+def _explicit(params, settings, system, budget, why):
+    """The explicit path: (response, refused, finest). refused: failed by the accuracy check
+    after at least one step halving (not by a budget or by a solver error); finest: then
+    (h, run, RMS estimates of every comparison) of its finest stable run, else None."""
+    solver = {**settings.solver_record(), "path": "explicit", "path_reason": why}
+    grid = settings.grid
+    estimates = []
+
+    def fail(reason: str, refused: bool = False):
+        budget.stats.wall_s = budget.elapsed()
+        finest = (h, fine, estimates) if refused and fine is not None else None
+        return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats), refused, finest
 
     def run(h: float):
         """One integration at step h within the budgets: (time, states, acc, rms)."""
         n_steps = int(round(grid.t_end / h))
-        if stats.steps + n_steps > settings.max_steps:
-            raise SolveFailed(f"step budget exceeded: a run at h = {h:g} s needs {n_steps} "
-                              f"steps, {settings.max_steps - stats.steps} of max_steps = "
-                              f"{settings.max_steps} left")
-        elapsed = time.perf_counter() - start
-        if stats.steps and elapsed * (1 + n_steps / stats.steps) > settings.max_wall_s:
-            raise SolveFailed(f"wall-time budget exceeded: a run at h = {h:g} s would end "
-                              f"after max_wall_s = {settings.max_wall_s:g} s")
+        budget.check(n_steps, h)
         t, Y, acc, steps, evaluations, wall = system.run(settings.method, h, grid.t_end, grid.dt,
                                                          settings.end_of_step_accelerations)
-        stats.steps += steps
-        stats.function_evaluations += evaluations
-        if time.perf_counter() - start > settings.max_wall_s:
-            raise SolveFailed(f"wall-time budget exceeded: {settings.max_wall_s:g} s "
-                              f"at h = {h:g} s")
+        budget.add(steps, evaluations, h)
         return t, Y, acc, rms_of(t, acc, settings.rms_t_start)
 
     def attempt(h: float):
@@ -220,8 +322,8 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
             return None
 
     tried, diverged = [], {}
+    h, fine = settings.step_size, None
     try:
-        h = settings.step_size
         fine = attempt(h)
         if not settings.accuracy_check and fine is None:
             raise SolveFailed(diverged[h])
@@ -243,9 +345,10 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                 rms_estimate = rms_change(fine, coarse, settings.rms_t_start)
                 series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
                 # > 1 means not accurate enough: how far from the tolerances we are
-                norm = max(rms_estimate / (settings.rtol * fine[3] + settings.atol),
+                norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
                            series_estimate / settings.series_atol)
                 converged = bool(norm <= 1.0)
+                estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
                 solver["accuracy"] = {
                     "step_size": h, "compared_with": 2.0 * h,
                     "rms_estimate": float(rms_estimate),
@@ -265,21 +368,22 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                 h /= 2.0
                 coarse, fine = fine, attempt(h)
             solver["steps_tried"] = tried
+            halved = len(tried) > 2
             if not converged and "diverged" in solver["accuracy"]:
                 return fail(f"unstable at the smallest step tried (after {len(tried) - 2} step "
                             f"halvings, max_refinements = {settings.max_refinements}): "
-                            f"{solver['accuracy']['diverged']}")
+                            f"{solver['accuracy']['diverged']}", halved)
             if not converged:
                 a = solver["accuracy"]
                 return fail(f"accuracy check failed after {len(tried) - 2} step halvings "
                             f"(max_refinements = {settings.max_refinements}): at h = {h:g} s "
                             f"the RMS changes by "
-                            f"{a['rms_estimate_rel']:.3g} (relative; rtol = {settings.rtol:g}) "
+                            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = {settings.accuracy:g}) "
                             f"and the acceleration series by up to {a['series_estimate']:.3g} "
                             f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
                             f"{2 * h:g} s" + (f"; stopped early, the estimate changes by a factor "
                                               f"{a['halving_rate']:.2g} per halving, too slow for the halvings left"
-                                              if "halving_rate" in a else ""))
+                                              if "halving_rate" in a else ""), halved)
         solver["steps_tried"] = tried
         solver["step_size"] = h
     except SolveFailed as exc:
@@ -287,7 +391,209 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
         return fail(str(exc))
 
     t, Y, acc, value = fine
-    stats.wall_s = time.perf_counter() - start
+    estimate = solver["accuracy"]["rms_estimate_rel"] if settings.accuracy_check else None
+    budget.stats.wall_s = budget.elapsed()
     return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
-                    stats=stats)
+                    stats=budget.stats, error_estimate=estimate), False, None
+
+
+def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> Response:
+    """The stiff path: a DELTA continuation, then step halving at the last DELTA.
+
+    Integrator, from the exponents: where a damper law has an exponent below 1 its core is a
+    damper of slope up to c * DELTA**(d - 1) (1e10 N s/m at d_rs = 0.11, DELTA = 1e-6), far
+    beyond any explicit step (h < 2.8 m / slope), so Exudyn's implicit trapezoidal rule with
+    Newton (`Truck.run_implicit`) at `stiff_step`. Otherwise the cores are stiff springs
+    whose oscillation (omega = sqrt(slope / mass), `truck.core_frequency`) the solution
+    really contains and the integrator must resolve: the implicit trapezoidal rule at steps
+    that do not was off by up to 15 % (s_rs = 0.145, against Radau at rtol 1e-10), RK44
+    converges there, so RK44 at the largest step stiff_step / 2**k with omega * h <=
+    CORE_STEP_PHASE. The same rule bounds the implicit step where spring cores exist too.
+
+    Continuation (linear_core = 0 and an exponent below 1): DELTA = DELTAS[...][0], [1], ...
+    each a full run at its first step, until two consecutive RMS differ by at most `accuracy`
+    (relative) and less than the difference before (`_delta_error`); a level that fails
+    (e.g. Newton at its minimum step) or would not fit the budgets together with its step
+    check ends the sequence at the level before. Fixed DELTA (linear_core > 0), or no
+    exponent below 1: one level, no DELTA error; for a run the explicit check refused
+    (`finest`) that level is the explicit path's finest run, and the step check goes on
+    halving from there (its estimates continue the explicit check's).
+
+    Step check at the last DELTA: halve the step (up to `stiff_refinements` times) until the
+    RMS change against the step before (`rms_change`, relative) is within
+    max(accuracy, DELTA error): a step error below the DELTA error buys nothing. The
+    continuation's differences come from runs at the same step (their step errors cancel;
+    measured at d_rs = 0.11: the step error at 1 ms and 0.5 ms was the same to 1e-6 for
+    DELTA from 1e-5 to 1e-7).
+
+    Result: the RMS at the last DELTA and the finest step, with error_estimate = DELTA error
+    + step error. A run that meets `accuracy` nowhere but shows both errors bounded
+    (decreasing differences) is ok with that larger estimate; one that cannot bound them
+    (a single level or step, or growing differences) is failed with the reason.
+    """
+    grid = settings.grid
+    trapezoidal = bool(exponents_below_one(params, DAMPER_LAWS))
+    method = "trapezoidal" if trapezoidal else "RK44"
+    if settings.linear_core > 0:
+        deltas, continuation = (settings.linear_core,), "fixed DELTA (linear_core)"
+    elif exponents_below_one(params):
+        deltas, continuation = DELTAS["trapezoidal" if trapezoidal else "RK44"], "DELTA -> 0"
+    else:
+        deltas, continuation = (0.0,), "none (no force-law exponent below 1)"
+    solver = {**settings.solver_record(), "path": "stiff", "path_reason": why,
+              "solver": "MainSolverImplicitSecondOrder" if trapezoidal else "MainSolverExplicit",
+              "method": method, "continuation": continuation,
+              "cores": exponents_below_one(params)}
+    if trapezoidal:
+        solver.update(spectral_radius=1.0, newton="modified, numerical Jacobian",
+                      adaptive_step="halved where Newton fails, each output interval solved to its end")
+    if explicit_attempt is not None:
+        solver["explicit_attempt"] = explicit_attempt
+
+    def first_step(delta: float) -> float:
+        """stiff_step, halved until omega_core * h <= CORE_STEP_PHASE."""
+        h, omega = settings.stiff_step, core_frequency(params, delta)
+        while omega * h > CORE_STEP_PHASE:
+            h /= 2.0
+        return h
+
+    def n_steps(h: float) -> int:
+        return int(round(grid.t_end / h))
+
+    def solve(delta: float, h: float):
+        """(time, states, acc, rms) at one DELTA and step, within the budgets."""
+        budget.check(n_steps(h), h)
+        system.set_linear_core(delta)
+        if trapezoidal:
+            t, Y, acc, steps, evaluations, _ = system.run_implicit(h, grid.t_end, grid.dt, delta)
+        else:
+            t, Y, acc, steps, evaluations, _ = system.run(method, h, grid.t_end, grid.dt,
+                                                          settings.end_of_step_accelerations)
+        budget.add(steps, evaluations, h)
+        return t, Y, acc, rms_of(t, acc, settings.rms_t_start)
+
+    def fail(reason: str) -> Response:
+        budget.stats.wall_s = budget.elapsed()
+        return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats)
+
+    levels, runs, stop, prior = [], [], "", []
+    if finest is not None and deltas == (0.0,):
+        h, run, prior = finest
+        runs.append(run)
+        levels.append({"delta": 0.0, "step_size": h, "rms": run[3], "steps": n_steps(h),
+                       "from": "the explicit path's finest run"})
+        deltas = ()
+    for delta in deltas:
+        h = first_step(delta)
+        began = budget.elapsed()
+        try:
+            if levels:  # room for this level and one step halving after it?
+                budget.check(3 * n_steps(h), h)
+            run = solve(delta, h)
+        except SolveFailed as exc:  # includes Diverged
+            stop = f"DELTA {delta:g}, h = {h:g} s: {exc}"
+            break
+        runs.append(run)
+        levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
+                       "wall_s": round(budget.elapsed() - began, 3)})
+        if _converged([level["rms"] for level in levels], settings.accuracy):
+            break
+    solver["levels"] = levels
+    solver["stopped_by"] = stop
+    if not levels:
+        return fail(f"stiff path: no level solved; {stop}")
+    delta_error, verdict = _delta_error([level["rms"] for level in levels], settings.accuracy,
+                                        continuation == "DELTA -> 0")
+    solver["delta_verdict"] = verdict
+    if delta_error is None:
+        return fail(f"stiff path: {verdict}" + (f"; stopped by {stop}" if stop else ""))
+
+    # Step check at the last DELTA.
+    delta, h = levels[-1]["delta"], levels[-1]["step_size"]
+    coarse, target = runs[-1], max(settings.accuracy, delta_error)
+    checks, step_stop = [], ""
+    for _ in range(settings.stiff_refinements):
+        began = budget.elapsed()
+        try:
+            fine = solve(delta, h / 2.0)
+        except SolveFailed as exc:
+            step_stop = f"h = {h / 2.0:g} s: {exc}"
+            break
+        h /= 2.0
+        estimate = rms_change(fine, coarse, settings.rms_t_start) / fine[3] if fine[3] > 0 else 0.0
+        checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": fine[3],
+                       "wall_s": round(budget.elapsed() - began, 3),
+                       "rms_estimate_rel": float(estimate),
+                       "series_estimate": float(np.max(np.abs(fine[2] - coarse[2])))})
+        coarse = fine
+        if estimate <= target:
+            break
+    solver["step_check"] = checks
+    solver["step_check_stopped_by"] = step_stop
+    step_error, step_verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks],
+                                               target)
+    solver["step_verdict"] = step_verdict
+    if step_error is None:
+        solver["accuracy"] = {"passed": False, "step_check": checks}
+        return fail(f"stiff path: accuracy check failed at DELTA {delta:g}: the step error "
+                    f"is not bounded ({step_verdict}; stiff_refinements = "
+                    f"{settings.stiff_refinements})" + (f"; stopped by {step_stop}" if step_stop else ""))
+    error = delta_error + step_error
+    solver.update(step_size=h, linear_core=delta, error_estimate=error,
+                  error_parts={"delta": delta_error, "step": step_error},
+                  accuracy={"passed": error <= settings.accuracy, "error_estimate": error})
+    t, Y, acc, value = coarse
+    budget.stats.wall_s = budget.elapsed()
+    return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
+                    status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
+                    stats=budget.stats, error_estimate=error)
+
+
+def _differences(values: list[float]) -> list[float]:
+    """Relative change from each RMS to the next (relative to the later one)."""
+    return [abs(b - a) / abs(b) if b else abs(b - a) for a, b in zip(values, values[1:])]
+
+
+def _converged(values: list[float], accuracy: float) -> bool:
+    """Three levels at least, the last difference within accuracy and below the one before."""
+    d = _differences(values)
+    return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
+
+
+def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple[float | None, str]:
+    """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed)."""
+    if not continued:
+        return 0.0, "one level (no DELTA continuation)"
+    error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
+    return error, f"DELTA continuation: {verdict}"
+
+
+def _sequence_error(d: list[float], target: float,
+                    at_least: int = 1) -> tuple[float | None, str]:
+    """(error of the last value, verdict) from the differences d between consecutive values
+    of a sequence that should converge (DELTA -> 0, or step halving); None = no bound.
+
+    Within target (with at least `at_least` differences, falling if more than one): the
+    last difference, undivided (a guide: the last value's error is the tail of the
+    differences still to come). Beyond target, falling (ratio r = d[-1]/d[-2]
+    below 1): the geometric tail d[-1] * r / (1 - r), and at least d[-1] (measured: RMS(DELTA)
+    falls by about 10 per decade at d_rs = 0.11, the step error by about 2.8 per halving).
+    Not falling, but no larger than the largest one before (a wandering sequence, e.g. a
+    tolerance-sensitive response): the larger of the last two. A single difference, or a
+    growing one: no bound."""
+    if len(d) >= at_least and d and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
+        return d[-1], f"last difference {d[-1]:.2g} <= {target:.2g}"
+    if len(d) < 2:
+        return None, ("no bound from " + (f"one difference ({d[0]:.2g})" if d else "no difference"))
+    shown = ", ".join(f"{x:.2g}" for x in d)
+    ratio = d[-1] / d[-2] if d[-2] > 0 else math.inf
+    if ratio < 1.0:
+        error = d[-1] * max(1.0, ratio / (1.0 - ratio))
+        return error, (f"beyond {target:.2g} but falling (differences {shown}): error "
+                       f"{error:.2g} (geometric tail)")
+    if d[-1] <= max(d[:-2], default=0.0):
+        error = max(d[-2], d[-1])
+        return error, (f"beyond {target:.2g}, wandering (differences {shown}): error {error:.2g} "
+                       "(the larger of the last two)")
+    return None, f"not converging (differences {shown})"

@@ -49,10 +49,19 @@ METHODS = {"RK44": exu.DynamicSolverType.RK44, "RK67": exu.DynamicSolverType.RK6
 # Node1D coordinate along local x, turned to global y: the axle moves vertically.
 VERTICAL = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 
+# The power laws with an exponent (coefficient, exponent): the ones the linear core can change.
+SPRING_LAWS = (("k_fs", "s_fs"), ("k_rs", "s_rs"), ("k_ft", "s_ft"), ("k_rt", "s_rt"))
+DAMPER_LAWS = (("c_fs", "d_fs"), ("c_rs", "d_rs"))
+POWER_LAWS = SPRING_LAWS + DAMPER_LAWS
 # Values the force laws read; everything else is an item parameter (mass, inertia, positions).
-LAW_NAMES = ("k_fs", "s_fs", "c_fs", "d_fs", "k_rs", "s_rs", "c_rs", "d_rs",
-             "k_ft", "s_ft", "c_ft", "k_rt", "s_rt", "c_rt",
-             "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr")
+# core_<n> / slope_<n>: the linear core of the law with exponent n (core 0 = the pure law).
+LAW_NAMES = (("k_fs", "s_fs", "c_fs", "d_fs", "k_rs", "s_rs", "c_rs", "d_rs",
+              "k_ft", "s_ft", "c_ft", "k_rt", "s_rt", "c_rt",
+              "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr")
+             + tuple(f"{kind}_{n}" for _, n in POWER_LAWS for kind in ("core", "slope")))
+
+
+MAX_LINEAR_CORE = 1e-2  # m, m/s: the analytic model's bound
 
 
 class SolveFailed(Exception):
@@ -78,6 +87,10 @@ class _PythonOps:
     def step(t, t_on):  # 0 before t_on, 1 from t_on on
         return 0.0 if t < t_on else 1.0
 
+    @staticmethod
+    def if_then_else(condition, if_true, if_false):
+        return if_true if condition else if_false
+
 
 class _SymbolicOps:
     sign = staticmethod(esym.sign)
@@ -88,6 +101,8 @@ class _SymbolicOps:
     @staticmethod
     def step(t, t_on):
         return esym.IfThenElse(t < t_on, esym.Real(0.0), esym.Real(1.0))
+
+    if_then_else = staticmethod(esym.IfThenElse)  # evaluates only the branch it takes
 
 
 def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
@@ -100,22 +115,25 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
     def preload(name, D):  # static deflection (gravity option) + deflection from it
         return P[name] + D if gravity else D
 
-    def power(k, n, D):  # k * sgn(D) * |D|**n
-        return k * ops.sign(D) * ops.abs(D) ** n
+    def power(k, n, D):
+        """k * sgn(D) * |D|**n, or inside its linear core (|D| < core_n, set by
+        `Truck.set_linear_core`) the line slope_n * D that meets it at |D| = core_n."""
+        law = P[k] * ops.sign(D) * ops.abs(D) ** P[n]
+        return ops.if_then_else(ops.abs(D) < P[f"core_{n}"], P[f"slope_{n}"] * D, law)
 
     def suspension_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         D_sf = preload("D0_sf", displacement[1])
-        return [0.0, power(P["k_fs"], P["s_fs"], D_sf) + power(P["c_fs"], P["d_fs"], velocity[1]), 0.0]
+        return [0.0, power("k_fs", "s_fs", D_sf) + power("c_fs", "d_fs", velocity[1]), 0.0]
 
     def suspension_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         D_sr = preload("D0_sr", displacement[1])
-        return [0.0, power(P["k_rs"], P["s_rs"], D_sr) + power(P["c_rs"], P["d_rs"], velocity[1]), 0.0]
+        return [0.0, power("k_rs", "s_rs", D_sr) + power("c_rs", "d_rs", velocity[1]), 0.0]
 
     def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
         D_tf = preload("D0_tf", displacement) - A * ops.sin(w * t)
         dD_tf = velocity - A * w * ops.cos(w * t)
-        return power(P["k_ft"], P["s_ft"], D_tf) + P["c_ft"] * dD_tf
+        return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
 
     def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
@@ -126,22 +144,60 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
             u, du = on * u, on * du
         D_tr = preload("D0_tr", displacement) - u
         dD_tr = velocity - du
-        return power(P["k_rt"], P["s_rt"], D_tr) + P["c_rt"] * dD_tr
+        return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
 
     return suspension_front, suspension_rear, tire_front, tire_rear
 
 
-def law_values(p: ParameterSet, gravity: bool, rear_road: str) -> dict[str, float]:
+def law_values(p: ParameterSet, gravity: bool, rear_road: str,
+               linear_core: float = 0.0) -> dict[str, float]:
     """The values the force laws read, for one parameter set and model options."""
-    from analytic_model.equations import static_deflections  # shared data, not shared forces
-
     values = {n: float(p[n]) for n in LAW_NAMES if n in p}
     values["omega"] = 2.0 * math.pi * p.v_ms / p["lambda"]
     values["T_d"] = p.L / p.v_ms
     values["t_rear_on"] = values["T_d"] if rear_road == "zero-before-delay" else -1.0
-    D0 = static_deflections(p) if gravity else (0.0, 0.0, 0.0, 0.0)
+    values.update(core_values(p, gravity, linear_core))
+    return values
+
+
+def core_values(p: ParameterSet, gravity: bool, linear_core: float) -> dict[str, float]:
+    """The law values that depend on the linear core DELTA: each law with exponent n < 1 is
+    the line k * DELTA**(n - 1) * D inside |D| < DELTA (laws with n >= 1 keep core 0, so
+    they are never replaced), and the static deflections of the gravity option with it."""
+    from analytic_model.equations import static_deflections  # shared data, not shared forces
+
+    if not (math.isfinite(linear_core) and 0.0 <= linear_core <= MAX_LINEAR_CORE):
+        raise ValueError(f"linear_core = {linear_core!r} must be in [0, {MAX_LINEAR_CORE:g}] "
+                         "(m, m/s)")
+    values = {}
+    for k, n in POWER_LAWS:
+        core = linear_core if p[n] < 1.0 else 0.0
+        values[f"core_{n}"] = core
+        values[f"slope_{n}"] = p[k] * core ** (p[n] - 1.0) if core > 0.0 else 0.0
+    D0 = static_deflections(p, linear_core) if gravity else (0.0, 0.0, 0.0, 0.0)
     values.update(zip(("D0_sf", "D0_sr", "D0_tf", "D0_tr"), map(float, D0)))
     return values
+
+
+def core_frequency(p: ParameterSet, linear_core: float) -> float:
+    """The highest angular frequency (rad/s) of a spring law's linear core, 0 if none.
+
+    Inside its core a spring with exponent n < 1 is linear with slope S = k * DELTA**(n-1);
+    on the mass it moves, mu, it oscillates at sqrt(S / mu): a tire moves its axle, a
+    suspension the axle against the body's mass at the attachment point, 1 / (1/m + a**2/J)
+    at the front (b at the rear), so mu is their reduced mass."""
+    if linear_core <= 0.0:
+        return 0.0
+
+    def reduced(m1, m2):
+        return m1 * m2 / (m1 + m2)
+
+    body_front = 1.0 / (1.0 / p.m + p.a ** 2 / p.J)
+    body_rear = 1.0 / (1.0 / p.m + p.b ** 2 / p.J)
+    masses = {"s_fs": reduced(p.m_f, body_front), "s_rs": reduced(p.m_r, body_rear),
+              "s_ft": p.m_f, "s_rt": p.m_r}
+    return max((math.sqrt(p[k] * linear_core ** (p[n] - 1.0) / masses[n])
+                for k, n in SPRING_LAWS if p[n] < 1.0), default=0.0)
 
 
 class Truck:
@@ -242,11 +298,20 @@ class Truck:
         ss.show.globalTimers = False
         self.solver = exu.MainSolverExplicit()
 
+        # The implicit solver's own settings (the explicit ones stay as they are).
+        self.implicit_settings = si = exu.SimulationSettings()
+        si.SetDictionary(ss.GetDictionary())
+        ti = si.timeIntegration
+        ti.solverType = exu.DynamicSolverType.GeneralizedAlpha
+        ti.generalizedAlpha.spectralRadius = 1.0  # = the trapezoidal rule (see run_implicit)
+        ti.adaptiveStep = True  # halve the step where Newton fails (then grow it back)
+
     def set_parameters(self, p: ParameterSet, gravity: bool = False,
-                       rear_road: str = "as-written") -> None:
+                       rear_road: str = "as-written", linear_core: float = 0.0) -> None:
         """Re-parameterise the existing system in place (no new items, no rebuild).
 
-        The model options must be the ones the system was built for (`simulate.truck`)."""
+        The model options must be the ones the system was built for (`simulate.truck`);
+        `linear_core` is DELTA of `core_values` (0 = the spec's laws)."""
         if (gravity, rear_road) != (self.gravity, self.rear_road):
             raise ValueError(f"this system was built for gravity={self.gravity}, "
                              f"rear_road={self.rear_road!r}; got gravity={gravity}, "
@@ -263,7 +328,15 @@ class Truck:
         mbs.SetMarkerParameter(self.m_body_rear, "localPosition", [p.b, 0.0, 0.0])
         for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
             mbs.SetLoadParameter(load, "load", -mass * G)
-        for name, value in law_values(p, self.gravity, self.rear_road).items():
+        self.params = p
+        self._set_values(law_values(p, self.gravity, self.rear_road, linear_core))
+
+    def set_linear_core(self, linear_core: float) -> None:
+        """Change the linear core DELTA of the current parameters in place (no rebuild)."""
+        self._set_values(core_values(self.params, self.gravity, linear_core))
+
+    def _set_values(self, values: dict[str, float]) -> None:
+        for name, value in values.items():
             if self.user_functions == "symbolic":
                 self.P[name].SetValue(value)
             else:
@@ -299,13 +372,76 @@ class Truck:
             raise SolveFailed(f"Exudyn {method} h={h:g} stopped at t = "
                               f"{self.solver.it.currentTime:.6g} s: "
                               f"{self.solver.GetErrorString().strip() or 'no message'}")
+        t, states, acc = self._samples(t_end, dt, f"Exudyn {method} h={h:g}",
+                                       end_of_step_accelerations)
+        evaluations = steps * (self.solver.GetNumberOfStages() + end_of_step_accelerations)
+        return t, states, acc, steps, evaluations, wall
+
+    def run_implicit(self, h: float, t_end: float, dt: float, linear_core: float):
+        """Integrate from rest with Exudyn's implicit trapezoidal rule and Newton.
+
+        The trapezoidal rule is generalized-alpha with spectral radius 1 (no numerical
+        damping): with 0.6-0.9 its RMS error under step halving was erratic, with 1 it fell
+        steadily (measured at d_rs = 0.11). Modified Newton with the numerical Jacobian of
+        the user-function connectors; its difference quotient must stay inside the linear
+        core (DELTA down to 1e-8 m/s): with Exudyn's default epsilon (1e-7 * max(0.01, |q|))
+        Newton failed step after step at DELTA = 1e-7 (a 5 s record took 400 s), with
+        epsilon <= 1e-3 * DELTA * max(1e-4, |q|) it took 0.25 s. Where Newton fails anyway
+        Exudyn halves the step (adaptiveStep) and recovers; each output interval is solved to
+        its end (SolveSteps up to k*dt), so the samples land on the grid.
+
+        Returns (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s) as `run`,
+        function_evaluations = Newton iterations; raises SolveFailed with the reason.
+        """
+        ss = self.implicit_settings
+        ti = ss.timeIntegration
+        ti.endTime = t_end
+        ti.numberOfSteps = int(round(t_end / h))
+        ss.solution.sensors.writePeriod = dt
+        epsilon = ti.newton.numericalDifferentiation
+        epsilon.relativeEpsilon = min(1e-7, 1e-3 * linear_core) if linear_core > 0 else 1e-7
+        epsilon.minimumCoordinateSize = 1e-4 if linear_core > 0 else 1e-2
+        label = f"Exudyn implicit trapezoidal h={h:g}"
+        solver = exu.MainSolverImplicitSecondOrder()  # a fresh one per run: 20 us
+        steps = 0
+        start = time.perf_counter()
+        try:
+            self.mbs.Assemble()
+            success = solver.InitializeSolver(self.mbs, ss)
+            for k in range(1, int(round(t_end / dt)) + 1):
+                if not success:
+                    break
+                solver.it.endTime = k * dt
+                success = solver.SolveSteps(self.mbs, ss)
+                steps += solver.it.currentStepIndex - 1  # counts from 1 in each call
+            solver.FinalizeSolver(self.mbs, ss)
+        except Exception as exc:  # KeyboardInterrupt and SystemExit are not Exceptions: they propagate
+            raise SolveFailed(f"{label}: {type(exc).__name__}: "
+                              f"{str(exc).strip() or 'no message'}") from None
+        wall = time.perf_counter() - start
+        if not success:
+            raise SolveFailed(f"{label} stopped at t = {solver.it.currentTime:.6g} s: "
+                              f"{solver.GetErrorString().strip() or 'no message'}")
+        t, states, acc = self._samples(t_end, dt, label, False)
+        return t, states, acc, steps, int(solver.it.newtonStepsCount), wall
+
+    def _samples(self, t_end: float, dt: float, label: str, end_of_step_accelerations: bool):
+        """(t, states, x_m'') at the output grid from the sensors; SolveFailed if off the grid.
+
+        A run that ends each output interval exactly on the grid may store one more sample
+        a step before a grid time (the implicit solver): only the grid samples are kept."""
         data = {k: self.mbs.GetSensorStoredData(s) for k, s in self.sensors.items()}
         t = data["body_q"][:, 0]
         n_expected = int(round(t_end / dt)) + 1
-        if t.size != n_expected or not np.allclose(t, np.arange(n_expected) * dt,
-                                                   rtol=0, atol=1e-9):
-            raise SolveFailed(f"sensor samples are off the output grid ({t.size} samples, "
-                              f"expected {n_expected})")
+        on_grid = np.flatnonzero(np.abs(t - np.round(t / dt) * dt) <= 1e-9)
+        _, first = np.unique(np.round(t[on_grid] / dt), return_index=True)
+        rows = on_grid[first]
+        if rows.size != n_expected or not np.allclose(t[rows], np.arange(n_expected) * dt,
+                                                      rtol=0, atol=1e-9):
+            raise SolveFailed(f"sensor samples are off the output grid ({rows.size} of "
+                              f"{t.size} samples on it, expected {n_expected}; {label})")
+        data = {k: v[rows] for k, v in data.items()}
+        t = data["body_q"][:, 0]
         # columns: body (t, x, y, phi), axle (t, q)
         states = np.column_stack([data["body_q"][:, 2], data["body_q"][:, 3],
                                   data["front_q"][:, 1], data["rear_q"][:, 1],
@@ -318,7 +454,5 @@ class Truck:
             acc = (weight - data["front_force"][:, 2] - data["rear_force"][:, 2]) / self.mass
         if not (np.all(np.isfinite(states)) and np.all(np.isfinite(acc))):
             bad = np.flatnonzero(~np.isfinite(acc) | ~np.all(np.isfinite(states), axis=1))[0]
-            raise Diverged(f"non-finite state or acceleration at t = {t[bad]:.6g} s "
-                              f"(Exudyn {method} h={h:g})")
-        evaluations = steps * (self.solver.GetNumberOfStages() + end_of_step_accelerations)
-        return t.copy(), states, acc, steps, evaluations, wall
+            raise Diverged(f"non-finite state or acceleration at t = {t[bad]:.6g} s ({label})")
+        return t.copy(), states, acc

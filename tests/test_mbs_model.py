@@ -197,7 +197,7 @@ def test_a_step_that_is_unstable_is_halved_not_failed():
 def test_an_unconverged_run_is_flagged_by_the_accuracy_check():
     # with no room to refine and an impossible tolerance, the check must refuse the number
     r = mbs_model.simulate(nominal(), mbs_model.Settings(
-        grid=OutputGrid(t_end=2.0), rtol=1e-15, atol=1e-16, max_refinements=0))
+        grid=OutputGrid(t_end=2.0), accuracy=1e-15, atol=1e-16, max_refinements=0))
     assert r.status == "failed" and r.rms is None
     assert "accuracy check" in r.reason and r.solver["accuracy"]["passed"] is False
 
@@ -208,7 +208,7 @@ def test_an_unconverged_run_is_flagged_by_the_accuracy_check():
     ("method", "DOP853", "method"),
     ("step_size", 3e-3, "step_size"),
     ("step_size", -1.0, "step_size"),
-    ("rtol", 0.0, "rtol"),
+    ("accuracy", 0.0, "accuracy"),
     ("atol", -1.0, "atol"),
     ("max_steps", 0, "max_steps"),
     ("max_wall_s", float("nan"), "max_wall_s"),
