@@ -1,6 +1,7 @@
 """Speed and accuracy of the MBS model: the default against its baselines, measured in one run.
 
-    python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3]
+    python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3] [--region-only]
+                                   [--region-reference]
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
   - the default (`mbs_model.Settings()`),
@@ -11,8 +12,10 @@ Prints per-run wall time of a checked 50 s `simulate()` at nominal for
 with the ratios; then a sample of the OAT study (every parameter at --levels) against the
 analytic reference (exact kinematics, DOP853 rtol 1e-10, atol 1e-13) with the full-study
 estimate; runs/s at 10, 100, 1000 runs (1 s simulated each: the cost between runs); and
-the cost per run against simulated time (10, 50, 200 s). Wall times are the minimum of
---repeat (the machine is shared); step counts are exact.
+the cost per run against simulated time (10, 50, 200 s); the low-exponent region (REGION:
+path, DELTA reached, error estimate, wall time per run; with --region-reference the difference
+from the analytic model at the same DELTA). Wall times are the minimum of --repeat (the
+machine is shared; the region runs once); step counts are exact.
 """
 
 from __future__ import annotations
@@ -117,6 +120,62 @@ def study_sample(levels: list[int]) -> None:
           f"{mean * STUDY_RUNS / 60:.1f} min (target 3 min = 39 ms/run)")
 
 
+# The low-exponent region (issue 12): points in percent of nominal, and the runs the
+# explicit check refused in the committed study (lambda, m_r) that reach the stiff path.
+REGION = (("d_rs", 5), ("d_rs", 10), ("d_rs", 20), ("d_rs", 30),
+          ("s_rs", 5), ("s_rs", 10), ("s_rs", 20), ("s_rs", 30),
+          ("s_ft", 10), ("s_ft", 20), ("s_ft", 30), ("s_rt", 10), ("s_rt", 20), ("s_rt", 30),
+          ("s_fs", 10), ("s_fs", 20), ("s_fs", 30), ("d_fs", 10), ("d_fs", 20), ("d_fs", 30),
+          ("lambda", 1), ("lambda", 2), ("lambda", 5), ("m_r", 1), ("m_r", 2))
+
+
+def reference_at(p, delta: float):
+    """The analytic model, exact kinematics, solved tight at the MBS's final DELTA: scipy's
+    Radau (rtol 1e-8, atol 1e-12) with the same linear core, or DOP853 at rtol 1e-11 on the
+    spec's laws (DELTA 0)."""
+    if delta > 0:
+        settings = analytic_model.Settings(kinematics="exact", backend="scipy", method="Radau",
+                                           linear_core=delta, rtol=1e-8, atol=1e-12,
+                                           max_wall_s=3600.0)
+    else:
+        settings = analytic_model.Settings(kinematics="exact", rtol=1e-11, atol=1e-14)
+    return analytic_model.simulate(p, settings)
+
+
+def region(points, with_reference: bool) -> None:
+    """One default `simulate()` per point: path, integrator, DELTA reached, error estimate,
+    wall time; with_reference: the relative RMS difference from `reference_at`."""
+    p0 = nominal()
+    walls, worst, failed_runs = [], (0.0, None), []
+    for name, level in points:
+        p = p0.replace({name: p0[name] * level / 100})
+        start = time.perf_counter()
+        r = mbs_model.simulate(p)
+        walls.append(time.perf_counter() - start)
+        label = f"{name}@{level}%"
+        if not r.ok:
+            failed_runs.append(label)
+            print(f"  {label:11s} FAILED after {walls[-1]:6.1f} s: {r.reason}", flush=True)
+            continue
+        delta = r.solver.get("linear_core") or 0.0
+        deltas = [level_["delta"] for level_ in r.solver.get("levels", [])]
+        line = (f"  {label:11s} {r.solver['path']:8s} {r.solver['method']:11s} "
+                f"DELTA {delta:7.0e} (levels {len(deltas)}) h {r.solver['step_size']:.3g} s  "
+                f"RMS {r.rms:.7f}  error estimate {r.error_estimate:.1e}  {walls[-1]:6.1f} s "
+                f"{r.stats.steps:8d} steps")
+        if r.error_estimate > worst[0]:
+            worst = (r.error_estimate, label)
+        if with_reference:
+            ref = reference_at(p, delta)
+            line += (f"  | analytic at this DELTA: {ref.rms:.7f}, difference "
+                     f"{abs(r.rms - ref.rms) / ref.rms:.1e} ({ref.stats.wall_s:.0f} s)"
+                     if ref.ok else f"  | analytic failed: {ref.reason}")
+        print(line, flush=True)
+    print(f"  {len(points)} runs: wall {sum(walls):.0f} s (mean {np.mean(walls):.1f} s, max "
+          f"{max(walls):.1f} s), worst error estimate {worst[0]:.1e} ({worst[1]}), "
+          f"failed {len(failed_runs)}: {', '.join(failed_runs) or '-'}")
+
+
 def scaling(repeat: int) -> None:
     # Short records (1 s) so that 1000 runs fit; the check refines more there (the transient
     # dominates the RMS), so the cost per integration step is the number to compare.
@@ -141,7 +200,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python benchmarks/bench_mbs.py")
     parser.add_argument("--levels", default="10:200:38", help="START:STOP:STEP in percent")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--region-only", action="store_true",
+                        help="only the low-exponent region (the REGION points)")
+    parser.add_argument("--region-reference", action="store_true",
+                        help="compare each region point with the analytic model at its DELTA "
+                             "(slow: minutes per spring point)")
     args = parser.parse_args(argv)
+    if args.region_only:
+        print("low-exponent region (default settings):")
+        region(REGION, args.region_reference)
+        return 0
     start, stop, step = (int(x) for x in args.levels.split(":"))
     print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")
     per_run_costs(args.repeat)
@@ -149,6 +217,8 @@ def main(argv=None) -> int:
     study_sample(list(range(start, stop + 1, step)))
     print("cost growth:")
     scaling(args.repeat)
+    print("low-exponent region (default settings):")
+    region(REGION, args.region_reference)
     return 0
 
 

@@ -565,6 +565,9 @@ def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple
     """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed)."""
     if not continued:
         return 0.0, "one level (no DELTA continuation)"
+    if len(values) < 3:
+        return None, (f"DELTA continuation without a bound: {len(values)} level(s) solved, "
+                      "three at least are needed")
     error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
     return error, f"DELTA continuation: {verdict}"
 
