@@ -188,10 +188,11 @@ _TRUCKS: dict[tuple, Truck] = {}
 
 
 def truck(user_functions: str = "symbolic", gravity: bool = False,
-          rear_road: str = "as-written") -> Truck:
+          rear_road: str = "as-written", core: bool = False) -> Truck:
     """This process's system for the given user-function kind and model options (built on
-    first use; the options decide which terms the force laws contain)."""
-    key = (user_functions, gravity, rear_road)
+    first use; the options decide which terms the force laws contain; `core`: with the
+    linear core, for the stiff path and a fixed `linear_core`)."""
+    key = (user_functions, gravity, rear_road, core)
     if key not in _TRUCKS:
         _TRUCKS[key] = Truck(*key)
     return _TRUCKS[key]
@@ -274,20 +275,26 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     settings = settings or Settings()
     stats = SolverStats()
     budget = _Budget(settings, stats)
-    system = truck(settings.user_functions, settings.gravity, settings.rear_road)
-    system.set_parameters(params, settings.gravity, settings.rear_road, settings.linear_core)
+
+    def system(core: bool) -> Truck:
+        found = truck(settings.user_functions, settings.gravity, settings.rear_road, core)
+        found.set_parameters(params, settings.gravity, settings.rear_road, settings.linear_core)
+        return found
+
     path, why = choose_path(params, settings)
     if path == "explicit":
-        response, refused, finest = _explicit(params, settings, system, budget, why)
+        response, refused, finest = _explicit(params, settings, system(settings.linear_core > 0),
+                                              budget, why)
         if not (settings.path == "auto" and refused):
             return response
         # Refused by its check after step halving (the error does not fall fast enough, or
         # every step tried was unstable): the stiff path, which records this attempt.
         explicit = {k: response.solver[k] for k in ("accuracy", "steps_tried")}
-        return _stiff(params, settings, system, budget,
+        core = bool(exponents_below_one(params)) or settings.linear_core > 0
+        return _stiff(params, settings, system(core), budget,
                       f"the explicit path failed its check: {response.reason}",
                       {**explicit, "reason": response.reason}, finest)
-    return _stiff(params, settings, system, budget, why, None, None)
+    return _stiff(params, settings, system(True), budget, why, None, None)
 
 
 def _explicit(params, settings, system, budget, why):

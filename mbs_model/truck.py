@@ -105,11 +105,13 @@ class _SymbolicOps:
     if_then_else = staticmethod(esym.IfThenElse)  # evaluates only the branch it takes
 
 
-def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
+def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool):
     """The four connector user functions of spec section 2, reading their values from P.
 
     Terms an option switches off are left out of the law when it is built (not multiplied by
-    zero at every call): each operation costs time in every RK stage.
+    zero at every call): each operation costs time in every RK stage (the linear core's test
+    and branch cost 15 % of an RK44 run, measured, so only a system built with `core` has
+    them).
     """
 
     def preload(name, D):  # static deflection (gravity option) + deflection from it
@@ -119,6 +121,8 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool):
         """k * sgn(D) * |D|**n, or inside its linear core (|D| < core_n, set by
         `Truck.set_linear_core`) the line slope_n * D that meets it at |D| = core_n."""
         law = P[k] * ops.sign(D) * ops.abs(D) ** P[n]
+        if not core:
+            return law
         return ops.if_then_else(ops.abs(D) < P[f"core_{n}"], P[f"slope_{n}"] * D, law)
 
     def suspension_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
@@ -204,12 +208,14 @@ class Truck:
     """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
 
     def __init__(self, user_functions: str = "symbolic", gravity: bool = False,
-                 rear_road: str = "as-written"):
+                 rear_road: str = "as-written", core: bool = False):
         if user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
-        # The model options shape the force laws and items, so a system is built per option set.
+        # The model options shape the force laws and items, so a system is built per option
+        # set; `core`: the laws have the linear core (`set_linear_core`).
         self.user_functions, self.gravity, self.rear_road = user_functions, gravity, rear_road
+        self.core = core
         self.mass = 1.0  # superstructure mass of the current parameters (x_m'' from forces)
         self.SC = exu.SystemContainer()
         self.mbs = mbs = self.SC.AddSystem()
@@ -219,7 +225,7 @@ class Truck:
         else:
             self.P = {n: 0.0 for n in LAW_NAMES}
             ops = _PythonOps
-        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay")
+        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", core)
 
         mbs.AddObject(ObjectGround())
         n_ground = mbs.AddNode(NodePointGround())
@@ -329,11 +335,18 @@ class Truck:
         for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
             mbs.SetLoadParameter(load, "load", -mass * G)
         self.params = p
+        self._check_core(linear_core)
         self._set_values(law_values(p, self.gravity, self.rear_road, linear_core))
 
     def set_linear_core(self, linear_core: float) -> None:
         """Change the linear core DELTA of the current parameters in place (no rebuild)."""
+        self._check_core(linear_core)
         self._set_values(core_values(self.params, self.gravity, linear_core))
+
+    def _check_core(self, linear_core: float) -> None:
+        if linear_core > 0 and not self.core:
+            raise ValueError(f"linear_core = {linear_core:g}: this system's force laws have "
+                             "no linear core (build it with core=True)")
 
     def _set_values(self, values: dict[str, float]) -> None:
         for name, value in values.items():

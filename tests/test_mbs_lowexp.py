@@ -48,7 +48,7 @@ def test_force_laws_with_a_core_are_the_analytic_power_law(delta):
     # exponents below 1 get the core (s_fs, d_rs, s_ft), the others are untouched
     p = nominal().replace(s_fs=0.3, d_rs=0.2, s_ft=0.5)
     P = law_values(p, False, "as-written", delta)
-    front, rear, tire_front, _ = _force_laws(P, _PythonOps, False, False)
+    front, rear, tire_front, _ = _force_laws(P, _PythonOps, False, False, core=True)
     values = [0.0, delta / 3, 0.999999 * delta, delta, 1.000001 * delta, 2 * delta, 0.05]
     for x in values + [-x for x in values]:
         for v in (0.0, 0.4 * delta, 3 * delta, -0.2):
@@ -67,14 +67,18 @@ def test_force_laws_with_a_core_are_the_analytic_power_law(delta):
 def test_the_core_is_changed_in_place_without_a_rebuild():
     short = mbs_model.Settings(grid=OutputGrid(t_end=1.0), accuracy_check=False, path="explicit")
     p = nominal().replace(s_rt=0.55, d_fs=0.66)
-    system = mbs_model.truck("symbolic")
+    system = mbs_model.truck("symbolic", core=True)
     n_objects = system.mbs.systemData.NumberOfObjects()
     wide = mbs_model.simulate(p, replace(short, linear_core=1e-2))
-    none = mbs_model.simulate(p, short)
+    narrow = mbs_model.simulate(p, replace(short, linear_core=1e-3))
     again = mbs_model.simulate(p, replace(short, linear_core=1e-2))
-    assert wide.ok and none.ok and again.ok
+    assert wide.ok and narrow.ok and again.ok
+    assert mbs_model.truck("symbolic", core=True) is system
     assert system.mbs.systemData.NumberOfObjects() == n_objects
-    assert wide.rms != none.rms and wide.rms == again.rms
+    assert wide.rms != narrow.rms and wide.rms == again.rms
+    # a system built without the core refuses one
+    with pytest.raises(ValueError, match="no linear core"):
+        mbs_model.truck("symbolic").set_linear_core(1e-3)
 
 
 def test_symbolic_and_python_laws_with_a_core_agree_to_round_off():
