@@ -131,14 +131,15 @@ REGION = (("d_rs", 5), ("d_rs", 10), ("d_rs", 20), ("d_rs", 30),
 
 def reference_at(p, delta: float):
     """The analytic model, exact kinematics, solved tight at the MBS's final DELTA: scipy's
-    Radau (rtol 1e-8, atol 1e-12) with the same linear core, or DOP853 at rtol 1e-11 on the
-    spec's laws (DELTA 0)."""
-    if delta > 0:
+    Radau (rtol 1e-8, atol 1e-12) where a damper law has a core (a stiff decay), else the
+    compiled DOP853 at rtol 1e-10 (a spring core is an oscillation, not stiff for it)."""
+    if delta > 0 and min(p.d_fs, p.d_rs) < 1.0:
         settings = analytic_model.Settings(kinematics="exact", backend="scipy", method="Radau",
                                            linear_core=delta, rtol=1e-8, atol=1e-12,
                                            max_wall_s=3600.0)
     else:
-        settings = analytic_model.Settings(kinematics="exact", rtol=1e-11, atol=1e-14)
+        settings = analytic_model.Settings(kinematics="exact", linear_core=delta, rtol=1e-10,
+                                           atol=1e-13, max_steps=100_000_000)
     return analytic_model.simulate(p, settings)
 
 

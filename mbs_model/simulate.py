@@ -30,9 +30,10 @@ deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly
 measured on 38 study points, the actual error reached 1.15x the undivided estimate, so the
 estimate is not divided by 2**p - 1 (Richardson) and is a guide, not a strict bound; it is
 the run's `error_estimate`.
-Otherwise the step is halved (comparing with the previous run) up to `max_refinements` times, then the run is reported failed with the
-estimate, never as a number (or, with path "auto", handed to the stiff path). A step that is unstable (non-finite result at h or 2h) is
-halved in the same way. The default first step, 1.25 ms, is the largest at which almost
+Otherwise the step is halved (comparing with the previous run) up to `max_refinements`
+times, then the run is reported failed with the estimate, never as a number (with path
+"auto", after at least one halving, it goes to the stiff path instead). A step that is
+unstable (non-finite result at h or 2h) is halved in the same way. The default first step, 1.25 ms, is the largest at which almost
 every point of the study passes (at 2.5 ms against 5 ms hardly any does).
 """
 
@@ -56,14 +57,16 @@ KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no 
 REAR_ROAD = ("as-written", "zero-before-delay")
 PATHS = ("auto", "explicit", "stiff")
 
-# Measured choices of the stiff path (figures: README, low-exponent region).
+# Measured choices of the stiff path (figures: python benchmarks/bench_mbs.py --region-only).
 STIFF_BELOW = 0.6  # auto: the stiff path when the smallest force-law exponent is below this
 # The continuation, 1e-4 m (m/s) down to 1e-8 (RK44) or 1e-7 (the implicit trapezoidal
 # rule: at d_rs = 0.11, DELTA = 1e-8 took 860k steps and 9.5M Newton iterations for 50 s,
 # 261 s, against 2 s at 1e-7; at 1e-9 Newton failed at its minimum step).
 DELTAS = {"RK44": (1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e-5, 1e-6, 1e-7)}
-# RK44 on a spring core: the first step resolves its oscillation, omega * h <= this.
-CORE_STEP_PHASE = 0.5
+# RK44 on a spring core: the first step resolves its oscillation, omega * h <= this (RK44 is
+# stable to 2.8; at s_fs = 0.39, DELTA = 1e-6 the RMS error was 2.5e-5 at omega * h = 1.1,
+# 1e-6 at 0.28; the step check halves from here).
+CORE_STEP_PHASE = 1.0
 
 
 @dataclass(frozen=True)
@@ -155,6 +158,9 @@ class Settings:
                              "must be True or False")
         if not isinstance(self.accuracy_check, bool):
             raise ValueError(f"accuracy_check = {self.accuracy_check!r} must be True or False")
+        if self.path == "stiff" and not self.accuracy_check:
+            raise ValueError("accuracy_check = False needs path 'explicit' or 'auto' (the "
+                             "stiff path's continuation and step check are its result)")
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(f"max_steps = {self.max_steps!r} must be an integer >= 1")
         if not (math.isfinite(self.max_wall_s) and self.max_wall_s > 0):
@@ -233,9 +239,11 @@ def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
     "auto" takes the stiff path when the smallest force-law exponent is below STIFF_BELOW
     (where the explicit check fails almost always, measured on the study), otherwise the
     explicit path; `simulate` hands an explicit run that fails its check after step halving
-    to the stiff path."""
+    to the stiff path. Without the accuracy check: the explicit path, once."""
     if settings.path != "auto":
         return settings.path, "asked for"
+    if not settings.accuracy_check:
+        return "explicit", "accuracy_check=False: one explicit run, unchecked"
     n_min = min(params[n] for _, n in POWER_LAWS)
     if n_min < STIFF_BELOW:
         return "stiff", f"smallest force-law exponent {n_min:g} < {STIFF_BELOW:g}"

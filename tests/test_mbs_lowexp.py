@@ -198,7 +198,8 @@ def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch):
     ("stiff_step", 3e-3, "stiff_step"),
     ("stiff_refinements", 11, "stiff_refinements"),
     ("accuracy", 1.0, "accuracy"),
+    ("accuracy_check", False, "accuracy_check"),
 ])
 def test_meaningless_stiff_settings_are_rejected(option, value, words):
     with pytest.raises(ValueError, match=words):
-        mbs_model.Settings(**{option: value})
+        mbs_model.Settings(**{"path": "stiff", option: value})

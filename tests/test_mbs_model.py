@@ -53,26 +53,32 @@ def test_nominal_matches_the_analytic_model():
 
 LEVELS = (0.1, 0.6, 1.5, 2.0)
 # Exponents at 10 % (0.11 ... 0.22) make the force law's slope infinite at zero: RK44 does not
-# converge under step halving there (nor does the tight DOP853 reference finish), so the MBS
-# must refuse these points; tire exponents at 60 % (0.66) converge so slowly that 0.125 ms
-# may not reach 1e-6 (measured: s_rt flagged, s_ft accepted at 0.125 ms). Every other point
-# must be solved, and solved accurately.
-MAY_BE_FLAGGED = {(name, 0.1) for name in EXPONENT_NAMES} | {("s_ft", 0.6), ("s_rt", 0.6)}
+# converge under step halving there (nor does the tight DOP853 reference finish), so these
+# points take the stiff path (DELTA continuation), whose agreement with the analytic model
+# at the same DELTA is tested in test_mbs_lowexp.py; tire exponents at 60 % (0.66) converge so
+# slowly that 0.125 ms may not reach 1e-6 (measured: s_rt refused, s_ft accepted at
+# 0.125 ms), and a refused run goes to the stiff path too. Every other point must be solved
+# on the explicit path, and solved accurately.
+MAY_BE_STIFF = {(name, 0.1) for name in EXPONENT_NAMES} | {("s_ft", 0.6), ("s_rt", 0.6)}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_every_parameter_across_its_range(name):
-    """At 10/60/150/200 % of nominal: accurate, or reported failed by the accuracy check."""
+    """At 10/60/150/200 % of nominal: accurate, or on the stiff path with its error estimate
+    (or reported failed by it, with the reason)."""
     p0 = nominal()
     for level in LEVELS:
         changes = ((name, p0[name] * level),)
         r = mbs_model.simulate(p0.replace(dict(changes)))
-        if r.status != "ok":
-            assert (name, level) in MAY_BE_FLAGGED, (name, level, r.reason)
-            assert r.rms is None and r.body_acceleration is None
-            assert "accuracy check failed" in r.reason, (name, level, r.reason)
+        if r.solver["path"] == "stiff":
+            assert (name, level) in MAY_BE_STIFF, (name, level, r.solver["path_reason"])
+            if r.ok:
+                assert r.error_estimate > 0 and r.solver["levels"], (name, level)
+            else:
+                assert r.rms is None and r.reason.startswith("stiff path"), (name, level)
             continue
+        assert r.status == "ok", (name, level, r.reason)
         ref = reference(changes)
         assert ref.ok, (name, level, ref.reason)
         error = relative_rms_error(r, ref)
