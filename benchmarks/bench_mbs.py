@@ -203,13 +203,16 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--region-only", action="store_true",
                         help="only the low-exponent region (the REGION points)")
+    parser.add_argument("--region-params", metavar="NAMES",
+                        help="with --region-only: only these parameters' points (comma list)")
     parser.add_argument("--region-reference", action="store_true",
                         help="compare each region point with the analytic model at its DELTA "
                              "(slow: minutes per spring point)")
     args = parser.parse_args(argv)
     if args.region_only:
         print("low-exponent region (default settings):")
-        region(REGION, args.region_reference)
+        region([point for point in REGION if args.region_params is None
+                or point[0] in args.region_params.split(",")], args.region_reference)
         return 0
     start, stop, step = (int(x) for x in args.levels.split(":"))
     print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")

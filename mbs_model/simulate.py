@@ -59,10 +59,12 @@ PATHS = ("auto", "explicit", "stiff")
 
 # Measured choices of the stiff path (figures: python benchmarks/bench_mbs.py --region-only).
 STIFF_BELOW = 0.6  # auto: the stiff path when the smallest force-law exponent is below this
-# The continuation, 1e-4 m (m/s) down to 1e-8 (RK44) or 1e-7 (the implicit trapezoidal
-# rule: at d_rs = 0.11, DELTA = 1e-8 took 860k steps and 9.5M Newton iterations for 50 s,
-# 261 s, against 2 s at 1e-7; at 1e-9 Newton failed at its minimum step).
-DELTAS = {"RK44": (1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e-5, 1e-6, 1e-7)}
+# The continuation, 1e-4 m (m/s) down to 1e-7 for the implicit trapezoidal rule (at
+# d_rs = 0.11, DELTA = 1e-8 took 860k steps and 9.5M Newton iterations for 50 s, 261 s,
+# against 2 s at 1e-7; at 1e-9 Newton failed at its minimum step); for RK44 on spring cores
+# from 1e-3 (its step falls as DELTA**((1 - n)/2): the cheap extra level lets three levels,
+# the least that bound the DELTA error, fit the step budget at small exponents) to 1e-8.
+DELTAS = {"RK44": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e-5, 1e-6, 1e-7)}
 # RK44 on a spring core: the first step resolves its oscillation, omega * h <= this (RK44 is
 # stable to 2.8; at s_fs = 0.39, DELTA = 1e-6 the RMS error was 2.5e-5 at omega * h = 1.1,
 # 1e-6 at 0.28; the step check halves from here).
@@ -592,18 +594,20 @@ def _sequence_error(d: list[float], target: float,
     """(error of the last value, verdict) from the differences d between consecutive values
     of a sequence that should converge (DELTA -> 0, or step halving); None = no bound.
 
-    Within target (with at least `at_least` differences, falling if more than one): the
-    last difference, undivided (a guide: the last value's error is the tail of the
-    differences still to come). Beyond target, falling (ratio r = d[-1]/d[-2]
+    Fewer than `at_least` differences: no bound. Within target (falling if more than one):
+    the last difference, undivided (a guide: the last value's error is the tail of the
+    differences still to come); a single one beyond target too (the undivided halving
+    estimate the explicit check uses). Beyond target, falling (ratio r = d[-1]/d[-2]
     below 1): the geometric tail d[-1] * r / (1 - r), and at least d[-1] (measured: RMS(DELTA)
     falls by about 10 per decade at d_rs = 0.11, the step error by about 2.8 per halving).
     Not falling, but no larger than the largest one before (a wandering sequence, e.g. a
-    tolerance-sensitive response): the larger of the last two. A single difference, or a
-    growing one: no bound."""
-    if len(d) >= at_least and d and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
+    tolerance-sensitive response): the larger of the last two. A growing one: no bound."""
+    if len(d) >= max(1, at_least) and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
         return d[-1], f"last difference {d[-1]:.2g} <= {target:.2g}"
-    if len(d) < 2:
-        return None, ("no bound from " + (f"one difference ({d[0]:.2g})" if d else "no difference"))
+    if not d or len(d) < at_least:
+        return None, f"no bound from {len(d)} difference(s), {at_least} at least are needed"
+    if len(d) == 1:  # the step-halving estimate of the explicit check, beyond target here
+        return d[0], f"one difference {d[0]:.2g}, beyond {target:.2g} (the halving estimate)"
     shown = ", ".join(f"{x:.2g}" for x in d)
     ratio = d[-1] / d[-2] if d[-2] > 0 else math.inf
     if ratio < 1.0:
