@@ -99,15 +99,18 @@ def study_sample(levels: list[int]) -> None:
             if not r.ok:
                 flagged.append(f"{name}@{level}%")
                 continue
-            ref = analytic_model.simulate(p, analytic_model.Settings(
-                kinematics="exact", rtol=1e-10, atol=1e-13))
+            if r.solver["path"] == "stiff":  # its limit estimate, compared at its last DELTA
+                ref = reference_at(p, r.solver["linear_core"])
+            else:
+                ref = analytic_model.simulate(p, analytic_model.Settings(
+                    kinematics="exact", rtol=1e-10, atol=1e-13))
             if not ref.ok:
                 flagged.append(f"{name}@{level}% (accepted, reference failed)")
                 continue
             e = abs(r.rms - ref.rms) / ref.rms
             errors.append(e)
             if e > worst[0]:
-                worst = (e, f"{name}@{level}%")
+                worst = (e, f"{name}@{level}%, {r.solver['path']} path")
     n = len(walls)
     mean = float(np.mean(walls))
     print(f"  {n} runs (23 parameters x levels {levels} %): mean {mean * 1e3:.0f} ms/run, "

@@ -115,7 +115,7 @@ class Settings:
     accuracy_check: bool = True
     stiff_step: float = 5e-4
     stiff_refinements: int = 2
-    max_steps: int = 2_000_000
+    max_steps: int = 3_000_000
     max_wall_s: float = 600.0
 
     def __post_init__(self):

@@ -118,14 +118,15 @@ def test_a_stiff_damper_agrees_with_the_analytic_model_at_the_same_delta():
 
 
 def test_a_stiff_spring_agrees_with_the_analytic_model_at_the_same_delta():
-    # s_fs at 30 %: the core's spring oscillates at 1.1e3 rad/s at DELTA = 1e-5, RK44 resolves
-    # it; an oscillation, not a stiff decay: the explicit DOP853 is the cheap reference here
+    # s_fs at 30 %: the core's spring oscillates at 2.3e3 rad/s at DELTA = 1e-6, RK44 resolves
+    # it (first step 0.25 ms); an oscillation, not a stiff decay: the explicit DOP853 is the
+    # cheap reference here
     p = nominal().replace(s_fs=0.39)
-    r = mbs_model.simulate(p, mbs_model.Settings(grid=OutputGrid(t_end=5.0), linear_core=1e-5))
+    r = mbs_model.simulate(p, mbs_model.Settings(grid=OutputGrid(t_end=5.0), linear_core=1e-6))
     assert r.ok, r.reason
     assert r.solver["path"] == "stiff" and r.solver["method"] == "RK44"
-    assert r.solver["levels"][0]["step_size"] < mbs_model.Settings().stiff_step
-    assert relative(r.rms, analytic_at(p, 1e-5, 5.0, stiff=False).rms) <= AGREEMENT
+    assert r.solver["levels"][0]["step_size"] == mbs_model.Settings().stiff_step / 2
+    assert relative(r.rms, analytic_at(p, 1e-6, 5.0, stiff=False).rms) <= AGREEMENT
 
 
 def test_the_continuation_is_recorded_and_bounds_its_error():
