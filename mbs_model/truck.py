@@ -21,6 +21,15 @@ that the zero state is the static equilibrium, as in the analytic gravity option
 The same force-law code serves both user-function kinds: "symbolic" records it once with
 exudyn.symbolic named Reals (evaluated in C++, values changed with SetValue), "python" calls it
 with plain floats read from a dict at every evaluation.
+
+Linear core (a system built with core=True): inside |x| < DELTA each law with exponent n < 1
+is the straight line k * DELTA**(n-1) * x through 0 that meets it at |x| = DELTA (the same
+DELTA for deflections, m, and rates, m/s; laws with n >= 1 untouched), as the analytic model's
+`linear_core`. DELTA and the line's slope are named values of the laws (`core_<n>`,
+`slope_<n>`), changed in place by `Truck.set_linear_core` (no rebuild).
+
+Integrators: `Truck.run` (fixed-step explicit RK) and `Truck.run_implicit` (Exudyn's implicit
+trapezoidal rule with Newton, for the stiff cores of dampers with exponents below 1).
 """
 
 from __future__ import annotations
@@ -428,7 +437,12 @@ class Truck:
                 success = solver.SolveSteps(self.mbs, ss)
                 steps += solver.it.currentStepIndex - 1  # counts from 1 in each call
             solver.FinalizeSolver(self.mbs, ss)
-        except Exception as exc:  # KeyboardInterrupt and SystemExit are not Exceptions: they propagate
+        except Exception as exc:  # exudyn.SolverError and friends: a reason, not a traceback
+            interrupt = exc.__cause__ or exc.__context__
+            if isinstance(interrupt, (KeyboardInterrupt, SystemExit)):
+                # Ctrl-C during a solve arrives as a SystemError caused by the KeyboardInterrupt
+                # (measured): an interrupt, not a failed run
+                raise interrupt from None
             raise SolveFailed(f"{label}: {type(exc).__name__}: "
                               f"{str(exc).strip() or 'no message'}") from None
         wall = time.perf_counter() - start

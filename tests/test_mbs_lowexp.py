@@ -170,7 +170,16 @@ def test_a_run_the_explicit_check_refuses_goes_to_the_stiff_path():
     assert only.status == "failed" and "accuracy check failed" in only.reason
 
 
-def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch):
+def _interrupt():
+    raise KeyboardInterrupt
+
+
+def _interrupt_inside_exudyn():  # what Exudyn raises on Ctrl-C during a solve (measured)
+    raise SystemError("SolveSteps returned a result with an exception set") from KeyboardInterrupt()
+
+
+@pytest.mark.parametrize("interrupt", [_interrupt, _interrupt_inside_exudyn])
+def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch, interrupt):
     real = truck_module.exu.MainSolverImplicitSecondOrder
 
     class Interrupted:
@@ -180,7 +189,7 @@ def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch):
         def SolveSteps(self, mbs, settings):
             self.calls += 1
             if self.calls == 3:
-                raise KeyboardInterrupt
+                interrupt()
             return self.solver.SolveSteps(mbs, settings)
 
         def __getattr__(self, name):
