@@ -55,8 +55,8 @@ def mbs_front_marker_flipped(params, settings):
     """The MBS with one sign wrong: the front suspension attached at local x = +a, not -a."""
     system = mbs_model.truck(settings.user_functions)
 
-    def set_parameters(p, gravity=False, rear_road="as-written"):
-        Truck.set_parameters(system, p, gravity, rear_road)
+    def set_parameters(p, *options):
+        Truck.set_parameters(system, p, *options)
         system.mbs.SetMarkerParameter(system.m_body_front, "localPosition", [p.a, 0.0, 0.0])
 
     system.set_parameters = set_parameters  # this instance only, undone below
