@@ -29,7 +29,7 @@ def _private_dir(path: Path) -> bool:
             and not st.st_mode & 0o022 and _writable_dir(path))
 
 
-def _source_version() -> str:
+def _source_version(package: Path = Path(__file__).resolve().parent) -> str:
     """A digest of this package's sources: the compiled functions' cache is kept per version.
 
     numba checks a cached function against its own file only, not against the files of
@@ -37,7 +37,7 @@ def _source_version() -> str:
     would still run the old force laws. A cache directory per source version cannot.
     """
     digest = hashlib.sha256()
-    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
+    for path in sorted(package.glob("*.py")):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()[:16]
 

@@ -28,7 +28,9 @@ def sigint_as_in_a_terminal():
 
 
 # 16 MBS runs near nominal (about 0.4 s each): a first save after 2 s, more than 2 s left.
-MBS = ["sweep", "--model", "mbs", "--params", "m", "--levels", "95:110", "--quiet"]
+# long enough that the signal after the first save (2 s) comes before the end on any machine
+MBS = ["sweep", "--model", "mbs", "--params", "m", "--levels", "95:134", "--quiet"]
+MBS_RUNS = 40
 
 
 class Interrupting:
@@ -88,7 +90,7 @@ def test_a_signal_during_mbs_runs_stops_the_sweep_and_the_resume_is_the_same_tab
     assert proc.returncode == cli.EXIT_INTERRUPTED, err
     assert err.startswith("interrupted:") and "Traceback" not in err, err
     saved = store.read_rows(out)
-    assert 0 < len(saved) < 16
+    assert 0 < len(saved) < MBS_RUNS
     assert all(r["status"] == "ok" for r in saved)  # the interrupted run left no row
     assert cli.main([*MBS, "--out", str(out)]) == cli.EXIT_OK
     assert without_timing((out / store.RESULTS).read_text()) == uninterrupted()
