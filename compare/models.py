@@ -1,24 +1,52 @@
-"""The models the tool can run, behind one interface: simulate(params, settings) -> Response.
+"""The models a study runs: objects with a small protocol, whatever they compute.
 
-The sweep engine and the CLI know nothing model-specific beyond this module:
-each model package provides `Settings` (a frozen dataclass whose fields include
-`gravity`, `rear_road`, `rms_t_start`, `grid`) and `simulate(params, settings)`.
-Imports are lazy so that the analytic model never loads Exudyn.
+A model has
 
-Each model owns its settings: an option belongs to the models whose Settings
-have a field of that name (`rtol` is the analytic integrator's tolerance, the
-MBS has none), and a plan of several models hands each model only its own.
+- `name`: its name in the results table;
+- `parameters`: a mapping parameter name -> nominal value (the point a study
+  varies from);
+- a call `model(point) -> float`: the output at `point`, a dict of parameter
+  values (the engine always passes every parameter).
+
+A model may also offer `evaluate(point) -> Outcome`, which reports what a bare
+float cannot: a failed run with its reason, an error estimate, solver counts.
+The engine uses it where it exists (`evaluate` below); a model that raises, or
+returns something that is not a finite number, gives a failed run with the
+reason, never a number.
+
+The two trucks are `Truck("analytic" | "mbs", ...)`, wrapping the model
+packages (each provides `Settings`, a frozen dataclass, and `simulate(params,
+settings) -> Response`; imports are lazy so that the analytic model never loads
+Exudyn). `TRUCKS` is the one place their names live. Each truck owns its
+settings: an option belongs to the models whose Settings have a field of that
+name (`rtol` is the analytic integrator's tolerance, the MBS has none), and a
+plan of several models hands each model only its own.
+
+A user's model is `UserModel.load("MODULE:NAME")` (NAME in the importable
+MODULE has `parameters` and is called with a dict of values, returning a float)
+or `UserModel.wrap(obj)` for an object at hand. It travels to pool and Dask
+workers as its "MODULE:NAME" string; they import it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
+import math
+import numbers
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
-MODELS = ("analytic", "mbs")
-PACKAGE = {"analytic": "analytic_model", "mbs": "mbs_model"}
-# Kinematics each model offers; the first is its default.
-KINEMATICS = {"analytic": ("small-angle", "exact"), "mbs": ("exact",)}
+from firetruck_core.parameters import ParameterSet, nominal, validate_value
+
+# name -> (package, the kinematics it offers; the first is its default)
+TRUCKS = {"analytic": ("analytic_model", ("small-angle", "exact")),
+          "mbs": ("mbs_model", ("exact",))}
+MODELS = tuple(TRUCKS)
+PACKAGE = {m: pkg for m, (pkg, _) in TRUCKS.items()}
+KINEMATICS = {m: kin for m, (_, kin) in TRUCKS.items()}
 
 
 def package(model: str):
@@ -27,9 +55,13 @@ def package(model: str):
     return importlib.import_module(PACKAGE[model])
 
 
+def _fields(model: str) -> frozenset[str]:
+    return frozenset(f.name for f in dataclasses.fields(package(model).Settings))
+
+
 def option_names(model: str) -> frozenset[str]:
     """The settings options `model` takes (its Settings' fields, kinematics aside)."""
-    return frozenset(f.name for f in dataclasses.fields(package(model).Settings)) - {"kinematics"}
+    return _fields(model) - {"kinematics"}
 
 
 def own_options(model: str, options: dict) -> dict:
@@ -57,10 +89,293 @@ def make_settings(model: str, kinematics: str | None = None, **options):
             f"option {o!r} is not an option of model {model!r}"
             + (f" (it belongs to {', '.join(owners[o])})" if owners[o] else "")
             for o in foreign))
-    if model == "analytic":
+    if "kinematics" in _fields(model):  # a model with one kinematics has no such field
         options["kinematics"] = kinematics
     return pkg.Settings(**options)
 
 
 def simulate(model: str, params, settings):
     return package(model).simulate(params, settings)
+
+
+@functools.lru_cache(maxsize=None)
+def _settings(model: str, kinematics: str, options: tuple):
+    """Once per process and model (a worker builds each truck's Settings once)."""
+    return make_settings(model, kinematics, **dict(options))
+
+
+def jsonable(value):
+    """Settings options and records as plain JSON values (dataclasses as dicts)."""
+    import json
+
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return json.loads(json.dumps(value))
+
+
+# -- what one run gives ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Outcome:
+    """One run's result: the output (None unless ok), and what the model says about it."""
+
+    output: float | None
+    status: str = "ok"  # "ok" or "failed"
+    reason: str = ""
+    error_estimate: float | None = None
+    steps: int | None = None
+    function_evaluations: int | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @classmethod
+    def failed(cls, reason: str) -> "Outcome":
+        return cls(None, "failed", reason)
+
+    @classmethod
+    def of_value(cls, value) -> "Outcome":
+        """A bare model's return value: ok if it is a finite real number."""
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            return cls.failed(f"the model returned {type(value).__name__} {value!r:.60}, "
+                              "not a number")
+        if not math.isfinite(value):
+            return cls.failed(f"the model returned {float(value)!r}")
+        return cls(float(value))
+
+
+def evaluate(model, point: Mapping[str, float]) -> Outcome:
+    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call)."""
+    if hasattr(model, "evaluate"):
+        return model.evaluate(point)
+    return Outcome.of_value(model(dict(point)))
+
+
+class RunFailed(RuntimeError):
+    """A truck's run failed (called as a bare model, it has no number to return)."""
+
+
+# -- the trucks --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Truck:
+    """One of the two truck models with its base parameter set, kinematics and options.
+
+    Small and picklable (a task carries it to the workers); the Settings are
+    built once per process. `parameters` is the base set (nominal unless given).
+    """
+
+    name: str
+    base: ParameterSet | Mapping[str, float] | tuple | None = None
+    kinematics: str | None = None
+    options: Mapping[str, object] | tuple = ()
+
+    def __post_init__(self):
+        if self.name not in TRUCKS:
+            raise ValueError(f"unknown model {self.name!r}; choose from {', '.join(MODELS)} "
+                             "or give MODULE:NAME")
+        base = nominal() if self.base is None else self.base
+        if not isinstance(base, ParameterSet):
+            base = ParameterSet(dict(base))  # validated
+        # Stored as tuples: a ParameterSet does not pickle, and a tuple hashes.
+        object.__setattr__(self, "base", tuple(base.to_dict().items()))
+        object.__setattr__(self, "kinematics", self.kinematics or KINEMATICS[self.name][0])
+        options = dict(self.options)
+        object.__setattr__(self, "options", tuple(sorted(
+            (k, v) for k, v in options.items() if v is not None)))
+        self.settings()  # bad kinematics or options fail here, naming them
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return dict(self.base)
+
+    def settings(self):
+        return _settings(self.name, self.kinematics, self.options)
+
+    def validate(self, name: str, value) -> float:
+        """`value` as a float, or ValueError naming the parameter and its allowed range."""
+        return validate_value(name, value)
+
+    def simulate(self, point: Mapping[str, float] | None = None):
+        """The full Response at `point` (parameters not in it stay at the base value)."""
+        params = ParameterSet({**dict(self.base), **dict(point or {})})
+        return simulate(self.name, params, self.settings())
+
+    def evaluate(self, point: Mapping[str, float]) -> Outcome:
+        r = self.simulate(point)
+        return Outcome(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
+                       r.stats.steps, r.stats.function_evaluations)
+
+    def __call__(self, point: Mapping[str, float]) -> float:
+        """The RMS of the body acceleration; RunFailed (with the reason) if the run failed."""
+        outcome = self.evaluate(point)
+        if not outcome.ok:
+            raise RunFailed(outcome.reason)
+        return outcome.output
+
+    def record(self) -> dict:
+        """The settings in the provenance (what makes two runs the same run)."""
+        s = self.settings()
+        solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
+        return jsonable({"kinematics": self.kinematics, **solver})
+
+    @property
+    def max_wall_s(self) -> float | None:
+        return getattr(self.settings(), "max_wall_s", None)
+
+
+# -- a user's model ----------------------------------------------------------------------
+
+def _import(ref: str):
+    """The object "MODULE:NAME" names (NAME may be dotted); ValueError saying what is wrong."""
+    module_name, sep, attr = ref.partition(":")
+    if not sep or not module_name or not attr:
+        raise ValueError(f"model {ref!r}: expected analytic, mbs, both or MODULE:NAME")
+    try:
+        obj = importlib.import_module(module_name)
+    except Exception as exc:  # ImportError, or the module's own error at import
+        raise ValueError(f"model {ref!r}: cannot import module {module_name!r} "
+                         f"({type(exc).__name__}: {exc})") from None
+    for part in attr.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise ValueError(f"model {ref!r}: module {module_name!r} has no "
+                             f"{attr!r}") from None
+    return obj
+
+
+def _ref_of(obj) -> str | None:
+    """"MODULE:NAME" under which a worker finds `obj` by import, or None if there is none."""
+    module_name = getattr(obj, "__module__", None) or type(obj).__module__
+    module = sys.modules.get(module_name)
+    if module is None or module_name == "__main__":  # a script or notebook: not importable
+        return None
+    qualname = getattr(obj, "__qualname__", "")
+    if qualname and "<" not in qualname and getattr(module, qualname.split(".")[0], None) \
+            is not None and _resolves(module, qualname, obj):
+        return f"{module_name}:{qualname}"
+    for attr, value in vars(module).items():  # an instance bound to a module-level name
+        if value is obj:
+            return f"{module_name}:{attr}"
+    return None
+
+
+def _resolves(module, qualname: str, obj) -> bool:
+    target = module
+    for part in qualname.split("."):
+        target = getattr(target, part, None)
+    return target is obj
+
+
+def _check_parameters(where: str, parameters) -> dict[str, float]:
+    if not isinstance(parameters, Mapping) or not parameters:
+        raise ValueError(f"model {where}: `parameters` must be a non-empty mapping "
+                         "name -> nominal value")
+    out = {}
+    for name, value in parameters.items():
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"model {where}: parameter name {name!r} is not a string")
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                or not math.isfinite(value):
+            raise ValueError(f"model {where}: nominal value of {name!r} is {value!r}, "
+                             "not a finite number")
+        out[name] = float(value)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class UserModel:
+    """A user's model behind the protocol: `name`, `parameters`, `evaluate`.
+
+    `ref` ("MODULE:NAME") is how workers import it; without one (a function in
+    a notebook) it runs only where the target can be pickled, and in this
+    process always.
+    """
+
+    target: object = field(repr=False)
+    name: str
+    ref: str | None = None
+    parameters: dict = field(default_factory=dict)
+
+    kinematics = ""  # no kinematics column of its own (the OAT table has one)
+    max_wall_s = None
+
+    @classmethod
+    def load(cls, ref: str) -> "UserModel":
+        return _load(ref)
+
+    @classmethod
+    def wrap(cls, obj, name: str | None = None) -> "UserModel":
+        """`obj` (a callable with `parameters`) as a model; its name: `name`, its own `name`
+        attribute, or the MODULE:NAME it is importable as."""
+        ref = _ref_of(obj)
+        name = name or getattr(obj, "name", None) or ref
+        if not name:
+            raise ValueError(f"model {obj!r}: give it a `name` attribute (it is not "
+                             "importable by MODULE:NAME, so it has no name of its own)")
+        return cls._of(obj, str(name), ref)
+
+    @classmethod
+    def _of(cls, obj, name: str, ref: str | None) -> "UserModel":
+        where = repr(name)
+        if not callable(obj) and not hasattr(obj, "evaluate"):
+            raise ValueError(f"model {where} is not callable")
+        return cls(obj, name, ref, _check_parameters(where, getattr(obj, "parameters", None)))
+
+    def evaluate(self, point: Mapping[str, float]) -> Outcome:
+        if hasattr(self.target, "evaluate"):
+            return self.target.evaluate(dict(point))
+        return Outcome.of_value(self.target(dict(point)))
+
+    def __call__(self, point: Mapping[str, float]):
+        return self.target(dict(point))
+
+    def validate(self, name: str, value) -> float:
+        if name not in self.parameters:
+            raise ValueError(f"unknown parameter {name!r} of model {self.name!r}; its "
+                             f"parameters: {', '.join(self.parameters)}")
+        if isinstance(value, bool):
+            raise ValueError(f"parameter {name!r} = {value!r} is not a finite number")
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {name!r} = {value!r} is not a finite number") from None
+        if not math.isfinite(x):
+            raise ValueError(f"parameter {name!r} = {x!r} is not a finite number")
+        return x
+
+    def record(self) -> dict:
+        return {"model": self.ref or self.name}
+
+    def __reduce__(self):
+        # Workers import the model by name (its module may hold what does not pickle).
+        if self.ref is not None and self.name == self.ref:
+            return _load, (self.ref,)
+        return UserModel, (self.target, self.name, self.ref, self.parameters)
+
+
+@functools.lru_cache(maxsize=None)
+def _load(ref: str) -> UserModel:
+    """Once per process: the model "MODULE:NAME" names."""
+    return UserModel._of(_import(ref), ref, ref)
+
+
+def resolve(spec, base=None, kinematics: str | None = None, options: dict | None = None):
+    """A model object from a truck name, "MODULE:NAME", or an object (a model, or a callable
+    with `parameters`). `base`, `kinematics`, `options` are the truck's."""
+    if isinstance(spec, (Truck, UserModel)):
+        return spec
+    if isinstance(spec, str) and spec in TRUCKS:
+        return Truck(spec, base, kinematics, options or {})
+    if isinstance(spec, str):
+        if ":" not in spec:
+            raise ValueError(f"unknown model {spec!r}; choose from {', '.join(MODELS)} "
+                             "or give MODULE:NAME")
+        return UserModel.load(spec)
+    return UserModel.wrap(spec)

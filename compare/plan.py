@@ -1,22 +1,31 @@
-"""The sweep plan of the OAT study (spec section 7): what to run, nothing about how.
+"""The plans of a study: what to run, nothing about how.
 
-A plan is: the models, their kinematics, the parameters to vary (in plan order;
-default all 23 in the order of the paper's Table 2), the levels in percent of
-the base value (default 1..200 % in 1 % steps), the base parameter set, and the
-settings options passed to `compare.models.make_settings`. Level i of parameter
-p is p_i = i/100 * p0, all other parameters at their base value; L = a + b
-follows a and b inside the models.
+`Plan` is the OAT study of spec section 7: the models, their kinematics, the
+parameters to vary (in plan order; default all of the model's, for the trucks
+the 23 in the order of the paper's Table 2), the levels in percent of the base
+value (default 1..200 % in 1 % steps), the base parameter set, and the settings
+options passed to `compare.models.make_settings`. Level i of parameter p is
+p_i = i/100 * p0, all other parameters at their base value; L = a + b follows a
+and b inside the models.
+
+`GlobalPlan` is a global study (Morris or Sobol', `compare.designs`) on the same
+kinds of models: the parameters to vary, each uniformly between bounds (a range
+in percent of its base value, or absolute bounds), the design's size and seed.
+
+Both hold their models as names (`models`) and objects (`model(name)`); a model
+is given as a truck name, "MODULE:NAME", or a model object (`compare.models`).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
-from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_value
+from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
-from . import models
+from . import designs, models
+from .models import jsonable  # noqa: F401  (re-exported: compare.plan.jsonable)
 
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
@@ -43,77 +52,128 @@ def parse_levels(text: str) -> tuple[int, ...]:
     return levels
 
 
-def check_param_names(names) -> tuple[str, ...]:
+def check_param_names(names, known=NAMES, model: str | None = None) -> tuple[str, ...]:
     """The names as a tuple, or ValueError naming an unknown or repeated one."""
     names = tuple(names)
     if not names:
         raise ValueError("--params needs at least one parameter name")
     for n in names:
-        if n not in NAMES:
-            raise ValueError(f"unknown parameter {n!r}; known parameters: {', '.join(NAMES)}")
+        if n not in known:
+            of = f" of model {model!r}" if model else ""
+            raise ValueError(f"unknown parameter {n!r}{of}; known parameters: "
+                             f"{', '.join(known)}")
         if names.count(n) > 1:
             raise ValueError(f"parameter {n!r} is listed twice in --params")
     return names
 
 
-def parse_param_names(text: str) -> tuple[str, ...]:
-    """'k_rs,s_rs' -> ('k_rs', 's_rs'), checked against the spec's names."""
-    return check_param_names(n.strip() for n in text.split(",") if n.strip())
+def parse_param_names(text: str, known=NAMES, model: str | None = None) -> tuple[str, ...]:
+    """'k_rs,s_rs' -> ('k_rs', 's_rs'), checked against the model's parameter names."""
+    return check_param_names((n.strip() for n in text.split(",") if n.strip()), known, model)
 
 
-def jsonable(value):
-    """Settings options and records as plain JSON values (dataclasses as dicts)."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        value = dataclasses.asdict(value)
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return json.loads(json.dumps(value))
+def model_names(spec) -> tuple:
+    """A study's models from 'analytic', 'mbs', 'both', 'MODULE:NAME', or a sequence of
+    names and model objects (one object alone is one model)."""
+    if isinstance(spec, str):
+        if spec in MODEL_CHOICES:
+            return MODEL_CHOICES[spec]
+        if ":" not in spec:
+            raise ValueError(f"model {spec!r}: choose from {', '.join(MODEL_CHOICES)} or give "
+                             "MODULE:NAME")
+        return (spec,)
+    if isinstance(spec, Sequence):
+        return tuple(spec)
+    return (spec,)
 
 
-@dataclass(frozen=True)
-class Plan:
-    models: tuple[str, ...] = ("analytic",)
-    params: tuple[str, ...] = NAMES
-    levels: tuple[int, ...] = DEFAULT_LEVELS
-    base: ParameterSet = field(default_factory=nominal)
-    kinematics: str | None = None  # None: each model's default (models.KINEMATICS)
-    options: dict = field(default_factory=dict)  # for models.make_settings; None = default
 
-    def __post_init__(self):
-        for m in self.models:
-            if m not in models.MODELS:
-                raise ValueError(f"unknown model {m!r}; choose from {', '.join(models.MODELS)}")
-        if len(set(self.models)) != len(self.models) or not self.models:
-            raise ValueError(f"models {self.models!r}: need one or more distinct models")
-        check_param_names(self.params)
-        if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
-                or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
-            raise ValueError("levels must be two or more increasing whole percents "
-                             f"in 1..{MAX_LEVEL_PCT}")
-        for p in self.params:  # e.g. a huge base value whose top level overflows to inf
-            try:
-                validate_value(p, self.value(p, self.levels[-1]))
-            except ValueError as exc:
-                raise ValueError(f"{exc}, at level {self.levels[-1]} % of the base value "
-                                 f"{self.base[p]:g}") from None
+
+class _Models:
+    """What OAT and global plans share: their models, base point, kinematics and options.
+
+    `models` may hold truck names, "MODULE:NAME" strings and model objects; after
+    construction it holds their names, and `model(name)` gives the model objects.
+    The trucks share the 23 parameters (base: a ParameterSet, nominal by default);
+    a user's model has its own (base: its `parameters`, `base` as changes to them),
+    and shares a study only with models of the same parameters.
+    """
+
+    def _resolve_models(self) -> None:
+        specs = tuple(self.models)
+        if not specs:
+            raise ValueError("a study needs one or more models")
+        names, objects = [], {}
+        for spec in specs:
+            truck = isinstance(spec, str) and spec in models.TRUCKS
+            obj = None if truck else models.resolve(spec)  # trucks: built in model()
+            name = spec if truck else obj.name
+            if name in names:
+                raise ValueError(f"model {name!r} is given twice; need distinct models")
+            names.append(name)
+            objects[name] = obj
+        object.__setattr__(self, "models", tuple(names))
+        object.__setattr__(self, "_objects", objects)
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
+        users = [o for o in objects.values() if o is not None]
+        if users:
+            self._user_base(users)
+            return
+        object.__setattr__(self, "base", nominal() if self.base is None else self.base)
         # An option or kinematics goes to the models it belongs to; one that belongs to
         # none of the plan's models is an error (a single model: the model's own message).
-        if len(self.models) > 1:
+        if len(names) > 1:
             for option in self.options:
-                if not any(option in models.option_names(m) for m in self.models):
+                if not any(option in models.option_names(m) for m in names):
                     raise ValueError(f"option {option!r} is not an option of any model of the "
-                                     f"plan ({', '.join(self.models)})")
+                                     f"plan ({', '.join(names)})")
             if self.kinematics and not any(self.kinematics in models.KINEMATICS[m]
-                                           for m in self.models):
+                                           for m in names):
                 raise ValueError(f"kinematics {self.kinematics!r} is not available for any "
-                                 f"model of the plan ({', '.join(self.models)})")
+                                 f"model of the plan ({', '.join(names)})")
+
+    def _user_base(self, users) -> None:
+        parameters = users[0].parameters
+        if len(users) != len(self.models) or any(
+                u.parameters.keys() != parameters.keys() for u in users):
+            raise ValueError(f"models {', '.join(self.models)}: the models of one study must "
+                             "have the same parameters")
+        if self.kinematics or self.options:
+            given = ", ".join(["kinematics"] * bool(self.kinematics) + sorted(self.options))
+            raise ValueError(f"model {self.models[0]!r} takes no {given}: kinematics and model "
+                             f"options are the trucks' ({', '.join(models.MODELS)})")
+        base = dict(parameters)
+        for name, value in dict(self.base or {}).items():
+            base[name] = users[0].validate(name, value)
+        object.__setattr__(self, "base", base)
+
+    def model(self, name: str):
+        """The model object of `name` (a truck is built with the plan's base and options)."""
+        if self._objects[name] is None:
+            self._objects[name] = models.Truck(name, self.base, self.kinematics_of(name),
+                                               self.options_of(name))
+        return self._objects[name]
+
+    @property
+    def known_params(self) -> tuple[str, ...]:
+        """The parameters of the plan's models, in their order."""
+        return tuple(self.base)
+
+    def _check_params(self) -> None:
+        params = self.known_params if self.params is None else self.params
+        user = None if self.models[0] in models.TRUCKS else self.models[0]
+        object.__setattr__(self, "params", check_param_names(params, self.known_params, user))
+
+    def validate(self, name: str, value) -> float:
+        """The value checked against the parameter's allowed range (the models')."""
+        return self.model(self.models[0]).validate(name, value)
 
     def kinematics_of(self, model: str) -> str:
-        """The plan's kinematics where the model offers it (always, for a one-model plan)."""
+        """The plan's kinematics where the truck offers it (always, for a one-model plan);
+        "" for a user's model (it has none)."""
+        if model not in models.KINEMATICS:
+            return ""
         offered = models.KINEMATICS[model]
         if self.kinematics and (self.kinematics in offered or len(self.models) == 1):
             return self.kinematics
@@ -121,32 +181,132 @@ class Plan:
 
     def options_of(self, model: str) -> dict:
         """The options this model takes (all of them for a one-model plan: errors name the rest)."""
+        if model not in models.TRUCKS:
+            return {}
         return self.options if len(self.models) == 1 else models.own_options(model, self.options)
 
     def settings(self, model: str):
-        """The model's Settings for this plan (raises ValueError on options it rejects)."""
+        """The truck's Settings for this plan (raises ValueError on options it rejects)."""
         return models.make_settings(model, self.kinematics_of(model), **self.options_of(model))
 
+    def max_wall_s(self) -> list[float]:
+        """The per-run wall budgets of the plan's models (those that have one)."""
+        budgets = [self.model(m).max_wall_s for m in self.models]
+        return [b for b in budgets if b is not None]
+
+    def _models_record(self) -> dict:
+        """The parameter set and each model's settings, for the provenance."""
+        if isinstance(self.base, ParameterSet):
+            pset = {"name": self.base.name, "citation": self.base.citation,
+                    "values": self.base.to_dict()}
+        else:
+            pset = {"name": f"parameters of {self.models[0]}", "citation": "",
+                    "values": dict(self.base)}
+        return {"parameter_set": pset,
+                "settings": {m: self.model(m).record() for m in self.models}}
+
+
+@dataclass(frozen=True)
+class Plan(_Models):
+    models: tuple = ("analytic",)
+    params: tuple[str, ...] | None = None  # None: all of the models' parameters
+    levels: tuple[int, ...] = DEFAULT_LEVELS
+    base: ParameterSet | Mapping[str, float] | None = None  # None: nominal
+    kinematics: str | None = None  # None: each model's default (models.KINEMATICS)
+    options: dict = field(default_factory=dict)  # for models.make_settings; None = default
+
+    def __post_init__(self):
+        self._resolve_models()
+        self._check_params()
+        if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
+                or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
+            raise ValueError("levels must be two or more increasing whole percents "
+                             f"in 1..{MAX_LEVEL_PCT}")
+        for p in self.params:  # e.g. a huge base value whose top level overflows to inf
+            try:
+                self.validate(p, self.value(p, self.levels[-1]))
+            except ValueError as exc:
+                raise ValueError(f"{exc}, at level {self.levels[-1]} % of the base value "
+                                 f"{self.base[p]:g}") from None
+
+    @property
+    def design(self) -> designs.OAT:
+        return designs.OAT(self.params, tuple(self.levels))
+
     def value(self, param: str, level_pct: int) -> float:
-        """p_i = i/100 * p0 (spec section 7)."""
-        return level_pct / 100 * self.base[param]
+        return designs.level_value(self.base[param], level_pct)
+
+    def samples(self) -> list[designs.Sample]:
+        return self.design.samples(dict(self.base))
 
     def n_runs(self) -> int:
         return len(self.models) * len(self.params) * len(self.levels)
 
     def record(self) -> dict:
         """What identifies the sweep: a store holding a different record is refused."""
-        settings = {}
-        for m in self.models:
-            s = self.settings(m)
-            solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
-            settings[m] = jsonable({"kinematics": self.kinematics_of(m), **solver})
         return {
             "plan": {"models": list(self.models), "params": list(self.params),
                      "levels": list(self.levels),
                      "kinematics": {m: self.kinematics_of(m) for m in self.models},
                      "options": jsonable(self.options)},
-            "parameter_set": {"name": self.base.name, "citation": self.base.citation,
-                              "values": self.base.to_dict()},
-            "settings": settings,
+            **self._models_record(),
+        }
+
+
+@dataclass(frozen=True)
+class GlobalPlan(_Models):
+    """A global study: `method` "morris" (`trajectories`, default 20) or "sobol"
+    (`n`, Sobol's N, default 64) on the models, varying `params` (default all)
+    uniformly within `range_pct` percent of their base values, or within `bounds`
+    (absolute, per parameter) where given."""
+
+    method: str = "morris"
+    models: tuple = ("analytic",)
+    params: tuple[str, ...] | None = None
+    range_pct: tuple[float, float] = designs.DEFAULT_RANGE
+    bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    trajectories: int | None = None  # Morris'
+    n: int | None = None  # Sobol's N
+    seed: int = 0
+    base: ParameterSet | Mapping[str, float] | None = None
+    kinematics: str | None = None
+    options: dict = field(default_factory=dict)
+
+    DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = 20, 64
+
+    def __post_init__(self):
+        if self.method not in designs.METHODS:
+            raise ValueError(f"--method {self.method!r}: choose from "
+                             f"{', '.join(designs.METHODS)}")
+        if self.method == "morris" and self.n is not None:
+            raise ValueError("--samples is Sobol's N; Morris takes --trajectories")
+        if self.method == "sobol" and self.trajectories is not None:
+            raise ValueError("--trajectories is Morris'; Sobol' takes --samples")
+        self._resolve_models()
+        self._check_params()
+        self.design  # bad ranges, sizes and seeds fail here
+
+    @cached_property
+    def design(self) -> designs.Morris | designs.Sobol:
+        problem = designs.Problem.from_ranges(self.params, self.base, self.range_pct,
+                                              self.bounds, self.validate)
+        if self.method == "morris":
+            return designs.Morris(problem, self.trajectories or self.DEFAULT_TRAJECTORIES,
+                                  seed=self.seed)
+        return designs.Sobol(problem, self.n or self.DEFAULT_SAMPLES, self.seed)
+
+    def samples(self) -> list[designs.Sample]:
+        return self.design.samples(dict(self.base))
+
+    def n_runs(self) -> int:
+        return len(self.models) * self.design.size()
+
+    def record(self) -> dict:
+        """What identifies the study: a store holding a different record is refused."""
+        return {
+            "design": self.design.record(),
+            "plan": {"models": list(self.models), "params": list(self.params),
+                     "kinematics": {m: self.kinematics_of(m) for m in self.models},
+                     "options": jsonable(self.options)},
+            **self._models_record(),
         }
