@@ -12,9 +12,20 @@
     result.agreement()                                   # the MBS against the ODE
     rms_fig, si_fig = result.figures()
 
+    gsa = compare.Morris(models="both", params=["m", "k_rs", "s_rs"], trajectories=10)
+    result = gsa.run("results/morris")                   # a GlobalResult
+    result.indices()                                     # mu*, its interval, sigma, rank
+    result.agreement()                                   # the MBS against the ODE
+    compare.Sobol(models=my_model, bounds={"x": (0, 1)}, samples=1024).run().indices()
+
+A model of your own is an object with `parameters` (name -> nominal value) that
+is called with a dict of values and returns a float (compare.models); pass it
+as `models=` directly, or as "MODULE:NAME".
+
 The command line is a thin layer over the same functions: `python -m compare sweep
 ... --out DIR` and `compare.OAT(...).run(DIR)` write the same store, and
-`compare.StudyResult(DIR)` reads one either made.
+`compare.StudyResult(DIR)` reads one either made; `python -m compare gsa ...` and
+`compare.Morris(...)` / `compare.Sobol(...)` likewise, read by `compare.GlobalResult(DIR)`.
 """
 
 from __future__ import annotations
@@ -24,10 +35,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firetruck_core import NAMES, ParameterSet, Response, nominal
+from firetruck_core import ParameterSet, Response, nominal
 
-from . import executors, models, report, verify
-from .plan import MODEL_CHOICES, Plan
+from . import designs, executors, gsa, gsa_report, models, report, verify
+from .plan import GlobalPlan, Plan, model_names
 from .sensitivity import SET_NAMES, SETS
 from .sweep import run_sweep
 
@@ -64,34 +75,27 @@ def verification_ladder(model: str = "mbs", params=None):
                           "detail": r.detail} for r in rungs])
 
 
-def _model_names(models_: str | Sequence[str]) -> tuple[str, ...]:
-    if isinstance(models_, str):
-        if models_ not in MODEL_CHOICES:
-            raise ValueError(f"models {models_!r}: choose from {', '.join(MODEL_CHOICES)} "
-                             "or give a sequence of model names")
-        return MODEL_CHOICES[models_]
-    return tuple(models_)
-
-
 @dataclass
 class OAT:
     """The one-at-a-time study of spec section 7 on one or two models.
 
-    `levels` in whole percent of the base value (default 1..200); `base` a parameter
-    set or changes over nominal; `options` the models' settings options (each model
-    takes its own, as with the CLI).
+    `models`: "analytic", "mbs", "both", "MODULE:NAME", a model object or a sequence
+    of them; `params` default all of the model's; `levels` in whole percent of the
+    base value (default 1..200); `base` a parameter set or changes over nominal;
+    `options` the trucks' settings options (each model takes its own, as with the CLI).
     """
 
-    models: str | Sequence[str] = "analytic"
-    params: Sequence[str] = NAMES
+    models: object = "analytic"
+    params: Sequence[str] | None = None
     levels: Iterable[int] = range(1, 201)
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
 
     def plan(self) -> Plan:
-        return Plan(models=_model_names(self.models), params=tuple(self.params),
-                    levels=tuple(self.levels), base=parameters(self.base),
+        return Plan(models=model_names(self.models),
+                    params=None if self.params is None else tuple(self.params),
+                    levels=tuple(self.levels), base=_base(self.models, self.base),
                     kinematics=self.kinematics, options=dict(self.options))
 
     def n_runs(self) -> int:
@@ -109,6 +113,167 @@ class OAT:
         run_sweep(plan, out, make_executor=executors.executor_factory(jobs, executor),
                   progress=progress)
         return StudyResult(out)
+
+
+def _base(models_, base):
+    """The trucks' base as a parameter set; a user model's as changes to its parameters."""
+    specs = model_names(models_)
+    if all(isinstance(m, str) and m in models.TRUCKS for m in specs):
+        return parameters(base)
+    return base
+
+
+@dataclass
+class _Global:
+    """What Morris and Sobol' studies share: models, parameters, ranges, seed, settings.
+
+    Each parameter varies uniformly within `range` percent of its base value, or
+    within `bounds[name] = (low, high)` where given.
+    """
+
+    models: object = "analytic"
+    params: Sequence[str] | None = None
+    bounds: Mapping[str, tuple[float, float]] | None = None
+    range: tuple[float, float] = designs.DEFAULT_RANGE
+    seed: int = 0
+    base: ParameterSet | Mapping[str, float] | None = None
+    kinematics: str | None = None
+    options: dict = field(default_factory=dict)
+
+    method = ""
+
+    def _size(self) -> dict:
+        raise NotImplementedError
+
+    def plan(self) -> GlobalPlan:
+        return GlobalPlan(method=self.method, models=model_names(self.models),
+                          params=None if self.params is None else tuple(self.params),
+                          range_pct=tuple(self.range), bounds=dict(self.bounds or {}),
+                          seed=self.seed, base=_base(self.models, self.base),
+                          kinematics=self.kinematics, options=dict(self.options),
+                          **self._size())
+
+    def n_runs(self) -> int:
+        return self.plan().n_runs()
+
+    def run(self, out: str | Path | None = None, *, jobs: int = 1, executor: str | None = None,
+            progress: bool = False, oat: str | Path | None = None) -> "GlobalResult":
+        """Run what is not yet in the store `out` (a new temporary directory if None).
+
+        `jobs` worker processes, or `executor` ("dask-local:N" or "dask://HOST:PORT");
+        `oat`: an OAT store whose fuzzy ranking the result sets beside the global one.
+        Interrupted, the finished runs stay in `out`; the same call resumes.
+        """
+        plan = self.plan()
+        out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="firetruck-gsa-"))
+        run_sweep(plan, out, make_executor=executors.executor_factory(jobs, executor),
+                  progress=progress)
+        return GlobalResult(out, oat)
+
+
+@dataclass
+class Morris(_Global):
+    """Morris' elementary effects (SALib) on `trajectories` trajectories: r (D + 1) runs."""
+
+    trajectories: int = GlobalPlan.DEFAULT_TRAJECTORIES
+
+    method = "morris"
+
+    def _size(self) -> dict:
+        return {"trajectories": self.trajectories}
+
+
+@dataclass
+class Sobol(_Global):
+    """Sobol' indices (SALib, Saltelli's scheme) from N = `samples` base samples: N (2D + 2)
+    runs; N a power of 2."""
+
+    samples: int = GlobalPlan.DEFAULT_SAMPLES
+
+    method = "sobol"
+
+    def _size(self) -> dict:
+        return {"n": self.samples}
+
+
+class GlobalResult:
+    """A finished (or partial) global study read from its store: table, indices, agreement,
+    the OAT ranking beside (with `oat`, an OAT store, or DIR/oat), figures."""
+
+    def __init__(self, directory: str | Path, oat: str | Path | None = None):
+        self.directory = Path(directory)
+        self.oat = oat
+        self.report = gsa_report.build(self.directory, oat)
+
+    @property
+    def method(self) -> str:
+        return self.report["method"]
+
+    @property
+    def models(self) -> list[str]:
+        return self.report["provenance"]["plan"]["models"]
+
+    @property
+    def table(self):
+        """One row per run, as the store holds them (pandas DataFrame)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.report["rows"])
+
+    def indices(self):
+        """Per model and parameter: the indices with their 95 % intervals and the rank by
+        the main index (ST or mu_star), as a DataFrame (empty for a model without indices)."""
+        import pandas as pd
+
+        records = []
+        for m, r in self.report["results"].items():
+            if r["indices"] is None:
+                continue
+            rank = {p: i + 1 for i, p in enumerate(gsa.ranking(r["indices"], self.method))}
+            records += [{"model": m, "param": p, **x, "rank": rank[p]}
+                        for p, x in r["indices"].items()]
+        return pd.DataFrame(records).set_index(["model", "param"]) if records else pd.DataFrame()
+
+    def agreement(self):
+        """Per parameter: the second model's indices and rank against the first's (None with
+        one model); the rank correlations are in `self.report["agreement"]`."""
+        import pandas as pd
+
+        agr = self.report["agreement"]
+        if agr is None:
+            return None
+        a, b = agr["models"]
+        records = []
+        for p, r in agr["params"].items():
+            row = {"param": p, f"rank_{a}": r["rank"][0], f"rank_{b}": r["rank"][1]}
+            for k in ("mu_star", "S1", "ST"):
+                if k in r:
+                    row.update({f"{k}_{a}": r[k][0], f"{k}_{b}": r[k][1],
+                                f"{k}_diff": r[f"{k}_diff"],
+                                f"{k}_within_conf": r[f"{k}_within_conf"]})
+            records.append(row)
+        return pd.DataFrame(records).set_index("param")
+
+    def versus_oat(self):
+        """Per model and parameter: global and OAT rank and whether they disagree (None
+        without an OAT store); the rank correlations are in `self.report["oat"]`."""
+        import pandas as pd
+
+        versus = self.report["oat"]
+        if versus is None:
+            return None
+        records = [{"model": m, "param": p, **x} for m, v in versus["models"].items() if v
+                   for p, x in v["params"].items()]
+        return pd.DataFrame(records).set_index(["model", "param"])
+
+    def figures(self):
+        """(the mu*-sigma plane or the S1/ST bars,) as matplotlib Figures."""
+        return (gsa_report.figure(self.report),)
+
+    def write_report(self) -> Path:
+        """report.md, report.json and the figure into the store; returns report.md's path."""
+        gsa_report.write(self.directory, self.oat)
+        return self.directory / report.REPORT_MD
 
 
 class StudyResult:

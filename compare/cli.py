@@ -1,4 +1,4 @@
-"""Command line: python -m compare simulate | sweep | report ...
+"""Command line: python -m compare simulate | sweep | gsa | report ...
 
 Exit codes: 0 ok, 1 the solve failed (simulate) or no run of a sweep succeeded,
 2 bad input (the message names what is wrong), 3 the results store cannot be
@@ -18,10 +18,10 @@ import time
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
-from firetruck_core.parameters import NAMES, ParameterSet, nominal, validate_value
+from firetruck_core.parameters import ParameterSet, nominal, validate_value
 
-from . import calibrate, executors, models, report, reproduce, store, verify
-from .plan import MODEL_CHOICES, Plan, parse_levels, parse_param_names
+from . import calibrate, designs, executors, gsa_report, models, report, reproduce, store, verify
+from .plan import MODEL_CHOICES, GlobalPlan, Plan, model_names, parse_levels
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
 
@@ -86,7 +86,9 @@ def _step_budget(text: str) -> int:
     return n
 
 
-def add_model_options(p: argparse.ArgumentParser) -> None:
+def add_model_options(p: argparse.ArgumentParser, method_flag: str = "--method") -> None:
+    """The trucks' model and solver options (gsa names the solver's `--solver-method`: its
+    `--method` is the design's)."""
     p.add_argument("--kinematics", choices=("small-angle", "exact"),
                    help="analytic: small-angle (default, the paper's) or exact; mbs: exact only")
     p.add_argument("--gravity", action="store_true", default=None,
@@ -98,7 +100,8 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--linear-core", type=float, metavar="DELTA",
                    help="analytic: linear core |x| < DELTA for exponents below 1 "
                         "(a stated regularisation; default 0 = off)")
-    p.add_argument("--method", help="solver method (analytic: a scipy method, default DOP853)")
+    p.add_argument(method_flag, dest="solver_method",
+                   help="solver method (analytic: a scipy method, default DOP853)")
     p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
     p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
     p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
@@ -109,7 +112,7 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                linear_core=args.linear_core, method=args.method, backend=args.backend,
+                linear_core=args.linear_core, method=args.solver_method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
 
@@ -140,13 +143,43 @@ def cmd_simulate(args) -> int:
     return EXIT_OK if response.ok else EXIT_FAILED
 
 
-def sweep_plan(args) -> Plan:
-    base = base_parameters(args.params_file, args.assignments)
+def _names(text: str | None) -> tuple[str, ...] | None:
+    """--params as given (the plan checks the names against the model's parameters)."""
+    return None if text is None else tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def study_base(args, specs: tuple):
+    """The base point of a study: for the trucks the parameter set (nominal, FILE.toml,
+    --set); for a user's model the --set changes to its nominal values (checked by it)."""
+    if all(m in models.TRUCKS for m in specs):
+        return base_parameters(args.params_file, args.assignments)
+    if args.params_file:
+        raise UsageError("--param-file is a truck parameter set; change a user model's "
+                         "parameters with --set NAME=VALUE")
+    changes = {}
+    for text in args.assignments:
+        name, sep, value = text.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
+        if name.strip() in changes:
+            raise UsageError(f"parameter {name.strip()!r} is set twice with --set")
+        changes[name.strip()] = value.strip()
+    return changes
+
+
+def _specs(args) -> tuple:
     try:
-        plan = Plan(models=MODEL_CHOICES[args.model],
-                    params=parse_param_names(args.params) if args.params is not None else NAMES,
-                    levels=parse_levels(args.levels), base=base, kinematics=args.kinematics,
-                    options=model_options(args))
+        return model_names(args.model)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def sweep_plan(args) -> Plan:
+    specs = _specs(args)
+    base = study_base(args, specs)
+    try:
+        plan = Plan(models=specs, params=_names(args.params), levels=parse_levels(args.levels),
+                    base=base, kinematics=args.kinematics, options=model_options(args))
         plan.record()  # builds each model's Settings once: bad options fail here
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -158,6 +191,12 @@ def _interrupt(signum, frame):
 
 
 def cmd_sweep(args) -> int:
+    make_executor = execution(args)
+    return run_study(sweep_plan(args), args, make_executor)
+
+
+def execution(args):
+    """The executor factory of --jobs / --executor (checked before any plan is built)."""
     try:
         make_executor = executors.executor_factory(args.jobs, args.executor)
     except ValueError as exc:
@@ -168,7 +207,11 @@ def cmd_sweep(args) -> int:
     if args.hard_wall_s is not None and args.executor is not None:
         raise UsageError("--hard-wall-s needs --jobs: Dask workers cannot be killed from the "
                          "sweep (--max-steps and --max-wall-s still stop a run)")
-    plan = sweep_plan(args)
+    return make_executor
+
+
+def run_study(plan, args, make_executor) -> int:
+    """Run a plan (OAT or global) into --out: resumable, interruptible, exit codes as above."""
     hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
     # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does.
     previous = signal.signal(signal.SIGTERM, _interrupt)
@@ -204,15 +247,44 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if n_ok else EXIT_FAILED
 
 
-def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
-    """What a sweep is: models, parameters, levels, execution, model and parameter options."""
-    p.add_argument("--model", choices=tuple(MODEL_CHOICES), default=default_model,
-                   help=f"analytic, mbs or both (default {default_model})")
-    p.add_argument("--params", metavar="NAME,NAME...",
-                   help="parameters to sweep, in this order (default all 23, Table 2 order)")
-    p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
-                   help="levels in whole percent of the base value, STOP included "
-                        "(default 1:200:1)")
+def global_plan(args) -> GlobalPlan:
+    specs = _specs(args)
+    base = study_base(args, specs)
+    try:
+        plan = GlobalPlan(method=args.method, models=specs, params=_names(args.params),
+                          range_pct=designs.parse_range(args.range),
+                          bounds=designs.parse_bounds(args.bounds),
+                          trajectories=args.trajectories, n=args.samples, seed=args.seed,
+                          base=base, kinematics=args.kinematics, options=model_options(args))
+        plan.record()  # builds each model's Settings once: bad options fail here
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return plan
+
+
+def run_count(plan: GlobalPlan) -> str:
+    """What a global study costs, in runs, said before it starts."""
+    d, design = len(plan.params), plan.design
+    per_model = (f"r (D + 1) = {design.trajectories} x {d + 1}" if plan.method == "morris"
+                 else f"N (2D + 2) = {design.n} x {2 * d + 2}")
+    return (f"{plan.method} on {', '.join(plan.models)}: {per_model} = {design.size()} runs "
+            f"per model, {plan.n_runs()} runs in all (those already in the store are not "
+            "rerun)")
+
+
+def cmd_gsa(args) -> int:
+    make_executor = execution(args)
+    plan = global_plan(args)
+    if not args.quiet:
+        print(run_count(plan), flush=True)
+    code = run_study(plan, args, make_executor)
+    if code == EXIT_OK and not args.quiet:
+        print(f"indices, agreement and figures: python -m compare report {shlex.quote(args.out)}")
+    return code
+
+
+def add_execution_options(p: argparse.ArgumentParser) -> None:
+    """Where the runs go: --jobs here or --executor (Dask), the hard wall limit, --quiet."""
     where = p.add_mutually_exclusive_group()  # one way to run: --jobs here, or --executor
     where.add_argument("--jobs", type=int, default=1, metavar="N",
                        help="worker processes (default 1: serial, in this process)")
@@ -223,6 +295,25 @@ def add_sweep_options(p: argparse.ArgumentParser, default_model: str) -> None:
                    help="with --jobs >= 2: a run still going after SECONDS has its worker "
                         "killed and is recorded failed (default 2 x max-wall-s + 60)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def add_sweep_options(p: argparse.ArgumentParser, default_model: str,
+                      user_models: bool = True) -> None:
+    """What a sweep is: models, parameters, levels, execution, model and parameter options."""
+    if user_models:
+        p.add_argument("--model", default=default_model, metavar="analytic|mbs|both|MODULE:NAME",
+                       help=f"the trucks, or a model of yours: NAME in the importable MODULE "
+                            f"(default {default_model})")
+    else:
+        p.add_argument("--model", choices=tuple(MODEL_CHOICES), default=default_model,
+                       help=f"analytic, mbs or both (default {default_model})")
+    p.add_argument("--params", metavar="NAME,NAME...",
+                   help="parameters to sweep, in this order (default all of the model's: the "
+                        "trucks' 23 in Table 2 order)")
+    p.add_argument("--levels", default="1:200:1", metavar="START:STOP:STEP",
+                   help="levels in whole percent of the base value, STOP included "
+                        "(default 1:200:1)")
+    add_execution_options(p)
     add_model_options(p)
     add_parameter_options(p, ("--param-file",))
 
@@ -287,6 +378,11 @@ def _rear_road(text: str) -> str:
 
 def cmd_report(args) -> int:
     try:
+        if gsa_report.is_global(store.read_provenance(args.directory)):
+            return report_global(args)
+        if args.oat is not None:
+            raise UsageError(f"--oat sets an OAT store beside a global one; {args.directory} "
+                             "is an OAT store")
         rep, text = report.write(args.directory)
     except store.StoreWriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -299,6 +395,23 @@ def cmd_report(args) -> int:
         print(text, end="")
         print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
               f"{report.RMS_PNG}, {report.SI_PNG})")
+    return EXIT_OK
+
+
+def report_global(args) -> int:
+    try:
+        rep, text = gsa_report.write(args.directory, args.oat)
+    except store.StoreWriteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    except store.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    if args.json:
+        print(json.dumps(gsa_report.to_json(rep), allow_nan=False))
+    else:
+        print(text, end="")
+        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
+              f"{gsa_report.FIGURE[rep['method']]})")
     return EXIT_OK
 
 
@@ -339,9 +452,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     p.set_defaults(func=cmd_sweep)
 
+    p = sub.add_parser("gsa", help="a global sensitivity study (Morris or Sobol') into a "
+                                   "resumable results store")
+    p.add_argument("--method", required=True, choices=tuple(designs.METHODS),
+                   help="morris (elementary effects: r (D + 1) runs) or sobol (Saltelli: "
+                        "N (2D + 2) runs)")
+    p.add_argument("--model", default="analytic", metavar="analytic|mbs|both|MODULE:NAME",
+                   help="the trucks, or a model of yours: NAME in the importable MODULE, with "
+                        "`parameters` (name -> nominal value), called with a dict of values "
+                        "and returning a float (default analytic)")
+    p.add_argument("--params", metavar="NAME,NAME...",
+                   help="parameters to vary (default all of the model's)")
+    p.add_argument("--range", default="50:150", metavar="LOW:HIGH",
+                   help="each parameter uniformly within LOW..HIGH percent of its base value "
+                        "(default 50:150)")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LOW:HIGH",
+                   help="absolute bounds for one parameter (overrides --range); repeatable")
+    p.add_argument("--samples", type=int, metavar="N",
+                   help=f"Sobol': N, a power of 2 (default {GlobalPlan.DEFAULT_SAMPLES})")
+    p.add_argument("--trajectories", type=int, metavar="R",
+                   help=f"Morris: trajectories (default {GlobalPlan.DEFAULT_TRAJECTORIES})")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the sampling and of the bootstrap intervals (default 0)")
+    add_execution_options(p)
+    add_model_options(p, method_flag="--solver-method")
+    add_parameter_options(p, ("--param-file",))
+    p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
+    p.set_defaults(func=cmd_gsa)
+
     p = sub.add_parser("reproduce", help="the paper's study on both models, checked against "
                                          "its Table 2 and findings (DIR/reproduction.md)")
-    add_sweep_options(p, default_model="both")
+    add_sweep_options(p, default_model="both", user_models=False)
     p.add_argument("--out", required=True, metavar="DIR",
                    help="output directory (the study's store goes to DIR/study)")
     p.add_argument("--calibration", metavar="CAL_DIR",
@@ -371,6 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="tables, agreement and figures of a results store")
     p.add_argument("directory", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--oat", metavar="OAT_DIR",
+                   help="a global store only: set the OAT fuzzy ranking of this OAT store "
+                        "beside the global one (default: DIR/oat if it is a store)")
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("verify", help="the verification ladder on one model and point")

@@ -19,7 +19,9 @@ Definitions (spec section 7), with what the spec leaves open made explicit:
 - Membership in a set = its share of the steps with an SI (they sum to 1);
   None when no step has one. SI worst = the largest SI.
 - The most sensitive parameter has the largest set-4 membership (ties: the
-  larger SI worst, then plan order).
+  larger SI worst, then plan order). The ranking of all parameters (to set
+  beside a global method's) orders them by their memberships from set 4 down,
+  then SI worst.
 """
 
 from __future__ import annotations
@@ -44,10 +46,14 @@ def fuzzy_set(si: float) -> int:
 
 
 def step_si(rms_i: float, rms_next: float, step_pct: int = 1) -> float:
-    """SI of one step from RMS(p_i) to RMS(p_{i+1}), the levels `step_pct` percent apart."""
+    """SI of one step from RMS(p_i) to RMS(p_{i+1}), the levels `step_pct` percent apart.
+
+    |RMS(p_i)| in the denominator: an RMS is never negative, but a user model's output
+    (which takes the RMS's place) can be.
+    """
     if rms_i == 0:
         return 0.0 if rms_next == 0 else math.inf
-    return 100 * abs(rms_next - rms_i) / rms_i / step_pct
+    return 100 * abs(rms_next - rms_i) / abs(rms_i) / step_pct
 
 
 def analyze(levels, rms) -> dict:
@@ -94,6 +100,21 @@ def dominant_set(membership) -> int | None:
     if membership is None:
         return None
     return SETS[max(range(4), key=lambda k: (membership[k], -k))]
+
+
+def ranking(results: dict) -> list[str]:
+    """The OAT fuzzy ranking, most sensitive first: by membership in set 4, then set 3,
+    then set 2, then SI worst (ties: plan order); parameters with no SI at all last."""
+    order = list(results)
+
+    def key(p):
+        r = results[p]
+        if r["membership"] is None:
+            return (1, 0, 0, 0, 0, order.index(p))
+        m = r["membership"]
+        return (0, -m[3], -m[2], -m[1], -r["si_worst"], order.index(p))
+
+    return sorted(order, key=key)
 
 
 def most_sensitive(results: dict) -> str | None:

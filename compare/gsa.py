@@ -1,0 +1,133 @@
+"""Global sensitivity indices of a study's table, their agreement, and OAT beside them.
+
+Plain functions on plain data (a store's record and rows, as in compare.store):
+
+- `analyze(record, rows)`: per model, the design's indices (SALib, see
+  compare.designs) from the outputs in sample order, failed and missing runs
+  left out with the groups (trajectories, blocks) they belong to, and counted.
+- `ranking(indices, method)`: parameters from most to least influential by the
+  method's main index: ST (Sobol': the share of the variance a parameter takes
+  part in, interactions included) or mu_star (Morris: the mean absolute
+  elementary effect over the range).
+- `agreement(a, b, method)`: model b against model a (the reference): index
+  differences, whether they lie within the combined intervals, the two rankings
+  and their rank correlations (Spearman's rho, Kendall's tau).
+- `versus_oat(indices, oat_results, method)`: the global ranking beside the OAT
+  fuzzy ranking (compare.sensitivity.ranking) of the same parameters: rank
+  correlations and the parameters on which they disagree (one ranking puts it in
+  the top half, the other in the bottom half).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import designs
+from .sensitivity import ranking as oat_ranking
+
+MAIN_INDEX = {"morris": "mu_star", "sobol": "ST"}
+CONF = {"mu_star": "mu_star_conf", "S1": "S1_conf", "ST": "ST_conf"}
+
+
+def outputs(record: dict, rows, model: str) -> np.ndarray:
+    """The model's outputs in sample order; NaN where the run failed or is missing."""
+    design = designs.from_record(record["design"])
+    y = np.full(design.size(), np.nan)
+    for r in rows:
+        if r["model"] == model and r["status"] == "ok":
+            y[int(r["sample"])] = r["output"]
+    return y
+
+
+def analyze(record: dict, rows) -> dict:
+    """{model: {"indices": {param: {...}} or None, "groups", "complete", "S2"?, ...}}."""
+    design = designs.from_record(record["design"])
+    rows = list(rows)
+    out = {}
+    for m in record["plan"]["models"]:
+        y = outputs(record, rows, m)
+        result = design.analyze(y)
+        result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] != "ok")
+        result["missing"] = design.size() - sum(1 for r in rows if r["model"] == m)
+        out[m] = result
+    return out
+
+
+def ranking(indices: dict, method: str) -> list[str]:
+    """Parameters by the main index, largest first (ties: the design's parameter order)."""
+    key = MAIN_INDEX[method]
+    order = list(indices)
+    return sorted(order, key=lambda p: (-indices[p][key], order.index(p)))
+
+
+def _ranks(order: list[str]) -> dict[str, int]:
+    return {p: i + 1 for i, p in enumerate(order)}
+
+
+def rank_correlation(order_a: list[str], order_b: list[str]) -> dict:
+    """Spearman's rho and Kendall's tau of two orderings of the same parameters (None for
+    fewer than three: no correlation to speak of)."""
+    from scipy import stats
+
+    if sorted(order_a) != sorted(order_b):
+        raise ValueError("the two rankings are of different parameters")
+    if len(order_a) < 3:
+        return {"spearman": None, "kendall": None}
+    ra, rb = _ranks(order_a), _ranks(order_b)
+    x, y = [ra[p] for p in order_a], [rb[p] for p in order_a]
+    return {"spearman": float(stats.spearmanr(x, y).statistic),
+            "kendall": float(stats.kendalltau(x, y).statistic)}
+
+
+def agreement(a: dict, b: dict, method: str, names: tuple[str, str]) -> dict | None:
+    """Model b's indices against model a's ({param: {...}} each; None if either has none)."""
+    if a is None or b is None:
+        return None
+    if list(a) != list(b):
+        raise ValueError("the two models have indices of different parameters")
+    keys = ("mu_star",) if method == "morris" else ("S1", "ST")
+    order_a, order_b = ranking(a, method), ranking(b, method)
+    ra, rb = _ranks(order_a), _ranks(order_b)
+    params = {}
+    for p in a:
+        entry = {"rank": [ra[p], rb[p]]}
+        for k in keys:
+            diff = b[p][k] - a[p][k]
+            both = math.hypot(a[p][CONF[k]], b[p][CONF[k]])
+            entry[k] = [a[p][k], b[p][k]]
+            entry[f"{k}_diff"] = diff
+            entry[f"{k}_within_conf"] = abs(diff) <= both
+        params[p] = entry
+    main = MAIN_INDEX[method]
+    return {
+        "models": list(names),
+        "index": main,
+        "ranking": [order_a, order_b],
+        **rank_correlation(order_a, order_b),
+        "same_top": order_a[0] == order_b[0],
+        "max_abs_diff": {k: max(abs(params[p][f"{k}_diff"]) for p in a) for k in keys},
+        "within_conf": {k: sum(params[p][f"{k}_within_conf"] for p in a) for k in keys},
+        "params": params,
+    }
+
+
+def versus_oat(indices: dict, oat_results: dict, method: str) -> dict | None:
+    """The global ranking beside the OAT fuzzy ranking of the parameters both studied."""
+    if indices is None:
+        return None
+    common = [p for p in indices if p in oat_results
+              and oat_results[p]["membership"] is not None]
+    if not common:
+        return None
+    global_order = [p for p in ranking(indices, method) if p in common]
+    oat_order = [p for p in oat_ranking(oat_results) if p in common]
+    rg, ro = _ranks(global_order), _ranks(oat_order)
+    half = len(common) / 2
+    params = {p: {"global_rank": rg[p], "oat_rank": ro[p],
+                  "disagree": (rg[p] <= half) != (ro[p] <= half)} for p in common}
+    return {"params_compared": common, "global": global_order, "oat": oat_order,
+            **rank_correlation(global_order, oat_order),
+            "disagree": [p for p in global_order if params[p]["disagree"]],
+            "params": params}

@@ -1,0 +1,64 @@
+"""User models for the tests, plugged in as `--model models_for_tests:NAME`.
+
+A module of its own (not a test file) so that pool and Dask workers import the
+models by name, as they would a user's. Each model has `parameters` (name ->
+nominal value) and is called with a dict of values, returning a float: the
+protocol of compare.models, nothing more. Their indices are known in closed form
+(see the tests).
+"""
+
+import math
+import time
+
+
+class Ishigami:
+    """Ishigami and Homma (1990): f = sin x1 + a sin^2 x2 + b x3^4 sin x1, x_i ~ U(-pi, pi)."""
+
+    parameters = {"x1": 0.0, "x2": 0.0, "x3": 0.0}
+
+    def __init__(self, a: float, b: float):
+        self.a, self.b = a, b
+
+    def __call__(self, x: dict) -> float:
+        return (math.sin(x["x1"]) + self.a * math.sin(x["x2"]) ** 2
+                + self.b * x["x3"] ** 4 * math.sin(x["x1"]))
+
+
+ishigami = Ishigami(a=7.0, b=0.1)
+
+LINEAR_A = {"x1": 1.0, "x2": -2.0, "x3": 4.0}
+
+
+def linear(x: dict) -> float:
+    """sum a_i x_i: no interactions, so S1 = ST (and every elementary effect is a_i (hi - lo))."""
+    return sum(a * x[name] for name, a in LINEAR_A.items())
+
+
+linear.parameters = {"x1": 1.0, "x2": 1.0, "x3": 1.0}
+
+
+def product(x: dict) -> float:
+    """x1 x2 + x3: the product term is an interaction of x1 and x2."""
+    return x["x1"] * x["x2"] + x["x3"]
+
+
+product.parameters = {"x1": 0.5, "x2": 0.5, "x3": 0.5}
+
+
+def linear_failing_above(x: dict) -> float:
+    """`linear`, but it raises where x1 > 1.5 (as a solver that gives up would)."""
+    if x["x1"] > 1.5:
+        raise RuntimeError(f"no convergence at x1 = {x['x1']:g}")
+    return linear(x)
+
+
+linear_failing_above.parameters = linear.parameters
+
+
+def slow_ishigami(x: dict) -> float:
+    """`ishigami`, 20 ms per call: a study long enough to be killed in the middle."""
+    time.sleep(0.02)
+    return ishigami(x)
+
+
+slow_ishigami.parameters = Ishigami.parameters
