@@ -33,7 +33,11 @@ MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic"
 
 
 def parse_levels(text: str) -> tuple[int, ...]:
-    """'START:STOP:STEP' in whole percent, STOP included: '1:200:1' -> 1, 2, ..., 200."""
+    """'START:STOP:STEP' in whole percent, STOP always included as the last level.
+
+    '1:200:1' -> 1, 2, ..., 200; '1:10:4' -> 1, 5, 9, 10 (the last step is then shorter;
+    each SI is divided by its own step, so it keeps its meaning).
+    """
     parts = text.split(":")
     try:
         if len(parts) not in (2, 3):
@@ -47,6 +51,8 @@ def parse_levels(text: str) -> tuple[int, ...]:
         raise ValueError(f"levels {text!r}: need 1 <= START <= STOP <= {MAX_LEVEL_PCT} "
                          "and STEP >= 1")
     levels = tuple(range(start, stop + 1, step))
+    if levels[-1] != stop:
+        levels += (stop,)
     if len(levels) < 2:
         raise ValueError(f"levels {text!r}: need at least two levels for one SI step")
     return levels

@@ -7,9 +7,12 @@ Settings once per process (`_settings` is cached) and otherwise only calls
 `compare.models.simulate`, so a model that caches its system per process (the
 MBS model) reuses it across tasks.
 
-A task that raises becomes a failed row with the exception text as its reason.
-Finished rows are saved (atomically, the whole table) at least every `flush_s`
-seconds and when the sweep ends or is interrupted, so a rerun resumes.
+A task that raises becomes a failed row with the exception text as its reason
+(an interrupt is not a task's failure: it stops the sweep and leaves no row).
+Finished rows are saved (atomically, the whole table, merged with what is on
+disk) at least every `flush_s` seconds and when the sweep ends or is
+interrupted, so a rerun resumes. The sweep holds the store's lock throughout
+(`compare.store.locked`): a second sweep into the same directory is refused.
 
 Faults the engine survives when it owns its executor (`make_executor`, see
 `compare.executors`):
@@ -45,6 +48,7 @@ its workers cannot be killed from here (no hard wall limit).
 from __future__ import annotations
 
 import functools
+import math
 import sys
 import time
 from collections import deque
@@ -82,7 +86,8 @@ def _settings(model: str, kinematics: str, options: tuple):
 def _row(task: Task, **fields) -> dict:
     row = {"model": task.model, "kinematics": task.kinematics, "param": task.param,
            "level_pct": task.level_pct, "value": task.value, "rms": None, "status": "failed",
-           "reason": "", "wall_s": 0.0, "steps": None, "function_evaluations": None}
+           "reason": "", "wall_s": 0.0, "steps": None, "function_evaluations": None,
+           "error_estimate": None}
     row.update(fields)
     return row
 
@@ -100,16 +105,33 @@ def run_task(task: Task) -> dict:
     return _row(task, rms=response.rms if response.ok else None,
                 status="ok" if response.ok else "failed", reason=response.reason,
                 wall_s=time.perf_counter() - start, steps=response.stats.steps,
-                function_evaluations=response.stats.function_evaluations)
+                function_evaluations=response.stats.function_evaluations,
+                error_estimate=_error_estimate(response))
+
+
+def _error_estimate(response) -> float | None:
+    """The run's relative RMS error estimate (None where the model gives none, or gives no
+    finite number >= 0: such a cell would make the row invalid and rerun for ever)."""
+    e = getattr(response, "error_estimate", None)
+    try:
+        e = None if e is None else float(e)
+    except (TypeError, ValueError):
+        return None
+    return e if e is not None and math.isfinite(e) and e >= 0 else None
+
+
+def task_key(task: Task) -> tuple:
+    """The store key of the row a task makes."""
+    return store.row_key(_row(task))
 
 
 def tasks(plan: Plan, done: set = frozenset()) -> list[Task]:
-    """The plan's tasks in table order, leaving out the (model, param, level) keys in `done`."""
+    """The plan's tasks in table order, leaving out those whose store key is in `done`."""
     base = tuple(plan.base.to_dict().items())
     options = {m: tuple(sorted(plan.options_of(m).items())) for m in plan.models}
-    return [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options[m])
-            for m in plan.models for p in plan.params for level in plan.levels
-            if (m, p, level) not in done]
+    every = [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options[m])
+             for m in plan.models for p in plan.params for level in plan.levels]
+    return [t for t in every if task_key(t) not in done]
 
 
 HARD_WALL_FACTOR, HARD_WALL_MARGIN_S = 2.0, 60.0
@@ -129,6 +151,8 @@ class SweepResult:
     wall_s: float
     rejected: list[str] = field(default_factory=list)  # store rows not trusted, so rerun
     worker_deaths: int = 0  # pools replaced because a worker died or was killed
+    lock_problem: str | None = None  # why the store could not be locked (ran unlocked)
+    stale_lock: dict | None = None  # holder info left by a writer that died
 
 
 def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
@@ -145,7 +169,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     only with `make_executor` and a killable pool). `task_fn` runs one task
     (picklable, importable by the workers).
 
-    Raises store.StoreError if the directory holds a different sweep, and
+    Raises store.StoreError if the directory holds a different sweep (or a
+    damaged one), store.StoreLocked if another sweep is writing into it, and
     store.StoreWriteError if the store cannot be written. If the sweep is
     interrupted (or a caller's executor breaks), the finished rows are saved
     before the exception propagates; rerunning the same call resumes.
@@ -154,6 +179,17 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
         raise ValueError("give run_sweep an executor or make_executor, not both")
     started, start = store.now(), time.perf_counter()
     record = plan.record()
+    # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
+    with store.locked(directory) as lock:
+        return _sweep(plan, directory, record, lock, started, start, executor=executor,
+                      make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
+                      progress=progress, flush_s=flush_s, max_pending=max_pending)
+
+
+def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, start: float, *,
+           executor, make_executor, hard_wall_s, task_fn, progress, flush_s,
+           max_pending) -> SweepResult:
+    """run_sweep's work, under the store's lock."""
     on_disk, rejected = store.open_store(directory, record)
     rows = {store.row_key(r): r for r in on_disk}
     todo = deque(tasks(plan, set(rows)))
@@ -280,19 +316,21 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
         if not isinstance(exc, store.StoreWriteError):  # that write has just failed
             store.write_rows(directory, rows.values(), record)
             if new:
-                store.log_session(directory, started, new, _engine(pool, limit, deaths, True))
+                store.log_session(directory, started, new,
+                                  _engine(pool, limit, deaths, True, lock))
         raise
     bar.close()
     if owned:
         executors.shutdown(pool)
-    store.write_rows(directory, rows.values(), record)
+    table = store.write_rows(directory, rows.values(), record)
     if new:
-        store.log_session(directory, started, new, _engine(pool, limit, deaths, False))
-    return SweepResult(store.sort_rows(rows.values(), record), new,
-                       time.perf_counter() - start, rejected, deaths)
+        store.log_session(directory, started, new, _engine(pool, limit, deaths, False, lock))
+    return SweepResult(table, new, time.perf_counter() - start, rejected, deaths,
+                       lock.problem, lock.stale)
 
 
-def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool) -> dict:
+def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool,
+            lock: store.Lock) -> dict:
     """How a session ran, for the provenance (not part of the sweep's identity)."""
     return {"executor": type(pool).__name__, "hard_wall_s": limit,
-            "pools_replaced": deaths, "interrupted": interrupted}
+            "pools_replaced": deaths, "interrupted": interrupted, **lock.record()}
