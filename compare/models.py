@@ -47,6 +47,9 @@ TRUCKS = {"analytic": ("analytic_model", ("small-angle", "exact")),
 MODELS = tuple(TRUCKS)
 PACKAGE = {m: pkg for m, (pkg, _) in TRUCKS.items()}
 KINEMATICS = {m: kin for m, (_, kin) in TRUCKS.items()}
+# Options that say what is simulated (not how): in a plan of several models each must
+# take them, or the models would answer different questions.
+MODEL_DEFINING = ("gravity", "rear_road", "road", "rms_t_start", "grid")
 
 
 def package(model: str):

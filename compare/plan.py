@@ -27,9 +27,17 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal
 from . import designs, models
 from .models import jsonable  # noqa: F401  (re-exported: compare.plan.jsonable)
 
+SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
+
+
+def default_params(road=None) -> tuple[str, ...]:
+    """All 23 parameters in Table 2 order; without A and lambda on a road that is not the sine."""
+    if road is None or road.uses_sine_parameters:
+        return NAMES
+    return tuple(n for n in NAMES if n not in SINE_ROAD_PARAMS)
 
 
 def parse_levels(text: str) -> tuple[int, ...]:
@@ -131,9 +139,14 @@ class _Models:
         # none of the plan's models is an error (a single model: the model's own message).
         if len(names) > 1:
             for option in self.options:
-                if not any(option in models.option_names(m) for m in names):
+                takers = [m for m in self.models if option in models.option_names(m)]
+                if not takers:
                     raise ValueError(f"option {option!r} is not an option of any model of the "
-                                     f"plan ({', '.join(names)})")
+                                     f"plan ({', '.join(self.models)})")
+                if option in models.MODEL_DEFINING and len(takers) < len(self.models):
+                    raise ValueError(f"option {option!r} changes what is simulated, and model "
+                                     f"{', '.join(m for m in self.models if m not in takers)} "
+                                     "does not offer it")
             if self.kinematics and not any(self.kinematics in models.KINEMATICS[m]
                                            for m in names):
                 raise ValueError(f"kinematics {self.kinematics!r} is not available for any "
@@ -167,9 +180,20 @@ class _Models:
         return tuple(self.base)
 
     def _check_params(self) -> None:
-        params = self.known_params if self.params is None else self.params
+        """The parameters to vary: given, or all (on a road other than the sine, all but the
+        sine's A and lambda, which mean nothing there)."""
+        road = self.options.get("road")
+        params = self.params
+        if params is None:
+            params = default_params(road) if self.models[0] in models.TRUCKS \
+                else self.known_params
         user = None if self.models[0] in models.TRUCKS else self.models[0]
         object.__setattr__(self, "params", check_param_names(params, self.known_params, user))
+        if road is not None and not road.uses_sine_parameters:
+            for name in SINE_ROAD_PARAMS:
+                if name in self.params:
+                    raise ValueError(f"parameter {name!r} belongs to the sine road and means "
+                                     f"nothing on road {road.text()!r}; leave it out of --params")
 
     def validate(self, name: str, value) -> float:
         """The value checked against the parameter's allowed range (the models')."""
