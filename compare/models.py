@@ -41,12 +41,14 @@ from dataclasses import dataclass, field
 
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 
-# name -> (package, the kinematics it offers; the first is its default)
-TRUCKS = {"analytic": ("analytic_model", ("small-angle", "exact")),
-          "mbs": ("mbs_model", ("exact",))}
+# name -> (package, the kinematics it offers (the first is its default), the distributions
+# beyond the engine's whose versions its results depend on)
+TRUCKS = {"analytic": ("analytic_model", ("small-angle", "exact"), ()),
+          "mbs": ("mbs_model", ("exact",), ("exudyn",))}
 MODELS = tuple(TRUCKS)
-PACKAGE = {m: pkg for m, (pkg, _) in TRUCKS.items()}
-KINEMATICS = {m: kin for m, (_, kin) in TRUCKS.items()}
+PACKAGE = {m: pkg for m, (pkg, _, _) in TRUCKS.items()}
+KINEMATICS = {m: kin for m, (_, kin, _) in TRUCKS.items()}
+DISTRIBUTIONS = {m: dists for m, (_, _, dists) in TRUCKS.items()}
 # Options that say what is simulated (not how): in a plan of several models each must
 # take them, or the models would answer different questions.
 MODEL_DEFINING = ("gravity", "rear_road", "road", "rms_t_start", "grid")

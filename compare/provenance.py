@@ -15,11 +15,18 @@ def _version(dist: str) -> str | None:
         return None
 
 
-def versions(model: str | None = None) -> dict[str, str | None]:
-    """Versions of the packages that produce a result (exudyn only where the MBS runs)."""
+def versions(models=None, global_design: bool = False) -> dict[str, str | None]:
+    """Versions of the packages that produce a result: the engine's, those of the models
+    run (a name or names; None: every truck's; exudyn only where the MBS runs), and SALib
+    for a global design."""
+    from .models import DISTRIBUTIONS
+
     names = ["firetruck-oat", "numpy", "scipy", "numba"]
-    if model in (None, "mbs", "both"):
-        names.append("exudyn")
+    models = DISTRIBUTIONS if models is None else [models] if isinstance(models, str) else models
+    for m in models:
+        names += [d for d in DISTRIBUTIONS.get(m, ()) if d not in names]
+    if global_design:
+        names.append("SALib")
     out = {n: _version(n) for n in names}
     out["python"] = platform.python_version()
     return out

@@ -95,14 +95,16 @@ def _table(header, rows) -> list[str]:
 
 
 def model_table(results: dict) -> list[str]:
-    """Ours in the paper's Table 2 layout, with the paper's numbers beside them."""
+    """Ours in the paper's Table 2 layout, with the paper's numbers beside them (none for a
+    parameter the paper does not have: a user model's)."""
     rows = []
     for p, r in results.items():
         mem = r["membership"] or [None] * 4
-        si_p, mem_p = paper.TABLE2[p]
+        si_p, mem_p = paper.TABLE2.get(p, (None, [None] * 4))
         rows.append([f"`{p}`", _g(r["si_worst"]), *map(_f, mem), f"{r['failed']}/{r['steps']}",
-                     _g(si_p), *(f"{x:g}" for x in mem_p),
-                     f"{dominant_set(r['membership']) or '–'} / {dominant_set(mem_p)}"])
+                     _g(si_p), *(_g(x) for x in mem_p),
+                     f"{dominant_set(r['membership']) or '–'} / "
+                     f"{dominant_set(mem_p) if p in paper.TABLE2 else '–'}"])
     header = ["param", "SI worst", "set 1", "set 2", "set 3", "set 4", "failed steps",
               "paper SI worst", "paper 1", "paper 2", "paper 3", "paper 4", "dominant (ours / paper)"]
     return _table(header, rows)
@@ -173,7 +175,8 @@ def markdown(report: dict) -> str:
         lines += ["", f"## {m} ({plan['kinematics'][m]} kinematics)", ""]
         if top:
             lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
-                      f"{_f(by_param[top]['membership'][3])}); the paper's is `s_rs` (0.7).", ""]
+                      f"{_f(by_param[top]['membership'][3])})"
+                      + ("; the paper's is `s_rs` (0.7)." if top in paper.TABLE2 else "."), ""]
         elif any(r["membership"] is not None for r in by_param.values()):
             ok = [r["rms"] for r in report["rows"] if r["model"] == m and r["status"] == "ok"]
             why = "every RMS is zero" if ok and not any(ok) else "every SI is 0"
@@ -215,6 +218,11 @@ def _values(prov: dict, param: str, levels) -> list[float]:
     return [level_value(p0, level) for level in levels]
 
 
+def _title(param: str) -> str:
+    """A panel's title: the parameter and its unit (a user model's parameter has none)."""
+    return f"{param} [{SPEC_BY_NAME[param].unit}]" if param in SPEC_BY_NAME else param
+
+
 def _save(fig, path: Path) -> None:
     """Save a figure as the store saves its files: a temporary file, then a rename."""
     with store.atomic_path(path) as tmp:
@@ -236,8 +244,8 @@ def rms_figure(report: dict):
             if bad:
                 ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
                         transform=ax.get_xaxis_transform(), label=f"{m} failed")
-        ax.set_title(f"{p} [{SPEC_BY_NAME[p].unit}]", fontsize=9)
-        ax.set_ylabel("RMS [m/s²]", fontsize=8)
+        ax.set_title(_title(p), fontsize=9)
+        ax.set_ylabel("RMS [m/s²]" if p in SPEC_BY_NAME else "output", fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7)
     return fig
@@ -258,7 +266,7 @@ def si_figure(report: dict):
             ax.axhline(t, color="grey", lw=0.7, ls="--")
         ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
         ax.set_ylim(bottom=0)
-        ax.set_title(f"{p} [{SPEC_BY_NAME[p].unit}]", fontsize=9)
+        ax.set_title(_title(p), fontsize=9)
         ax.set_ylabel("SI", fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7, title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",

@@ -46,6 +46,7 @@ import contextlib
 import csv
 import errno
 import fcntl
+import functools
 import hashlib
 import io
 import json
@@ -61,7 +62,7 @@ from pathlib import Path
 
 from firetruck_core.parameters import NAMES, ParameterSet
 
-from . import models
+from . import designs, models
 from .designs import level_value
 from .plan import MAX_LEVEL_PCT, Plan
 from .provenance import git_revision, platform_record, versions
@@ -82,8 +83,9 @@ HEADERS = {COLUMNS: (DATA_COLUMNS, True, True),
 # Not in the check, so that two runs of one plan give byte-identical files apart
 # from this column (timing is not a result).
 UNCHECKED = ("wall_s",)
-# What identifies a row in the table. Everything that keys rows goes through row_key.
+# What identifies a row of the OAT table. Everything that keys rows goes through a table's key.
 KEY_COLUMNS = ("model", "param", "level_pct")
+GLOBAL_FORMAT = "firetruck global sensitivity store 1"
 
 
 class StoreError(ValueError):
@@ -358,34 +360,6 @@ def writer(directory: str | Path) -> dict | None:
 
 # -- rows -----------------------------------------------------------------------
 
-def row_key(row: dict) -> tuple:
-    """The key of a row: a sweep has one row per key (model, param, level)."""
-    return tuple(row[c] for c in KEY_COLUMNS)
-
-
-def sort_rows(rows, record: dict) -> list[dict]:
-    """Deterministic order: model, parameter in plan order, level."""
-    model_rank = {m: i for i, m in enumerate(record["plan"]["models"])}
-    param_rank = {p: i for i, p in enumerate(record["plan"]["params"])}
-    return sorted(rows, key=lambda r: (model_rank[r["model"]], param_rank[r["param"]],
-                                       r["level_pct"]))
-
-
-def identity(record: dict) -> dict:
-    """What makes two records the same sweep: the plan (without the options as given: their
-    effect is in the settings), the parameter values and the effective settings."""
-    plan = record["plan"]
-    return {"plan": {k: plan[k] for k in ("models", "kinematics", "params", "levels")},
-            "parameter_set": record["parameter_set"]["values"],
-            "settings": record["settings"]}
-
-
-def digest(record: dict) -> str:
-    """A fingerprint of the sweep's identity, part of every row's check."""
-    text = json.dumps(identity(record), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
 def _cell(value) -> str:
     if value is None:
         return ""
@@ -403,61 +377,188 @@ def check(cells: dict[str, str], sweep: str | None = None,
     return f"{zlib.crc32(chr(0x1f).join(parts).encode('utf-8')):08x}"
 
 
-def format_rows(rows, record: dict) -> str:
-    sweep = digest(record)
-    out = io.StringIO()
-    writer_ = csv.writer(out, lineterminator="\n")
-    writer_.writerow(COLUMNS)
-    for row in rows:
-        cells = {c: _cell(row.get(c) if c == "error_estimate" else row[c]) for c in DATA_COLUMNS}
-        writer_.writerow([*cells.values(), check(cells, sweep)])
-    return out.getvalue()
-
-
 def _optional(text: str, kind):
     return None if text == "" else kind(text)
 
 
-def parse_row(cells: dict) -> dict:
-    row = {
-        "model": cells["model"], "kinematics": cells["kinematics"], "param": cells["param"],
-        "level_pct": int(cells["level_pct"]), "value": float(cells["value"]),
-        "rms": _optional(cells["rms"], float), "status": cells["status"],
-        "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
-        "steps": _optional(cells["steps"], int),
-        "function_evaluations": _optional(cells["function_evaluations"], int),
-        "error_estimate": _optional(cells.get("error_estimate", ""), float),
-    }
+def _outcome_cells(cells: dict, output: str) -> dict:
+    """The cells every table has after its design's: the output and what the run says."""
+    return {output: _optional(cells[output], float), "status": cells["status"],
+            "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
+            "steps": _optional(cells["steps"], int),
+            "function_evaluations": _optional(cells["function_evaluations"], int),
+            "error_estimate": _optional(cells.get("error_estimate", ""), float)}
+
+
+def _check_outcome(row: dict, output: str, nonnegative: bool) -> None:
+    """The rules of a row: ok with a finite output, failed without; a sane error estimate."""
     if row["status"] not in ("ok", "failed"):
         raise ValueError(f"status {row['status']!r} is neither ok nor failed")
-    if row["status"] == "ok" and (row["rms"] is None or not math.isfinite(row["rms"])
-                                  or row["rms"] < 0):
-        raise ValueError("status ok without a finite rms >= 0")
-    if row["status"] == "failed" and row["rms"] is not None:
-        raise ValueError("status failed with an rms")
+    y = row[output]
+    if row["status"] == "ok" and (y is None or not math.isfinite(y) or (nonnegative and y < 0)):
+        raise ValueError(f"status ok without a finite {output}" + (" >= 0" if nonnegative else ""))
+    if row["status"] == "failed" and y is not None:
+        raise ValueError(f"status failed with an {output}")
     e = row["error_estimate"]
     if e is not None and not (math.isfinite(e) and e >= 0):
         raise ValueError(f"error_estimate {e!r} is not a finite number >= 0")
-    return row
 
 
-def plan_mismatch(row: dict, record: dict) -> str | None:
-    """How a row disagrees with the sweep's plan (model, kinematics, param, level, value)."""
-    plan, key = record["plan"], row_key(row)
-    if row["model"] not in plan["models"]:
-        return f"row {key}: model {row['model']!r} is not in the plan"
-    if row["param"] not in plan["params"]:
-        return f"row {key}: parameter {row['param']!r} is not in the plan"
-    if row["level_pct"] not in plan["levels"]:
-        return f"row {key}: level {row['level_pct']} % is not in the plan"
-    if row["kinematics"] != plan["kinematics"][row["model"]]:
-        return (f"row {key}: kinematics {row['kinematics']!r}, the plan's are "
-                f"{plan['kinematics'][row['model']]!r}")
-    value = level_value(record["parameter_set"]["values"][row["param"]], row["level_pct"])
-    if row["value"] != value:
-        return (f"row {key}: value {row['value']!r}, the plan's is {value!r} "
-                f"({row['level_pct']} % of the base value)")
-    return None
+OUTCOME_COLUMNS = ("status", "reason", "wall_s", "steps", "function_evaluations",
+                   "error_estimate")
+
+
+class OATTable:
+    """The OAT table: one row per model x parameter x level, sorted by model and parameter
+    in plan order, then level; the output column is `rms` (a user model's output)."""
+
+    format, output = FORMAT, "rms"
+    columns = DATA_COLUMNS
+    headers = HEADERS
+
+    def __init__(self, record: dict):
+        self.record = record
+
+    def key(self, row: dict) -> tuple:
+        """The key of a row: a sweep has one row per key (model, param, level)."""
+        return tuple(row[c] for c in KEY_COLUMNS)
+
+    def sort(self, rows) -> list[dict]:
+        plan = self.record["plan"]
+        model_rank = {m: i for i, m in enumerate(plan["models"])}
+        param_rank = {p: i for i, p in enumerate(plan["params"])}
+        return sorted(rows, key=lambda r: (model_rank[r["model"]], param_rank[r["param"]],
+                                           r["level_pct"]))
+
+    def task_columns(self, model: str, sample) -> dict:
+        """The design's cells of the row a run of `model` at `sample` makes."""
+        return {"kinematics": self.record["plan"]["kinematics"][model], **sample.descriptor}
+
+    def identity(self) -> dict:
+        """What makes two records the same sweep: the plan (without the options as given:
+        their effect is in the settings), the parameter values and the effective settings."""
+        plan = self.record["plan"]
+        return {"plan": {k: plan[k] for k in ("models", "kinematics", "params", "levels")},
+                "parameter_set": self.record["parameter_set"]["values"],
+                "settings": self.record["settings"]}
+
+    def parse(self, cells: dict) -> dict:
+        row = {"model": cells["model"], "kinematics": cells["kinematics"],
+               "param": cells["param"], "level_pct": int(cells["level_pct"]),
+               "value": float(cells["value"]), **_outcome_cells(cells, "rms")}
+        # An RMS is never negative; a user model's output, in its place, may be.
+        _check_outcome(row, "rms", nonnegative=row["model"] in models.TRUCKS)
+        return row
+
+    def mismatch(self, row: dict) -> str | None:
+        """How a row disagrees with the sweep's plan (model, kinematics, param, level, value)."""
+        record = self.record
+        plan, key = record["plan"], self.key(row)
+        if row["model"] not in plan["models"]:
+            return f"row {key}: model {row['model']!r} is not in the plan"
+        if row["param"] not in plan["params"]:
+            return f"row {key}: parameter {row['param']!r} is not in the plan"
+        if row["level_pct"] not in plan["levels"]:
+            return f"row {key}: level {row['level_pct']} % is not in the plan"
+        if row["kinematics"] != plan["kinematics"][row["model"]]:
+            return (f"row {key}: kinematics {row['kinematics']!r}, the plan's are "
+                    f"{plan['kinematics'][row['model']]!r}")
+        value = level_value(record["parameter_set"]["values"][row["param"]], row["level_pct"])
+        if row["value"] != value:
+            return (f"row {key}: value {row['value']!r}, the plan's is {value!r} "
+                    f"({row['level_pct']} % of the base value)")
+        return None
+
+
+class GlobalTable:
+    """The table of a global design (Morris, Sobol'): one row per model x sample, keyed by
+    (model, sample id), sorted by model, then sample; a column per varied parameter holds
+    the sample's value, `output` the model's output."""
+
+    format, output = GLOBAL_FORMAT, "output"
+
+    def __init__(self, record: dict):
+        self.record = record
+        self.params = tuple(record["design"]["params"])
+        clash = sorted(set(self.params) & {"model", "sample", "output", "check",
+                                           *OUTCOME_COLUMNS})
+        if clash:
+            raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
+                             "rename it")
+        self.columns = ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS)
+        self.headers = {(*self.columns, "check"): (self.columns, True, True)}
+
+    @functools.cached_property
+    def matrix(self):
+        """The design's samples (regenerated from its seed: the rows must match them)."""
+        return designs.from_record(self.record["design"]).matrix
+
+    def key(self, row: dict) -> tuple:
+        return row["model"], row["sample"]
+
+    def sort(self, rows) -> list[dict]:
+        model_rank = {m: i for i, m in enumerate(self.record["plan"]["models"])}
+        return sorted(rows, key=lambda r: (model_rank[r["model"]], int(r["sample"])))
+
+    def task_columns(self, model: str, sample) -> dict:
+        return {"sample": sample.id, **sample.descriptor}
+
+    def identity(self) -> dict:
+        plan = self.record["plan"]
+        return {"design": self.record["design"],
+                "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
+                "parameter_set": self.record["parameter_set"]["values"],
+                "settings": self.record["settings"]}
+
+    def parse(self, cells: dict) -> dict:
+        if not cells["sample"].isdigit() or cells["sample"] != str(int(cells["sample"])):
+            raise ValueError(f"sample id {cells['sample']!r} is not a row number")
+        row = {"model": cells["model"], "sample": cells["sample"],
+               **{p: float(cells[p]) for p in self.params}, **_outcome_cells(cells, "output")}
+        _check_outcome(row, "output", nonnegative=row["model"] in models.TRUCKS)
+        return row
+
+    def mismatch(self, row: dict) -> str | None:
+        """How a row disagrees with the design (model, sample id, the sample's values)."""
+        key = self.key(row)
+        if row["model"] not in self.record["plan"]["models"]:
+            return f"row {key}: model {row['model']!r} is not in the study"
+        i = int(row["sample"])
+        if i >= len(self.matrix):
+            return f"row {key}: the design has {len(self.matrix)} samples"
+        for p, x in zip(self.params, self.matrix[i]):
+            if row[p] != float(x):
+                return f"row {key}: {p} = {row[p]!r}, the design's sample has {float(x)!r}"
+        return None
+
+
+def table_of(record: dict) -> OATTable | GlobalTable:
+    """The table layout of a store's record: a global design's, or the OAT sweep's."""
+    return GlobalTable(record) if "design" in record else OATTable(record)
+
+
+def sort_rows(rows, record: dict) -> list[dict]:
+    """Deterministic order (OAT: model, parameter in plan order, level; global: model,
+    sample)."""
+    return table_of(record).sort(rows)
+
+
+def digest(record: dict) -> str:
+    """A fingerprint of the sweep's identity, part of every row's check."""
+    text = json.dumps(table_of(record).identity(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def format_rows(rows, record: dict) -> str:
+    sweep, table = digest(record), table_of(record)
+    out = io.StringIO()
+    writer_ = csv.writer(out, lineterminator="\n")
+    writer_.writerow((*table.columns, "check"))
+    for row in rows:
+        cells = {c: _cell(row.get(c) if c == "error_estimate" else row[c])
+                 for c in table.columns}
+        writer_.writerow([*cells.values(), check(cells, sweep, table.columns)])
+    return out.getvalue()
 
 
 def predates_check(provenance: dict) -> bool:
@@ -492,12 +593,14 @@ def load_rows(directory: str | Path, provenance: dict | None = None
         header = tuple(next(csv.reader(lines[:1]), []))
     except csv.Error as exc:  # e.g. a carriage return in it
         raise StoreError(f"{path}: the header is not a CSV line ({exc})") from None
-    if header not in HEADERS:
-        raise StoreError(f"{path}: unexpected header {list(header)}; expected {list(COLUMNS)}")
-    columns, checked, with_identity = HEADERS[header]
-    if provenance["format"] == FORMAT and header != COLUMNS:
-        raise StoreError(f"{path}: header {list(header)} is not that of {FORMAT!r} (which "
-                         f"{PROVENANCE} says this store is): expected {list(COLUMNS)}")
+    table = table_of(provenance)
+    expected = [*table.columns, "check"]
+    if header not in table.headers:
+        raise StoreError(f"{path}: unexpected header {list(header)}; expected {expected}")
+    columns, checked, with_identity = table.headers[header]
+    if provenance["format"] == table.format and header != tuple(expected):
+        raise StoreError(f"{path}: header {list(header)} is not that of {table.format!r} "
+                         f"(which {PROVENANCE} says this store is): expected {expected}")
     if not checked and not predates_check(provenance):
         raise StoreError(f"{path}: the check column is missing, but {PROVENANCE} says the "
                          "store was written with it; the table was edited")
@@ -514,14 +617,14 @@ def load_rows(directory: str | Path, provenance: dict | None = None
             cells = dict(zip(header, cells))
             if checked and cells["check"] != check(cells, sweep, columns):
                 raise ValueError("its check does not match its cells and this sweep")
-            row = parse_row(cells)
-            mismatch = plan_mismatch(row, provenance)
+            row = table.parse(cells)
+            mismatch = table.mismatch(row)
             if mismatch:
                 raise ValueError(mismatch)
         except (ValueError, KeyError, csv.Error) as exc:
             rejected.append(f"{path}, line {n}: not a valid row ({exc})")
             continue
-        key = row_key(row)
+        key = table.key(row)
         if key in found or key in twice:
             rejected.append(f"{path}, line {n}: row {key} appears twice")
             if key in found:
@@ -566,16 +669,16 @@ def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
     if diff:
         raise StoreError(f"{directory} now holds a different sweep ({diff}): another process "
                          "wrote into it; stopping without writing")
-    sweep, merged = digest(record), {}
+    sweep, merged, layout = digest(record), {}, table_of(record)
     if path.exists():
         last = _written.get(str(path.resolve()))
         if last and last[:2] == (_signature(path), sweep):  # as we left it: no need to read
             on_disk = last[2]
         else:
             on_disk = load_rows(directory, stored)[0]
-        merged = {row_key(r): r for r in on_disk}
-    merged.update((row_key(r), r) for r in rows)
-    table = sort_rows(merged.values(), record)
+        merged = {layout.key(r): r for r in on_disk}
+    merged.update((layout.key(r), r) for r in rows)
+    table = layout.sort(merged.values())
     write_atomic(path, format_rows(table, record))
     _written[str(path.resolve())] = (_signature(path), sweep, table)
     return table
@@ -598,46 +701,57 @@ def _expect(path: Path, where: str, value, kinds: tuple, what: str):
 def validate_provenance(data, path: Path) -> dict:
     """`data` if it is a complete, consistent provenance record; StoreError naming the first
     problem otherwise (so that no later step meets a missing key or a wrong type)."""
-    if not isinstance(data, dict) or data.get("format") not in (FORMAT, FORMAT_1):
-        raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} expected)")
-    for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision"):
+    if not isinstance(data, dict) or data.get("format") not in (FORMAT, FORMAT_1, GLOBAL_FORMAT):
+        raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} or "
+                         f"{GLOBAL_FORMAT!r} expected)")
+    is_global = data["format"] == GLOBAL_FORMAT
+    for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision",
+                *(("design",) if is_global else ())):
         if key not in data:
             raise StoreError(f"{path}: the key {key!r} is missing")
     plan = _expect(path, "plan", data["plan"], (dict,), "an object")
-    for key in ("models", "params", "levels", "kinematics"):
+    for key in ("models", "params", "kinematics", *(() if is_global else ("levels",))):
         if key not in plan:
             raise StoreError(f"{path}: the key 'plan.{key}' is missing")
     _expect(path, "plan.options", plan.get("options", {}), (dict,), "an object")
     for key, kind in (("models", str), ("params", str), ("levels", int)):
-        items = _expect(path, f"plan.{key}", plan[key], (list,), "a list")
+        items = _expect(path, f"plan.{key}", plan.get(key, []), (list,), "a list")
         for item in items:
             _expect(path, f"an item of plan.{key}", item, (kind,),
                     "a string" if kind is str else "a whole number")
-    if any(not 1 <= x <= MAX_LEVEL_PCT for x in plan["levels"]):
+    if any(not 1 <= x <= MAX_LEVEL_PCT for x in plan.get("levels", [])):
         raise StoreError(f"{path}: plan.levels must be in 1..{MAX_LEVEL_PCT} %")
     pset = _expect(path, "parameter_set", data["parameter_set"], (dict,), "an object")
     values = _expect(path, "parameter_set.values", pset.get("values"), (dict,), "an object")
     for key in ("name", "citation"):
         _expect(path, f"parameter_set.{key}", pset.get(key), (str,), "a string")
-    unknown = sorted(set(values) - set(NAMES))
-    if unknown:
-        raise StoreError(f"{path}: parameter_set.values has an unknown parameter {unknown[0]!r}")
-    missing = [n for n in NAMES if n not in values]
-    if missing:
-        raise StoreError(f"{path}: parameter_set.values is missing {', '.join(missing)}")
-    try:
-        # The plan's own checks: known models and parameters, increasing levels, every
-        # value of the plan in its parameter's range.
-        Plan(models=tuple(plan["models"]), params=tuple(plan["params"]),
-             levels=tuple(plan["levels"]), base=ParameterSet(values))
-    except ValueError as exc:
-        raise StoreError(f"{path}: the plan is not valid: {exc}") from None
+    trucks = [m in models.TRUCKS for m in plan["models"]]
+    if not plan["models"] or (any(trucks) and not all(trucks)):
+        raise StoreError(f"{path}: plan.models must be one or more trucks "
+                         f"({', '.join(models.MODELS)}) or models of one kind of yours")
+    if all(trucks):
+        _validate_truck_values(path, values)
+    else:
+        _validate_user_values(path, plan, values)
+    if is_global:
+        _validate_design(path, data["design"], plan, values)
+    elif all(trucks):
+        try:
+            # The plan's own checks: known models and parameters, increasing levels, every
+            # value of the plan in its parameter's range.
+            Plan(models=tuple(plan["models"]), params=tuple(plan["params"]),
+                 levels=tuple(plan["levels"]), base=ParameterSet(values))
+        except ValueError as exc:
+            raise StoreError(f"{path}: the plan is not valid: {exc}") from None
+    elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
+        raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
     kinematics = _expect(path, "plan.kinematics", plan["kinematics"], (dict,), "an object")
     settings = _expect(path, "settings", data["settings"], (dict,), "an object")
     for m in plan["models"]:
-        if kinematics.get(m) not in models.KINEMATICS[m]:
+        offered = models.KINEMATICS.get(m, ("",))  # a user's model has none
+        if kinematics.get(m) not in offered:
             raise StoreError(f"{path}: plan.kinematics of {m!r} is {kinematics.get(m)!r}, "
-                             f"expected one of {', '.join(models.KINEMATICS[m])}")
+                             f"expected one of {', '.join(map(repr, offered))}")
         _expect(path, f"settings.{m}", settings.get(m), (dict,), "an object")
     if set(kinematics) != set(plan["models"]):
         raise StoreError(f"{path}: plan.kinematics names other models than plan.models")
@@ -647,6 +761,40 @@ def validate_provenance(data, path: Path) -> dict:
     _expect(path, "created", data["created"], (str,), "a string")
     _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
     return data
+
+
+def _validate_truck_values(path: Path, values: dict) -> None:
+    unknown = sorted(set(values) - set(NAMES))
+    if unknown:
+        raise StoreError(f"{path}: parameter_set.values has an unknown parameter {unknown[0]!r}")
+    missing = [n for n in NAMES if n not in values]
+    if missing:
+        raise StoreError(f"{path}: parameter_set.values is missing {', '.join(missing)}")
+
+
+def _validate_user_values(path: Path, plan: dict, values: dict) -> None:
+    """A user's model is not imported to read its store: its values are checked as numbers."""
+    for name, value in values.items():
+        _expect(path, f"parameter_set.values.{name}", value, (int, float), "a number")
+        if not math.isfinite(value):
+            raise StoreError(f"{path}: parameter_set.values.{name} is not finite")
+    unknown = [p for p in plan["params"] if p not in values]
+    if unknown:
+        raise StoreError(f"{path}: plan.params has {unknown[0]!r}, which has no base value")
+
+
+def _validate_design(path: Path, design, plan: dict, values: dict) -> None:
+    _expect(path, "design", design, (dict,), "an object")
+    try:
+        designs.from_record(design)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StoreError(f"{path}: the design is not valid ({type(exc).__name__}: "
+                         f"{exc})") from None
+    if design["params"] != plan["params"]:
+        raise StoreError(f"{path}: design.params and plan.params differ")
+    unknown = [p for p in plan["params"] if p not in values]
+    if unknown:
+        raise StoreError(f"{path}: design.params has {unknown[0]!r}, which has no base value")
 
 
 def read_provenance(directory: str | Path) -> dict:
@@ -670,8 +818,15 @@ def difference(stored: dict, wanted: dict) -> str | None:
     Settings are compared as they take effect, not as given on the command line: an option
     given at its default value is the same sweep.
     """
-    a, b = identity(stored), identity(wanted)
-    for key in ("models", "kinematics", "params", "levels"):
+    kinds = [("a global study", "an OAT sweep")["design" not in r] for r in (stored, wanted)]
+    if kinds[0] != kinds[1]:
+        return f"it holds {kinds[0]}, and {kinds[1]} is requested"
+    a, b = table_of(stored).identity(), table_of(wanted).identity()
+    for key in sorted(set(a.get("design", {})) | set(b.get("design", {}))):
+        if a["design"].get(key) != b["design"].get(key):
+            return (f"design {key} differs (stored {_short(a['design'].get(key))}, "
+                    f"requested {_short(b['design'].get(key))})")
+    for key in a["plan"]:
         if a["plan"][key] != b["plan"][key]:
             return f"plan {key} differ (stored {_short(a['plan'][key])}, " \
                    f"requested {_short(b['plan'][key])})"
@@ -714,12 +869,11 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
     directory = Path(directory)
     if not (directory / PROVENANCE).exists() and not (directory / RESULTS).exists():
         _make_dir(directory)
-        models_ = record["plan"]["models"]
         provenance = {
-            "format": FORMAT,
+            "format": table_of(record).format,
             "created": now(),
             **record,
-            "versions": versions("mbs" if "mbs" in models_ else "analytic"),
+            "versions": versions(record["plan"]["models"], global_design="design" in record),
             "platform": platform_record(),
             "git_revision": git_revision(),
             "sessions": [],
@@ -735,10 +889,10 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
     rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
                       else ([], []))
     write_atomic(directory / RESULTS, format_rows(sort_rows(rows, record), record))
-    if stored["format"] != FORMAT:
+    if stored["format"] != table_of(record).format:
         stored["upgraded"] = [*stored.get("upgraded", []),
                               {"from": stored["format"], "at": now()}]
-        stored["format"] = FORMAT
+        stored["format"] = table_of(record).format
         _write_provenance(directory, stored)
     return rows, rejected
 
@@ -748,9 +902,9 @@ def log_session(directory: str | Path, started: str, new_runs: int,
     """Append one sweep session (time, runs, engine, code revision, versions) to the provenance."""
     directory = Path(directory)
     provenance = read_provenance(directory)
-    models_ = provenance["plan"]["models"]
     provenance["sessions"].append({
         "started": started, "finished": now(), "new_runs": new_runs, **(engine or {}),
         "git_revision": git_revision(),
-        "versions": versions("mbs" if "mbs" in models_ else "analytic")})
+        "versions": versions(provenance["plan"]["models"],
+                             global_design="design" in provenance)})
     _write_provenance(directory, provenance)

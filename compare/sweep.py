@@ -1,11 +1,13 @@
-"""Execution of a sweep plan through any concurrent.futures.Executor, into a store.
+"""Execution of a plan (any design: OAT, Morris, Sobol') through any
+concurrent.futures.Executor, into a store.
 
-The engine knows the models only through `compare.models` (make_settings and
-simulate), so a model - or a faster integrator of one - is swapped in by name
-there. Tasks are small picklable records; the worker builds each model's
-Settings once per process (`_settings` is cached) and otherwise only calls
-`compare.models.simulate`, so a model that caches its system per process (the
-MBS model) reuses it across tasks.
+A task is one model at one sample of the plan's design: the model object (small
+and picklable, compare.models: a truck carries its name, base and options and
+builds its Settings once per process; a user's model travels as its
+"MODULE:NAME" and the worker imports it) and the sample (its full parameter
+point). The worker calls `compare.models.evaluate` and writes the row the
+store's table layout asks for (`store.table_of`): a model that caches its
+system per process (the MBS model) reuses it across tasks.
 
 A task that raises becomes a failed row with the exception text as its reason
 (an interrupt is not a task's failure: it stops the sweep and leaves no row).
@@ -47,8 +49,8 @@ its workers cannot be killed from here (no hard wall limit).
 
 from __future__ import annotations
 
-import functools
 import math
+import pickle
 import sys
 import time
 from collections import deque
@@ -56,38 +58,46 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass, field
 
-from firetruck_core.parameters import ParameterSet
 from tqdm import tqdm
 
 from . import executors, models, store
-from .executors import InlineExecutor  # noqa: F401  (re-exported: compare.sweep.InlineExecutor)
-from .plan import Plan
+from .designs import Sample
+from .executors import InlineExecutor  # (also re-exported: compare.sweep.InlineExecutor)
+from .plan import GlobalPlan, Plan
 
 
 @dataclass(frozen=True)
 class Task:
-    """One run: the model, the varied parameter at one level, and what it varies from."""
+    """One run: a model at one sample, with the row's cells that come from the design."""
 
-    model: str
-    kinematics: str
-    param: str
-    level_pct: int
-    value: float
-    base: tuple[tuple[str, float], ...]  # all 23 base parameter values
-    options: tuple[tuple[str, object], ...]  # for models.make_settings
+    model: object  # a compare.models model (Truck, UserModel)
+    sample: Sample
+    columns: tuple[tuple[str, object], ...]  # the design's cells (store.table_of(...))
+    output: str  # the name of the output column
 
+    # The OAT sample's parameter, level, kinematics and base (tests and fault helpers pick
+    # tasks by them).
+    @property
+    def param(self) -> str | None:
+        return dict(self.columns).get("param")
 
-@functools.lru_cache(maxsize=None)
-def _settings(model: str, kinematics: str, options: tuple):
-    """Once per worker process and model."""
-    return models.make_settings(model, kinematics, **dict(options))
+    @property
+    def level_pct(self) -> int | None:
+        return dict(self.columns).get("level_pct")
+
+    @property
+    def kinematics(self) -> str:
+        return getattr(self.model, "kinematics", "")
+
+    @property
+    def base(self) -> tuple[tuple[str, float], ...]:
+        return tuple(self.model.parameters.items())
 
 
 def _row(task: Task, **fields) -> dict:
-    row = {"model": task.model, "kinematics": task.kinematics, "param": task.param,
-           "level_pct": task.level_pct, "value": task.value, "rms": None, "status": "failed",
-           "reason": "", "wall_s": 0.0, "steps": None, "function_evaluations": None,
-           "error_estimate": None}
+    row = {"model": task.model.name, **dict(task.columns), task.output: None,
+           "status": "failed", "reason": "", "wall_s": 0.0, "steps": None,
+           "function_evaluations": None, "error_estimate": None}
     row.update(fields)
     return row
 
@@ -96,23 +106,21 @@ def run_task(task: Task) -> dict:
     """Run one task and return its results row; never raises for a failing run."""
     start = time.perf_counter()
     try:
-        params = ParameterSet(dict(task.base)).replace({task.param: task.value})
-        response = models.simulate(task.model, params, _settings(task.model, task.kinematics,
-                                                                 task.options))
+        outcome = models.evaluate(task.model, task.sample.point)
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
-    return _row(task, rms=response.rms if response.ok else None,
-                status="ok" if response.ok else "failed", reason=response.reason,
-                wall_s=time.perf_counter() - start, steps=response.stats.steps,
-                function_evaluations=response.stats.function_evaluations,
-                error_estimate=_error_estimate(response))
+    return _row(task, **{task.output: outcome.output if outcome.ok else None},
+                status="ok" if outcome.ok else "failed", reason=outcome.reason,
+                wall_s=time.perf_counter() - start, steps=outcome.steps,
+                function_evaluations=outcome.function_evaluations,
+                error_estimate=_error_estimate(outcome))
 
 
-def _error_estimate(response) -> float | None:
-    """The run's relative RMS error estimate (None where the model gives none, or gives no
+def _error_estimate(outcome) -> float | None:
+    """The run's relative error estimate (None where the model gives none, or gives no
     finite number >= 0: such a cell would make the row invalid and rerun for ever)."""
-    e = getattr(response, "error_estimate", None)
+    e = getattr(outcome, "error_estimate", None)
     try:
         e = None if e is None else float(e)
     except (TypeError, ValueError):
@@ -120,28 +128,22 @@ def _error_estimate(response) -> float | None:
     return e if e is not None and math.isfinite(e) and e >= 0 else None
 
 
-def task_key(task: Task) -> tuple:
-    """The store key of the row a task makes."""
-    return store.row_key(_row(task))
-
-
-def tasks(plan: Plan, done: set = frozenset()) -> list[Task]:
+def tasks(plan: Plan | GlobalPlan, done: set = frozenset(),
+          table: store.OATTable | store.GlobalTable | None = None) -> list[Task]:
     """The plan's tasks in table order, leaving out those whose store key is in `done`."""
-    base = tuple(plan.base.to_dict().items())
-    options = {m: tuple(sorted(plan.options_of(m).items())) for m in plan.models}
-    every = [Task(m, plan.kinematics_of(m), p, level, plan.value(p, level), base, options[m])
-             for m in plan.models for p in plan.params for level in plan.levels]
-    return [t for t in every if task_key(t) not in done]
+    table = table or store.table_of(plan.record())
+    every = [Task(plan.model(m), s, tuple(table.task_columns(m, s).items()), table.output)
+             for m in plan.models for s in plan.samples()]
+    return [t for t in every if table.key(_row(t)) not in done]
 
 
 HARD_WALL_FACTOR, HARD_WALL_MARGIN_S = 2.0, 60.0
 
 
-def default_hard_wall_s(plan: Plan) -> float:
-    """Twice the largest per-run wall budget (max_wall_s) of the plan's models, plus a minute."""
-    budgets = [getattr(plan.settings(m), "max_wall_s", None) for m in plan.models]
-    budgets = [b for b in budgets if b is not None]
-    return HARD_WALL_FACTOR * max(budgets, default=600.0) + HARD_WALL_MARGIN_S
+def default_hard_wall_s(plan: Plan | GlobalPlan) -> float:
+    """Twice the largest per-run wall budget (max_wall_s) of the plan's models, plus a minute
+    (ten minutes assumed for a model without one)."""
+    return HARD_WALL_FACTOR * max(plan.max_wall_s(), default=600.0) + HARD_WALL_MARGIN_S
 
 
 @dataclass
@@ -177,6 +179,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     """
     if executor is not None and make_executor is not None:
         raise ValueError("give run_sweep an executor or make_executor, not both")
+    if not isinstance(executor, InlineExecutor) and make_executor not in (None, InlineExecutor):
+        _check_sendable(plan)
     started, start = store.now(), time.perf_counter()
     record = plan.record()
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
@@ -186,13 +190,26 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
                       progress=progress, flush_s=flush_s, max_pending=max_pending)
 
 
+def _check_sendable(plan) -> None:
+    """ValueError, before anything runs, for a model that cannot travel to a worker."""
+    for m in plan.models:
+        try:
+            pickle.dumps(plan.model(m))
+        except Exception as exc:
+            raise ValueError(f"model {m!r} cannot be sent to worker processes "
+                             f"({type(exc).__name__}: {exc}); define it at module level, so "
+                             "that workers import it as MODULE:NAME, or run it here (jobs 1)"
+                             ) from None
+
+
 def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, start: float, *,
            executor, make_executor, hard_wall_s, task_fn, progress, flush_s,
            max_pending) -> SweepResult:
     """run_sweep's work, under the store's lock."""
     on_disk, rejected = store.open_store(directory, record)
-    rows = {store.row_key(r): r for r in on_disk}
-    todo = deque(tasks(plan, set(rows)))
+    table = store.table_of(record)
+    rows = {table.key(r): r for r in on_disk}
+    todo = deque(tasks(plan, set(rows), table))
     suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
     owned = executor is None
     factory = make_executor or InlineExecutor
@@ -214,7 +231,7 @@ def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, 
 
     def add(row: dict) -> None:
         nonlocal new
-        rows[store.row_key(row)] = row
+        rows[table.key(row)] = row
         new += 1
         bar.update(1)
 

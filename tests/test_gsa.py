@@ -194,7 +194,8 @@ def test_the_global_table_holds_the_samples_varied_values(tmp_path):
                       "steps", "function_evaluations", "error_estimate", "check"]
     rows = store.read_rows(tmp_path)
     assert [r["sample"] for r in rows] == [str(i) for i in range(6)]
-    assert all(r["x1"] in (-1, -1 / 3, 1 / 3, 1) for r in rows)
+    grid = (-1, -1 / 3, 1 / 3, 1)  # Morris' 4-level grid on [-1, 1]
+    assert all(any(r["x1"] == pytest.approx(g, abs=1e-12) for g in grid) for r in rows)
 
 
 def test_a_user_model_runs_through_the_oat_sweep(tmp_path, capsys):
@@ -218,7 +219,8 @@ def test_a_user_model_runs_through_the_oat_sweep(tmp_path, capsys):
     (["--method", "morris", "--range", "150:50"], "--range '150:50'"),
     (["--method", "morris", "--range", "0:100"], "'m' = 0.0 is out of range"),
     (["--method", "morris", "--params", "m,nope"], "unknown parameter 'nope'"),
-    (["--method", "morris", "--bounds", "k_rs=1:2"], "not one of the parameters varied"),
+    (["--method", "morris", "--params", "m", "--bounds", "k_rs=1:2"],
+     "not one of the parameters varied"),
     (["--method", "sobol", "--trajectories", "5"], "Sobol' takes --samples"),
     (["--method", "morris", "--trajectories", "1"], "--trajectories 1"),
     (["--method", "morris", "--model", "no_such_module:f"], "cannot import module"),
