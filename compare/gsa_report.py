@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from . import gsa, store
-from .report import REPORT_JSON, REPORT_MD, _json_number, _table
+from .report import REPORT_JSON, REPORT_MD, _json_number, _save, _table
 from .report import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -38,7 +38,11 @@ def find_oat(directory, oat=None) -> Path | None:
 
 
 def build(directory, oat=None) -> dict:
+    in_progress = store.writer(directory)  # before reading: a snapshot of a running study
     provenance = store.read_provenance(directory)
+    if not is_global(provenance):
+        raise store.StoreError(f"{directory} holds an OAT sweep: read it with "
+                               "compare.StudyResult or python -m compare report")
     rows = store.read_rows(directory, provenance)
     method = provenance["design"]["method"]
     models = provenance["plan"]["models"]
@@ -59,7 +63,8 @@ def build(directory, oat=None) -> dict:
                                                oat_report["results"][m], method)
                              for m in models if m in oat_report["results"]}}
     return {"directory": str(directory), "provenance": provenance, "rows": rows,
-            "method": method, "results": results, "agreement": agreement, "oat": versus}
+            "method": method, "results": results, "agreement": agreement, "oat": versus,
+            "in_progress": in_progress}
 
 
 def to_json(report: dict) -> dict:
@@ -75,6 +80,7 @@ def to_json(report: dict) -> dict:
                     for m, r in results.items()},
         "agreement": report["agreement"],
         "oat": report["oat"],
+        "in_progress": report["in_progress"],
     }
     if report["method"] == "sobol":
         out["S2"] = {m: r["S2"] for m, r in results.items()}
@@ -215,8 +221,12 @@ def markdown(report: dict) -> str:
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} "
         "failed)",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
-        "", EXPLAIN[method],
     ]
+    if report["in_progress"] is not None:
+        lines.append(f"- **In progress**: a study is writing into this store "
+                     f"({store.describe_holder(report['in_progress'])}); this report is a "
+                     "snapshot of the runs saved so far")
+    lines += ["", EXPLAIN[method]]
     for m, result in report["results"].items():
         lines += _model_section(m, result, prov, method)
     if report["agreement"]:
@@ -293,6 +303,6 @@ def write(directory, oat=None) -> tuple[dict, str]:
     store.write_atomic(directory / REPORT_MD, text)
     store.write_atomic(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    figure(report).savefig(directory / FIGURE[report["method"]], dpi=100)
+    _save(figure(report), directory / FIGURE[report["method"]])
     return report, text
 

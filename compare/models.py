@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
+import json
 import math
 import numbers
 import sys
@@ -111,8 +112,6 @@ def _settings(model: str, kinematics: str, options: tuple):
 
 def jsonable(value):
     """Settings options and records as plain JSON values (dataclasses as dicts)."""
-    import json
-
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         value = dataclasses.asdict(value)
     if isinstance(value, dict):

@@ -30,7 +30,7 @@ from .models import jsonable  # noqa: F401  (re-exported: compare.plan.jsonable)
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
-MODEL_CHOICES = {"analytic": ("analytic",), "mbs": ("mbs",), "both": ("analytic", "mbs")}
+MODEL_CHOICES = {**{m: (m,) for m in models.MODELS}, "both": models.MODELS}
 
 
 def default_params(road=None) -> tuple[str, ...]:

@@ -29,6 +29,9 @@ STYLES = ("-", "--")  # first model solid, second dashed: visible where they coi
 def build(directory) -> dict:
     in_progress = store.writer(directory)  # before reading: a snapshot of a running sweep
     provenance = store.read_provenance(directory)
+    if "design" in provenance:
+        raise store.StoreError(f"{directory} holds a global study ({provenance['design']['method']}"
+                               "): read it with compare.GlobalResult or python -m compare report")
     rows = store.read_rows(directory, provenance)
     plan = provenance["plan"]
     results = analyze_table(rows, plan["models"], plan["params"], plan["levels"])

@@ -251,3 +251,29 @@ def test_rank_correlation_of_known_orderings():
     assert gsa.rank_correlation(["a", "b", "c"], ["a", "b", "c"])["spearman"] == 1
     assert gsa.rank_correlation(["a", "b", "c"], ["c", "b", "a"])["spearman"] == -1
     assert gsa.rank_correlation(["a", "b"], ["b", "a"])["spearman"] is None
+
+
+def test_a_model_defined_in_place_runs_here_and_is_refused_for_workers(tmp_path):
+    def cube(x):
+        return x["u"] ** 3
+
+    cube.parameters, cube.name = {"u": 1.0}, "cube"
+    result = compare.Morris(models=cube, trajectories=3, range=(0, 200)).run(tmp_path / "a")
+    assert result.models == ["cube"] and result.indices().loc[("cube", "u"), "mu_star"] > 0
+    with pytest.raises(ValueError, match="cannot be sent to worker processes"):
+        compare.Morris(models=cube, trajectories=3, range=(0, 200)).run(tmp_path / "b", jobs=2)
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_global_store_is_locked_and_read_only_as_what_it_is(tmp_path, capsys):
+    argv = ["gsa", "--method", "morris", "--model", "models_for_tests:linear",
+            "--trajectories", "2", "--quiet", "--out", str(tmp_path)]
+    with store.locked(tmp_path):  # another writer holds the store
+        assert cli.main(argv) == cli.EXIT_BAD_INPUT
+    assert "is being written by another sweep (host" in capsys.readouterr().err
+    assert cli.main(argv) == cli.EXIT_OK
+    with pytest.raises(store.StoreError, match="holds a global study"):
+        compare.StudyResult(tmp_path)
+    assert cli.main(["sweep", "--model", "models_for_tests:linear", "--levels", "1:2",
+                     "--quiet", "--out", str(tmp_path)]) == cli.EXIT_BAD_INPUT
+    assert "it holds a global study, and an OAT sweep is requested" in capsys.readouterr().err
