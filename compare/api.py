@@ -255,15 +255,22 @@ class GlobalResult:
         return pd.DataFrame(records).set_index("param")
 
     def versus_oat(self):
-        """Per model and parameter: global and OAT rank and whether they disagree (None
-        without an OAT store); the rank correlations are in `self.report["oat"]`."""
+        """Per model and parameter: the global rank, the OAT rank over the OAT store's whole
+        range and within this study's bounds, and whether they disagree (None without an
+        OAT store); the rank correlations are in `self.report["oat"]`."""
         import pandas as pd
 
         versus = self.report["oat"]
         if versus is None:
             return None
-        records = [{"model": m, "param": p, **x} for m, v in versus["models"].items() if v
-                   for p, x in v["params"].items()]
+        records = []
+        for m, both in versus["models"].items():
+            for p, x in (both["whole"] or {"params": {}})["params"].items():
+                inside = (both["within"] or {"params": {}})["params"].get(p, {})
+                records.append({"model": m, "param": p, "global_rank": x["global_rank"],
+                                "oat_rank": x["oat_rank"], "disagree": x["disagree"],
+                                "oat_rank_within": inside.get("oat_rank"),
+                                "disagree_within": inside.get("disagree")})
         return pd.DataFrame(records).set_index(["model", "param"])
 
     def figures(self):

@@ -15,7 +15,9 @@ Plain functions on plain data (a store's record and rows, as in compare.store):
 - `versus_oat(indices, oat_results, method)`: the global ranking beside the OAT
   fuzzy ranking (compare.sensitivity.ranking) of the same parameters: rank
   correlations and the parameters on which they disagree (one ranking puts it in
-  the top half, the other in the bottom half).
+  the top half, the other in the bottom half). `oat_within(...)` gives the OAT
+  results on the levels inside the global bounds only, so that the two methods
+  can also be compared over the same ranges.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import math
 import numpy as np
 
 from . import designs
+from .sensitivity import analyze as oat_analyze
 from .sensitivity import ranking as oat_ranking
 
 MAIN_INDEX = {"morris": "mu_star", "sobol": "ST"}
@@ -131,3 +134,24 @@ def versus_oat(indices: dict, oat_results: dict, method: str) -> dict | None:
             **rank_correlation(global_order, oat_order),
             "disagree": [p for p in global_order if params[p]["disagree"]],
             "params": params}
+
+
+def oat_within(oat_provenance: dict, oat_rows, bounds: dict[str, tuple[float, float]]) -> dict:
+    """{model: {param: sensitivity.analyze(...)}} of an OAT store on the levels whose values
+    lie within `bounds` (the global design's), for the parameters both have (at least two
+    such levels)."""
+    plan, base = oat_provenance["plan"], oat_provenance["parameter_set"]["values"]
+    rms = {(r["model"], r["param"], r["level_pct"]): r["rms"] if r["status"] == "ok" else None
+           for r in oat_rows}
+    out = {}
+    for m in plan["models"]:
+        out[m] = {}
+        for p in plan["params"]:
+            if p not in bounds:
+                continue
+            low, high = bounds[p]
+            levels = [L for L in plan["levels"]
+                      if low <= designs.level_value(base[p], L) <= high]
+            if len(levels) >= 2:
+                out[m][p] = oat_analyze(levels, [rms.get((m, p, L)) for L in levels])
+    return out

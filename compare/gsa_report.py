@@ -55,12 +55,18 @@ def build(directory, oat=None) -> dict:
     oat_dir, versus = find_oat(directory, oat), None
     if oat_dir is not None:
         oat_report = build_oat(oat_dir)
-        same_base = (oat_report["provenance"]["parameter_set"]["values"]
-                     == provenance["parameter_set"]["values"])
-        versus = {"directory": str(oat_dir), "same_base": same_base,
-                  "levels": [oat_report["provenance"]["plan"]["levels"][i] for i in (0, -1)],
-                  "models": {m: gsa.versus_oat(results[m]["indices"],
-                                               oat_report["results"][m], method)
+        oat_prov = oat_report["provenance"]
+        within = gsa.oat_within(oat_prov, oat_report["rows"],
+                                dict(zip(provenance["design"]["params"],
+                                         map(tuple, provenance["design"]["bounds"]))))
+        versus = {"directory": str(oat_dir),
+                  "same_base": oat_prov["parameter_set"]["values"]
+                  == provenance["parameter_set"]["values"],
+                  "levels": [oat_prov["plan"]["levels"][i] for i in (0, -1)],
+                  "models": {m: {"whole": gsa.versus_oat(results[m]["indices"],
+                                                         oat_report["results"][m], method),
+                                 "within": gsa.versus_oat(results[m]["indices"], within[m],
+                                                          method)}
                              for m in models if m in oat_report["results"]}}
     return {"directory": str(directory), "provenance": provenance, "rows": rows,
             "method": method, "results": results, "agreement": agreement, "oat": versus,
@@ -115,13 +121,24 @@ def _design_line(record: dict) -> str:
             f"{record['samples'] * (2 * d + 2)} runs per model")
 
 
+METHOD_NAME = {"morris": "Morris", "sobol": "Sobol'"}
+
+
+def _design_title(record: dict) -> str:
+    size = (f"r = {record['trajectories']}" if record["method"] == "morris"
+            else f"N = {record['samples']}")
+    return f"{METHOD_NAME[record['method']]} (SALib), {size}, seed {record['seed']}"
+
+
 EXPLAIN = {
-    "morris": ("mu* (mu_star) is the mean absolute elementary effect: the change of the "
-               "output when the parameter moves by 2/3 of its range (on the 4-level grid), "
-               "averaged over the trajectories, in the output's unit; ± is its 95 % "
-               "bootstrap interval. sigma, the spread of the effects, is large against mu* "
-               "where the effect depends on where the others are (nonlinearity or "
-               "interaction), which one-at-a-time cannot show."),
+    "morris": ("mu* (mu_star) is the mean absolute elementary effect: the output's change "
+               "when the parameter steps by 2/3 of its range (the 4-level grid), divided by "
+               "2/3, i.e. per full range (for a linear model exactly slope x (high - low)), "
+               "averaged over the trajectories, in the output's unit; ± is its 95 % bootstrap "
+               "interval. sigma, the spread of the effects, is large against mu* where the "
+               "effect depends on where the other parameters are (nonlinearity or "
+               "interaction), which one-at-a-time cannot show; sigma/mu* > 1 is commonly read "
+               "as strongly nonlinear or interacting."),
     "sobol": ("S1 is the share of the output's variance that the parameter causes alone; "
               "ST (total) the share it takes part in, its interactions included; ± are 95 % "
               "bootstrap intervals. ST - S1 is what the parameter does only together with "
@@ -186,23 +203,34 @@ def _agreement_section(agr: dict, method: str) -> list[str]:
 
 def _oat_section(versus: dict, method: str) -> list[str]:
     lines = ["", f"## The global ranking beside the OAT fuzzy ranking ({versus['directory']})",
-             "", f"OAT levels {versus['levels'][0]} to {versus['levels'][1]} % of the base "
-             "value, one parameter at a time; the OAT ranking orders by membership in set 4, "
-             "then 3, then 2, then SI worst. A parameter is marked where one ranking puts it "
-             "in the top half and the other in the bottom half."]
+             "", f"The OAT store's levels run from {versus['levels'][0]} to "
+             f"{versus['levels'][1]} % of the base value, one parameter at a time; its ranking "
+             "orders by membership in set 4, then 3, then 2, then SI worst, over its whole "
+             "range and over the levels within this study's bounds only. A parameter is "
+             "marked where one ranking puts it in the top half and the other in the bottom "
+             "half."]
     if not versus["same_base"]:
         lines.append("**The OAT store has another base parameter set than this study.**")
-    for m, v in versus["models"].items():
-        if v is None:
+    for m, both in versus["models"].items():
+        whole, within = both["whole"], both["within"]
+        if whole is None:
             lines += ["", f"{m}: no parameters in common with indices and memberships."]
             continue
-        lines += ["", f"{m}: {len(v['params_compared'])} parameters; Spearman rho "
-                  f"{_g(v['spearman'])}, Kendall tau {_g(v['kendall'])}; they disagree on "
-                  + (", ".join(f"`{p}`" for p in v["disagree"]) or "none") + ".", ""]
-        lines += _table(["param", f"global rank ({gsa.MAIN_INDEX[method]})", "OAT rank", ""],
-                        [[f"`{p}`", v["params"][p]["global_rank"], v["params"][p]["oat_rank"],
-                          "**disagree**" if v["params"][p]["disagree"] else ""]
-                         for p in v["global"]])
+        for label, v in (("whole OAT range", whole), ("OAT within the bounds", within)):
+            if v is not None:
+                lines += ["", f"{m}, {label}: {len(v['params_compared'])} parameters; "
+                          f"Spearman rho {_g(v['spearman'])}, Kendall tau {_g(v['kendall'])}; "
+                          "they disagree on "
+                          + (", ".join(f"`{p}`" for p in v["disagree"]) or "none") + "."]
+        rows = []
+        for p in whole["global"]:
+            w, i = whole["params"][p], (within or {"params": {}})["params"].get(p)
+            rows.append([f"`{p}`", w["global_rank"], w["oat_rank"],
+                         "**disagree**" if w["disagree"] else "",
+                         i["oat_rank"] if i else "–",
+                         "**disagree**" if i and i["disagree"] else ""])
+        lines += [""] + _table(["param", f"global rank ({gsa.MAIN_INDEX[method]})",
+                                "OAT rank (whole)", "", "OAT rank (within bounds)", ""], rows)
     return lines
 
 
@@ -291,7 +319,7 @@ def figure(report: dict):
         ax.set_ylabel("Sobol' index (± 95 %)")
         ax.axhline(0, color="black", lw=0.6)
     ax.legend(fontsize=8)
-    ax.set_title(_design_line(report["provenance"]["design"]).split(":")[0], fontsize=9)
+    ax.set_title(_design_title(report["provenance"]["design"]), fontsize=9)
     return fig
 
 

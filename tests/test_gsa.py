@@ -144,9 +144,10 @@ def test_morris_on_the_truck_agrees_with_oat_on_insensitive_and_sensitive(tmp_pa
     for quiet in ("c_ft", "m_f"):
         for loud in ("m", "A"):
             assert mu_star[quiet] < 0.02 * mu_star[loud]
-    versus = result.report["oat"]["models"]["analytic"]
+    versus = result.report["oat"]["models"]["analytic"]["within"]  # the OAT levels: 50..150 %
     assert set(versus["global"][:2]) == set(versus["oat"][:2]) == {"m", "A"}
     assert versus["disagree"] == []
+    assert result.versus_oat().loc[("analytic", "A"), "oat_rank_within"] in (1, 2)
 
 
 def test_a_killed_global_study_resumes_to_the_models_outputs(tmp_path):
