@@ -315,6 +315,9 @@ class GlobalPlan(_Models):
         self._resolve_models()
         self._check_params()
         self.design  # bad ranges, sizes and seeds fail here
+        from . import store  # (store imports plan)
+
+        store.GlobalTable(self.record())  # a parameter named as a column of the table fails
 
     @cached_property
     def design(self) -> designs.Morris | designs.Sobol:

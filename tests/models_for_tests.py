@@ -62,3 +62,11 @@ def slow_ishigami(x: dict) -> float:
 
 
 slow_ishigami.parameters = Ishigami.parameters
+
+
+def named_like_a_column(x: dict) -> float:
+    """A model whose parameter has the name of a column of the global table."""
+    return x["output"]
+
+
+named_like_a_column.parameters = {"output": 1.0}

@@ -229,6 +229,8 @@ def test_a_user_model_runs_through_the_oat_sweep(tmp_path, capsys):
      "parameter 'x1' has base value 0"),
     (["--method", "morris", "--model", "models_for_tests:linear", "--rtol", "1e-6"],
      "takes no rtol"),
+    (["--method", "morris", "--model", "models_for_tests:named_like_a_column"],
+     "parameter 'output' has the name of a column of the store"),
 ])
 def test_bad_gsa_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     code = cli.main(["gsa", *argv, "--quiet", "--out", str(tmp_path / "x")])
