@@ -1,4 +1,18 @@
-"""Simulation of the reference ODE with scipy's integrators."""
+"""Simulation of the reference ODE: the explicit path, the stiff path and the choice between them.
+
+explicit  compiled DOP853 (`fast`) or any scipy method (backend "scipy"), on
+          the spec's model as written; the error estimate is a measured multiple
+          of rtol.
+stiff     compiled Radau IIA 5 (`stiff`) on the model with a linear core of width
+          DELTA (see `equations`), continued in DELTA towards 0: the spec's model
+          is the limit, and the run returns the last RMS with an error estimate
+          from the continuation (`_limit`).
+
+Which path runs is decided from the force-law exponents (`choose_path`: the
+stiff path below STIFF_BELOW) and, in auto mode, from the explicit path's step
+rate (a run that crawls past its pro-rata budget goes to the stiff path), never
+from which parameter is being varied; it is recorded in `Response.solver`.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +23,31 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
-from . import equations, fast
 from firetruck_core import Drive, OutputGrid, ParameterSet, Response, SolverStats, failed
 from firetruck_core.metrics import metrics_of
-from firetruck_core.road import RoadSpec
+from firetruck_core.parameters import EXPONENT_NAMES
+from firetruck_core.road import ProfileRoad, RoadSpec, SineRoad
+
+from . import equations, fast, stiff
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF,
            "LSODA": LSODA}
 BACKENDS = ("numba", "scipy")  # numba: the compiled DOP853 of fast.py; scipy: any METHODS
+PATHS = ("auto", "explicit", "stiff")
+ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-4 of it
+
+# Measured choices of the paths (the figures: README, low-exponent region).
+STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
+DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
+# The explicit path's relative RMS error per unit rtol, measured at rtol 1e-9 against
+# rtol 1e-11..1e-12 on study points: at most 1.6e-7 with every exponent >= 1 (220
+# points over the 23 parameters), 2.8e-6 with an exponent in [0.5, 1) (the slope
+# of the law is infinite at zero there; worst at s_fs = 0.5). Proportional to rtol
+# above 1e-9 (rtol 1e-8: at most 2.8e-6, resp. 1.6e-6), not below it (rtol 1e-10
+# still gave 1.7e-7, resp. 1.1e-6): RTOL_FLOOR.
+EXPLICIT_ERROR_PER_RTOL = 300.0
+EXPLICIT_ERROR_PER_RTOL_BELOW_1 = 3000.0
+RTOL_FLOOR = 1e-9
 
 
 @dataclass(frozen=True)
@@ -30,9 +61,15 @@ class Settings:
     exponents below 1 described in `equations`; 0 = off, the spec's model), `road`
     (firetruck_core.road.RoadSpec: the spec's sine by default, an ISO 8608 class or a
     measured profile).
-    Solver: `backend` "numba" (compiled DOP853, the default) or "scipy" (any of
-    METHODS through scipy's OdeSolver classes), tolerances, and the budgets that
-    stop a run that crawls (`max_steps`, `max_wall_s`).
+    Solver: `path` "auto" (the default: `choose_path`), "explicit" or "stiff"
+    (see the module docstring); `accuracy`, the relative RMS error the run aims
+    at (the stiff path's stopping tolerance; it also sets the stiff path's
+    integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
+    "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
+    scipy's OdeSolver classes) and its tolerances `rtol`, `atol`; the budgets that
+    stop a run that crawls (`max_steps`: per solve on the explicit path, for all
+    DELTA levels together on the stiff path; `max_wall_s` per run). A
+    `linear_core` > 0 fixes DELTA (no continuation) on either path.
     """
 
     kinematics: str = "small-angle"
@@ -48,6 +85,8 @@ class Settings:
     atol: float = 1e-12
     max_steps: int = 2_000_000
     max_wall_s: float = 600.0
+    path: str = "auto"
+    accuracy: float = 1e-7
 
     def __post_init__(self):
         if self.kinematics not in equations.KINEMATICS:
@@ -60,6 +99,14 @@ class Settings:
             raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)}")
         if self.backend not in BACKENDS:
             raise ValueError(f"backend {self.backend!r} is not one of {', '.join(BACKENDS)}")
+        if self.path not in PATHS:
+            raise ValueError(f"path {self.path!r} is not one of {', '.join(PATHS)}")
+        if self.path == "stiff" and self.backend != "numba":
+            raise ValueError("path 'stiff' is the compiled Radau of analytic_model.stiff: "
+                             "it needs backend 'numba'")
+        if not (math.isfinite(self.accuracy) and ACCURACY_RANGE[0] <= self.accuracy <= ACCURACY_RANGE[1]):
+            raise ValueError(f"accuracy = {self.accuracy!r} must be in "
+                             f"[{ACCURACY_RANGE[0]:g}, {ACCURACY_RANGE[1]:g}] (relative RMS error)")
         if self.backend == "numba" and self.method != "DOP853":
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
@@ -87,7 +134,7 @@ class Settings:
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
                 "road": self.road.text(), "road_seed": self.road.seed,
-                "grid": asdict(self.grid)}
+                "path": self.path, "accuracy": self.accuracy, "grid": asdict(self.grid)}
 
 
 def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
@@ -132,14 +179,58 @@ def integrate_scipy(q: np.ndarray, t_grid: np.ndarray, settings: Settings):
     return Y, stats, reason
 
 
+def smallest_exponent(params: ParameterSet) -> float:
+    return min(params[n] for n in EXPONENT_NAMES)
+
+
+def choose_path(params: ParameterSet, settings: Settings) -> tuple[str, str]:
+    """The path a run takes, and why (recorded in the result)."""
+    if settings.path != "auto":
+        return settings.path, "asked for"
+    if settings.backend == "scipy":
+        return "explicit", "backend 'scipy' (the scipy method asked for)"
+    n_min = smallest_exponent(params)
+    if n_min < STIFF_BELOW:
+        return "stiff", f"smallest force-law exponent {n_min:g} < {STIFF_BELOW:g}"
+    return "explicit", f"smallest force-law exponent {n_min:g} >= {STIFF_BELOW:g}"
+
+
+def stiff_tolerances(accuracy: float, delta: float) -> tuple[float, float]:
+    """(rtol, atol) of the stiff path at core width `delta`.
+
+    rtol = 1e-4 accuracy: the kinks at |x| = delta need it (measured: rtol 1e-8
+    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100:
+    the core must be resolved (atol 1e-8 at delta 1e-8 moved the RMS by 3e-5),
+    while a smaller atol only resolves fast, tiny oscillations on stiff spring
+    cores that carry no RMS (s_fs = 0.065: 9x the steps for 1.5e-6).
+    """
+    return 1e-4 * accuracy, 0.01 * delta
+
+
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
-    """Simulate the reference ODE; see `Settings` for the options."""
+    """Simulate the reference ODE; see `Settings` for the options and the module for the paths."""
     settings = settings or Settings()
     road = settings.road.road(params)
     try:
         Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
     except ValueError as exc:
         return failed("analytic", settings.kinematics, params, settings.solver_record(), str(exc))
+    path, why = choose_path(params, settings)
+    if path == "explicit":
+        response = _explicit(params, settings, road, why)
+        # The explicit path stops early (pro rata) when it crawls; in auto mode a
+        # crawl caused by an exponent below 1 goes to the stiff path instead, with
+        # what the attempt spent counted in the run's budgets.
+        if (settings.path == "auto" and settings.backend == "numba" and not response.ok
+                and response.reason.startswith("step budget") and smallest_exponent(params) < 1):
+            return _stiff(params, settings, road,
+                          f"the explicit path stopped ({response.reason})", spent=response.stats)
+        return response
+    return _stiff(params, settings, road, why)
+
+
+def _explicit(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad,
+              why: str) -> Response:
     q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
                        settings.linear_core, road)
     t_grid = settings.grid.times()
@@ -148,9 +239,20 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
                                                    settings.max_steps, settings.max_wall_s)
     else:
         Y, stats, reason = integrate_scipy(q, t_grid, settings)
-    solver = settings.solver_record()
+    n_min = smallest_exponent(params)
+    per_rtol = EXPLICIT_ERROR_PER_RTOL if n_min >= 1.0 else EXPLICIT_ERROR_PER_RTOL_BELOW_1
+    estimate = per_rtol * max(settings.rtol, RTOL_FLOOR)
+    solver = {**settings.solver_record(), "path": "explicit", "path_reason": why,
+              "error_estimate": estimate,
+              "error_estimate_basis": f"{per_rtol:g} x max(rtol, {RTOL_FLOOR:g}) (the worst "
+                                      "measured against a tight solve on the study points, "
+                                      f"exponents {'>= 1' if n_min >= 1.0 else 'below 1'})"}
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)
+    return _response(params, settings, q, t_grid, Y, stats, solver, estimate)
+
+
+def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Response:
     acc = equations.body_acceleration_series(t_grid, Y, q)
     if not np.all(np.isfinite(acc)):
         return failed("analytic", settings.kinematics, params, solver,
@@ -158,4 +260,128 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     metrics = metrics_of(t_grid, acc, settings.rms_t_start)
     return Response(model="analytic", kinematics=settings.kinematics, params=params,
                     solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
-                    rms=metrics["rms"], metrics=metrics, stats=stats)
+                    rms=metrics["rms"], metrics=metrics, stats=stats, error_estimate=estimate)
+
+
+def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad, why: str,
+           spent: SolverStats | None = None) -> Response:
+    """Radau at a sequence of rungs (DELTA, rtol), each one a full run; the last one is returned.
+
+    Continuation (linear_core = 0): DELTA = DELTAS[0], DELTAS[1], ... until two
+    consecutive RMS differ by at most `accuracy` (relative), see `_limit`. Fixed
+    DELTA (linear_core > 0): the run at rtol and a check at rtol/10. `spent`: what
+    an explicit attempt before it used of the run's budgets.
+    """
+    if settings.linear_core > 0:
+        rtol, atol = stiff_tolerances(settings.accuracy, settings.linear_core)
+        rungs = [(settings.linear_core, rtol, atol), (settings.linear_core, rtol / 10, atol / 10)]
+    else:
+        rungs = [(delta, *stiff_tolerances(settings.accuracy, delta)) for delta in DELTAS]
+    t_grid = settings.grid.times()
+    spent = spent or SolverStats()
+    start = time.perf_counter() - spent.wall_s
+    total = SolverStats(steps=spent.steps, function_evaluations=spent.function_evaluations)
+    levels = []
+    stop = ""
+    last = None
+    for delta, level_rtol, level_atol in rungs:
+        q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
+                           delta, road)
+        # max_steps and max_wall_s are the run's budgets: each level gets what is left
+        wall_left = settings.max_wall_s - (time.perf_counter() - start)
+        steps_left = settings.max_steps - total.steps
+        # A level costs more steps than the one before (by the last ratio, measured up
+        # to about 4 on spring cores): one that cannot fit in what is left is not started.
+        if len(levels) >= 2:
+            ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
+            expected = levels[-1]["steps"] * ratio
+            if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
+                stop = (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
+                        f"{steps_left} of the run's budget left")
+                break
+        if wall_left <= 0 or steps_left <= 0:
+            stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
+            break
+        Y, stats, counts, reason = stiff.integrate(stiff.TRUCK, q, t_grid, np.zeros(8), level_rtol,
+                                                   level_atol, steps_left, wall_left)
+        total.steps += stats.steps
+        total.function_evaluations += stats.function_evaluations
+        if not reason:
+            response = _response(params, settings, q, t_grid, Y, stats, {}, None)
+            reason = response.reason
+        if reason:
+            stop = f"{reason} (at DELTA {delta:g} m, rtol {level_rtol:g})"
+            break
+        last = response
+        levels.append({"delta": delta, "rtol": level_rtol, "atol": level_atol, "rms": last.rms,
+                       "steps": stats.steps, "wall_s": round(stats.wall_s, 4), **counts})
+        if settings.linear_core == 0 and _converged(levels, settings.accuracy):
+            break
+    total.wall_s = time.perf_counter() - start
+    estimate, verdict = _limit(levels, settings.accuracy, fixed=settings.linear_core > 0)
+    solver = {**settings.solver_record(), "path": "stiff", "path_reason": why,
+              "library": "analytic_model.stiff (numba)", "method": "Radau IIA 5",
+              "rtol": levels[-1]["rtol"] if levels else None,
+              "atol": levels[-1]["atol"] if levels else None,
+              "linear_core": levels[-1]["delta"] if levels else None,
+              "continuation": "fixed DELTA, tolerance check" if settings.linear_core > 0
+              else "DELTA -> 0", "levels": levels, "stopped_by": stop, "verdict": verdict,
+              "error_estimate": estimate}
+    if estimate is None:
+        return failed("analytic", settings.kinematics, params, solver,
+                      f"{stop}; {verdict}" if stop else verdict, total)
+    last.solver = solver
+    last.stats = total
+    last.error_estimate = estimate
+    return last
+
+
+def _differences(levels) -> list[float]:
+    """Relative RMS change from each level to the next."""
+    return [abs(b["rms"] - a["rms"]) / abs(b["rms"]) if b["rms"] else abs(b["rms"] - a["rms"])
+            for a, b in zip(levels, levels[1:])]
+
+
+def _estimate(d: list[float]) -> float:
+    """Error estimate of the last level from the differences d (two at least).
+
+    The last difference, undivided, but at least a tenth of the one before:
+    RMS(DELTA) converges about linearly in DELTA (d_rs = 0.05 d_rs0: a tenfold
+    drop per decade, 0.12, 0.11, 0.10, 0.10), so a larger drop is partly chance
+    (spring cores wander: s_rt = 0.22 dropped 100x, then rose 3x).
+    """
+    return max(d[-1], 0.1 * d[-2])
+
+
+def _converged(levels, accuracy: float) -> bool:
+    d = _differences(levels)
+    return len(d) >= 2 and _estimate(d) <= accuracy
+
+
+def _limit(levels, accuracy: float, fixed: bool) -> tuple[float | None, str]:
+    """(error estimate, verdict) of a finished sequence of levels; estimate None = failed.
+
+    Converged: `_estimate` within accuracy. Not converged (floor or budget
+    reached) but bounded: `_estimate` all the same, a looser error bar. Bounded
+    means three levels at least and a last difference at most twice the
+    largest before it (the sequence settles or wanders in a band; more than
+    that is a divergence). Otherwise no bound: failed.
+    """
+    d = _differences(levels)
+    if fixed:
+        if len(d) == 1:
+            return d[0], "tolerance check: the RMS change from rtol to rtol/10"
+        return None, "fixed DELTA: the run and its tolerance check did not both finish"
+    reached = f"DELTA {levels[-1]['delta']:g}" if levels else "no DELTA"
+    if _converged(levels, accuracy):
+        return _estimate(d), (f"converged at {reached}: error estimate {_estimate(d):.2g} "
+                              f"<= accuracy {accuracy:g}")
+    if len(d) < 2:
+        return None, (f"DELTA continuation without a bound: {len(levels)} level(s) solved, "
+                      f"reached {reached}" + (f", last difference {d[-1]:.2g}" if d else ""))
+    if d[-1] > 2.0 * max(d[:-1]):
+        return None, (f"DELTA continuation diverging: reached {reached}, "
+                      f"last difference {d[-1]:.2g} more than twice all before "
+                      f"({', '.join(f'{x:.2g}' for x in d[:-1])})")
+    return _estimate(d), (f"not converged to accuracy {accuracy:g}: reached {reached}, "
+                          f"bounded, error estimate {_estimate(d):.2g}")

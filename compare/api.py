@@ -38,7 +38,7 @@ from pathlib import Path
 from firetruck_core import ParameterSet, Response, nominal
 
 from . import designs, executors, gsa, gsa_report, models, report, verify
-from .plan import GlobalPlan, Plan, model_names
+from .plan import GlobalPlan, Plan, model_names, with_study_accuracy
 from .sensitivity import SET_NAMES, SETS
 from .sweep import run_sweep
 
@@ -82,7 +82,8 @@ class OAT:
     `models`: "analytic", "mbs", "both", "MODULE:NAME", a model object or a sequence
     of them; `params` default all of the model's; `levels` in whole percent of the
     base value (default 1..200); `base` a parameter set or changes over nominal;
-    `options` the trucks' settings options (each model takes its own, as with the CLI).
+    `options` the trucks' settings options (each model takes its own, as with the CLI;
+    `accuracy` defaults to plan.STUDY_ACCURACY).
     """
 
     models: object = "analytic"
@@ -93,10 +94,11 @@ class OAT:
     options: dict = field(default_factory=dict)
 
     def plan(self) -> Plan:
-        return Plan(models=model_names(self.models),
-                    params=None if self.params is None else tuple(self.params),
+        names = model_names(self.models)
+        return Plan(models=names, params=None if self.params is None else tuple(self.params),
                     levels=tuple(self.levels), base=_base(self.models, self.base),
-                    kinematics=self.kinematics, options=dict(self.options))
+                    kinematics=self.kinematics,
+                    options=with_study_accuracy(names, dict(self.options)))
 
     def n_runs(self) -> int:
         return self.plan().n_runs()
@@ -128,7 +130,8 @@ class _Global:
     """What Morris and Sobol' studies share: models, parameters, ranges, seed, settings.
 
     Each parameter varies uniformly within `range` percent of its base value, or
-    within `bounds[name] = (low, high)` where given.
+    within `bounds[name] = (low, high)` where given; `options` as for OAT (`accuracy`
+    defaults to plan.STUDY_ACCURACY).
     """
 
     models: object = "analytic"
@@ -146,11 +149,13 @@ class _Global:
         raise NotImplementedError
 
     def plan(self) -> GlobalPlan:
-        return GlobalPlan(method=self.method, models=model_names(self.models),
+        names = model_names(self.models)
+        return GlobalPlan(method=self.method, models=names,
                           params=None if self.params is None else tuple(self.params),
                           range_pct=tuple(self.range), bounds=dict(self.bounds or {}),
                           seed=self.seed, base=_base(self.models, self.base),
-                          kinematics=self.kinematics, options=dict(self.options),
+                          kinematics=self.kinematics,
+                          options=with_study_accuracy(names, dict(self.options)),
                           **self._size())
 
     def n_runs(self) -> int:

@@ -25,7 +25,8 @@ from firetruck_core.road import ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineR
 
 from . import (calibrate, designs, executors, gsa_report, interrupts, models, report,
                reproduce, store, verify)
-from .plan import MODEL_CHOICES, GlobalPlan, Plan, model_names, parse_levels
+from .plan import (MODEL_CHOICES, STUDY_ACCURACY as SWEEP_ACCURACY, GlobalPlan, Plan,
+                   model_names, parse_levels, with_study_accuracy)
 from .provenance import versions
 from .sweep import default_hard_wall_s, run_sweep
 
@@ -137,8 +138,12 @@ def add_model_options(p: argparse.ArgumentParser, method_flag: str = "--method")
     p.add_argument(method_flag, dest="solver_method",
                    help="solver method (analytic: a scipy method, default DOP853)")
     p.add_argument("--backend", help="analytic: numba (compiled DOP853, default) or scipy")
-    p.add_argument("--rtol", type=float, help="relative tolerance of adaptive solvers")
-    p.add_argument("--atol", type=float, help="absolute tolerance of adaptive solvers")
+    p.add_argument("--accuracy", type=float, metavar="E",
+                   help="relative RMS error a run aims at and checks (the analytic stiff path's "
+                        "continuation, the MBS accuracy check); sweep, reproduce and gsa "
+                        f"default to {SWEEP_ACCURACY:g}, simulate to each model's tight default")
+    p.add_argument("--rtol", type=float, help="analytic: relative tolerance of the explicit integrator")
+    p.add_argument("--atol", type=float, help="analytic: absolute tolerance of the explicit integrator")
     p.add_argument("--max-steps", type=_step_budget, help="per-run step budget; exceeded = failed")
     p.add_argument("--max-wall-s", type=float, help="per-run wall-clock budget in s; exceeded = failed")
 
@@ -156,7 +161,7 @@ def road_option(args):
 def model_options(args) -> dict:
     """The model/solver options of add_model_options (None = the model's default)."""
     return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
-                road=road_option(args),
+                road=road_option(args), accuracy=args.accuracy,
                 linear_core=args.linear_core, method=args.solver_method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
@@ -219,12 +224,16 @@ def _specs(args) -> tuple:
         raise UsageError(str(exc)) from None
 
 
+def study_options(args, specs: tuple) -> dict:
+    return with_study_accuracy(specs, model_options(args))
+
+
 def sweep_plan(args) -> Plan:
     specs = _specs(args)
     base = study_base(args, specs)
     try:
         plan = Plan(models=specs, params=_names(args.params), levels=parse_levels(args.levels),
-                    base=base, kinematics=args.kinematics, options=model_options(args))
+                    base=base, kinematics=args.kinematics, options=study_options(args, specs))
         plan.record()  # builds each model's Settings once: bad options fail here
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -311,7 +320,8 @@ def global_plan(args) -> GlobalPlan:
                           range_pct=designs.parse_range(args.range),
                           bounds=designs.parse_bounds(args.bounds),
                           trajectories=args.trajectories, n=args.samples, seed=args.seed,
-                          base=base, kinematics=args.kinematics, options=model_options(args))
+                          base=base, kinematics=args.kinematics,
+                          options=study_options(args, specs))
         plan.record()  # builds each model's Settings once: bad options fail here
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -513,6 +523,26 @@ def cmd_road(args) -> int:
     return EXIT_OK
 
 
+def cmd_animate(args) -> int:
+    from . import animation  # matplotlib and Pillow only when animating
+
+    params = base_parameters(args.params_file, args.assignments)
+    try:
+        out = animation.animate(args.out, params, seconds=args.seconds, fps=args.fps,
+                                exaggeration=args.exaggerate, kinematics=args.kinematics)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    except animation.RunFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as exc:
+        print(f"error: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB: {args.seconds:g} s at "
+          f"{args.fps} frames/s, vertical motion x{args.exaggerate:g})")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m compare",
                      description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
@@ -611,6 +641,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("animate", help="a GIF of the truck riding the road, the ODE and the "
+                                       "MBS overlaid")
+    p.add_argument("--out", required=True, metavar="FILE.gif")
+    p.add_argument("--seconds", type=float, default=8.0,
+                   help="simulated seconds shown, in real time (default 8)")
+    p.add_argument("--fps", type=int, default=12, help="frames per second (default 12)")
+    p.add_argument("--exaggerate", type=float, default=10.0, metavar="K",
+                   help="vertical motion drawn K times its size (default 10; stated in the "
+                        "title)")
+    p.add_argument("--kinematics", choices=("small-angle", "exact"),
+                   help="of the ODE (default small-angle, the paper's); the MBS is exact")
+    add_parameter_options(p)
+    p.set_defaults(func=cmd_animate)
     return parser
 
 

@@ -281,7 +281,11 @@ def describe_exit(codes: list[int]) -> str:
 
 
 def shutdown(executor: Executor, *, kill: bool = False) -> None:
-    """Shut an executor down; with kill, without waiting for its running tasks."""
-    if kill:
-        kill_workers(executor)
-    executor.shutdown(wait=not kill, cancel_futures=True)
+    """Shut an executor down; with kill, without waiting for its running tasks.
+
+    A killed pool fails its queued tasks itself (BrokenProcessPool); cancelling them as
+    well races with that in Python 3.11's ProcessPoolExecutor (InvalidStateError in its
+    manager thread), so they are cancelled only when the workers cannot be killed.
+    """
+    killed = kill and kill_workers(executor)
+    executor.shutdown(wait=not kill, cancel_futures=not killed)

@@ -326,10 +326,13 @@ def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, 
         collect([f for f in pending if f.done() and not f.cancelled() and
                  isinstance(f.exception(), (Exception, type(None)))])
         bar.close()
-        for future in pending:
-            future.cancel()
-        if owned:
-            executors.shutdown(pool, kill=True)
+        if owned and executors.can_kill(pool):
+            executors.shutdown(pool, kill=True)  # its queued tasks fail with it
+        else:
+            for future in pending:
+                future.cancel()
+            if owned:
+                executors.shutdown(pool, kill=True)
         if not isinstance(exc, store.StoreWriteError):  # that write has just failed
             store.write_rows(directory, rows.values(), record)
             if new:

@@ -64,7 +64,7 @@ class Response:
     body_acceleration: np.ndarray | None = None  # x_m'' at each sample, m/s^2
     states: np.ndarray | None = None  # shape (n_samples, 8), columns STATE_NAMES
     rms: float | None = None  # m/s^2
-    error_estimate: float | None = None
+    error_estimate: float | None = None  # estimated relative error of rms (None: unknown)
     metrics: dict = field(default_factory=dict)  # firetruck_core.metrics.METRICS, when ok
     stats: SolverStats = field(default_factory=SolverStats)
 

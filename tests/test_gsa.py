@@ -26,7 +26,7 @@ import models_for_tests
 from compare import cli, gsa, store
 from compare.designs import Morris, Problem, Sobol
 from compare.plan import GlobalPlan
-from test_faults import one_line_error, results, wait_for_first_flush, without_timing
+from helpers import one_line_error, results, wait_for_first_flush, without_timing
 
 TESTS = Path(__file__).parent
 PI = ("-3.141592653589793:3.141592653589793",)

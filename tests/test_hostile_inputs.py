@@ -20,7 +20,7 @@ from firetruck_core import rms
 from compare import cli, report, store
 from compare.plan import Plan, parse_levels
 from compare.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
-from test_faults import _disk_fills_after, one_line_error
+from helpers import disk_fills_after, one_line_error
 
 SWEEP = ["sweep", "--params", "m_f", "--levels", "99:100", "--quiet"]
 
@@ -207,7 +207,7 @@ def test_a_full_disk_while_writing_a_figure_is_exit_3_and_keeps_the_old_one(tmp_
     assert cli.main(["report", str(tmp_path)]) == cli.EXIT_OK
     before = (tmp_path / report.RMS_PNG).read_bytes()
     capsys.readouterr()
-    _disk_fills_after(monkeypatch, 2)  # report.md, report.json; then rms.png: disk full
+    disk_fills_after(monkeypatch, 2)  # report.md, report.json; then rms.png: disk full
     assert cli.main(["report", str(tmp_path)]) == cli.EXIT_STORE_WRITE
     err = capsys.readouterr().err
     one_line_error(err)
