@@ -1,10 +1,14 @@
-"""The results store of a sweep: a directory with results.csv and provenance.json.
+"""The results store of a study: a directory with results.csv and provenance.json.
 
-results.csv is the tidy table, one row per model x parameter x level, sorted by
-model and parameter in plan order, then level. provenance.json records what the
-rows are: the plan, the parameter set, the settings per model (their identity
-must match for a resume), package versions, platform, git revision, creation
-time, one entry per sweep session.
+results.csv is the tidy table. Its layout is the design's (`table_of(record)`):
+an OAT sweep has one row per model x parameter x level, sorted by model and
+parameter in plan order, then level (`OATTable`); a global design (Morris,
+Sobol') one row per model x sample, keyed by (model, sample id), with a column
+per varied parameter (`GlobalTable`). provenance.json records what the rows are:
+the plan (and a global study's design), the parameter set, the settings per
+model (their identity must match for a resume), package versions, platform, git
+revision, creation time, one entry per sweep session. Everything below holds
+for both layouts.
 
 Guarantees (docs/faults.md says the same for users):
 
@@ -37,7 +41,10 @@ and leaves the previous complete file in place.
 Formats: "firetruck-oat sweep store 2" (this one: check column mandatory, the
 check covers the sweep identity, `error_estimate` column) and "... 1" (before:
 checks over the cells only, or no check column in its first version); a format
-1 store is read as it is and upgraded to format 2 on its next resume.
+1 store is read as it is and upgraded to format 2 on its next resume. A global
+study's store is "firetruck global sensitivity store 1": its rows must also
+match the design's samples, regenerated from the seed (a user's model is not
+imported to read a store).
 """
 
 from __future__ import annotations

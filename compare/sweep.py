@@ -62,7 +62,7 @@ from tqdm import tqdm
 
 from . import executors, models, store
 from .designs import Sample
-from .executors import InlineExecutor  # (also re-exported: compare.sweep.InlineExecutor)
+from .executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
 from .plan import GlobalPlan, Plan
 
 
@@ -179,7 +179,9 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     """
     if executor is not None and make_executor is not None:
         raise ValueError("give run_sweep an executor or make_executor, not both")
-    if not isinstance(executor, InlineExecutor) and make_executor not in (None, InlineExecutor):
+    inline = isinstance(executor, InlineExecutor) or (
+        executor is None and make_executor in (None, InlineExecutor))
+    if not inline:
         _check_sendable(plan)
     started, start = store.now(), time.perf_counter()
     record = plan.record()
