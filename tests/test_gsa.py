@@ -280,3 +280,19 @@ def test_a_global_store_is_locked_and_read_only_as_what_it_is(tmp_path, capsys):
     assert cli.main(["sweep", "--model", "models_for_tests:linear", "--levels", "1:2",
                      "--quiet", "--out", str(tmp_path)]) == cli.EXIT_BAD_INPUT
     assert "it holds a global study, and an OAT sweep is requested" in capsys.readouterr().err
+
+
+def test_the_agreement_of_two_models_compares_indices_and_rankings(tmp_path):
+    def twice(x):
+        return 2 * models_for_tests.linear(x)
+
+    twice.parameters, twice.name = models_for_tests.linear.parameters, "twice"
+    result = compare.Morris(models=["models_for_tests:linear", twice], range=(0, 200),
+                            trajectories=4).run(tmp_path)
+    agr = result.report["agreement"]
+    assert agr["models"] == ["models_for_tests:linear", "twice"]
+    assert agr["spearman"] == 1 and agr["kendall"] == 1 and agr["same_top"]
+    for p, a in models_for_tests.LINEAR_A.items():  # mu* = |a| (hi - lo), doubled
+        assert agr["params"][p]["mu_star_diff"] == pytest.approx(2 * abs(a) * 2 - abs(a) * 2)
+        assert not agr["params"][p]["mu_star_within_conf"]  # exact effects: intervals 0
+    assert list(result.agreement()["rank_twice"]) == [3, 2, 1]  # x1, x2, x3: |a| 1, 2, 4
