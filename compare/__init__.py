@@ -2,20 +2,20 @@
 agreement and reports.
 
 The Python API (see compare.api): simulate, verification_ladder, OAT, StudyResult; the
-global methods Morris, Sobol and GlobalResult; Outcome for a model that reports its own
-status (compare.models). Loaded on first use, so that `python -m compare` can install
+global methods Morris, Sobol and GlobalResult; from compare.models, Truck (a truck with
+options of its own) and Outcome (for a model that reports its own status). Loaded on first use, so that `python -m compare` can install
 its signal handling before the models (numba, Exudyn) are imported.
 """
 
-__all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "parameters",
-           "simulate", "verification_ladder"]
+__all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "Truck",
+           "parameters", "simulate", "verification_ladder"]
 
 
 def __getattr__(name):
-    if name == "Outcome":
-        from .models import Outcome
+    if name in ("Outcome", "Truck"):
+        from . import models
 
-        return Outcome
+        return getattr(models, name)
     if name in __all__:
         from . import api
 

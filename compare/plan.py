@@ -122,8 +122,11 @@ class _Models:
     `models` may hold truck names, "MODULE:NAME" strings and model objects; after
     construction it holds their names, and `model(name)` gives the model objects.
     The trucks share the 23 parameters (base: a ParameterSet, nominal by default);
-    a user's model has its own (base: its `parameters`, `base` as changes to them),
-    and shares a study only with models of the same parameters.
+    the plan's kinematics and options go to the trucks given by name, and a
+    `models.Truck` object keeps its own (so that one truck of a study can have
+    options the other also has a field for). A user's model has its own
+    parameters (base: its `parameters`, `base` as changes to them), and shares a
+    study only with models of the same parameters.
     """
 
     def _resolve_models(self) -> None:
@@ -143,11 +146,19 @@ class _Models:
         object.__setattr__(self, "_objects", objects)
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
-        users = [o for o in objects.values() if o is not None]
+        users = [o for o in objects.values() if isinstance(o, models.UserModel)]
         if users:
             self._user_base(users)
             return
-        object.__setattr__(self, "base", nominal() if self.base is None else self.base)
+        given = [o for o in objects.values() if o is not None]  # Truck objects
+        base = self.base
+        if base is None:
+            base = ParameterSet(given[0].parameters) if given else nominal()
+        for truck in given:
+            if truck.parameters != base.to_dict():
+                raise ValueError(f"model {truck.name!r} has another base parameter set than "
+                                 "the study's: give all trucks of a study the same base")
+        object.__setattr__(self, "base", base)
         # An option or kinematics goes to the models it belongs to; one that belongs to
         # none of the plan's models is an error (a single model: the model's own message).
         if len(names) > 1:
@@ -213,19 +224,21 @@ class _Models:
         return self.model(self.models[0]).validate(name, value)
 
     def kinematics_of(self, model: str) -> str:
-        """The plan's kinematics where the truck offers it (always, for a one-model plan);
-        "" for a user's model (it has none)."""
-        if model not in models.KINEMATICS:
-            return ""
+        """A model object's own kinematics ("" for a user's model: it has none); for a truck
+        given by name, the plan's kinematics where it offers it (always, for a one-model
+        plan)."""
+        if self._objects[model] is not None:
+            return self._objects[model].kinematics
         offered = models.KINEMATICS[model]
         if self.kinematics and (self.kinematics in offered or len(self.models) == 1):
             return self.kinematics
         return offered[0]
 
     def options_of(self, model: str) -> dict:
-        """The options this model takes (all of them for a one-model plan: errors name the rest)."""
-        if model not in models.TRUCKS:
-            return {}
+        """The options this model takes: a model object's own; for a truck given by name the
+        plan's (all of them for a one-model plan: errors name the rest)."""
+        if self._objects[model] is not None:
+            return dict(getattr(self._objects[model], "options", ()))
         return self.options if len(self.models) == 1 else models.own_options(model, self.options)
 
     def settings(self, model: str):

@@ -296,3 +296,14 @@ def test_the_agreement_of_two_models_compares_indices_and_rankings(tmp_path):
         assert agr["params"][p]["mu_star_diff"] == pytest.approx(2 * abs(a) * 2 - abs(a) * 2)
         assert not agr["params"][p]["mu_star_within_conf"]  # exact effects: intervals 0
     assert list(result.agreement()["rank_twice"]) == [3, 2, 1]  # x1, x2, x3: |a| 1, 2, 4
+
+
+def test_a_truck_object_keeps_its_own_kinematics_and_options(tmp_path):
+    from firetruck_core import OutputGrid
+
+    truck = compare.Truck("analytic", kinematics="exact", options={"grid": OutputGrid(t_end=2.0)})
+    result = compare.OAT(models=[truck], params=["m"], levels=[50, 100]).run(tmp_path)
+    assert list(result.table["kinematics"]) == ["exact", "exact"]
+    assert result.table["rms"].iloc[1] == truck({})  # the base point, through the same truck
+    settings = store.read_provenance(tmp_path)["settings"]["analytic"]
+    assert settings["kinematics"] == "exact" and settings["grid"]["t_end"] == 2.0
