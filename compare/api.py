@@ -12,10 +12,10 @@
     result.agreement()                                   # the MBS against the ODE
     rms_fig, si_fig = result.figures()
 
-    gsa = compare.Morris(models="both", params=["m", "k_rs", "s_rs"], trajectories=10)
-    result = gsa.run("results/morris")                   # a GlobalResult
+    gsa = compare.Morris(params=["m", "k_rs", "s_rs"], trajectories=10)
+    result = gsa.run("results/morris", oat="results/quick")  # a GlobalResult
     result.indices()                                     # mu*, its interval, sigma, rank
-    result.agreement()                                   # the MBS against the ODE
+    result.versus_oat()                                  # beside the OAT fuzzy ranking
     compare.Sobol(models=my_model, bounds={"x": (0, 1)}, samples=1024).run().indices()
 
 A model of your own is an object with `parameters` (name -> nominal value) that
@@ -143,12 +143,8 @@ class _Global:
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
 
-    method = ""
-
-    def _size(self) -> dict:
-        raise NotImplementedError
-
     def plan(self) -> GlobalPlan:
+        """The plan (its design's size from the subclass: `_size`)."""
         names = model_names(self.models)
         return GlobalPlan(method=self.method, models=names,
                           params=None if self.params is None else tuple(self.params),
