@@ -1,14 +1,21 @@
-"""The engine: studies on either truck model or both, their indices, agreement and reports.
+"""The engine: studies on either truck model, both, or a model of yours; their indices,
+agreement and reports.
 
-The Python API (see compare.api): simulate, verification_ladder, OAT, StudyResult.
-Loaded on first use, so that `python -m compare` can install its signal handling
-before the models (numba, Exudyn) are imported.
+The Python API (see compare.api): simulate, verification_ladder, OAT, StudyResult; the
+global methods Morris, Sobol and GlobalResult; from compare.models, Truck (a truck with
+options of its own) and Outcome (for a model that reports its own status). Loaded on first use, so that `python -m compare` can install
+its signal handling before the models (numba, Exudyn) are imported.
 """
 
-__all__ = ["OAT", "StudyResult", "parameters", "simulate", "verification_ladder"]
+__all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "Truck",
+           "parameters", "simulate", "verification_ladder"]
 
 
 def __getattr__(name):
+    if name in ("Outcome", "Truck"):
+        from . import models
+
+        return getattr(models, name)
     if name in __all__:
         from . import api
 
