@@ -33,8 +33,9 @@ the run's `error_estimate`.
 Otherwise the step is halved (comparing with the previous run) up to `max_refinements`
 times, then the run is reported failed with the estimate, never as a number (with path
 "auto", after at least one halving, it goes to the stiff path instead). A step that is
-unstable (non-finite result at h or 2h) is halved in the same way. The default first step, 1.25 ms, is the largest at which almost
-every point of the study passes (at 2.5 ms against 5 ms hardly any does).
+unstable (non-finite result at h or 2h) is halved in the same way. The default first step,
+1.25 ms, is the largest at which almost every point of the study passes (at 2.5 ms against
+5 ms hardly any does).
 """
 
 from __future__ import annotations
@@ -94,8 +95,9 @@ class Settings:
     explicit path once at `step_size` without any check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
     step), and `stiff_refinements`, the step halvings of its check (each doubles the cost of
-    the run before; the default 2 ends the implicit trapezoidal rule at 0.125 ms). Budgets over all runs of one call: `max_steps` and `max_wall_s` (exceeded =
-    failed, or on the stiff path: the continuation stops where it is, see `_stiff`).
+    the run before; the default 2 ends the implicit trapezoidal rule at 0.125 ms). Budgets
+    over all runs of one call: `max_steps` and `max_wall_s` (exceeded = failed, or on the
+    stiff path: the continuation stops where it is, see `_stiff`).
     """
 
     gravity: bool = False
@@ -395,7 +397,8 @@ def _explicit(params, settings, system, budget, why):
                 return fail(f"accuracy check failed after {len(tried) - 2} step halvings "
                             f"(max_refinements = {settings.max_refinements}): at h = {h:g} s "
                             f"the RMS changes by "
-                            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = {settings.accuracy:g}) "
+                            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = "
+                            f"{settings.accuracy:g}) "
                             f"and the acceleration series by up to {a['series_estimate']:.3g} "
                             f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
                             f"{2 * h:g} s" + (f"; stopped early, the estimate changes by a factor "
@@ -441,13 +444,14 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     RMS change against the step before (`rms_change`, relative) is within
     max(accuracy, DELTA error): a step error below the DELTA error buys nothing. The
     continuation's differences come from runs at the same step (their step errors cancel;
-    measured at d_rs = 0.11: the step error at 1 ms and 0.5 ms was the same to 1e-6 for
-    DELTA from 1e-5 to 1e-7).
+    measured at d_rs = 0.11 on a 5 s record: the step error at 1 ms and at 0.5 ms was the
+    same to 1e-6 for DELTA from 1e-5 to 1e-7).
 
     Result: the RMS at the last DELTA and the finest step, with error_estimate = DELTA error
-    + step error. A run that meets `accuracy` nowhere but shows both errors bounded
-    (decreasing differences) is ok with that larger estimate; one that cannot bound them
-    (a single level or step, or growing differences) is failed with the reason.
+    + step error (`_sequence_error` for both). A run that meets `accuracy` nowhere but
+    bounds both errors is ok with that larger estimate; one that cannot bound them (fewer
+    than three DELTA levels, no step halving, or growing differences) is failed with the
+    reason.
     """
     grid = settings.grid
     trapezoidal = bool(exponents_below_one(params, DAMPER_LAWS))
@@ -464,7 +468,8 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
               "cores": exponents_below_one(params)}
     if trapezoidal:
         solver.update(spectral_radius=1.0, newton="modified, numerical Jacobian",
-                      adaptive_step="halved where Newton fails, each output interval solved to its end")
+                      adaptive_step="halved where Newton fails; each output interval "
+                                    "solved to its end")
     if explicit_attempt is not None:
         solver["explicit_attempt"] = explicit_attempt
 
@@ -555,7 +560,8 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         solver["accuracy"] = {"passed": False, "step_check": checks}
         return fail(f"stiff path: accuracy check failed at DELTA {delta:g}: the step error "
                     f"is not bounded ({step_verdict}; stiff_refinements = "
-                    f"{settings.stiff_refinements})" + (f"; stopped by {step_stop}" if step_stop else ""))
+                    f"{settings.stiff_refinements})"
+                    + (f"; stopped by {step_stop}" if step_stop else ""))
     error = delta_error + step_error
     solver.update(step_size=h, linear_core=delta, error_estimate=error,
                   error_parts={"delta": delta_error, "step": step_error},

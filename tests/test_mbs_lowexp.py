@@ -60,7 +60,8 @@ def test_force_laws_with_a_core_are_the_analytic_power_law(delta):
             assert force == pytest.approx(expected, rel=1e-14, abs=1e-300), (x, v)
         # t = 0: no road under the front tire, D_tf = x
         force = tire_front(None, 0.0, 0, x, 0.0, 0, 0, 0)
-        expected = power_law(p.k_ft, p.s_ft, x, delta) - p.c_ft * p.A * 2 * math.pi * p.v_ms / p["lambda"]
+        road_rate = p.A * 2 * math.pi * p.v_ms / p["lambda"]  # u_f'(0)
+        expected = power_law(p.k_ft, p.s_ft, x, delta) - p.c_ft * road_rate
         assert force == pytest.approx(expected, rel=1e-12), x
 
 
@@ -144,7 +145,8 @@ def test_the_continuation_is_recorded_and_bounds_its_error():
     assert changes[-1] < changes[0]  # RMS(DELTA) settles
     assert r.error_estimate == pytest.approx(s["error_parts"]["delta"] + s["error_parts"]["step"])
     assert s["error_parts"]["delta"] >= changes[-1] and s["step_check"]
-    assert r.rms == s["step_check"][-1]["rms"] and s["step_size"] == s["step_check"][-1]["step_size"]
+    finest = s["step_check"][-1]
+    assert r.rms == finest["rms"] and s["step_size"] == finest["step_size"]
 
 
 def test_a_continuation_without_a_bound_is_failed():
