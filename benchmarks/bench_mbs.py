@@ -150,7 +150,7 @@ def region(points, with_reference: bool) -> None:
     """One default `simulate()` per point: path, integrator, DELTA reached, error estimate,
     wall time; with_reference: the relative RMS difference from `reference_at`."""
     p0 = nominal()
-    walls, worst, failed_runs = [], (0.0, None), []
+    walls, worst, failed_runs, reached = [], (0.0, None), [], []
     for name, level in points:
         p = p0.replace({name: p0[name] * level / 100})
         start = time.perf_counter()
@@ -163,6 +163,8 @@ def region(points, with_reference: bool) -> None:
             continue
         delta = r.solver.get("linear_core") or 0.0
         deltas = [level_["delta"] for level_ in r.solver.get("levels", [])]
+        if delta > 0:
+            reached.append(delta)
         line = (f"  {label:11s} {r.solver['path']:8s} {r.solver['method']:11s} "
                 f"DELTA {delta:7.0e} (levels {len(deltas)}) h {r.solver['step_size']:.3g} s  "
                 f"RMS {r.rms:.7f}  error estimate {r.error_estimate:.1e}  {walls[-1]:6.1f} s "
@@ -176,7 +178,10 @@ def region(points, with_reference: bool) -> None:
                      if ref.ok else f"  | analytic failed: {ref.reason}")
         print(line, flush=True)
     print(f"  {len(points)} runs: wall {sum(walls):.0f} s (mean {np.mean(walls):.1f} s, max "
-          f"{max(walls):.1f} s), worst error estimate {worst[0]:.1e} ({worst[1]}), "
+          f"{max(walls):.1f} s), DELTA reached "
+          + (f"{min(reached):.0e} .. {max(reached):.0e} ({len(reached)} continued runs)"
+             if reached else "-")
+          + f", worst error estimate {worst[0]:.1e} ({worst[1]}), "
           f"failed {len(failed_runs)}: {', '.join(failed_runs) or '-'}")
 
 
