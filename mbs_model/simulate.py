@@ -290,7 +290,9 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
 
     def system(core: bool) -> Truck:
         found = truck(settings.user_functions, settings.gravity, settings.rear_road, core)
-        found.set_parameters(params, settings.gravity, settings.rear_road, settings.linear_core)
+        found.set_parameters(params, settings.gravity, settings.rear_road)
+        if core:
+            found.set_linear_core(settings.linear_core)
         return found
 
     path, why = choose_path(params, settings)

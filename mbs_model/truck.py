@@ -322,11 +322,11 @@ class Truck:
         ti.adaptiveStep = True  # halve the step where Newton fails (then grow it back)
 
     def set_parameters(self, p: ParameterSet, gravity: bool = False,
-                       rear_road: str = "as-written", linear_core: float = 0.0) -> None:
+                       rear_road: str = "as-written") -> None:
         """Re-parameterise the existing system in place (no new items, no rebuild).
 
-        The model options must be the ones the system was built for (`simulate.truck`);
-        `linear_core` is DELTA of `core_values` (0 = the spec's laws)."""
+        The model options must be the ones the system was built for (`simulate.truck`); the
+        linear core is off (DELTA 0, the spec's laws) until `set_linear_core`."""
         if (gravity, rear_road) != (self.gravity, self.rear_road):
             raise ValueError(f"this system was built for gravity={self.gravity}, "
                              f"rear_road={self.rear_road!r}; got gravity={gravity}, "
@@ -344,8 +344,7 @@ class Truck:
         for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
             mbs.SetLoadParameter(load, "load", -mass * G)
         self.params = p
-        self._check_core(linear_core)
-        self._set_values(law_values(p, self.gravity, self.rear_road, linear_core))
+        self._set_values(law_values(p, self.gravity, self.rear_road))
 
     def set_linear_core(self, linear_core: float) -> None:
         """Change the linear core DELTA of the current parameters in place (no rebuild)."""
