@@ -128,6 +128,9 @@ class ParameterSet(Mapping):
     def __setattr__(self, key, value):
         raise AttributeError("ParameterSet is immutable; use .replace(...)")
 
+    def __reduce__(self):  # pickled by its values (for worker processes), validated again
+        return _restore, (self._values, self.name, self.citation)
+
     # Mapping interface, in the Table 2 order
     def __getitem__(self, name: str) -> float:
         return self._values[name]
@@ -215,6 +218,10 @@ class ParameterSet(Mapping):
         except OSError as exc:
             raise ValueError(f"cannot read parameter file {str(path)!r}: {exc.strerror}") from None
         return cls.from_toml(text, base=base)
+
+
+def _restore(values: dict, name: str, citation: str) -> ParameterSet:
+    return ParameterSet(values, name=name, citation=citation)
 
 
 def _toml_str(s: str) -> str:

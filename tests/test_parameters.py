@@ -98,3 +98,14 @@ def test_invalid_toml_is_a_value_error(tmp_path):
         ParameterSet.load(path)
     with pytest.raises(ValueError, match="cannot read"):
         ParameterSet.load(tmp_path / "absent.toml")
+
+
+def test_a_parameter_set_survives_pickling():
+    """Worker processes receive parameter sets: the copy is equal, named and still immutable."""
+    import pickle
+
+    p = nominal().replace(k_rs=2e5)
+    q = pickle.loads(pickle.dumps(p))
+    assert q == p and q.name == p.name and q.citation == p.citation and q.k_rs == 2e5
+    with pytest.raises(AttributeError, match="immutable"):
+        q.k_rs = 1.0
