@@ -21,10 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
-from firetruck_core.road import ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad, parse_road, write_profile_csv
+from firetruck_core.road import (ISO8608_GD0, ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad,
+                                 parse_road, write_profile_csv)
 
 from . import (calibrate, designs, executors, gsa_report, interrupts, models, report,
-               reproduce, store, verify)
+               reproduce, ride, store, verify)
 from .plan import (MODEL_CHOICES, STUDY_ACCURACY as SWEEP_ACCURACY, GlobalPlan, Plan,
                    model_names, parse_levels, with_study_accuracy)
 from .provenance import versions
@@ -401,6 +402,48 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def cmd_ride(args) -> int:
+    """The ride-comfort page: comfort against speed on ISO 8608 roads, the OAT ranking on a
+    class-C road beside the sine road's (compare.ride)."""
+    out = Path(_directory(args.out, "--out"))
+    classes = args.classes.upper()
+    if not classes or any(c not in ISO8608_GD0 for c in classes):
+        raise UsageError(f"--classes {args.classes!r}: letters of the ISO 8608 classes A-H")
+    speeds = _speeds(args.speeds)
+    if args.seeds < 1:
+        raise UsageError(f"--seeds {args.seeds}: need at least 1 random profile per class")
+    try:
+        oat_levels = parse_levels(args.oat_levels)
+    except ValueError as exc:
+        raise UsageError(f"--oat-levels: {exc}") from None
+    command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
+    model_list = ("analytic", "mbs") if args.model == "both" else (args.model,)
+    path = ride.write_page(out, model_list, classes, speeds, args.seeds,
+                           None if args.oat_model == "none" else args.oat_model, oat_levels,
+                           args.jobs, not args.quiet, command)
+    if not args.quiet:
+        print(f"ride-comfort page written to {path}")
+    return EXIT_OK
+
+
+def _speeds(text: str) -> tuple[int, ...]:
+    """--speeds START:STOP:STEP in whole km/h, STOP included; each a valid v."""
+    try:
+        start, stop, step = (int(x) for x in text.split(":"))
+        if step < 1 or stop < start:
+            raise ValueError
+    except ValueError:
+        raise UsageError(f"--speeds {text!r}: expected START:STOP:STEP in whole km/h with "
+                         "START <= STOP and STEP >= 1, e.g. 20:100:10") from None
+    speeds = tuple(range(start, stop + 1, step))
+    for v in speeds:
+        try:
+            validate_value("v", v)
+        except ValueError as exc:
+            raise UsageError(f"--speeds: {exc}") from None
+    return speeds
+
+
 def cmd_calibrate(args) -> int:
     try:
         points = calibrate.grid_points(
@@ -596,6 +639,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--calibration", metavar="CAL_DIR",
                    help="include the best points of a `calibrate` run from CAL_DIR")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("ride", help="ride comfort on ISO 8608 roads against speed, and the OAT "
+                                    "ranking on a class-C road (DIR/ride.md)")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--model", choices=("both", "analytic", "mbs"), default="both",
+                   help="the models of the comfort-against-speed study (default both)")
+    p.add_argument("--classes", default=ride.CLASSES, metavar="LETTERS",
+                   help=f"ISO 8608 road classes (default {ride.CLASSES})")
+    p.add_argument("--speeds", default="20:100:10", metavar="START:STOP:STEP",
+                   help="speeds in km/h (default 20:100:10)")
+    p.add_argument("--seeds", type=int, default=ride.SEEDS, metavar="N",
+                   help=f"random profiles per class, seeds 0..N-1 (default {ride.SEEDS})")
+    p.add_argument("--oat-model", choices=("analytic", "mbs", "none"), default="analytic",
+                   help="the model of the OAT ranking study (default analytic; none: leave "
+                        "it out)")
+    p.add_argument("--oat-levels", default="5:200:5", metavar="START:STOP:STEP",
+                   help="levels of the OAT ranking study, percent of the base value "
+                        "(default 5:200:5)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes of the OAT study")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_ride)
 
     p = sub.add_parser("calibrate", help="search the road (A, lambda, v) and model variants "
                                          "for the best match to the paper's Table 2")

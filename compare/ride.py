@@ -1,0 +1,301 @@
+"""Ride comfort on ISO 8608 roads: the page DIR/ride.md with its tables and figures.
+
+    python -m compare ride --out DIR [--model both|analytic|mbs] [--classes ABCDE]
+                           [--speeds 20:100:10] [--seeds 3] [--oat-levels 5:200:5]
+                           [--oat-model analytic] [--jobs N] [--quiet]
+
+Two studies, both through the public API (`compare.simulate`, `compare.OAT`):
+
+- comfort against speed: the truck at nominal parameters on random roads of each class
+  (`--seeds` profiles per class, the same seeds on every class and model), the ISO 2631-1
+  Wk-weighted RMS of x_m'' against speed, with the standard's comfort bands, per model,
+  and the MBS's relative difference from the analytic model;
+- the OAT ranking on a class-C road beside the sine road's: the same one-at-a-time plan
+  (`--oat-levels`, percent of the base value; A and lambda, parameters of the sine only,
+  left out on both so the two rankings cover the same parameters) on both roads, ranked
+  by the fuzzy memberships (compare.sensitivity.ranking), with Spearman's and Kendall's
+  rank correlation. Its stores are DIR/oat-sine and DIR/oat-iso8608-C (resumable).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from firetruck_core import OutputGrid, nominal
+from firetruck_core.metrics import COMFORT_BANDS
+from firetruck_core.road import ISO8608_GD0, RoadSpec
+
+from . import gsa, sensitivity
+from .plan import SINE_ROAD_PARAMS, default_params
+from .provenance import git_revision, versions
+from .store import write_atomic
+
+PAGE = "ride.md"
+DATA = "ride.json"
+SPEED_FIGURE = "ride-speed.png"
+RANKING_FIGURE = "ride-ranking.png"
+CLASSES = "ABCDE"
+SPEEDS = tuple(range(20, 101, 10))  # km/h
+SEEDS = 3
+OAT_LEVELS = tuple(range(5, 201, 5))
+OAT_CLASS = "C"
+RMS_T_START = 5.0  # s: the start (level road, then a 20 m ramp onto the profile) left out
+GRID = OutputGrid()  # the spec's 50 s at 0.01 s
+
+
+def comfort_runs(models, classes=CLASSES, speeds=SPEEDS, seeds=SEEDS, base=None,
+                 progress=None) -> list[dict]:
+    """One record per (model, class, seed, speed): the metrics of the run, or its failure;
+    `base`: changes to the nominal parameters (a dict), the speed set per run."""
+    from .api import simulate
+
+    records = []
+    for road_class in classes:
+        for seed in range(seeds):
+            road = RoadSpec("iso8608", road_class=road_class, seed=seed)
+            for v in speeds:
+                for model in models:
+                    r = simulate(model, {**(base or {}), "v": float(v)}, road=road, rms_t_start=RMS_T_START,
+                                 grid=GRID)
+                    records.append({"model": model, "class": road_class, "seed": seed,
+                                    "v": v, "status": r.status,
+                                    "message": None if r.ok else r.reason,
+                                    **(r.metrics if r.ok else {})})
+                    if progress:
+                        progress()
+    return records
+
+
+def comfort_table(records: list[dict], models) -> dict:
+    """Per model, class and speed: the mean, min and max of rms_wk over the seeds (None
+    where a run failed) and the bands of the mean; per class and speed the largest
+    relative difference of the later models' rms_wk from the first's over the seeds."""
+    table = {}
+    for m in models:
+        for c in sorted({r["class"] for r in records}):
+            for v in sorted({r["v"] for r in records}):
+                runs = [r for r in records if (r["model"], r["class"], r["v"]) == (m, c, v)]
+                values = [r["rms_wk"] for r in runs if r["status"] == "ok"]
+                whole = len(values) == len(runs)
+                table.setdefault(m, {}).setdefault(c, {})[v] = {
+                    "mean": float(np.mean(values)) if whole else None,
+                    "min": min(values) if whole else None,
+                    "max": max(values) if whole else None,
+                    "failed": len(runs) - len(values)}
+    differences = {}
+    if len(models) > 1:
+        first = models[0]
+        by_key = {(r["model"], r["class"], r["seed"], r["v"]): r for r in records}
+        for (m, c, s, v), r in by_key.items():
+            if m == first:
+                continue
+            ref = by_key[(first, c, s, v)]
+            if r["status"] != "ok" or ref["status"] != "ok":
+                continue
+            d = abs(r["rms_wk"] - ref["rms_wk"]) / ref["rms_wk"]
+            key = f"{c}:{v}"
+            differences[key] = max(differences.get(key, 0.0), d)
+    return {"rms_wk": table, "max_rel_diff": differences}
+
+
+def oat_rankings(out: Path, model: str, levels, jobs: int = 1, progress: bool = False) -> dict:
+    """The OAT study on the sine road and on a class-C road: their fuzzy rankings and the
+    rank correlations between them."""
+    from .api import OAT, StudyResult
+
+    params = tuple(p for p in default_params() if p not in SINE_ROAD_PARAMS)
+    roads = {"sine": None, f"iso8608-{OAT_CLASS}": RoadSpec("iso8608", road_class=OAT_CLASS)}
+    results = {}
+    for label, road in roads.items():
+        options = {} if road is None else {"road": road}
+        study = OAT(models=model, params=params, levels=levels, options=options)
+        store = out / f"oat-{label}"
+        study.run(store, jobs=jobs, progress=progress)
+        by_param = StudyResult(store).report["results"][model]
+        results[label] = {"ranking": sensitivity.ranking(by_param),
+                          "results": {p: {"si_worst": r["si_worst"], "membership": r["membership"],
+                                          "failed": r["failed"]} for p, r in by_param.items()}}
+    sine, rough = (results[k]["ranking"] for k in roads)
+    return {"model": model, "levels": [min(levels), max(levels)], "params": list(params),
+            "roads": results, "correlation": gsa.rank_correlation(sine, rough)}
+
+
+def speed_figure(data: dict):
+    """rms_wk against speed, one colour per class, one line style per model, the bands."""
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 5.5))
+    ax = fig.subplots()
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(data["classes"])))
+    styles = ("-o", "--s", ":^")
+    for (m, by_class), style in zip(data["comfort"]["rms_wk"].items(), styles):
+        for (c, by_v), colour in zip(by_class.items(), colours):
+            vs = [int(v) for v in by_v]
+            mean = [x["mean"] if x["mean"] is not None else math.nan for x in by_v.values()]
+            ax.plot(vs, mean, style, color=colour, ms=4, label=f"class {c}, {m}")
+            if m == data["models"][0]:
+                low = [x["min"] if x["min"] is not None else math.nan for x in by_v.values()]
+                high = [x["max"] if x["max"] is not None else math.nan for x in by_v.values()]
+                ax.fill_between(vs, low, high, color=colour, alpha=0.15, lw=0)
+    if not any(np.isfinite(line.get_ydata()).any() for line in ax.get_lines()):
+        return fig  # every run failed: the page lists why
+    ax.set_yscale("log")
+    bottom, top = ax.get_ylim()
+    for k, (low, high, name) in enumerate(COMFORT_BANDS):
+        low_shown, high_shown = max(low, bottom), min(high, top)
+        if high_shown <= low_shown:  # the band is outside the plotted range
+            continue
+        ax.axhspan(low_shown, high_shown, color="grey" if k % 2 else "tan", alpha=0.12)
+        middle = math.sqrt(low_shown * high_shown)
+        ax.text(1.01, middle, name, transform=ax.get_yaxis_transform(), fontsize=7,
+                va="center")
+    ax.set_ylim(bottom, top)
+    ax.set_xlabel("speed v (km/h)")
+    ax.set_ylabel("Wk-weighted RMS of x_m'' (m/s²)")
+    ax.set_title(f"Nominal truck on ISO 8608 roads (mean of {data['seeds']} profiles; "
+                 "band: their range)", fontsize=9)
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    fig.subplots_adjust(right=0.78)
+    return fig
+
+
+def ranking_figure(oat: dict):
+    """Rank on the sine road against rank on the class-C road, one point per parameter."""
+    from matplotlib.figure import Figure
+
+    labels = list(oat["roads"])
+    ranks = [{p: i + 1 for i, p in enumerate(oat["roads"][k]["ranking"])} for k in labels]
+    fig = Figure(figsize=(5.5, 5.5))
+    ax = fig.subplots()
+    n = len(oat["params"])
+    ax.plot([1, n], [1, n], color="grey", lw=0.8)
+    for p in oat["params"]:
+        ax.plot(ranks[0][p], ranks[1][p], "o", color="C0", ms=4)
+        ax.annotate(p, (ranks[0][p], ranks[1][p]), fontsize=7, xytext=(3, 2),
+                    textcoords="offset points")
+    ax.set_xlabel(f"OAT rank on the {labels[0]} road")
+    ax.set_ylabel(f"OAT rank on the {labels[1]} road")
+    ax.invert_xaxis()
+    ax.invert_yaxis()
+    rho = oat["correlation"]["spearman"]
+    ax.set_title(f"{oat['model']}: most sensitive at top right; Spearman {rho:.2f}", fontsize=9)
+    return fig
+
+
+def _g(x, digits=3) -> str:
+    return "–" if x is None else f"{x:.{digits}g}"
+
+
+def markdown(data: dict) -> str:
+    models, comfort = data["models"], data["comfort"]
+    speeds = data["speeds"]
+    gd0 = ", ".join(f"{c} {ISO8608_GD0[c] * 1e6:g}" for c in data["classes"])
+    lines = ["# Ride comfort on ISO 8608 roads", "",
+             f"Generated by `{data['command']}`; its data are in `{DATA}`.", "",
+             "The truck at its nominal parameters (docs/parameters.md) drives at each speed over "
+             f"{data['seeds']} random profiles of each road class (seeds 0 to "
+             f"{data['seeds'] - 1}): ISO 8608 displacement spectra Gd(n) = Gd(n0) (n/n0)^-2 with "
+             f"n0 = 0.1 cycles/m and Gd(n0) in 1e-6 m³: {gd0}, over 0.01 to 4 cycles/m. The "
+             "output is the ISO 2631-1 Wk-weighted RMS of the body's vertical acceleration "
+             f"x_m'' over t ≥ {RMS_T_START:g} s of the 50 s run (the start, a level road and a "
+             "20 m ramp onto the profile, left out). Each cell is the mean over the profiles; "
+             "the shaded bands of the figure span them. The comfort bands are ISO 2631-1's "
+             "(Annex C), which overlap by design.", "",
+             f"![rms_wk against speed]({SPEED_FIGURE})", ""]
+    for m in models:
+        lines += [f"## rms_wk (m/s²), {m}", "",
+                  "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
+                  "|---|" + "---:|" * len(speeds)]
+        for c in data["classes"]:
+            cells = comfort["rms_wk"][m][c]
+            lines.append(f"| {c} | " + " | ".join(
+                _g(cells[str(v)]["mean"]) if cells[str(v)]["failed"] == 0
+                else f"{cells[str(v)]['failed']} failed" for v in speeds) + " |")
+        lines.append("")
+    lines += ["## Comfort band of the mean (ISO 2631-1 Annex C), " + models[0], "",
+              "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
+              "|---|" + "---|" * len(speeds)]
+    for c in data["classes"]:
+        cells = comfort["rms_wk"][models[0]][c]
+        lines.append(f"| {c} | " + " | ".join(
+            " / ".join(data["bands"][models[0]][c][str(v)]) or "–" for v in speeds) + " |")
+    if len(models) > 1:
+        worst = max(comfort["max_rel_diff"].values(), default=None)
+        lines += ["", f"## {models[1]} against {models[0]}", "",
+                  f"Largest relative difference of rms_wk over every class, speed and profile: "
+                  f"{_g(worst, 2)}.", "",
+                  "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
+                  "|---|" + "---:|" * len(speeds)]
+        for c in data["classes"]:
+            lines.append(f"| {c} | " + " | ".join(
+                _g(comfort["max_rel_diff"].get(f"{c}:{v}"), 2) for v in speeds) + " |")
+    oat = data["oat"]
+    if oat is not None:
+        labels = list(oat["roads"])
+        corr = oat["correlation"]
+        lines += ["", f"## The OAT ranking on a class-{OAT_CLASS} road beside the sine road's",
+                  "", f"The one-at-a-time study ({oat['model']} model, levels {oat['levels'][0]} "
+                  f"to {oat['levels'][1]} % of the base value, the study accuracy) on the sine road "
+                  f"and on the class-{OAT_CLASS} profile of seed 0, output the plain RMS of the "
+                  "spec. A and lambda describe the sine only, so both rankings cover the other "
+                  f"{len(oat['params'])} parameters. Ranked by the fuzzy memberships from "
+                  "set 4 down, then SI worst. Rank correlation: Spearman "
+                  f"{corr['spearman']:.2f}, Kendall {corr['kendall']:.2f}.", "",
+                  f"![ranks on the two roads]({RANKING_FIGURE})", "",
+                  "| rank | " + " | ".join(f"{k}: param | SI worst | set 4" for k in labels) + " |",
+                  "|---:|" + "---|---:|---:|" * len(labels)]
+        for i in range(len(oat["params"])):
+            cells = []
+            for k in labels:
+                p = oat["roads"][k]["ranking"][i]
+                r = oat["roads"][k]["results"][p]
+                set4 = None if r["membership"] is None else r["membership"][3]
+                cells.append(f"`{p}` | {_g(r['si_worst'])} | {_g(set4, 2)}")
+            lines.append(f"| {i + 1} | " + " | ".join(cells) + " |")
+    failed = [r for r in data["runs"] if r["status"] != "ok"]
+    lines += ["", "## Failed runs", ""]
+    lines += ([f"- {r['model']}, class {r['class']}, seed {r['seed']}, {r['v']} km/h: "
+               f"{r['message']}" for r in failed] or ["None."])
+    return "\n".join(lines) + "\n"
+
+
+def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, seeds=SEEDS,
+               oat_model: str | None = "analytic", oat_levels=OAT_LEVELS, jobs: int = 1,
+               progress: bool = False, command: str = "python -m compare ride") -> Path:
+    """Run both studies (the OAT one resumes from its stores) and write DIR/ride.md, its
+    data and figures; `oat_model=None` leaves the ranking section out."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    models = list(models)
+    total = len(models) * len(classes) * len(speeds) * seeds
+    with tqdm(total=total, desc="ride", disable=not progress) as bar:
+        runs = comfort_runs(models, classes, speeds, seeds, progress=bar.update)
+    comfort = comfort_table(runs, models)
+    bands = {m: {c: {v: _bands(x["mean"]) for v, x in by_v.items()}
+                 for c, by_v in by_class.items()} for m, by_class in comfort["rms_wk"].items()}
+    oat = None if oat_model is None else oat_rankings(out, oat_model, tuple(oat_levels), jobs,
+                                                      progress)
+    data = json.loads(json.dumps({
+        "command": command, "models": models, "classes": list(classes), "speeds": list(speeds),
+        "seeds": seeds, "rms_t_start": RMS_T_START, "runs": runs, "comfort": comfort,
+        "bands": bands, "oat": oat, "versions": versions(models),
+        "git_revision": git_revision()}))
+    write_atomic(out / DATA, json.dumps(data, indent=1, allow_nan=False) + "\n")
+    speed_figure(data).savefig(out / SPEED_FIGURE, dpi=110)
+    if oat is not None:
+        ranking_figure(data["oat"]).savefig(out / RANKING_FIGURE, dpi=110)
+    write_atomic(out / PAGE, markdown(data))
+    return out / PAGE
+
+
+def _bands(rms_wk: float | None) -> list[str]:
+    from firetruck_core.metrics import comfort
+
+    return [] if rms_wk is None else comfort(rms_wk)
