@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from firetruck_core import OutputGrid, nominal
+from firetruck_core import OutputGrid
 from firetruck_core.metrics import COMFORT_BANDS
 from firetruck_core.road import ISO8608_GD0, RoadSpec
 
