@@ -42,20 +42,15 @@ def ratio(response):
     return m["rms_wk"] / m["rms"]
 
 
-@pytest.mark.parametrize("wavelength", WAVELENGTHS)
-def test_analytic_linear_truck_weights_the_road_frequency_by_wk(wavelength):
-    p = linear_truck(wavelength)
-    settings = analytic_model.Settings(grid=settled_grid(p, wavelength), rms_t_start=T_SETTLE)
-    response = analytic_model.simulate(p, settings)
-    assert response.ok, response.message
-    assert ratio(response) == pytest.approx(abs(wk(p.v_ms / wavelength)), rel=5e-4)
+CASES = ([pytest.param(analytic_model, w, id=f"analytic-{w:g}m") for w in WAVELENGTHS]
+         + [pytest.param(mbs_model, w, id=f"mbs-{w:g}m", marks=pytest.mark.slow)
+            for w in WAVELENGTHS[::2]])
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("wavelength", WAVELENGTHS[::2])
-def test_mbs_linear_truck_weights_the_road_frequency_by_wk(wavelength):
+@pytest.mark.parametrize("model, wavelength", CASES)
+def test_a_linear_truck_weights_the_road_frequency_by_wk(model, wavelength):
     p = linear_truck(wavelength)
-    settings = mbs_model.Settings(grid=settled_grid(p, wavelength), rms_t_start=T_SETTLE)
-    response = mbs_model.simulate(p, settings)
-    assert response.ok, response.message
+    settings = model.Settings(grid=settled_grid(p, wavelength), rms_t_start=T_SETTLE)
+    response = model.simulate(p, settings)
+    assert response.ok, response.reason
     assert ratio(response) == pytest.approx(abs(wk(p.v_ms / wavelength)), rel=5e-4)
