@@ -47,11 +47,13 @@ from dataclasses import asdict, dataclass, field
 import exudyn as exu
 import numpy as np
 
-from firetruck_core import REAR_ROAD, OutputGrid, ParameterSet, Response, SolverStats, failed, rms_of
+from firetruck_core import (REAR_ROAD, Drive, OutputGrid, ParameterSet, Response, SolverStats,
+                            failed, rms_of)
 from firetruck_core.metrics import T_START_SLACK, metrics_of
+from firetruck_core.road import RoadSpec
 
 from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, USER_FUNCTIONS,
-                    Diverged, SolveFailed, Truck, core_frequency)
+                    Diverged, SolveFailed, Truck, core_frequency, window_size)
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
@@ -76,7 +78,9 @@ class Settings:
     """What to simulate and how (the same model options as analytic_model.Settings).
 
     Model options: `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
-    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the RMS),
+    "zero-before-delay"), `road` (firetruck_core.road.RoadSpec: the spec's sine by default,
+    an ISO 8608 class or a measured profile, as the analytic model's), `rms_t_start`
+    (seconds of start-up discarded from the RMS),
     `linear_core` (DELTA > 0: each force law with exponent below 1 is the straight line
     through 0 that meets it at |x| = DELTA, a stated regularisation, on either path, without
     continuation; 0 = the spec's laws, reached on the stiff path as the limit DELTA -> 0).
@@ -104,6 +108,7 @@ class Settings:
     grid: OutputGrid = field(default_factory=OutputGrid)
     rms_t_start: float = 0.0
     linear_core: float = 0.0
+    road: RoadSpec = field(default_factory=RoadSpec)
     user_functions: str = "symbolic"
     path: str = "auto"
     method: str = "RK44"
@@ -124,6 +129,10 @@ class Settings:
             raise ValueError(f"gravity = {self.gravity!r} must be True or False")
         if self.rear_road not in REAR_ROAD:
             raise ValueError(f"rear_road {self.rear_road!r} is not one of {', '.join(REAR_ROAD)}")
+        if not isinstance(self.road, RoadSpec):
+            raise ValueError(f"road = {self.road!r} must be a firetruck_core.road.RoadSpec "
+                             "(firetruck_core.road.parse_road('sine' | 'iso8608:CLASS' | "
+                             "'csv:FILE'))")
         if self.user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {self.user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
@@ -178,7 +187,8 @@ class Settings:
                 "solver": "MainSolverExplicit", "method": self.method,
                 "step_size": self.step_size, "user_functions": self.user_functions,
                 "end_of_step_accelerations": self.end_of_step_accelerations,
-                "road": "prescribed u(t), u'(t) inside the tire force laws",
+                "road": self.road.text(), "road_seed": self.road.seed,
+                "road_input": "prescribed u(t), u'(t) inside the tire force laws",
                 "path": self.path, "linear_core": self.linear_core,
                 "accuracy_check": self.accuracy_check, "accuracy": self.accuracy,
                 "atol": self.atol, "series_atol": self.series_atol,
@@ -197,11 +207,12 @@ _TRUCKS: dict[tuple, Truck] = {}
 
 
 def truck(user_functions: str = "symbolic", gravity: bool = False,
-          rear_road: str = "as-written", core: bool = False) -> Truck:
+          rear_road: str = "as-written", core: bool = False, window: int = 0) -> Truck:
     """This process's system for the given user-function kind and model options (built on
     first use; the options decide which terms the force laws contain; `core`: with the
-    linear core, for the stiff path and a fixed `linear_core`)."""
-    key = (user_functions, gravity, rear_road, core)
+    linear core, for the stiff path and a fixed `linear_core`; `window`: 0 for the sine
+    road, else a sampled profile read through windows of that many spline pieces)."""
+    key = (user_functions, gravity, rear_road, core, window)
     if key not in _TRUCKS:
         _TRUCKS[key] = Truck(*key)
     return _TRUCKS[key]
@@ -281,10 +292,18 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     settings = settings or Settings()
     stats = SolverStats()
     budget = _Budget(settings, stats)
+    road = settings.road.road(params)
+    try:
+        Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
+    except ValueError as exc:
+        return failed(MODEL, KINEMATICS, params, settings.solver_record(), str(exc), stats)
+    # the largest step any path takes: the explicit check's 2h, the stiff path's first step
+    window = window_size(road, params.v_ms, max(2.0 * settings.step_size, settings.stiff_step))
 
     def system(core: bool) -> Truck:
-        found = truck(settings.user_functions, settings.gravity, settings.rear_road, core)
-        found.set_parameters(params, settings.gravity, settings.rear_road)
+        found = truck(settings.user_functions, settings.gravity, settings.rear_road, core, window)
+        found.set_parameters(params, settings.gravity, settings.rear_road,
+                             road if window else None)
         if core:
             found.set_linear_core(settings.linear_core)
         return found

@@ -14,6 +14,9 @@ analytic_model; only the parameter values are shared):
                   The road is a prescribed function of time inside the tire's force law
                   (D_tf = x_f - u_f(t), D_tf' = x_f' - u_f'(t)): explicit solvers drop
                   prescribed-coordinate constraints silently, a force law they cannot drop.
+                  The sine road is u = A sin(omega t) in the law; a sampled profile
+                  (firetruck_core.ProfileRoad) is its spline at s = v t (front), v t - L
+                  (rear), read from a window of spline pieces (`RoadWindows`).
 Gravity (option): LoadCoordinate weights on the three vertical coordinates, with every spring
 evaluated at its static deflection D0 + D (firetruck_core.static_deflections), so
 that the zero state is the static equilibrium, as in the analytic gravity option.
@@ -48,6 +51,7 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNode
                                   SensorObject)
 
 from firetruck_core import G, Drive, ParameterSet, static_deflections
+from firetruck_core.road import ProfileRoad, SineRoad
 
 esym = exu.symbolic
 exu.config.printToConsole = False  # solver messages would otherwise reach the user's stdout
@@ -65,7 +69,8 @@ POWER_LAWS = SPRING_LAWS + DAMPER_LAWS
 # core_<n> / slope_<n>: the linear core of the law with exponent n (core 0 = the pure law).
 LAW_NAMES = (("k_fs", "s_fs", "c_fs", "d_fs", "k_rs", "s_rs", "c_rs", "d_rs",
               "k_ft", "s_ft", "c_ft", "k_rt", "s_rt", "c_rt",
-              "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr")
+              "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr",
+              "speed", "wheelbase")
              + tuple(f"{kind}_{n}" for _, n in POWER_LAWS for kind in ("core", "slope")))
 
 
@@ -113,8 +118,11 @@ class _SymbolicOps:
     if_then_else = staticmethod(esym.IfThenElse)  # evaluates only the branch it takes
 
 
-def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool):
+def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: int = 0):
     """The four connector user functions of spec section 2, reading their values from P.
+
+    window = 0: the sine road, u(t) = A sin(omega t); window > 0: a sampled profile, its
+    spline pieces under each wheel in P["road_front"], P["road_rear"] (`RoadWindows`).
 
     Terms an option switches off are left out of the law when it is built (not multiplied by
     zero at every call): each operation costs time in every RK stage (the linear core's test
@@ -141,6 +149,43 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool):
         D_sr = preload("D0_sr", displacement[1])
         return [0.0, power("k_rs", "s_rs", D_sr) + power("c_rs", "d_rs", velocity[1]), 0.0]
 
+    if window:  # a sampled profile: its spline pieces under each wheel (RoadWindows)
+        def road_at(W, s):
+            """(z, dz/ds) at distance s from the window W of pieces: a balanced tree of
+            comparisons with the pieces' ends picks the piece (log2(window) of them)."""
+            def piece(j):
+                x = s - W[j][1]
+                c0, c1, c2, c3 = (W[j][2 + i] for i in range(4))
+                return c0 + x * (c1 + x * (c2 + x * c3)), c1 + x * (2.0 * c2 + 3.0 * x * c3)
+
+            def tree(first, last):
+                if first == last:
+                    return piece(first)
+                mid = (first + last) // 2
+                below = s < W[mid][0]  # inside piece mid or before it
+                (z_low, dz_low), (z_high, dz_high) = tree(first, mid), tree(mid + 1, last)
+                return ops.if_then_else(below, z_low, z_high), ops.if_then_else(below, dz_low, dz_high)
+
+            return tree(0, window - 1)
+
+        def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            z, dz = road_at(P["road_front"], P["speed"] * t)
+            D_tf = preload("D0_tf", displacement) - z
+            dD_tf = velocity - P["speed"] * dz
+            return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
+
+        def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            u, dz = road_at(P["road_rear"], P["speed"] * t - P["wheelbase"])
+            du = P["speed"] * dz
+            if delayed_rear:  # "zero-before-delay": no road before T_d
+                on = ops.step(t, P["t_rear_on"])
+                u, du = on * u, on * du
+            D_tr = preload("D0_tr", displacement) - u
+            dD_tr = velocity - du
+            return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
+
+        return suspension_front, suspension_rear, tire_front, tire_rear
+
     def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
         D_tf = preload("D0_tf", displacement) - A * ops.sin(w * t)
@@ -161,12 +206,14 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool):
     return suspension_front, suspension_rear, tire_front, tire_rear
 
 
-def law_values(p: ParameterSet, gravity: bool, rear_road: str,
-               linear_core: float = 0.0) -> dict[str, float]:
-    """The values the force laws read, for one parameter set and model options."""
-    drive = Drive.of(p, rear_road)
+def law_values(p: ParameterSet, gravity: bool, rear_road: str, linear_core: float = 0.0,
+               road: SineRoad | ProfileRoad | None = None) -> dict[str, float]:
+    """The values the force laws read, for one parameter set, model options and road
+    (default the spec's sine)."""
+    drive = Drive.of(p, rear_road, road)
     values = {n: float(p[n]) for n in LAW_NAMES if n in p}
-    values["omega"] = drive.omega
+    values["omega"] = drive.omega if isinstance(drive.road, SineRoad) else 0.0
+    values["speed"], values["wheelbase"] = drive.speed, drive.wheelbase
     values["T_d"] = drive.delay
     values["t_rear_on"] = values["T_d"] if rear_road == "zero-before-delay" else -1.0
     values.update(core_values(p, gravity, linear_core))
@@ -211,28 +258,127 @@ def core_frequency(p: ParameterSet, linear_core: float) -> float:
                 for k, n in SPRING_LAWS if p[n] < 1.0), default=0.0)
 
 
+# A sampled road inside the tire laws. Exudyn's symbolic expressions index a vector by an
+# integer constant only, so a law cannot look up the spline piece under its wheel. Instead a
+# Python pre-step function (Exudyn calls it once per step with the step's end time; measured
+# 0.25 us per call) keeps per wheel a window of consecutive spline pieces, from the one
+# under the wheel at the step's start on, each in a named vector, and the law picks its piece
+# by comparing s with the pieces' ends: every RK stage and Newton iteration reads the exact
+# spline (firetruck_core.ProfileRoad.coefficients), and the vectors change only when the
+# wheel runs off its window (every few steps). One vector per piece: in Exudyn 1.13.6 a
+# recorded expression that reads an element of a named vector of more than 6 entries
+# crashes the process (free(): invalid pointer, measured), one of 6 works.
+PIECE = 6  # numbers per piece: end, base, c0, c1, c2, c3 (z = c0 + c1 x + ..., x = s - base)
+MIN_WINDOW = 4  # pieces: one step at 2.5 ms and 60 m/s on a 0.05 m profile touches 4
+
+
+def window_size(road: SineRoad | ProfileRoad, speed: float, h_max: float) -> int:
+    """Pieces per wheel window for steps up to h_max (s) at `speed` (m/s); 0 on the sine road.
+
+    A power of two (a balanced comparison tree), at least the pieces one step can touch."""
+    if isinstance(road, SineRoad):
+        return 0
+    need = math.ceil(speed * h_max / road.spacing) + 1
+    size = MIN_WINDOW
+    while size < need:
+        size *= 2
+    return size
+
+
+class RoadWindows:
+    """The spline pieces under the two wheels, kept current by Exudyn's pre-step function.
+
+    Pieces of the extended profile: 0 = flat before its start (z of the first sample),
+    1 .. n-1 = the spline's intervals, n = flat after its end (z of the last sample), as
+    firetruck_core.ProfileRoad evaluates it. A window of `size` pieces starts at the piece
+    under the wheel at the earliest time the step can need, min(previous step's end,
+    t - h); it is moved when the wheel reaches the end of its last piece."""
+
+    def __init__(self, size: int, vectors: dict, symbolic: bool):
+        self.size, self.vectors, self.symbolic = size, vectors, symbolic
+        self.road = None
+        self.h = self.t_prev = self.t_valid = 0.0
+
+    def set_road(self, road: ProfileRoad, speed: float, wheelbase: float) -> None:
+        self.speed, self.offsets = speed, {"road_front": 0.0, "road_rear": wheelbase}
+        if road is self.road:
+            return
+        n = road.z.size
+        table = np.zeros((n + 1 + self.size, PIECE))  # padded: a window from any piece fits
+        knots = road.start + road.spacing * np.arange(n)
+        table[0] = (road.start, road.start, road.z[0], 0.0, 0.0, 0.0)
+        table[1:n, 0], table[1:n, 1], table[1:n, 2:] = knots[1:], knots[:-1], road.coefficients
+        table[n:] = (math.inf, road.end, float(road.elevation(road.end)), 0.0, 0.0, 0.0)
+        self.table = table.tolist()
+        self.road, self.start, self.spacing, self.n = road, road.start, road.spacing, n
+
+    def piece(self, s: float) -> int:
+        if s < self.start:
+            return 0
+        return min(int((s - self.start) / self.spacing) + 1, self.n)
+
+    def begin(self, h: float) -> None:
+        """Before a run with steps up to h from t = 0 (the solver evaluates t = 0 first)."""
+        need = math.ceil(self.speed * h / self.spacing) + 1
+        if need > self.size:
+            raise SolveFailed(f"a step of {h:g} s at {self.speed:g} m/s crosses {need} pieces of "
+                              f"the {self.spacing:g} m road profile; this system's window holds "
+                              f"{self.size} (built for smaller steps)")
+        self.h, self.t_prev = h, 0.0
+        self.cover(0.0, h)
+
+    def pre_step(self, mbs, t: float) -> bool:
+        if t >= self.t_valid:
+            self.cover(min(self.t_prev, t - self.h), t)
+        self.t_prev = t
+        return True
+
+    def cover(self, t_low: float, t_high: float) -> None:
+        """Windows that hold both wheels' pieces over [t_low, t_high]."""
+        valid = math.inf
+        for name, offset in self.offsets.items():
+            first = self.piece(self.speed * t_low - offset)
+            if self.piece(self.speed * t_high - offset) >= first + self.size:
+                raise SolveFailed(f"a step to t = {t_high:g} s crosses more than {self.size} "
+                                  "pieces of the road profile")
+            window = self.table[first: first + self.size]
+            if self.symbolic:
+                for vector, piece in zip(self.vectors[name], window):
+                    vector.SetVector(piece)
+            else:
+                self.vectors[name] = window
+            end = window[-1][0]  # the last piece's end
+            valid = min(valid, (end + offset) / self.speed)
+        self.t_valid = valid
+
+
 class Truck:
     """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
 
     def __init__(self, user_functions: str = "symbolic", gravity: bool = False,
-                 rear_road: str = "as-written", core: bool = False):
+                 rear_road: str = "as-written", core: bool = False, window: int = 0):
         if user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
         # The model options shape the force laws and items, so a system is built per option
-        # set; `core`: the laws have the linear core (`set_linear_core`).
+        # set; `core`: the laws have the linear core (`set_linear_core`); `window`: 0 for the
+        # sine road, else the tire laws read a sampled profile through windows of this many
+        # spline pieces (`window_size`, `RoadWindows`).
         self.user_functions, self.gravity, self.rear_road = user_functions, gravity, rear_road
-        self.core = core
+        self.core, self.window = core, window
         self.mass = 1.0  # superstructure mass of the current parameters (x_m'' from forces)
         self.SC = exu.SystemContainer()
         self.mbs = mbs = self.SC.AddSystem()
         if user_functions == "symbolic":
             self.P = {n: esym.Real(n, 0.0) for n in LAW_NAMES}
+            self.P.update({n: [esym.Vector(f"{n}_{j}", [0.0] * PIECE) for j in range(window)]
+                           for n in ("road_front", "road_rear") if window})
             ops = _SymbolicOps
         else:
             self.P = {n: 0.0 for n in LAW_NAMES}
             ops = _PythonOps
-        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", core)
+        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", core, window)
+        self.roads = RoadWindows(window, self.P, user_functions == "symbolic") if window else None
 
         mbs.AddObject(ObjectGround())
         n_ground = mbs.AddNode(NodePointGround())
@@ -298,6 +444,8 @@ class Truck:
                 objectNumber=self.connectors[1], outputVariableType=V.Force,
                 storeInternal=True, writeToFile=False)),
         }
+        if window:
+            mbs.SetPreStepUserFunction(self.roads.pre_step)
         mbs.Assemble()
 
         self.settings = ss = exu.SimulationSettings()
@@ -320,15 +468,21 @@ class Truck:
         ti.adaptiveStep = True  # halve the step where Newton fails (then grow it back)
 
     def set_parameters(self, p: ParameterSet, gravity: bool = False,
-                       rear_road: str = "as-written") -> None:
+                       rear_road: str = "as-written",
+                       road: SineRoad | ProfileRoad | None = None) -> None:
         """Re-parameterise the existing system in place (no new items, no rebuild).
 
-        The model options must be the ones the system was built for (`simulate.truck`); the
-        linear core is off (DELTA 0, the spec's laws) until `set_linear_core`."""
+        The model options and the road's kind must be the ones the system was built for
+        (`simulate.truck`; road None = the parameter set's sine); the linear core is off
+        (DELTA 0, the spec's laws) until `set_linear_core`."""
         if (gravity, rear_road) != (self.gravity, self.rear_road):
             raise ValueError(f"this system was built for gravity={self.gravity}, "
                              f"rear_road={self.rear_road!r}; got gravity={gravity}, "
                              f"rear_road={rear_road!r}")
+        if isinstance(road, ProfileRoad) != bool(self.window):
+            raise ValueError(f"this system was built for "
+                             f"{'a sampled road profile' if self.window else 'the sine road'}; "
+                             f"got {'the sine road' if road is None else road.kind}")
         mbs = self.mbs
         self.mass = p.m
         mbs.SetObjectParameter(self.o_body, "mass", p.m)
@@ -342,7 +496,9 @@ class Truck:
         for load, mass in zip(self.weights, (p.m, p.m_f, p.m_r)):
             mbs.SetLoadParameter(load, "load", -mass * G)
         self.params = p
-        self._set_values(law_values(p, self.gravity, self.rear_road))
+        self._set_values(law_values(p, self.gravity, self.rear_road, road=road))
+        if self.window:
+            self.roads.set_road(road, p.v_ms, p.L)
 
     def set_linear_core(self, linear_core: float) -> None:
         """Change the linear core DELTA of the current parameters in place (no rebuild)."""
@@ -378,6 +534,8 @@ class Truck:
         ss.timeIntegration.numberOfSteps = int(round(t_end / h))
         ss.solution.sensors.writePeriod = dt
         ss.timeIntegration.explicit.computeEndOfStepAccelerations = end_of_step_accelerations
+        if self.window:
+            self.roads.begin(h)
         start = time.perf_counter()
         try:
             self.mbs.Assemble()  # picks up the changed masses; well under 1 ms
@@ -430,6 +588,8 @@ class Truck:
         label = f"Exudyn implicit trapezoidal h={h:g}"
         solver = exu.MainSolverImplicitSecondOrder()  # a fresh one per run: 20 us
         steps = 0
+        if self.window:
+            self.roads.begin(h)
         start = time.perf_counter()
         try:
             self.mbs.Assemble()
