@@ -1,7 +1,7 @@
 """Speed and accuracy of the MBS model: the default against its baselines, measured in one run.
 
     python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3] [--region-only]
-                                   [--region-reference]
+                                   [--region-reference] [--road-only]
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
   - the default (`mbs_model.Settings()`),
@@ -205,6 +205,35 @@ def scaling(repeat: int) -> None:
               f"simulated s, accepted h = {r.solver['step_size'] * 1e3:g} ms)")
 
 
+def profile_road_cost(repeat: int) -> None:
+    """Profile road cost per run: an ISO 8608 class C road (seed 1) against the sine road,
+    nominal, 50 s, checked (what a study pays) and one unchecked run at 1.25 ms (the cost
+    per step of reading the spline through the windows of mbs_model.truck.RoadWindows)."""
+    from firetruck_core.road import parse_road
+
+    p = nominal()
+    iso = parse_road("iso8608:C", 1)
+    cases = {"sine, checked": mbs_model.Settings(),
+             "iso8608:C, checked": mbs_model.Settings(road=iso),
+             "sine, one run at 1.25 ms": mbs_model.Settings(accuracy_check=False),
+             "iso8608:C, one run at 1.25 ms": mbs_model.Settings(road=iso, accuracy_check=False),
+             "iso8608:C, Python UFs, one run at 1.25 ms":
+                 mbs_model.Settings(road=iso, accuracy_check=False, user_functions="python")}
+    walls = {}
+    for name, settings in cases.items():
+        mbs_model.simulate(p, settings)  # build the system first
+        wall, r = best_of(repeat, lambda: mbs_model.simulate(p, settings))
+        assert r.ok, r.reason
+        walls[name] = wall
+        print(f"  {name:44s} {wall * 1e3:8.1f} ms   {r.stats.steps:6d} steps "
+              f"({wall / r.stats.steps * 1e6:.2f} us/step), RMS {r.rms:.9f}")
+    print(f"  profile road cost per run: {walls['iso8608:C, checked'] / walls['sine, checked']:.2f}x"
+          f" the sine's checked run, "
+          f"{walls['iso8608:C, one run at 1.25 ms'] / walls['sine, one run at 1.25 ms']:.2f}x per "
+          f"step (Python UFs: "
+          f"{walls['iso8608:C, Python UFs, one run at 1.25 ms'] / walls['sine, one run at 1.25 ms']:.2f}x)")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python benchmarks/bench_mbs.py")
     parser.add_argument("--levels", default="10:200:38", help="START:STOP:STEP in percent")
@@ -216,7 +245,13 @@ def main(argv=None) -> int:
     parser.add_argument("--region-reference", action="store_true",
                         help="compare each region point with the analytic model at its DELTA "
                              "(slow: minutes per spring point)")
+    parser.add_argument("--road-only", action="store_true",
+                        help="only the profile road cost per run (profile_road_cost)")
     args = parser.parse_args(argv)
+    if args.road_only:
+        print(f"profile road cost per run, nominal, 50 s (min of {args.repeat}):")
+        profile_road_cost(args.repeat)
+        return 0
     if args.region_only:
         print("low-exponent region (default settings):")
         region([point for point in REGION if args.region_params is None
@@ -225,6 +260,8 @@ def main(argv=None) -> int:
     start, stop, step = (int(x) for x in args.levels.split(":"))
     print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")
     per_run_costs(args.repeat)
+    print(f"profile road cost per run, nominal, 50 s (min of {args.repeat}):")
+    profile_road_cost(args.repeat)
     print("study sample against the analytic reference:")
     study_sample(list(range(start, stop + 1, step)))
     print("cost growth:")
