@@ -21,6 +21,7 @@ machine is shared; the region runs once); step counts are exact.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
@@ -227,11 +228,43 @@ def profile_road_cost(repeat: int) -> None:
         walls[name] = wall
         print(f"  {name:44s} {wall * 1e3:8.1f} ms   {r.stats.steps:6d} steps "
               f"({wall / r.stats.steps * 1e6:.2f} us/step), RMS {r.rms:.9f}")
+
+    # The alternative to the windows: symbolic suspensions, Python tire callbacks that look
+    # the spline piece up directly (a separate system, so the cached one stays as it is).
+    from mbs_model.truck import Truck
+
+    road, windows_run = iso.road(p), mbs_model.simulate(p, cases["iso8608:C, one run at 1.25 ms"])
+    system = Truck("symbolic", window=4)
+    system.set_parameters(p, road=road)
+
+    def tire(k, n, c, offset):
+        def law(mbs, t, item, D, dD, stiffness, damping, force):
+            s = p.v_ms * t - offset
+            i = min(max(int((s - road.start) / road.spacing), 0), road.z.size - 2)
+            x = min(max(s - (road.start + i * road.spacing), 0.0), road.spacing)
+            c0, c1, c2, c3 = pieces[i]
+            inside = road.start <= s <= road.end
+            D_t = D - (c0 + x * (c1 + x * (c2 + x * c3)))
+            dD_t = dD - (p.v_ms * (c1 + x * (2.0 * c2 + 3.0 * x * c3)) if inside else 0.0)
+            return k * math.copysign(abs(D_t) ** n, D_t) + c * dD_t
+        return law
+
+    pieces = road.coefficients.tolist()
+    system.mbs.SetPreStepUserFunction(0)
+    for connector, law in zip(system.connectors[2:], (tire(p.k_ft, p.s_ft, p.c_ft, 0.0),
+                                                     tire(p.k_rt, p.s_rt, p.c_rt, p.L))):
+        system.mbs.SetObjectParameter(connector, "springForceUserFunction", law)
+    wall, run = best_of(repeat, lambda: system.run("RK44", 1.25e-3, 50.0, 0.01))
+    walls["Python tire callbacks, one run at 1.25 ms"] = wall
+    print(f"  {'Python tire callbacks, one run at 1.25 ms':44s} {wall * 1e3:8.1f} ms   "
+          f"(symbolic suspensions; max difference from the windows "
+          f"{np.max(np.abs(run[2] - windows_run.body_acceleration)):.1e} m/s^2)")
+    sine = walls["sine, one run at 1.25 ms"]
     print(f"  profile road cost per run: {walls['iso8608:C, checked'] / walls['sine, checked']:.2f}x"
           f" the sine's checked run, "
-          f"{walls['iso8608:C, one run at 1.25 ms'] / walls['sine, one run at 1.25 ms']:.2f}x per "
-          f"step (Python UFs: "
-          f"{walls['iso8608:C, Python UFs, one run at 1.25 ms'] / walls['sine, one run at 1.25 ms']:.2f}x)")
+          f"{walls['iso8608:C, one run at 1.25 ms'] / sine:.2f}x per step (Python tire callbacks "
+          f"{walls['Python tire callbacks, one run at 1.25 ms'] / sine:.2f}x, Python UFs "
+          f"{walls['iso8608:C, Python UFs, one run at 1.25 ms'] / sine:.2f}x)")
 
 
 def main(argv=None) -> int:
