@@ -209,31 +209,25 @@ def scaling(repeat: int) -> None:
 def profile_road_cost(repeat: int) -> None:
     """Profile road cost per run: an ISO 8608 class C road (seed 1) against the sine road,
     nominal, 50 s, checked (what a study pays) and one unchecked run at 1.25 ms (the cost
-    per step of reading the spline through the windows of mbs_model.truck.RoadWindows)."""
+    per step of reading the spline through the windows of mbs_model.truck.RoadWindows),
+    beside the alternatives. The cases take turns in each of `repeat` rounds (the minimum
+    counts), so that a change of the machine's load hits them alike."""
     from firetruck_core.road import parse_road
+    from mbs_model.truck import Truck
 
     p = nominal()
     iso = parse_road("iso8608:C", 1)
-    cases = {"sine, checked": mbs_model.Settings(),
-             "iso8608:C, checked": mbs_model.Settings(road=iso),
-             "sine, one run at 1.25 ms": mbs_model.Settings(accuracy_check=False),
-             "iso8608:C, one run at 1.25 ms": mbs_model.Settings(road=iso, accuracy_check=False),
-             "iso8608:C, Python UFs, one run at 1.25 ms":
-                 mbs_model.Settings(road=iso, accuracy_check=False, user_functions="python")}
-    walls = {}
-    for name, settings in cases.items():
-        mbs_model.simulate(p, settings)  # build the system first
-        wall, r = best_of(repeat, lambda: mbs_model.simulate(p, settings))
-        assert r.ok, r.reason
-        walls[name] = wall
-        print(f"  {name:44s} {wall * 1e3:8.1f} ms   {r.stats.steps:6d} steps "
-              f"({wall / r.stats.steps * 1e6:.2f} us/step), RMS {r.rms:.9f}")
+    settings = {"sine, checked": mbs_model.Settings(),
+                "iso8608:C, checked": mbs_model.Settings(road=iso),
+                "sine, one run at 1.25 ms": mbs_model.Settings(accuracy_check=False),
+                "iso8608:C, one run at 1.25 ms": mbs_model.Settings(road=iso, accuracy_check=False),
+                "iso8608:C, Python UFs, one run at 1.25 ms":
+                    mbs_model.Settings(road=iso, accuracy_check=False, user_functions="python")}
+    runs = {name: (lambda s=s: mbs_model.simulate(p, s)) for name, s in settings.items()}
 
     # The alternative to the windows: symbolic suspensions, Python tire callbacks that look
     # the spline piece up directly (a separate system, so the cached one stays as it is).
-    from mbs_model.truck import Truck
-
-    road, windows_run = iso.road(p), mbs_model.simulate(p, cases["iso8608:C, one run at 1.25 ms"])
+    road, pieces = iso.road(p), iso.road(p).coefficients.tolist()
     system = Truck("symbolic", window=4)
     system.set_parameters(p, road=road)
 
@@ -249,23 +243,36 @@ def profile_road_cost(repeat: int) -> None:
             return k * math.copysign(abs(D_t) ** n, D_t) + c * dD_t
         return law
 
-    pieces = road.coefficients.tolist()
     system.mbs.SetPreStepUserFunction(0)
     for connector, law in zip(system.connectors[2:], (tire(p.k_ft, p.s_ft, p.c_ft, 0.0),
                                                      tire(p.k_rt, p.s_rt, p.c_rt, p.L))):
         system.mbs.SetObjectParameter(connector, "springForceUserFunction", law)
-    wall, run = best_of(repeat, lambda: system.run("RK44", 1.25e-3, 50.0, 0.01))
-    walls["Python tire callbacks, one run at 1.25 ms"] = wall
-    print(f"  {'Python tire callbacks, one run at 1.25 ms':44s} {wall * 1e3:8.1f} ms   "
-          f"(symbolic suspensions; max difference from the windows "
-          f"{np.max(np.abs(run[2] - windows_run.body_acceleration)):.1e} m/s^2)")
+    callbacks = "Python tire callbacks, one run at 1.25 ms"
+    runs[callbacks] = lambda: system.run("RK44", 1.25e-3, 50.0, 0.01)
+
+    results = {name: run() for name, run in runs.items()}  # builds every system first
+    walls = {name: math.inf for name in runs}
+    for _ in range(repeat):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            walls[name] = min(walls[name], time.perf_counter() - start)
+    for name, r in results.items():
+        if name == callbacks:
+            difference = np.max(np.abs(r[2] - results["iso8608:C, one run at 1.25 ms"].body_acceleration))
+            print(f"  {name:44s} {walls[name] * 1e3:8.1f} ms   {r[3]:6d} steps "
+                  f"({walls[name] / r[3] * 1e6:.2f} us/step), symbolic suspensions; max "
+                  f"difference from the windows {difference:.1e} m/s^2")
+            continue
+        assert r.ok, r.reason
+        print(f"  {name:44s} {walls[name] * 1e3:8.1f} ms   {r.stats.steps:6d} steps "
+              f"({walls[name] / r.stats.steps * 1e6:.2f} us/step), RMS {r.rms:.9f}")
     sine = walls["sine, one run at 1.25 ms"]
     print(f"  profile road cost per run: {walls['iso8608:C, checked'] / walls['sine, checked']:.2f}x"
           f" the sine's checked run, "
           f"{walls['iso8608:C, one run at 1.25 ms'] / sine:.2f}x per step (Python tire callbacks "
-          f"{walls['Python tire callbacks, one run at 1.25 ms'] / sine:.2f}x, Python UFs "
+          f"{walls[callbacks] / sine:.2f}x, Python UFs "
           f"{walls['iso8608:C, Python UFs, one run at 1.25 ms'] / sine:.2f}x)")
-
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python benchmarks/bench_mbs.py")
