@@ -37,6 +37,7 @@ trapezoidal rule with Newton, for the stiff cores of dampers with exponents belo
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -285,6 +286,20 @@ def window_size(road: SineRoad | ProfileRoad, speed: float, h_max: float) -> int
     return size
 
 
+@functools.lru_cache(maxsize=4)
+def _pieces(road: ProfileRoad, size: int) -> list[list[float]]:
+    """The extended profile's pieces as rows (end, base, c0, c1, c2, c3), padded by `size`
+    copies of the last so that a window from any piece fits; once per road and window size
+    (~16 MB for a generated road, shared by the systems)."""
+    n = road.z.size
+    table = np.zeros((n + 1 + size, PIECE))
+    knots = road.start + road.spacing * np.arange(n)
+    table[0] = (road.start, road.start, road.z[0], 0.0, 0.0, 0.0)
+    table[1:n, 0], table[1:n, 1], table[1:n, 2:] = knots[1:], knots[:-1], road.coefficients
+    table[n:] = (math.inf, road.end, float(road.elevation(road.end)), 0.0, 0.0, 0.0)
+    return table.tolist()
+
+
 class RoadWindows:
     """The spline pieces under the two wheels, kept current by Exudyn's pre-step function.
 
@@ -296,21 +311,12 @@ class RoadWindows:
 
     def __init__(self, size: int, vectors: dict, symbolic: bool):
         self.size, self.vectors, self.symbolic = size, vectors, symbolic
-        self.road = None
         self.h = self.t_prev = self.t_valid = 0.0
 
     def set_road(self, road: ProfileRoad, speed: float, wheelbase: float) -> None:
         self.speed, self.offsets = speed, {"road_front": 0.0, "road_rear": wheelbase}
-        if road is self.road:
-            return
-        n = road.z.size
-        table = np.zeros((n + 1 + self.size, PIECE))  # padded: a window from any piece fits
-        knots = road.start + road.spacing * np.arange(n)
-        table[0] = (road.start, road.start, road.z[0], 0.0, 0.0, 0.0)
-        table[1:n, 0], table[1:n, 1], table[1:n, 2:] = knots[1:], knots[:-1], road.coefficients
-        table[n:] = (math.inf, road.end, float(road.elevation(road.end)), 0.0, 0.0, 0.0)
-        self.table = table.tolist()
-        self.road, self.start, self.spacing, self.n = road, road.start, road.spacing, n
+        self.table = _pieces(road, self.size)
+        self.start, self.spacing, self.n = road.start, road.spacing, road.z.size
 
     def piece(self, s: float) -> int:
         if s < self.start:
