@@ -1,7 +1,7 @@
 """Speed and accuracy of the MBS model: the default against its baselines, measured in one run.
 
     python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3] [--region-only]
-                                   [--region-reference]
+                                   [--region-reference] [--road-only]
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
   - the default (`mbs_model.Settings()`),
@@ -21,6 +21,7 @@ machine is shared; the region runs once); step counts are exact.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
@@ -205,6 +206,74 @@ def scaling(repeat: int) -> None:
               f"simulated s, accepted h = {r.solver['step_size'] * 1e3:g} ms)")
 
 
+def profile_road_cost(repeat: int) -> None:
+    """Profile road cost per run: an ISO 8608 class C road (seed 1) against the sine road,
+    nominal, 50 s, checked (what a study pays) and one unchecked run at 1.25 ms (the cost
+    per step of reading the spline through the windows of mbs_model.truck.RoadWindows),
+    beside the alternatives. The cases take turns in each of `repeat` rounds (the minimum
+    counts), so that a change of the machine's load hits them alike."""
+    from firetruck_core.road import parse_road
+    from mbs_model.truck import Truck
+
+    p = nominal()
+    iso = parse_road("iso8608:C", 1)
+    settings = {"sine, checked": mbs_model.Settings(),
+                "iso8608:C, checked": mbs_model.Settings(road=iso),
+                "sine, one run at 1.25 ms": mbs_model.Settings(accuracy_check=False),
+                "iso8608:C, one run at 1.25 ms": mbs_model.Settings(road=iso, accuracy_check=False),
+                "iso8608:C, Python UFs, one run at 1.25 ms":
+                    mbs_model.Settings(road=iso, accuracy_check=False, user_functions="python")}
+    runs = {name: (lambda s=s: mbs_model.simulate(p, s)) for name, s in settings.items()}
+
+    # The alternative to the windows: symbolic suspensions, Python tire callbacks that look
+    # the spline piece up directly (a separate system, so the cached one stays as it is).
+    road, pieces = iso.road(p), iso.road(p).coefficients.tolist()
+    system = Truck("symbolic", window=4)
+    system.set_parameters(p, road=road)
+
+    def tire(k, n, c, offset):
+        def law(mbs, t, item, D, dD, stiffness, damping, force):
+            s = p.v_ms * t - offset
+            i = min(max(int((s - road.start) / road.spacing), 0), road.z.size - 2)
+            x = min(max(s - (road.start + i * road.spacing), 0.0), road.spacing)
+            c0, c1, c2, c3 = pieces[i]
+            inside = road.start <= s <= road.end
+            D_t = D - (c0 + x * (c1 + x * (c2 + x * c3)))
+            dD_t = dD - (p.v_ms * (c1 + x * (2.0 * c2 + 3.0 * x * c3)) if inside else 0.0)
+            return k * math.copysign(abs(D_t) ** n, D_t) + c * dD_t
+        return law
+
+    system.mbs.SetPreStepUserFunction(0)
+    for connector, law in zip(system.connectors[2:], (tire(p.k_ft, p.s_ft, p.c_ft, 0.0),
+                                                     tire(p.k_rt, p.s_rt, p.c_rt, p.L))):
+        system.mbs.SetObjectParameter(connector, "springForceUserFunction", law)
+    callbacks = "Python tire callbacks, one run at 1.25 ms"
+    runs[callbacks] = lambda: system.run("RK44", 1.25e-3, 50.0, 0.01)
+
+    results = {name: run() for name, run in runs.items()}  # builds every system first
+    walls = {name: math.inf for name in runs}
+    for _ in range(repeat):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            walls[name] = min(walls[name], time.perf_counter() - start)
+    for name, r in results.items():
+        if name == callbacks:
+            difference = np.max(np.abs(r[2] - results["iso8608:C, one run at 1.25 ms"].body_acceleration))
+            print(f"  {name:44s} {walls[name] * 1e3:8.1f} ms   {r[3]:6d} steps "
+                  f"({walls[name] / r[3] * 1e6:.2f} us/step), symbolic suspensions; max "
+                  f"difference from the windows {difference:.1e} m/s^2")
+            continue
+        assert r.ok, r.reason
+        print(f"  {name:44s} {walls[name] * 1e3:8.1f} ms   {r.stats.steps:6d} steps "
+              f"({walls[name] / r.stats.steps * 1e6:.2f} us/step), RMS {r.rms:.9f}")
+    sine = walls["sine, one run at 1.25 ms"]
+    print(f"  profile road cost per run: {walls['iso8608:C, checked'] / walls['sine, checked']:.2f}x"
+          f" the sine's checked run, "
+          f"{walls['iso8608:C, one run at 1.25 ms'] / sine:.2f}x per step (Python tire callbacks "
+          f"{walls[callbacks] / sine:.2f}x, Python UFs "
+          f"{walls['iso8608:C, Python UFs, one run at 1.25 ms'] / sine:.2f}x)")
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python benchmarks/bench_mbs.py")
     parser.add_argument("--levels", default="10:200:38", help="START:STOP:STEP in percent")
@@ -216,7 +285,13 @@ def main(argv=None) -> int:
     parser.add_argument("--region-reference", action="store_true",
                         help="compare each region point with the analytic model at its DELTA "
                              "(slow: minutes per spring point)")
+    parser.add_argument("--road-only", action="store_true",
+                        help="only the profile road cost per run (profile_road_cost)")
     args = parser.parse_args(argv)
+    if args.road_only:
+        print(f"profile road cost per run, nominal, 50 s (min of {args.repeat}):")
+        profile_road_cost(args.repeat)
+        return 0
     if args.region_only:
         print("low-exponent region (default settings):")
         region([point for point in REGION if args.region_params is None
@@ -225,6 +300,8 @@ def main(argv=None) -> int:
     start, stop, step = (int(x) for x in args.levels.split(":"))
     print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")
     per_run_costs(args.repeat)
+    print(f"profile road cost per run, nominal, 50 s (min of {args.repeat}):")
+    profile_road_cost(args.repeat)
     print("study sample against the analytic reference:")
     study_sample(list(range(start, stop + 1, step)))
     print("cost growth:")
