@@ -133,6 +133,9 @@ class Outcome:
     error_estimate: float | None = None
     steps: int | None = None
     function_evaluations: int | None = None
+    # A truck's metrics beside its RMS (firetruck_core.metrics.METRICS): the store records
+    # them for the trucks only.
+    metrics: Mapping[str, float] = field(default_factory=dict, hash=False)
 
     @property
     def ok(self) -> bool:
@@ -213,7 +216,8 @@ class Truck:
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
         r = self.simulate(point)
         return Outcome(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
-                       r.stats.steps, r.stats.function_evaluations)
+                       r.stats.steps, r.stats.function_evaluations,
+                       dict(r.metrics) if r.ok else {})
 
     def __call__(self, point: Mapping[str, float]) -> float:
         """The RMS of the body acceleration; RunFailed (with the reason) if the run failed."""

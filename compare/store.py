@@ -67,6 +67,7 @@ import zlib
 from datetime import datetime, timezone
 from pathlib import Path
 
+from firetruck_core.metrics import METRICS
 from firetruck_core.parameters import NAMES, ParameterSet
 
 from . import designs, models
@@ -77,22 +78,31 @@ from .provenance import git_revision, platform_record, versions
 RESULTS = "results.csv"
 PROVENANCE = "provenance.json"
 LOCK = "store.lock"
-FORMAT = "firetruck-oat sweep store 2"
+FORMAT = "firetruck-oat sweep store 3"
+FORMAT_2 = "firetruck-oat sweep store 2"
 FORMAT_1 = "firetruck-oat sweep store 1"
+# The metrics a truck's run records beside the spec's RMS (firetruck_core.metrics), one
+# column each from format 3 on (a user's model leaves them empty).
+METRIC_COLUMNS = tuple(m for m in METRICS if m != "rms")
 COLUMNS_1 = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
              "reason", "wall_s", "steps", "function_evaluations")
-DATA_COLUMNS = (*COLUMNS_1, "error_estimate")
+DATA_COLUMNS_2 = (*COLUMNS_1, "error_estimate")
+COLUMNS_2 = (*DATA_COLUMNS_2, "check")
+DATA_COLUMNS = (*DATA_COLUMNS_2, *METRIC_COLUMNS)
 COLUMNS = (*DATA_COLUMNS, "check")
 # The headers a table can have: (data columns, has a check column, check covers the identity).
-HEADERS = {COLUMNS: (DATA_COLUMNS, True, True),
-           (*COLUMNS_1, "check"): (COLUMNS_1, True, False),  # format 1
-           COLUMNS_1: (COLUMNS_1, False, False)}  # format 1, before the check column
+HEADERS = {COLUMNS: (DATA_COLUMNS, True, True)}
+HEADERS_2 = {COLUMNS_2: (DATA_COLUMNS_2, True, True),
+             (*COLUMNS_1, "check"): (COLUMNS_1, True, False),  # format 1
+             COLUMNS_1: (COLUMNS_1, False, False)}  # format 1, before the check column
 # Not in the check, so that two runs of one plan give byte-identical files apart
 # from this column (timing is not a result).
 UNCHECKED = ("wall_s",)
 # What identifies a row of the OAT table. Everything that keys rows goes through a table's key.
 KEY_COLUMNS = ("model", "param", "level_pct")
-GLOBAL_FORMAT = "firetruck global sensitivity store 1"
+GLOBAL_FORMAT = "firetruck global sensitivity store 2"
+GLOBAL_FORMAT_1 = "firetruck global sensitivity store 1"
+OAT_FORMATS, GLOBAL_FORMATS = (FORMAT, FORMAT_2, FORMAT_1), (GLOBAL_FORMAT, GLOBAL_FORMAT_1)
 
 
 class StoreError(ValueError):
@@ -388,15 +398,6 @@ def _optional(text: str, kind):
     return None if text == "" else kind(text)
 
 
-def _outcome_cells(cells: dict, output: str) -> dict:
-    """The cells every table has after its design's: the output and what the run says."""
-    return {output: _optional(cells[output], float), "status": cells["status"],
-            "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
-            "steps": _optional(cells["steps"], int),
-            "function_evaluations": _optional(cells["function_evaluations"], int),
-            "error_estimate": _optional(cells.get("error_estimate", ""), float)}
-
-
 def _check_outcome(row: dict, output: str, nonnegative: bool) -> None:
     """The rules of a row: ok with a finite output, failed without; a sane error estimate."""
     if row["status"] not in ("ok", "failed"):
@@ -415,16 +416,84 @@ OUTCOME_COLUMNS = ("status", "reason", "wall_s", "steps", "function_evaluations"
                    "error_estimate")
 
 
-class OATTable:
-    """The OAT table: one row per model x parameter x level, sorted by model and parameter
-    in plan order, then level; the output column is `rms` (a user model's output)."""
+class _Table:
+    """What both table layouts share: the outcome cells of a row, and the metric columns.
 
-    format, output = FORMAT, "rms"
-    columns = DATA_COLUMNS
-    headers = HEADERS
+    A store keeps the layout it was created with: one written before the metric columns
+    (`legacy`, or older) holds the spec's RMS only (`outputs`), and a resume keeps it so.
+    `output` is the column of the model's own output (a truck's RMS).
+    """
+
+    newest: str  # the format with the metric columns
+    legacy: str  # the format before them
+    output: str
 
     def __init__(self, record: dict):
         self.record = record
+        # A plan's record (no format yet) is a new store: the newest layout.
+        self.metrics = record.get("format", self.newest) == self.newest
+        self.format = self.newest if self.metrics else self.legacy
+        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
+
+    @property
+    def trucks(self) -> bool:
+        return all(m in models.TRUCKS for m in self.record["plan"]["models"])
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """The outputs a study in this layout can be analysed by (`--output NAME`)."""
+        return METRICS if self.metrics and self.trucks else ("rms",)
+
+    def column(self, output: str) -> str:
+        """The column holding `output`; StoreError (a ValueError) naming the outputs this
+        store holds otherwise."""
+        if output in self.outputs:
+            return self.output if output == "rms" else output
+        if output not in METRICS:
+            raise StoreError(f"unknown output {output!r}; choose from {', '.join(METRICS)}")
+        if not self.trucks:
+            raise StoreError(f"output {output!r} is a truck's metric; model "
+                             f"{self.record['plan']['models'][0]!r} has one output (its "
+                             "value): choose rms")
+        raise StoreError(f"output {output!r} is not in this store: it is in format "
+                         f"{self.record['format']!r}, written before the stores recorded "
+                         f"{', '.join(METRIC_COLUMNS)}, and holds rms only; sweep into a new "
+                         "--out for the other outputs")
+
+    def _outcome(self, cells: dict) -> dict:
+        """The cells every table has after its design's: the output, what the run says,
+        the metrics."""
+        return {self.output: _optional(cells[self.output], float), "status": cells["status"],
+                "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
+                "steps": _optional(cells["steps"], int),
+                "function_evaluations": _optional(cells["function_evaluations"], int),
+                "error_estimate": _optional(cells.get("error_estimate", ""), float),
+                **{c: _optional(cells[c], float) for c in self.metric_columns}}
+
+    def _check(self, row: dict) -> None:
+        """The rules of a row. An RMS is never negative; a user model's output, in its place,
+        may be. A truck's ok run has every metric (finite, >= 0); any other run none."""
+        truck = row["model"] in models.TRUCKS
+        _check_outcome(row, self.output, nonnegative=truck)
+        for c in self.metric_columns:
+            x = row[c]
+            if truck and row["status"] == "ok" and (x is None or not math.isfinite(x) or x < 0):
+                raise ValueError(f"status ok without a finite {c} >= 0")
+            if (not truck or row["status"] == "failed") and x is not None:
+                raise ValueError(f"a {c} in a row of a failed run or of a model that is no "
+                                 "truck")
+
+
+class OATTable(_Table):
+    """The OAT table: one row per model x parameter x level, sorted by model and parameter
+    in plan order, then level; the output column is `rms` (a user model's output)."""
+
+    newest, legacy, output = FORMAT, FORMAT_2, "rms"
+
+    def __init__(self, record: dict):
+        super().__init__(record)
+        self.columns = DATA_COLUMNS if self.metrics else DATA_COLUMNS_2
+        self.headers = HEADERS if self.metrics else HEADERS_2
 
     def key(self, row: dict) -> tuple:
         """The key of a row: a sweep has one row per key (model, param, level)."""
@@ -452,9 +521,8 @@ class OATTable:
     def parse(self, cells: dict) -> dict:
         row = {"model": cells["model"], "kinematics": cells["kinematics"],
                "param": cells["param"], "level_pct": int(cells["level_pct"]),
-               "value": float(cells["value"]), **_outcome_cells(cells, "rms")}
-        # An RMS is never negative; a user model's output, in its place, may be.
-        _check_outcome(row, "rms", nonnegative=row["model"] in models.TRUCKS)
+               "value": float(cells["value"]), **self._outcome(cells)}
+        self._check(row)
         return row
 
     def mismatch(self, row: dict) -> str | None:
@@ -477,22 +545,23 @@ class OATTable:
         return None
 
 
-class GlobalTable:
+class GlobalTable(_Table):
     """The table of a global design (Morris, Sobol'): one row per model x sample, keyed by
     (model, sample id), sorted by model, then sample; a column per varied parameter holds
-    the sample's value, `output` the model's output."""
+    the sample's value, `output` the model's output (a truck's RMS)."""
 
-    format, output = GLOBAL_FORMAT, "output"
+    newest, legacy, output = GLOBAL_FORMAT, GLOBAL_FORMAT_1, "output"
 
     def __init__(self, record: dict):
-        self.record = record
+        super().__init__(record)
         self.params = tuple(record["design"]["params"])
         clash = sorted(set(self.params) & {"model", "sample", "output", "check",
-                                           *OUTCOME_COLUMNS})
+                                           *OUTCOME_COLUMNS, *self.metric_columns})
         if clash:
             raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
                              "rename it")
-        self.columns = ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS)
+        self.columns = ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS,
+                        *self.metric_columns)
         self.headers = {(*self.columns, "check"): (self.columns, True, True)}
 
     @functools.cached_property
@@ -521,8 +590,8 @@ class GlobalTable:
         if not cells["sample"].isdigit() or cells["sample"] != str(int(cells["sample"])):
             raise ValueError(f"sample id {cells['sample']!r} is not a row number")
         row = {"model": cells["model"], "sample": cells["sample"],
-               **{p: float(cells[p]) for p in self.params}, **_outcome_cells(cells, "output")}
-        _check_outcome(row, "output", nonnegative=row["model"] in models.TRUCKS)
+               **{p: float(cells[p]) for p in self.params}, **self._outcome(cells)}
+        self._check(row)
         return row
 
     def mismatch(self, row: dict) -> str | None:
@@ -556,13 +625,17 @@ def digest(record: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+OPTIONAL_COLUMNS = ("error_estimate", *METRIC_COLUMNS)
+
+
 def format_rows(rows, record: dict) -> str:
     sweep, table = digest(record), table_of(record)
     out = io.StringIO()
     writer_ = csv.writer(out, lineterminator="\n")
     writer_.writerow((*table.columns, "check"))
     for row in rows:
-        cells = {c: _cell(row.get(c) if c == "error_estimate" else row[c])
+        # (rows made before a column existed have no such key: an empty cell)
+        cells = {c: _cell(row.get(c) if c in OPTIONAL_COLUMNS else row[c])
                  for c in table.columns}
         writer_.writerow([*cells.values(), check(cells, sweep, table.columns)])
     return out.getvalue()
@@ -676,7 +749,8 @@ def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
     if diff:
         raise StoreError(f"{directory} now holds a different sweep ({diff}): another process "
                          "wrote into it; stopping without writing")
-    sweep, merged, layout = digest(record), {}, table_of(record)
+    # The layout is the store's own (one written before the metric columns keeps its own).
+    sweep, merged, layout = digest(record), {}, table_of(stored)
     if path.exists():
         last = _written.get(str(path.resolve()))
         if last and last[:2] == (_signature(path), sweep):  # as we left it: no need to read
@@ -686,7 +760,7 @@ def write_rows(directory: str | Path, rows, record: dict) -> list[dict]:
         merged = {layout.key(r): r for r in on_disk}
     merged.update((layout.key(r), r) for r in rows)
     table = layout.sort(merged.values())
-    write_atomic(path, format_rows(table, record))
+    write_atomic(path, format_rows(table, stored))
     _written[str(path.resolve())] = (_signature(path), sweep, table)
     return table
 
@@ -708,10 +782,10 @@ def _expect(path: Path, where: str, value, kinds: tuple, what: str):
 def validate_provenance(data, path: Path) -> dict:
     """`data` if it is a complete, consistent provenance record; StoreError naming the first
     problem otherwise (so that no later step meets a missing key or a wrong type)."""
-    if not isinstance(data, dict) or data.get("format") not in (FORMAT, FORMAT_1, GLOBAL_FORMAT):
+    if not isinstance(data, dict) or data.get("format") not in (*OAT_FORMATS, *GLOBAL_FORMATS):
         raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} or "
                          f"{GLOBAL_FORMAT!r} expected)")
-    is_global = data["format"] == GLOBAL_FORMAT
+    is_global = data["format"] in GLOBAL_FORMATS
     for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision",
                 *(("design",) if is_global else ())):
         if key not in data:
@@ -895,11 +969,12 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
                          "use another --out directory")
     rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
                       else ([], []))
-    write_atomic(directory / RESULTS, format_rows(sort_rows(rows, record), record))
-    if stored["format"] != table_of(record).format:
+    layout = table_of(stored)  # a format 1 store: format 2's (its rows have no metrics)
+    write_atomic(directory / RESULTS, format_rows(layout.sort(rows), stored))
+    if stored["format"] != layout.format:
         stored["upgraded"] = [*stored.get("upgraded", []),
                               {"from": stored["format"], "at": now()}]
-        stored["format"] = table_of(record).format
+        stored["format"] = layout.format
         _write_provenance(directory, stored)
     return rows, rejected
 

@@ -97,7 +97,8 @@ class Task:
 def _row(task: Task, **fields) -> dict:
     row = {"model": task.model.name, **dict(task.columns), task.output: None,
            "status": "failed", "reason": "", "wall_s": 0.0, "steps": None,
-           "function_evaluations": None, "error_estimate": None}
+           "function_evaluations": None, "error_estimate": None,
+           **dict.fromkeys(store.METRIC_COLUMNS)}
     row.update(fields)
     return row
 
@@ -110,7 +111,10 @@ def run_task(task: Task) -> dict:
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
-    return _row(task, **{task.output: outcome.output if outcome.ok else None},
+    # A truck's ok run records its metrics beside the RMS (a user's model has its output only).
+    metrics = ({c: outcome.metrics[c] for c in store.METRIC_COLUMNS}
+               if outcome.ok and isinstance(task.model, models.Truck) else {})
+    return _row(task, **{task.output: outcome.output if outcome.ok else None}, **metrics,
                 status="ok" if outcome.ok else "failed", reason=outcome.reason,
                 wall_s=time.perf_counter() - start, steps=outcome.steps,
                 function_evaluations=outcome.function_evaluations,
