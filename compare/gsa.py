@@ -28,29 +28,32 @@ import numpy as np
 
 from . import designs
 from .sensitivity import analyze as oat_analyze
+from .sensitivity import outputs_by_run
 from .sensitivity import ranking as oat_ranking
 
 MAIN_INDEX = {"morris": "mu_star", "sobol": "ST"}
 CONF = {"mu_star": "mu_star_conf", "S1": "S1_conf", "ST": "ST_conf"}
 
 
-def outputs(record: dict, rows, model: str) -> np.ndarray:
-    """The model's outputs in sample order; NaN where the run failed or is missing."""
+def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarray:
+    """The model's outputs (in `column`) in sample order; NaN where the run failed or is
+    missing."""
     design = designs.from_record(record["design"])
     y = np.full(design.size(), np.nan)
     for r in rows:
         if r["model"] == model and r["status"] == "ok":
-            y[int(r["sample"])] = r["output"]
+            y[int(r["sample"])] = r[column]
     return y
 
 
-def analyze(record: dict, rows) -> dict:
-    """{model: {"indices": {param: {...}} or None, "groups", "complete", "S2"?, ...}}."""
+def analyze(record: dict, rows, column: str = "output") -> dict:
+    """{model: {"indices": {param: {...}} or None, "groups", "complete", "S2"?, ...}} of the
+    output in `column` (the model's own, or another metric the store holds)."""
     design = designs.from_record(record["design"])
     rows = list(rows)
     out = {}
     for m in record["plan"]["models"]:
-        y = outputs(record, rows, m)
+        y = outputs(record, rows, m, column)
         result = design.analyze(y)
         result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] != "ok")
         result["missing"] = design.size() - sum(1 for r in rows if r["model"] == m)
@@ -136,13 +139,13 @@ def versus_oat(indices: dict, oat_results: dict, method: str) -> dict | None:
             "params": params}
 
 
-def oat_within(oat_provenance: dict, oat_rows, bounds: dict[str, tuple[float, float]]) -> dict:
-    """{model: {param: sensitivity.analyze(...)}} of an OAT store on the levels whose values
-    lie within `bounds` (the global design's), for the parameters both have (at least two
-    such levels)."""
+def oat_within(oat_provenance: dict, oat_rows, bounds: dict[str, tuple[float, float]],
+               column: str = "rms") -> dict:
+    """{model: {param: sensitivity.analyze(...)}} of an OAT store (its output in `column`) on
+    the levels whose values lie within `bounds` (the global design's), for the parameters
+    both have (at least two such levels)."""
     plan, base = oat_provenance["plan"], oat_provenance["parameter_set"]["values"]
-    rms = {(r["model"], r["param"], r["level_pct"]): r["rms"] if r["status"] == "ok" else None
-           for r in oat_rows}
+    y = outputs_by_run(oat_rows, column)
     out = {}
     for m in plan["models"]:
         out[m] = {}
@@ -153,5 +156,5 @@ def oat_within(oat_provenance: dict, oat_rows, bounds: dict[str, tuple[float, fl
             levels = [L for L in plan["levels"]
                       if low <= designs.level_value(base[p], L) <= high]
             if len(levels) >= 2:
-                out[m][p] = oat_analyze(levels, [rms.get((m, p, L)) for L in levels])
+                out[m][p] = oat_analyze(levels, [y.get((m, p, L)) for L in levels])
     return out

@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from . import gsa, store
-from .report import REPORT_JSON, REPORT_MD, _json_number, _save, _table
+from .report import REPORT_JSON, REPORT_MD, _json_number, _save, _table, output_line
 from .report import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -37,16 +37,21 @@ def find_oat(directory, oat=None) -> Path | None:
     return candidate if (candidate / store.PROVENANCE).exists() else None
 
 
-def build(directory, oat=None) -> dict:
+def build(directory, oat=None, output: str = "rms") -> dict:
+    """Everything the report says of the global store at `directory`, of `output` (one of
+    the store's outputs: the spec's RMS by default); an OAT store beside it is read for the
+    same output."""
     in_progress = store.writer(directory)  # before reading: a snapshot of a running study
     provenance = store.read_provenance(directory)
     if not is_global(provenance):
         raise store.StoreError(f"{directory} holds an OAT sweep: read it with "
                                "compare.StudyResult or python -m compare report")
+    table = store.table_of(provenance)
+    column = table.column(output)
     rows = store.read_rows(directory, provenance)
     method = provenance["design"]["method"]
     models = provenance["plan"]["models"]
-    results = gsa.analyze(provenance, rows)
+    results = gsa.analyze(provenance, rows, column)
     agreement = None
     if len(models) == 2:
         a, b = models
@@ -54,11 +59,12 @@ def build(directory, oat=None) -> dict:
                                   (a, b))
     oat_dir, versus = find_oat(directory, oat), None
     if oat_dir is not None:
-        oat_report = build_oat(oat_dir)
+        oat_report = build_oat(oat_dir, output)
         oat_prov = oat_report["provenance"]
         within = gsa.oat_within(oat_prov, oat_report["rows"],
                                 dict(zip(provenance["design"]["params"],
-                                         map(tuple, provenance["design"]["bounds"]))))
+                                         map(tuple, provenance["design"]["bounds"]))),
+                                store.table_of(oat_prov).column(output))
         versus = {"directory": str(oat_dir),
                   "same_base": oat_prov["parameter_set"]["values"]
                   == provenance["parameter_set"]["values"],
@@ -69,6 +75,7 @@ def build(directory, oat=None) -> dict:
                                                           method)}
                              for m in models if m in oat_report["results"]}}
     return {"directory": str(directory), "provenance": provenance, "rows": rows,
+            "output": output, "outputs": table.outputs, "trucks": table.trucks,
             "method": method, "results": results, "agreement": agreement, "oat": versus,
             "in_progress": in_progress}
 
@@ -78,6 +85,7 @@ def to_json(report: dict) -> dict:
     results = report["results"]
     out = {
         "method": report["method"],
+        "output": report["output"],
         "design": report["provenance"]["design"],
         "models": {m: r["indices"] for m, r in results.items()},
         "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "missing")}
@@ -249,6 +257,7 @@ def markdown(report: dict) -> str:
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} "
         "failed)",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
+        output_line(report["output"], report["outputs"], report["trucks"]),
     ]
     if report["in_progress"] is not None:
         lines.append(f"- **In progress**: a study is writing into this store "
@@ -323,9 +332,10 @@ def figure(report: dict):
     return fig
 
 
-def write(directory, oat=None) -> tuple[dict, str]:
-    """Build the report of the global store at `directory` and write its files there."""
-    report = build(directory, oat)
+def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
+    """Build the report of the global store at `directory` (of `output`) and write its files
+    there."""
+    report = build(directory, oat, output)
     text = markdown(report)
     directory = Path(directory)
     store.write_atomic(directory / REPORT_MD, text)

@@ -24,25 +24,55 @@ from .sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitiv
 
 REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
 STYLES = ("-", "--")  # first model solid, second dashed: visible where they coincide
+# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
+OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
+           "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
+           "vdv_wk": ("the Wk-weighted vibration dose value of x_m''", "m/s^1.75"),
+           "crest_wk": ("the crest factor of the Wk-weighted x_m'' (peak over RMS)", "1"),
+           "peak": ("the largest |x_m''|", "m/s²")}
 
 
-def build(directory) -> dict:
+def output_line(output: str, outputs, trucks: bool) -> str:
+    """The report's line saying which output was analysed (and which others the store has)."""
+    what = f"{OUTPUTS[output][0]}, {OUTPUTS[output][1]}" if trucks else "the model's value"
+    others = [o for o in outputs if o != output]
+    return (f"- Output analysed: `{output}` ({what})"
+            + (f"; the store also holds {', '.join(f'`{o}`' for o in others)} "
+               "(`report --output NAME`)" if others else ""))
+
+
+def symbol(output: str) -> str:
+    """The output's name in the report's formulas: RMS (the spec's) or the metric's name."""
+    return "RMS" if output == "rms" else output
+
+
+def build(directory, output: str = "rms") -> dict:
+    """Everything the report says of the OAT store at `directory`, of `output` (one of the
+    store's outputs: the spec's RMS by default)."""
     in_progress = store.writer(directory)  # before reading: a snapshot of a running sweep
     provenance = store.read_provenance(directory)
     if "design" in provenance:
         raise store.StoreError(f"{directory} holds a global study ({provenance['design']['method']}"
                                "): read it with compare.GlobalResult or python -m compare report")
+    table = store.table_of(provenance)
+    column = table.column(output)
     rows = store.read_rows(directory, provenance)
     plan = provenance["plan"]
-    results = analyze_table(rows, plan["models"], plan["params"], plan["levels"])
+    results = analyze_table(rows, plan["models"], plan["params"], plan["levels"], column)
     pair = plan["models"][:2]
     return {
         "directory": str(directory),
         "provenance": provenance,
+        "output": output,
+        "outputs": table.outputs,
+        "trucks": table.trucks,
         "rows": rows,
         "results": results,
         "in_progress": in_progress,
-        "uncertain": uncertain_steps(rows, plan["models"], plan["params"], plan["levels"]),
+        # The runs' error estimates are of their RMS (the model's output): other outputs
+        # are not judged.
+        "uncertain": (uncertain_steps(rows, plan["models"], plan["params"], plan["levels"])
+                      if output == "rms" else None),
         "agreement": (agreement(results[pair[0]], results[pair[1]], tuple(pair))
                       if len(pair) == 2 else None),
         "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
@@ -74,7 +104,8 @@ def to_json(report: dict) -> dict:
                   for p, (si, mem) in paper.TABLE2.items()},
         "missing_runs": report["missing"],
         "in_progress": report["in_progress"],
-        "uncertain_steps": report["uncertain"]["steps"],
+        "output": report["output"],
+        "uncertain_steps": report["uncertain"]["steps"] if report["uncertain"] else None,
     })
 
 
@@ -97,23 +128,29 @@ def _table(header, rows) -> list[str]:
     return lines + ["| " + " | ".join(map(str, r)) + " |" for r in rows]
 
 
-def model_table(results: dict) -> list[str]:
+def model_table(results: dict, with_paper: bool = True) -> list[str]:
     """Ours in the paper's Table 2 layout, with the paper's numbers beside them (none for a
-    parameter the paper does not have: a user model's)."""
+    parameter the paper does not have: a user model's; none at all `with_paper` False: the
+    paper's are of the RMS)."""
     rows = []
     for p, r in results.items():
         mem = r["membership"] or [None] * 4
+        ours = [f"`{p}`", _g(r["si_worst"]), *map(_f, mem), f"{r['failed']}/{r['steps']}"]
+        if not with_paper:
+            rows.append([*ours, dominant_set(r["membership"]) or "–"])
+            continue
         si_p, mem_p = paper.TABLE2.get(p, (None, [None] * 4))
-        rows.append([f"`{p}`", _g(r["si_worst"]), *map(_f, mem), f"{r['failed']}/{r['steps']}",
-                     _g(si_p), *(_g(x) for x in mem_p),
+        rows.append([*ours, _g(si_p), *(_g(x) for x in mem_p),
                      f"{dominant_set(r['membership']) or '–'} / "
                      f"{dominant_set(mem_p) if p in paper.TABLE2 else '–'}"])
-    header = ["param", "SI worst", "set 1", "set 2", "set 3", "set 4", "failed steps",
-              "paper SI worst", "paper 1", "paper 2", "paper 3", "paper 4", "dominant (ours / paper)"]
-    return _table(header, rows)
+    header = ["param", "SI worst", "set 1", "set 2", "set 3", "set 4", "failed steps"]
+    if not with_paper:
+        return _table([*header, "dominant"], rows)
+    return _table([*header, "paper SI worst", "paper 1", "paper 2", "paper 3", "paper 4",
+                   "dominant (ours / paper)"], rows)
 
 
-def agreement_table(agr: dict) -> list[str]:
+def agreement_table(agr: dict, output: str = "rms") -> list[str]:
     rows = []
     for p, r in agr["params"].items():
         a, b = r["dominant"]
@@ -121,16 +158,20 @@ def agreement_table(agr: dict) -> list[str]:
         rows.append([f"`{p}`", _g(r["max_rms_rel_diff"], 3), _g(r["max_abs_si_diff"], 3),
                      _f(r["max_membership_diff"]), f"{a or '–'} / {b or '–'}", agrees,
                      _f(r["same_set_fraction"])])
-    header = ["param", "max RMS rel. diff", "max abs SI diff", "max membership diff",
+    header = ["param", f"max {symbol(output)} rel. diff", "max abs SI diff", "max membership diff",
               "dominant set", "agrees", "steps in same set"]
     return _table(header, rows)
 
 
-def uncertain_section(uncertain: dict) -> list[str]:
-    """The steps whose fuzzy set could change within the runs' error estimates."""
+def uncertain_section(uncertain: dict | None, output: str = "rms") -> list[str]:
+    """The steps whose fuzzy set could change within the runs' error estimates (None: not
+    judged, the estimates are of the RMS and `output` is another)."""
+    lines = ["", "## Steps whose set could change within the error estimates", ""]
+    if uncertain is None:
+        return lines + [f"Not judged: the runs' error estimates are of their RMS, not of "
+                        f"{output}."]
     steps, judged, not_judged = uncertain["steps"], uncertain["judged"], uncertain["not_judged"]
-    lines = ["", "## Steps whose set could change within the error estimates", "",
-             f"{len(steps)} of {judged} steps with error estimates (SI from RMS (1 +- "
+    lines += [f"{len(steps)} of {judged} steps with error estimates (SI from RMS (1 +- "
              "error_estimate) spans more than one set)"
              + (f"; {not_judged} steps have a run without an error estimate and are not "
                 "judged" if not_judged else "") + "."]
@@ -146,7 +187,8 @@ def uncertain_section(uncertain: dict) -> list[str]:
 def markdown(report: dict) -> str:
     prov, results, agr = report["provenance"], report["results"], report["agreement"]
     plan, pset = prov["plan"], prov["parameter_set"]
-    levels = plan["levels"]
+    levels, output = plan["levels"], report["output"]
+    y = symbol(output)
     n_ok = sum(r["status"] == "ok" for r in report["rows"])
     lines = [
         f"# OAT sweep report: {report['directory']}", "",
@@ -158,6 +200,7 @@ def markdown(report: dict) -> str:
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
+        output_line(output, report["outputs"], report["trucks"]),
     ]
     if report["in_progress"] is not None:
         lines.append(f"- **In progress**: a sweep is writing into this store "
@@ -165,7 +208,7 @@ def markdown(report: dict) -> str:
                      "snapshot of the runs saved so far")
     lines += [
         "",
-        "SI_i = 100 |RMS(p_i+1) - RMS(p_i)| / RMS(p_i) per 1 % step; sets: 1 SI <= 0.1, "
+        f"SI_i = 100 |{y}(p_i+1) - {y}(p_i)| / {y}(p_i) per 1 % step; sets: 1 SI <= 0.1, "
         "2 0.1 < SI <= 0.6, 3 0.6 < SI < 2, 4 SI >= 2. Memberships are over the steps with "
         "an SI; steps with a failed run are excluded and counted (failed steps / steps).",
     ]
@@ -179,22 +222,23 @@ def markdown(report: dict) -> str:
         if top:
             lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
                       f"{_f(by_param[top]['membership'][3])})"
-                      + ("; the paper's is `s_rs` (0.7)." if top in paper.TABLE2 else "."), ""]
+                      + ("; the paper's is `s_rs` (0.7)." if top in paper.TABLE2
+                         and output == "rms" else "."), ""]
         elif any(r["membership"] is not None for r in by_param.values()):
-            ok = [r["rms"] for r in report["rows"] if r["model"] == m and r["status"] == "ok"]
-            why = "every RMS is zero" if ok and not any(ok) else "every SI is 0"
+            ok = [x for r in by_param.values() for x in r["rms"] if x is not None]
+            why = f"every {y} is zero" if ok and not any(ok) else "every SI is 0"
             lines += [f"No sensitive parameter: {why} (nothing changes from step to step).", ""]
-        lines += model_table(by_param)
+        lines += model_table(by_param, with_paper=output == "rms")
     if agr:
         a, b = agr["models"]
         lines += ["", f"## Agreement: {b} against {a}", "",
                   f"Steps in the same fuzzy set: {_f(agr['same_set_fraction'])} of "
-                  f"{agr['steps_compared']}; largest RMS relative difference "
+                  f"{agr['steps_compared']}; largest {y} relative difference "
                   f"{_g(agr['max_rms_rel_diff'], 3)}; worst parameter (largest membership "
                   f"difference): `{agr['worst_param']}`.", ""]
-        lines += agreement_table(agr)
-    lines += uncertain_section(report["uncertain"])
-    lines += ["", "## Figures", "", f"![RMS against parameter value]({RMS_PNG})", "",
+        lines += agreement_table(agr, output)
+    lines += uncertain_section(report["uncertain"], output)
+    lines += ["", "## Figures", "", f"![{y} against parameter value]({RMS_PNG})", "",
               f"![SI per step with the set thresholds]({SI_PNG})", "",
               f"The paper's numbers: {paper.CITATION}."]
     return "\n".join(lines) + "\n"
@@ -233,9 +277,11 @@ def _save(fig, path: Path) -> None:
 
 
 def rms_figure(report: dict):
-    """RMS against parameter value, one panel per parameter, models overlaid (a Figure)."""
-    prov, results = report["provenance"], report["results"]
+    """The output against parameter value, one panel per parameter, models overlaid (a
+    Figure)."""
+    prov, results, output = report["provenance"], report["results"], report["output"]
     params, models = prov["plan"]["params"], prov["plan"]["models"]
+    label = f"{symbol(output)} [{OUTPUTS[output][1]}]" if report["trucks"] else "output"
     fig, axes = _grid(len(params))
     for ax, p in zip(axes, params):
         for m, style in zip(models, STYLES):
@@ -248,7 +294,7 @@ def rms_figure(report: dict):
                 ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
                         transform=ax.get_xaxis_transform(), label=f"{m} failed")
         ax.set_title(_title(p), fontsize=9)
-        ax.set_ylabel("RMS [m/s²]" if p in SPEC_BY_NAME else "output", fontsize=8)
+        ax.set_ylabel(label, fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7)
     return fig
@@ -286,9 +332,9 @@ def figures(report: dict, directory) -> list[Path]:
     return paths
 
 
-def write(directory) -> tuple[dict, str]:
-    """Build the report of the store at `directory` and write its files there."""
-    report = build(directory)
+def write(directory, output: str = "rms") -> tuple[dict, str]:
+    """Build the report of the store at `directory` (of `output`) and write its files there."""
+    report = build(directory, output)
     text = markdown(report)
     directory = Path(directory)
     store.write_atomic(directory / REPORT_MD, text)

@@ -2,7 +2,9 @@
 
 Plain functions on plain data: `analyze(levels, rms)` for one parameter's sweep
 (levels in percent, RMS per level or None where the run failed), and
-`analyze_table(rows, ...)` for a store's whole table.
+`analyze_table(rows, ...)` for a store's whole table. The spec defines them on the
+RMS; any other output (`--output rms_wk`, a user model's value) takes its place
+in the same formulas (the results keep the key "rms" for the analysed output).
 
 Definitions (spec section 7), with what the spec leaves open made explicit:
 
@@ -88,15 +90,21 @@ def analyze(levels, rms) -> dict:
     }
 
 
-def analyze_table(rows, models, params, levels) -> dict:
-    """{model: {param: analyze(...)}} of a results table (rows as in compare.store).
+def outputs_by_run(rows, column: str = "rms") -> dict:
+    """{(model, param, level_pct): the output in `column`, None where the run failed}."""
+    return {(r["model"], r["param"], r["level_pct"]): r[column] if r["status"] == "ok" else None
+            for r in rows}
+
+
+def analyze_table(rows, models, params, levels, column: str = "rms") -> dict:
+    """{model: {param: analyze(...)}} of a results table (rows as in compare.store), of the
+    output in `column` (the spec's RMS, or another metric the store holds).
 
     Runs missing from the table count as failed (a partial sweep is reported,
     with the gaps excluded, not filled in).
     """
-    rms = {(r["model"], r["param"], r["level_pct"]): r["rms"] if r["status"] == "ok" else None
-           for r in rows}
-    return {m: {p: analyze(levels, [rms.get((m, p, level)) for level in levels])
+    y = outputs_by_run(rows, column)
+    return {m: {p: analyze(levels, [y.get((m, p, level)) for level in levels])
                 for p in params}
             for m in models}
 

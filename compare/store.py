@@ -613,6 +613,20 @@ def table_of(record: dict) -> OATTable | GlobalTable:
     return GlobalTable(record) if "design" in record else OATTable(record)
 
 
+def output_column(output: str, record: dict, directory: str | Path | None = None) -> str:
+    """The column holding `output` in the store a study of `record` writes: the store at
+    `directory` if it holds this study (an older one may hold rms only), else a new one.
+    StoreError (a ValueError) naming the outputs it holds otherwise: said before a sweep
+    runs, not after."""
+    layout = record
+    if directory is not None and (Path(directory) / PROVENANCE).is_file():
+        with contextlib.suppress(StoreError):  # a damaged or another store: the sweep says so
+            stored = read_provenance(directory)
+            if difference(stored, record) is None:
+                layout = stored
+    return table_of(layout).column(output)
+
+
 def sort_rows(rows, record: dict) -> list[dict]:
     """Deterministic order (OAT: model, parameter in plan order, level; global: model,
     sample)."""
@@ -980,12 +994,14 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
 
 
 def log_session(directory: str | Path, started: str, new_runs: int,
-                engine: dict | None = None) -> None:
-    """Append one sweep session (time, runs, engine, code revision, versions) to the provenance."""
+                engine: dict | None = None, output: str | None = None) -> None:
+    """Append one sweep session (time, runs, engine, the output its summary analysed, code
+    revision, versions) to the provenance."""
     directory = Path(directory)
     provenance = read_provenance(directory)
     provenance["sessions"].append({
         "started": started, "finished": now(), "new_runs": new_runs, **(engine or {}),
+        **({"output": output} if output else {}),
         "git_revision": git_revision(),
         "versions": versions(provenance["plan"]["models"],
                              global_design="design" in provenance)})

@@ -165,7 +165,7 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
               make_executor: Callable[[], Executor] | None = None,
               hard_wall_s: float | None = None, task_fn: Callable[[Task], dict] = run_task,
               progress: bool = False, flush_s: float = 2.0,
-              max_pending: int | None = None) -> SweepResult:
+              max_pending: int | None = None, output: str | None = None) -> SweepResult:
     """Run what of `plan` is not yet in the store at `directory`; return the whole table.
 
     Execution: `executor` (the caller's; default InlineExecutor) or
@@ -173,7 +173,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     one whose worker died). `hard_wall_s`: the per-task limit enforced by
     killing a process pool's workers (default `default_hard_wall_s(plan)`;
     only with `make_executor` and a killable pool). `task_fn` runs one task
-    (picklable, importable by the workers).
+    (picklable, importable by the workers). `output`: the output the caller's
+    summary analyses, recorded in the session (every run records them all).
 
     Raises store.StoreError if the directory holds a different sweep (or a
     damaged one), store.StoreLocked if another sweep is writing into it, and
@@ -191,9 +192,20 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     record = plan.record()
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
-        return _sweep(plan, directory, record, lock, started, start, executor=executor,
-                      make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
-                      progress=progress, flush_s=flush_s, max_pending=max_pending)
+        on_disk, rejected = store.open_store(directory, record)
+        run = _Run(plan, directory, record, on_disk, executor=executor,
+                   make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
+                   progress=progress, flush_s=flush_s, max_pending=max_pending)
+        session = {"started": started, "lock": lock, "output": output}
+        try:
+            while run.todo or run.suspects or run.pending:
+                run.step()
+        except BaseException as exc:
+            run.stop(exc, session)
+            raise
+        table = run.finish(session)
+        return SweepResult(table, run.new, time.perf_counter() - start, rejected, run.deaths,
+                           lock.problem, lock.stale)
 
 
 def _check_sendable(plan) -> None:
@@ -208,151 +220,193 @@ def _check_sendable(plan) -> None:
                              ) from None
 
 
-def _sweep(plan: Plan, directory, record: dict, lock: store.Lock, started: str, start: float, *,
-           executor, make_executor, hard_wall_s, task_fn, progress, flush_s,
-           max_pending) -> SweepResult:
-    """run_sweep's work, under the store's lock."""
-    on_disk, rejected = store.open_store(directory, record)
-    table = store.table_of(record)
-    rows = {table.key(r): r for r in on_disk}
-    todo = deque(tasks(plan, set(rows), table))
-    suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
-    owned = executor is None
-    factory = make_executor or InlineExecutor
-    pool = executor if executor is not None else factory()
-    limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
-    # A bounded number of tasks in flight: results are saved as they come, and an
-    # interrupt does not leave thousands of queued tasks behind.
-    max_pending = max_pending or executors.max_in_flight(pool)
-    pending: dict[Future, Task] = {}
-    first_running: dict[Future, float] = {}  # when each task was first seen running
-    solo = False  # True while the one task in flight is a suspect run alone
-    new, deaths, last_flush = 0, 0, time.perf_counter()
+class _Run:
+    """A sweep in progress (run_sweep's work, under the store's lock): the tasks to do, the
+    pool and what is in flight on it, the rows so far, and the steps that move them on.
 
-    bar = tqdm(total=len(todo), disable=not progress, unit="run", file=sys.stderr,
-               smoothing=0.05)
+    `step` is one round of the loop: fill the pool (or run the next suspect alone), wait
+    for a result, deal with a pool a worker death broke (`_recover`) or a hung task
+    (`_fail_hung`), save now and then. `stop` saves what finished when the loop is left by
+    an exception; `finish` when it ends.
+    """
 
-    def enforcing() -> bool:
-        return owned and limit > 0 and executors.can_kill(pool)
+    def __init__(self, plan, directory, record: dict, on_disk: list[dict], *, executor,
+                 make_executor, hard_wall_s, task_fn, progress, flush_s, max_pending):
+        self.directory, self.record, self.task_fn, self.flush_s = (directory, record, task_fn,
+                                                                   flush_s)
+        self.table = store.table_of(record)
+        self.rows = {self.table.key(r): r for r in on_disk}
+        self.todo = deque(tasks(plan, set(self.rows), self.table))
+        self.suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
+        self.owned = executor is None
+        self.factory = make_executor or InlineExecutor
+        self.pool = executor if executor is not None else self.factory()
+        self.limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
+        # A bounded number of tasks in flight: results are saved as they come, and an
+        # interrupt does not leave thousands of queued tasks behind.
+        self.max_pending = max_pending or executors.max_in_flight(self.pool)
+        self.pending: dict[Future, Task] = {}
+        self.first_running: dict[Future, float] = {}  # when each task was first seen running
+        self.solo = False  # True while the one task in flight is a suspect run alone
+        self.new, self.deaths, self.last_flush = 0, 0, time.perf_counter()
+        self.bar = tqdm(total=len(self.todo), disable=not progress, unit="run",
+                        file=sys.stderr, smoothing=0.05)
 
-    def add(row: dict) -> None:
-        nonlocal new
-        rows[table.key(row)] = row
-        new += 1
-        bar.update(1)
+    # -- the loop -----------------------------------------------------------------------
 
-    def submit(task: Task, queue: deque) -> bool:
+    def step(self) -> None:
+        """One round of the loop."""
+        if not self._fill():
+            return
+        poll = min(1.0, self.limit / 10) if self._enforcing() else None
+        done, _ = wait(self.pending, timeout=poll, return_when=FIRST_COMPLETED)
+        lost = self._collect(done)
+        hung = self._overdue()
+        if hung:
+            self._fail_hung(hung)
+        if lost or hung:
+            self._recover(lost, hung)
+        if not self.pending:
+            self.solo = False
+        if time.perf_counter() - self.last_flush >= self.flush_s:
+            self._save()
+
+    def _fill(self) -> bool:
+        """Put tasks in flight: the next suspect alone, or todo up to max_pending. False if
+        the pool was found broken before anything could be sent (it is replaced)."""
+        if not self.pending and self.suspects:
+            self.solo = True
+            if not self._submit(self.suspects.popleft(), self.suspects):
+                self._replace_pool()  # it broke while idle; the suspect keeps its turn
+                return False
+        elif not self.solo:
+            while self.todo and len(self.pending) < self.max_pending:
+                if not self._submit(self.todo.popleft(), self.todo):
+                    break  # the pool broke: what is in flight will tell
+            if not self.pending:  # broken before anything could be sent
+                self._replace_pool()
+                return False
+        return True
+
+    def _submit(self, task: Task, queue: deque) -> bool:
         """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
         try:
-            pending[pool.submit(task_fn, task)] = task
+            self.pending[self.pool.submit(self.task_fn, task)] = task
             return True
         except BrokenExecutor:
             queue.appendleft(task)
             return False
 
-    def replace_pool() -> None:
-        nonlocal pool, deaths
-        if not owned:  # the caller's executor: not ours to replace
-            raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
-                                 "to replace it")
-        executors.shutdown(pool, kill=True)
-        pool, deaths = factory(), deaths + 1
+    def _add(self, row: dict) -> None:
+        self.rows[self.table.key(row)] = row
+        self.new += 1
+        self.bar.update(1)
 
-    def collect(done) -> list[Task]:
+    def _collect(self, done) -> list[Task]:
         """Harvest finished futures into rows; returns the tasks a broken pool lost."""
         lost = []
         for future in done:
-            task = pending.pop(future)
-            first_running.pop(future, None)
+            task = self.pending.pop(future)
+            self.first_running.pop(future, None)
             try:
-                add(future.result())
+                self._add(future.result())
             except BrokenExecutor:
                 lost.append(task)
             except Exception as exc:  # e.g. the task could not be sent to a worker
-                add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
+                self._add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
         return lost
 
-    def overdue() -> list[Future]:
-        if not enforcing():
+    # -- faults -------------------------------------------------------------------------
+
+    def _enforcing(self) -> bool:
+        """Whether the hard wall limit applies (our own pool, whose workers can be killed)."""
+        return self.owned and self.limit > 0 and executors.can_kill(self.pool)
+
+    def _overdue(self) -> list[Future]:
+        """The tasks in flight running for longer than the hard wall limit."""
+        if not self._enforcing():
             return []
         now = time.perf_counter()
-        for future in pending:
+        for future in self.pending:
             if future.running():
-                first_running.setdefault(future, now)
-        return [f for f, t0 in first_running.items() if f in pending and now - t0 > limit]
+                self.first_running.setdefault(future, now)
+        return [f for f, t0 in self.first_running.items()
+                if f in self.pending and now - t0 > self.limit]
 
-    try:
-        while todo or suspects or pending:
-            if not pending and suspects:
-                solo = True
-                if not submit(suspects.popleft(), suspects):
-                    replace_pool()  # it broke while idle; the suspect keeps its turn
-                    continue
-            elif not solo:
-                while todo and len(pending) < max_pending:
-                    if not submit(todo.popleft(), todo):
-                        break  # the pool broke: what is in flight will tell
-                if not pending:  # broken before anything could be sent
-                    replace_pool()
-                    continue
-            poll = min(1.0, limit / 10) if enforcing() else None
-            done, _ = wait(pending, timeout=poll, return_when=FIRST_COMPLETED)
-            lost = collect(done)
-            hung = overdue()
-            if hung:
-                executors.kill_workers(pool)
-                for future in hung:
-                    task = pending.pop(future)
-                    first_running.pop(future)
-                    add(_row(task, reason=f"exceeded hard wall limit of {limit:g} s "
-                                          "(worker killed)", wall_s=limit))
-            if lost or hung:
-                # The pool is unusable: every task still in flight ends, broken or
-                # (if it finished just before) with its result.
-                lost += collect(wait(pending, timeout=60)[0])
-                lost += [pending.pop(f) for f in list(pending)]  # should not happen
-                first_running.clear()
-                if hung:
-                    todo.extendleft(reversed(lost))  # killed by us, not by themselves
-                elif solo:  # it broke a pool again, alone: it is the cause
-                    codes = executors.describe_exit(executors.dead_worker_exit_codes(pool))
-                    for culprit in lost:
-                        add(_row(culprit, reason=f"worker process died ({codes}), "
-                                                 "again when rerun alone"))
-                else:
-                    suspects.extend(lost)
-                replace_pool()
-            if not pending:
-                solo = False
-            if time.perf_counter() - last_flush >= flush_s:
-                store.write_rows(directory, rows.values(), record)
-                last_flush = time.perf_counter()
-    except BaseException as exc:
-        # Keep what finished (a future holding e.g. the interrupt itself is not a result).
-        collect([f for f in pending if f.done() and not f.cancelled() and
-                 isinstance(f.exception(), (Exception, type(None)))])
-        bar.close()
-        if owned and executors.can_kill(pool):
-            executors.shutdown(pool, kill=True)  # its queued tasks fail with it
+    def _fail_hung(self, hung: list[Future]) -> None:
+        """Kill the pool's workers; the hung tasks become failed rows."""
+        executors.kill_workers(self.pool)
+        for future in hung:
+            task = self.pending.pop(future)
+            self.first_running.pop(future)
+            self._add(_row(task, reason=f"exceeded hard wall limit of {self.limit:g} s "
+                                        "(worker killed)", wall_s=self.limit))
+
+    def _recover(self, lost: list[Task], hung: list[Future]) -> None:
+        """After a worker death or a kill: requeue, suspect or fail what was in flight, and
+        replace the pool."""
+        # The pool is unusable: every task still in flight ends, broken or (if it finished
+        # just before) with its result.
+        lost += self._collect(wait(self.pending, timeout=60)[0])
+        lost += [self.pending.pop(f) for f in list(self.pending)]  # should not happen
+        self.first_running.clear()
+        if hung:
+            self.todo.extendleft(reversed(lost))  # killed by us, not by themselves
+        elif self.solo:  # it broke a pool again, alone: it is the cause
+            codes = executors.describe_exit(executors.dead_worker_exit_codes(self.pool))
+            for culprit in lost:
+                self._add(_row(culprit, reason=f"worker process died ({codes}), "
+                                               "again when rerun alone"))
         else:
-            for future in pending:
+            self.suspects.extend(lost)
+        self._replace_pool()
+
+    def _replace_pool(self) -> None:
+        if not self.owned:  # the caller's executor: not ours to replace
+            raise BrokenExecutor("the executor broke; run_sweep was given no make_executor "
+                                 "to replace it")
+        executors.shutdown(self.pool, kill=True)
+        self.pool, self.deaths = self.factory(), self.deaths + 1
+
+    # -- the end ------------------------------------------------------------------------
+
+    def _save(self) -> list[dict]:
+        table = store.write_rows(self.directory, self.rows.values(), self.record)
+        self.last_flush = time.perf_counter()
+        return table
+
+    def _log(self, session: dict, interrupted: bool) -> None:
+        if self.new:
+            store.log_session(self.directory, session["started"], self.new,
+                              _engine(self.pool, self.limit, self.deaths, interrupted,
+                                      session["lock"]), session["output"])
+
+    def stop(self, exc: BaseException, session: dict) -> None:
+        """The loop was left by `exc` (an interrupt, a broken caller's executor, a failed
+        write): keep what finished, stop the pool, save."""
+        # A future holding e.g. the interrupt itself is not a result.
+        self._collect([f for f in self.pending if f.done() and not f.cancelled() and
+                       isinstance(f.exception(), (Exception, type(None)))])
+        self.bar.close()
+        if self.owned and executors.can_kill(self.pool):
+            executors.shutdown(self.pool, kill=True)  # its queued tasks fail with it
+        else:
+            for future in self.pending:
                 future.cancel()
-            if owned:
-                executors.shutdown(pool, kill=True)
+            if self.owned:
+                executors.shutdown(self.pool, kill=True)
         if not isinstance(exc, store.StoreWriteError):  # that write has just failed
-            store.write_rows(directory, rows.values(), record)
-            if new:
-                store.log_session(directory, started, new,
-                                  _engine(pool, limit, deaths, True, lock))
-        raise
-    bar.close()
-    if owned:
-        executors.shutdown(pool)
-    table = store.write_rows(directory, rows.values(), record)
-    if new:
-        store.log_session(directory, started, new, _engine(pool, limit, deaths, False, lock))
-    return SweepResult(table, new, time.perf_counter() - start, rejected, deaths,
-                       lock.problem, lock.stale)
+            self._save()
+            self._log(session, interrupted=True)
+
+    def finish(self, session: dict) -> list[dict]:
+        """The loop ended: stop our pool, save the whole table, log the session."""
+        self.bar.close()
+        if self.owned:
+            executors.shutdown(self.pool)
+        table = self._save()
+        self._log(session, interrupted=False)
+        return table
 
 
 def _engine(pool: Executor, limit: float, deaths: int, interrupted: bool,

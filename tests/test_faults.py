@@ -164,9 +164,10 @@ def test_a_format_1_store_is_resumed_and_upgraded(tmp_path, with_check, small_pl
     resumed = run_sweep(small_plan, tmp_path)
     assert resumed.new == 5 and not resumed.rejected
     assert [r["rms"] for r in store.read_rows(tmp_path)] == [r["rms"] for r in whole.rows]
-    assert results(tmp_path).splitlines()[0] == ",".join(store.COLUMNS)  # rewritten, checked
+    # rewritten, checked, in format 2: its rows have no metrics, so it stays rms-only
+    assert results(tmp_path).splitlines()[0] == ",".join(store.COLUMNS_2)
     prov = store.read_provenance(tmp_path)
-    assert prov["format"] == store.FORMAT and prov["upgraded"][0]["from"] == store.FORMAT_1
+    assert prov["format"] == store.FORMAT_2 and prov["upgraded"][0]["from"] == store.FORMAT_1
 
 
 # -- runs that crawl or hang --------------------------------------------------
