@@ -37,7 +37,7 @@ from pathlib import Path
 
 from firetruck_core import ParameterSet, Response, nominal
 
-from . import designs, executors, gsa, gsa_report, models, report, verify
+from . import designs, executors, gsa, gsa_report, models, report, store, verify
 from .plan import GlobalPlan, Plan, model_names, with_study_accuracy
 from .sensitivity import SET_NAMES, SETS
 from .sweep import run_sweep
@@ -83,7 +83,9 @@ class OAT:
     of them; `params` default all of the model's; `levels` in whole percent of the
     base value (default 1..200); `base` a parameter set or changes over nominal;
     `options` the trucks' settings options (each model takes its own, as with the CLI;
-    `accuracy` defaults to plan.STUDY_ACCURACY).
+    `accuracy` defaults to plan.STUDY_ACCURACY); `output` what the result analyses (one
+    of firetruck_core.metrics.METRICS, default the spec's rms; the store records them all,
+    and `StudyResult(DIR, output=...)` reads any of them).
     """
 
     models: object = "analytic"
@@ -92,6 +94,7 @@ class OAT:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
+    output: str = "rms"
 
     def plan(self) -> Plan:
         names = model_names(self.models)
@@ -112,9 +115,15 @@ class OAT:
         """
         plan = self.plan()
         out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="firetruck-oat-"))
-        run_sweep(plan, out, make_executor=executors.executor_factory(jobs, executor),
-                  progress=progress)
-        return StudyResult(out)
+        _run(plan, out, jobs, executor, progress, self.output)
+        return StudyResult(out, output=self.output)
+
+
+def _run(plan, out: Path, jobs: int, executor: str | None, progress: bool, output: str) -> None:
+    """Run a plan into the store `out`, after checking that it will hold `output`."""
+    store.output_column(output, plan.record(), out)
+    run_sweep(plan, out, make_executor=executors.executor_factory(jobs, executor),
+              progress=progress, output=output)
 
 
 def _base(models_, base):
@@ -130,8 +139,8 @@ class _Global:
     """What Morris and Sobol' studies share: models, parameters, ranges, seed, settings.
 
     Each parameter varies uniformly within `range` percent of its base value, or
-    within `bounds[name] = (low, high)` where given; `options` as for OAT (`accuracy`
-    defaults to plan.STUDY_ACCURACY).
+    within `bounds[name] = (low, high)` where given; `options` and `output` as for OAT
+    (`accuracy` defaults to plan.STUDY_ACCURACY).
     """
 
     models: object = "analytic"
@@ -142,6 +151,7 @@ class _Global:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
+    output: str = "rms"
 
     def plan(self) -> GlobalPlan:
         """The plan (its design's size from the subclass: `_size`)."""
@@ -167,9 +177,8 @@ class _Global:
         """
         plan = self.plan()
         out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="firetruck-gsa-"))
-        run_sweep(plan, out, make_executor=executors.executor_factory(jobs, executor),
-                  progress=progress)
-        return GlobalResult(out, oat)
+        _run(plan, out, jobs, executor, progress, self.output)
+        return GlobalResult(out, oat, output=self.output)
 
 
 @dataclass
@@ -197,22 +206,28 @@ class Sobol(_Global):
         return {"n": self.samples}
 
 
-class GlobalResult:
-    """A finished (or partial) global study read from its store: table, indices, agreement,
-    the OAT ranking beside (with `oat`, an OAT store, or DIR/oat), figures."""
+class _Result:
+    """What a study's result read from its store offers whatever the design: the models,
+    the table, the output analysed (`self.report` is the design's report, built by
+    `_build`)."""
 
-    def __init__(self, directory: str | Path, oat: str | Path | None = None):
+    def __init__(self, directory: str | Path, output: str = "rms"):
         self.directory = Path(directory)
-        self.oat = oat
-        self.report = gsa_report.build(self.directory, oat)
-
-    @property
-    def method(self) -> str:
-        return self.report["method"]
+        self.report = self._build(output)
 
     @property
     def models(self) -> list[str]:
         return self.report["provenance"]["plan"]["models"]
+
+    @property
+    def output(self) -> str:
+        """The output analysed (one of `outputs`)."""
+        return self.report["output"]
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """The outputs the store holds (a store of the format before the metrics: rms)."""
+        return self.report["outputs"]
 
     @property
     def table(self):
@@ -220,6 +235,23 @@ class GlobalResult:
         import pandas as pd
 
         return pd.DataFrame(self.report["rows"])
+
+
+class GlobalResult(_Result):
+    """A finished (or partial) global study read from its store: table, indices, agreement,
+    the OAT ranking beside (with `oat`, an OAT store, or DIR/oat), figures; of `output`."""
+
+    def __init__(self, directory: str | Path, oat: str | Path | None = None,
+                 output: str = "rms"):
+        self.oat = oat
+        super().__init__(directory, output)
+
+    def _build(self, output: str) -> dict:
+        return gsa_report.build(self.directory, self.oat, output)
+
+    @property
+    def method(self) -> str:
+        return self.report["method"]
 
     def indices(self):
         """Per model and parameter: the indices with their 95 % intervals and the rank by
@@ -280,27 +312,16 @@ class GlobalResult:
 
     def write_report(self) -> Path:
         """report.md, report.json and the figure into the store; returns report.md's path."""
-        gsa_report.write(self.directory, self.oat)
+        gsa_report.write(self.directory, self.oat, self.output)
         return self.directory / report.REPORT_MD
 
 
-class StudyResult:
-    """A finished (or partial) study read from its store: tables, indices, agreement, figures."""
+class StudyResult(_Result):
+    """A finished (or partial) OAT study read from its store: tables, indices, agreement,
+    figures; of `output` (default the spec's rms)."""
 
-    def __init__(self, directory: str | Path):
-        self.directory = Path(directory)
-        self.report = report.build(self.directory)
-
-    @property
-    def models(self) -> list[str]:
-        return self.report["provenance"]["plan"]["models"]
-
-    @property
-    def table(self):
-        """One row per run, as the store holds them (pandas DataFrame)."""
-        import pandas as pd
-
-        return pd.DataFrame(self.report["rows"])
+    def _build(self, output: str) -> dict:
+        return report.build(self.directory, output)
 
     def indices(self):
         """Per model and parameter: SI worst, the four memberships, failed steps (DataFrame)."""
@@ -336,5 +357,5 @@ class StudyResult:
 
     def write_report(self) -> Path:
         """report.md, report.json and the figures into the store; returns report.md's path."""
-        report.write(self.directory)
+        report.write(self.directory, self.output)
         return self.directory / report.REPORT_MD

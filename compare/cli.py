@@ -20,14 +20,16 @@ from pathlib import Path
 
 import numpy as np
 
+from firetruck_core.metrics import METRICS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 from firetruck_core.road import ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad, parse_road, write_profile_csv
 
-from . import (calibrate, designs, executors, gsa_report, interrupts, models, report,
+from . import (calibrate, designs, executors, gsa, gsa_report, interrupts, models, report,
                reproduce, store, verify)
 from .plan import (MODEL_CHOICES, STUDY_ACCURACY as SWEEP_ACCURACY, GlobalPlan, Plan,
                    model_names, parse_levels, with_study_accuracy)
 from .provenance import versions
+from .sensitivity import most_sensitive
 from .sweep import default_hard_wall_s, run_sweep
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_STORE_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -249,7 +251,27 @@ def _directory(text: str, option: str) -> str:
 
 def cmd_sweep(args) -> int:
     make_executor = execution(args)
-    return run_study(sweep_plan(args), args, make_executor)
+    plan = sweep_plan(args)
+    code = run_study(plan, args, make_executor)
+    if code == EXIT_OK and not args.quiet:
+        print(oat_summary(args.out, args.output))
+    return code
+
+
+def oat_summary(directory: str, output: str) -> str:
+    """The sweep's summary: the most sensitive parameter of each model by `output`."""
+    rep = report.build(directory, output)
+    tops = {m: most_sensitive(by_param) for m, by_param in rep["results"].items()}
+    return (f"most sensitive by {output}: "
+            + "; ".join(f"{m} {top} (set 4 membership "
+                        f"{rep['results'][m][top]['membership'][3]:.3f})" if top
+                        else f"{m} none" for m, top in tops.items())
+            + f"; the report: {report_command(directory, output)}")
+
+
+def report_command(directory: str, output: str) -> str:
+    return (f"python -m compare report {shlex.quote(directory)}"
+            + (f" --output {output}" if output != "rms" else ""))
 
 
 def execution(args):
@@ -271,12 +293,16 @@ def execution(args):
 def run_study(plan, args, make_executor) -> int:
     """Run a plan (OAT or global) into --out: resumable, interruptible, exit codes as above."""
     hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
+    try:  # before any run: an output the store will not hold
+        store.output_column(args.output, plan.record(), args.out)
+    except store.StoreError as exc:
+        raise UsageError(f"--output: {exc}") from None
     # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does; a second
     # signal exits at once (compare.interrupts).
     previous = interrupts.install()
     try:
         result = run_sweep(plan, args.out, make_executor=make_executor,
-                           hard_wall_s=hard_wall_s, progress=not args.quiet)
+                           hard_wall_s=hard_wall_s, progress=not args.quiet, output=args.output)
     except store.StoreWriteError as exc:
         print(f"error: {exc}; the store keeps its last complete table, nothing after it "
               "is claimed; rerun the same command to resume", file=sys.stderr)
@@ -345,8 +371,26 @@ def cmd_gsa(args) -> int:
         print(run_count(plan), flush=True)
     code = run_study(plan, args, make_executor)
     if code == EXIT_OK and not args.quiet:
-        print(f"indices, agreement and figures: python -m compare report {shlex.quote(args.out)}")
+        print(global_summary(args.out, args.output))
     return code
+
+
+def global_summary(directory: str, output: str) -> str:
+    """The study's summary: each model's parameters by the main index of `output`."""
+    rep = gsa_report.build(directory, output=output)
+    index = gsa.MAIN_INDEX[rep["method"]]
+    ranked = {m: gsa.ranking(r["indices"], rep["method"]) if r["indices"] else None
+              for m, r in rep["results"].items()}
+    return (f"most influential by {index} of {output}: "
+            + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
+                        for m, order in ranked.items())
+            + f"; indices, agreement and figures: {report_command(directory, output)}")
+
+
+def add_output_option(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--output", default="rms", metavar="NAME",
+                   help=f"the output {what}: {', '.join(METRICS)} (default rms, the spec's; "
+                        "a model of yours has one, rms)")
 
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
@@ -388,7 +432,7 @@ def cmd_reproduce(args) -> int:
     out = Path(_directory(args.out, "--out"))
     command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
     args.out = str(out / "study")
-    code = cmd_sweep(args)
+    code = run_study(sweep_plan(args), args, execution(args))
     if code != EXIT_OK:
         return code
     try:
@@ -450,7 +494,7 @@ def cmd_report(args) -> int:
         if args.oat is not None:
             raise UsageError(f"--oat sets an OAT store beside a global one; {args.directory} "
                              "is an OAT store")
-        rep, text = report.write(args.directory)
+        rep, text = report.write(args.directory, args.output)
     except store.StoreWriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
@@ -471,7 +515,7 @@ def cmd_report(args) -> int:
 
 def report_global(args) -> int:
     try:
-        rep, text = gsa_report.write(args.directory, args.oat)
+        rep, text = gsa_report.write(args.directory, args.oat, args.output)
     except store.StoreWriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
@@ -557,6 +601,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="the OAT sweep into a resumable results store")
     add_sweep_options(p, default_model="analytic")
+    add_output_option(p, "the summary analyses (the store records them all)")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     p.set_defaults(func=cmd_sweep)
 
@@ -585,6 +630,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_execution_options(p)
     add_model_options(p, method_flag="--solver-method")
     add_parameter_options(p, ("--param-file",))
+    add_output_option(p, "the summary analyses (the store records them all)")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     p.set_defaults(func=cmd_gsa)
 
@@ -595,7 +641,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output directory (the study's store goes to DIR/study)")
     p.add_argument("--calibration", metavar="CAL_DIR",
                    help="include the best points of a `calibrate` run from CAL_DIR")
-    p.set_defaults(func=cmd_reproduce)
+    p.set_defaults(func=cmd_reproduce, output="rms")  # the paper's study is of the RMS
 
     p = sub.add_parser("calibrate", help="search the road (A, lambda, v) and model variants "
                                          "for the best match to the paper's Table 2")
@@ -630,6 +676,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="tables, agreement and figures of a results store")
     p.add_argument("directory", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_output_option(p, "analysed (one the store holds)")
     p.add_argument("--oat", metavar="OAT_DIR",
                    help="a global store only: set the OAT fuzzy ranking of this OAT store "
                         "beside the global one (default: DIR/oat if it is a store)")

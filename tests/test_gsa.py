@@ -192,7 +192,8 @@ def test_the_global_table_holds_the_samples_varied_values(tmp_path):
                    bounds={"x1": (-1, 1), "x3": (0, 2)}).run(tmp_path)
     header = results(tmp_path).splitlines()[0].split(",")
     assert header == ["model", "sample", "x1", "x3", "output", "status", "reason", "wall_s",
-                      "steps", "function_evaluations", "error_estimate", "check"]
+                      "steps", "function_evaluations", "error_estimate", *store.METRIC_COLUMNS,
+                      "check"]  # (the trucks' metrics: empty for a user's model)
     rows = store.read_rows(tmp_path)
     assert [r["sample"] for r in rows] == [str(i) for i in range(6)]
     grid = (-1, -1 / 3, 1 / 3, 1)  # Morris' 4-level grid on [-1, 1]

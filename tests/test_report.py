@@ -99,7 +99,8 @@ def test_report_of_a_store_with_failures_and_zero_rms(tmp_path):
     rows = [{"model": "analytic", "kinematics": "small-angle", "param": p, "level_pct": lv,
              "value": plan.value(p, lv), "rms": r, "status": "ok" if r is not None else "failed",
              "reason": "" if r is not None else "step budget exceeded", "wall_s": 0.0,
-             "steps": 1, "function_evaluations": 1} for (p, lv), r in rms.items()]
+             "steps": 1, "function_evaluations": 1, **dict.fromkeys(store.METRIC_COLUMNS, r)}
+            for (p, lv), r in rms.items()]
     store.write_rows(tmp_path, rows, record)
 
     rep, text = report.write(tmp_path)
