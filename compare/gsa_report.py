@@ -16,7 +16,8 @@ import math
 from pathlib import Path
 
 from . import gsa, store
-from .report import REPORT_JSON, REPORT_MD, _json_number, _save, _table, output_line
+from .provenance import jsonable, text_infinity
+from .report import REPORT_JSON, REPORT_MD, _save, _table, output_line
 from .report import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -98,7 +99,7 @@ def to_json(report: dict) -> dict:
     }
     if report["method"] == "sobol":
         out["S2"] = {m: r["S2"] for m, r in results.items()}
-    return _json_number(out)
+    return jsonable(out, text_infinity)
 
 
 # --- Markdown ---------------------------------------------------------------------------

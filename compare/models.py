@@ -33,7 +33,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
-import json
 import math
 import numbers
 import sys
@@ -41,6 +40,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
+
+from .provenance import jsonable
 
 # name -> (package, the kinematics it offers (the first is its default), the distributions
 # beyond the engine's whose versions its results depend on)
@@ -108,17 +109,6 @@ def simulate(model: str, params, settings):
 def _settings(model: str, kinematics: str, options: tuple):
     """Once per process and model (a worker builds each truck's Settings once)."""
     return make_settings(model, kinematics, **dict(options))
-
-
-def jsonable(value):
-    """Settings options and records as plain JSON values (dataclasses as dicts)."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        value = dataclasses.asdict(value)
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return json.loads(json.dumps(value))
 
 
 # -- what one run gives ------------------------------------------------------------------

@@ -25,7 +25,7 @@ from functools import cached_property
 from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
 from . import designs, models
-from .models import jsonable  # noqa: F401  (re-exported: compare.plan.jsonable)
+from .provenance import jsonable
 
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
 # The relative RMS error a study run needs: an error e per RMS moves an SI by at most about

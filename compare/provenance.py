@@ -1,11 +1,48 @@
-"""Where a result came from: package versions, platform, git revision."""
+"""Where a result came from: package versions, platform, git revision; records as JSON values."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
+import json
+import math
 import platform
 import subprocess
 from pathlib import Path
+
+
+def _same(x: float) -> float:
+    return x
+
+
+def jsonable(value, nonfinite=_same):
+    """`value` as plain JSON values: dataclasses as dicts, tuples as lists, keys as strings.
+
+    JSON has no infinity and no NaN: a float that is not finite becomes `nonfinite(x)`
+    (default: kept, as Python's json writes and reads it back: the settings in a store's
+    provenance, whose identity must not change); `null_nonfinite`, `text_infinity` are the
+    reports' choices. Anything else that JSON cannot hold is a TypeError.
+    """
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {str(k): jsonable(v, nonfinite) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v, nonfinite) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return nonfinite(value)
+    return json.loads(json.dumps(value))
+
+
+def null_nonfinite(x: float) -> None:
+    """NaN or infinity as null (a measurement that does not exist: a rung whose run failed)."""
+    return None
+
+
+def text_infinity(x: float) -> str | None:
+    """Infinity as "inf" / "-inf" (an infinite SI, a step from RMS 0, is a result); NaN as
+    null."""
+    return None if math.isnan(x) else "inf" if x > 0 else "-inf"
 
 
 def _version(dist: str) -> str | None:

@@ -18,6 +18,7 @@ from firetruck_core.parameters import SPEC_BY_NAME
 
 from . import paper, store
 from .agreement import agreement
+from .provenance import jsonable, text_infinity
 from .designs import level_value
 from .sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
@@ -79,21 +80,10 @@ def build(directory, output: str = "rms") -> dict:
     }
 
 
-def _json_number(x):
-    """JSON has no infinity: an infinite SI (a step from RMS 0) is written as "inf"."""
-    if isinstance(x, float) and math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    if isinstance(x, dict):
-        return {k: _json_number(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_json_number(v) for v in x]
-    return x
-
-
 def to_json(report: dict) -> dict:
     """The `report --json` object."""
     results = report["results"]
-    return _json_number({
+    return jsonable({
         "models": {m: {p: {"si_worst": r["si_worst"], "membership": r["membership"],
                            "failed": r["failed"]}
                        for p, r in by_param.items()}
@@ -106,7 +96,7 @@ def to_json(report: dict) -> dict:
         "in_progress": report["in_progress"],
         "output": report["output"],
         "uncertain_steps": report["uncertain"]["steps"] if report["uncertain"] else None,
-    })
+    }, text_infinity)
 
 
 # --- Markdown ---------------------------------------------------------------------------

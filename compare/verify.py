@@ -23,7 +23,7 @@ from __future__ import annotations
 import cmath
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -34,6 +34,8 @@ from analytic_model import equations, linear
 from analytic_model.energy import EnergyBalance, energy_balance
 from firetruck_core import Drive, OutputGrid, ParameterSet, Response, rms
 from firetruck_core.parameters import EXPONENT_NAMES
+
+from .provenance import jsonable, null_nonfinite
 
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
 T_ENERGY = 10.0  # s: the balance holds at every instant, 10 s covers ~14 road periods
@@ -398,10 +400,5 @@ def exit_code(rungs: list[Rung]) -> int:
 def to_json(model: Model, params: ParameterSet, rungs: list[Rung], wall_s: float) -> dict:
     return {"model": model.name, "kinematics": model.kinematics, "params": params.to_dict(),
             "passed": all(r.passed for r in rungs), "wall_s": wall_s,
-            "rungs": [_finite(asdict(r)) for r in rungs]}
-
-
-def _finite(record: dict) -> dict:
-    """NaN (a rung whose run failed) is not JSON: null instead."""
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in record.items()}
+            # NaN (a rung whose run failed) is not JSON: null instead
+            "rungs": [jsonable(r, null_nonfinite) for r in rungs]}
