@@ -97,11 +97,7 @@ class OAT:
     output: str = "rms"
 
     def plan(self) -> Plan:
-        names = model_names(self.models)
-        return Plan(models=names, params=None if self.params is None else tuple(self.params),
-                    levels=tuple(self.levels), base=_base(self.models, self.base),
-                    kinematics=self.kinematics,
-                    options=with_study_accuracy(names, dict(self.options)))
+        return Plan(levels=tuple(self.levels), **_common(self))
 
     def n_runs(self) -> int:
         return self.plan().n_runs()
@@ -117,6 +113,15 @@ class OAT:
         out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="firetruck-oat-"))
         _run(plan, out, jobs, executor, progress, self.output)
         return StudyResult(out, output=self.output)
+
+
+def _common(study) -> dict:
+    """What the plan of every study (OAT, Morris, Sobol') takes from it: models, parameters,
+    base, kinematics, options (`accuracy` defaulting to the study accuracy)."""
+    names = model_names(study.models)
+    return dict(models=names, params=None if study.params is None else tuple(study.params),
+                base=_base(study.models, study.base), kinematics=study.kinematics,
+                options=with_study_accuracy(names, dict(study.options)))
 
 
 def _run(plan, out: Path, jobs: int, executor: str | None, progress: bool, output: str) -> None:
@@ -155,14 +160,9 @@ class _Global:
 
     def plan(self) -> GlobalPlan:
         """The plan (its design's size from the subclass: `_size`)."""
-        names = model_names(self.models)
-        return GlobalPlan(method=self.method, models=names,
-                          params=None if self.params is None else tuple(self.params),
-                          range_pct=tuple(self.range), bounds=dict(self.bounds or {}),
-                          seed=self.seed, base=_base(self.models, self.base),
-                          kinematics=self.kinematics,
-                          options=with_study_accuracy(names, dict(self.options)),
-                          **self._size())
+        return GlobalPlan(method=self.method, range_pct=tuple(self.range),
+                          bounds=dict(self.bounds or {}), seed=self.seed, **self._size(),
+                          **_common(self))
 
     def n_runs(self) -> int:
         return self.plan().n_runs()

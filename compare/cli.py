@@ -230,16 +230,23 @@ def study_options(args, specs: tuple) -> dict:
     return with_study_accuracy(specs, model_options(args))
 
 
-def sweep_plan(args) -> Plan:
+def study_plan(args, make) -> Plan | GlobalPlan:
+    """A study's plan from the command line: `make(**common)` builds it (an OAT or a global
+    plan) from what every study takes; each model's Settings are built once, so that bad
+    input of either kind is a UsageError before anything runs."""
     specs = _specs(args)
     base = study_base(args, specs)
     try:
-        plan = Plan(models=specs, params=_names(args.params), levels=parse_levels(args.levels),
-                    base=base, kinematics=args.kinematics, options=study_options(args, specs))
-        plan.record()  # builds each model's Settings once: bad options fail here
+        plan = make(models=specs, params=_names(args.params), base=base,
+                    kinematics=args.kinematics, options=study_options(args, specs))
+        plan.record()
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return plan
+
+
+def sweep_plan(args) -> Plan:
+    return study_plan(args, lambda **common: Plan(levels=parse_levels(args.levels), **common))
 
 
 def _directory(text: str, option: str) -> str:
@@ -339,19 +346,10 @@ def run_study(plan, args, make_executor) -> int:
 
 
 def global_plan(args) -> GlobalPlan:
-    specs = _specs(args)
-    base = study_base(args, specs)
-    try:
-        plan = GlobalPlan(method=args.method, models=specs, params=_names(args.params),
-                          range_pct=designs.parse_range(args.range),
-                          bounds=designs.parse_bounds(args.bounds),
-                          trajectories=args.trajectories, n=args.samples, seed=args.seed,
-                          base=base, kinematics=args.kinematics,
-                          options=study_options(args, specs))
-        plan.record()  # builds each model's Settings once: bad options fail here
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-    return plan
+    return study_plan(args, lambda **common: GlobalPlan(
+        method=args.method, range_pct=designs.parse_range(args.range),
+        bounds=designs.parse_bounds(args.bounds), trajectories=args.trajectories,
+        n=args.samples, seed=args.seed, **common))
 
 
 def run_count(plan: GlobalPlan) -> str:
@@ -489,44 +487,31 @@ def _rear_road(text: str) -> str:
 def cmd_report(args) -> int:
     _directory(args.directory, "DIR")
     try:
-        if gsa_report.is_global(store.read_provenance(args.directory)):
-            return report_global(args)
-        if args.oat is not None:
-            raise UsageError(f"--oat sets an OAT store beside a global one; {args.directory} "
-                             "is an OAT store")
-        rep, text = report.write(args.directory, args.output)
+        is_global = gsa_report.is_global(store.read_provenance(args.directory))
+        if is_global:
+            rep, text = gsa_report.write(args.directory, args.oat, args.output)
+            as_json, files = gsa_report.to_json(rep), (gsa_report.FIGURE[rep["method"]],)
+        else:
+            if args.oat is not None:
+                raise UsageError(f"--oat sets an OAT store beside a global one; "
+                                 f"{args.directory} is an OAT store")
+            rep, text = report.write(args.directory, args.output)
+            as_json, files = report.to_json(rep), (report.RMS_PNG, report.SI_PNG)
     except store.StoreWriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
     except store.StoreError as exc:
         raise UsageError(str(exc)) from None
-    if rep["in_progress"] is not None:
+    if not is_global and rep["in_progress"] is not None:
         print(f"note: a sweep is writing into {args.directory} now "
               f"({store.describe_holder(rep['in_progress'])}): the report is a snapshot of "
               f"{len(rep['rows'])} runs, {rep['missing']} still missing", file=sys.stderr)
     if args.json:
-        print(json.dumps(report.to_json(rep), allow_nan=False))
+        print(json.dumps(as_json, allow_nan=False))
     else:
         print(text, end="")
-        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
-              f"{report.RMS_PNG}, {report.SI_PNG})")
-    return EXIT_OK
-
-
-def report_global(args) -> int:
-    try:
-        rep, text = gsa_report.write(args.directory, args.oat, args.output)
-    except store.StoreWriteError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_STORE_WRITE
-    except store.StoreError as exc:
-        raise UsageError(str(exc)) from None
-    if args.json:
-        print(json.dumps(gsa_report.to_json(rep), allow_nan=False))
-    else:
-        print(text, end="")
-        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
-              f"{gsa_report.FIGURE[rep['method']]})")
+        print(f"(written to {args.directory}: "
+              f"{', '.join((report.REPORT_MD, report.REPORT_JSON, *files))})")
     return EXIT_OK
 
 
