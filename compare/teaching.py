@@ -325,15 +325,12 @@ def _header() -> list[str]:
         "to an ODE solver; `mbs_model/` describes bodies, connectors and a road to Exudyn, "
         "which assembles the equations itself. This page maps one onto the other, shows "
         "where and why their answers differ, what each costs, and when to use which.",
-        "",
     ]
 
 
 def _term_by_term(m: dict) -> list[str]:
-    """Section 1: each term of the equations against the Exudyn item that produces it."""
+    """Each term of the equations against the Exudyn item that produces it."""
     L = [
-        "## 1. The equations and the bodies, term by term",
-        "",
         "The model's equations ([model.md](model.md), section 3), with `F_sf`, `F_sr` the "
         "suspension forces and `F_tf`, `F_tr` the tire forces (positive = tension):",
         "",
@@ -371,17 +368,14 @@ def _term_by_term(m: dict) -> list[str]:
         "the lever arm `a*cos(phi)`: the MBS has **exact** rigid-body kinematics, the "
         "paper's ODE the **small-angle** one (`phi`, `1`). The analytic model offers both "
         "(`Settings(kinematics=...)`), so the two effects can be told apart.",
-        "",
     ]
     return L
 
 
 def _overlay(c: Comparison, pngs: list[str]) -> list[str]:
-    """Section 2: the figures and the RMS of the three runs."""
+    """The figures and the RMS of the three runs."""
     acc = c.mbs.solver["accuracy"]
     return [
-        "## 2. The two answers overlaid, and their difference",
-        "",
         f"![x_m'' of both models]({FIGURES}/{pngs[0]})",
         "",
         f"![their differences]({FIGURES}/{pngs[1]})",
@@ -403,18 +397,15 @@ def _overlay(c: Comparison, pngs: list[str]) -> list[str]:
         f"| analytic, small-angle (paper) | {c.small.rms:.7f} | {c.kin_rel:.2e} | "
         f"{c.kin_series:.2e} |",
         f"| Exudyn MBS | {c.mbs.rms:.7f} | {c.num_rel:.2e} | {c.num_series:.2e} |",
-        "",
     ]
 
 
 def _differences(m: dict, c: Comparison) -> list[str]:
-    """Section 3: the modelling difference (kinematics) against the numerical one (step)."""
+    """The modelling difference (kinematics) against the numerical one (step)."""
     ms, an = m["mbs_settings"], m["analytic_settings"]
     acc = c.mbs.solver["accuracy"]
     conv = {name: rungs[2] for name, (rungs, _) in m["ladder"].items()}
     return [
-        "## 3. Where they differ, and why",
-        "",
         f"- **Kinematics (a modelling difference).** Small-angle against exact changes the "
         f"RMS by {c.kin_rel:.2e}. The pitch reaches phi_max = {c.phi_max:.4f} rad; `sin(phi) = "
         f"phi (1 - phi^2/6)` and `cos(phi) = 1 - phi^2/2`, so the expected order is "
@@ -438,18 +429,15 @@ def _differences(m: dict, c: Comparison) -> list[str]:
         f"({conv['analytic'].detail.split(';')[0]}).",
         "- **What does not differ**: the force laws (written twice, independently), the "
         "road, the parameters (one shared `ParameterSet`), the output grid.",
-        "",
     ]
 
 
 def _costs(m: dict) -> list[str]:
-    """Section 4: lines of code, start-up and run times of each model."""
+    """Lines of code, start-up and run times of each model."""
     runs, lines, an = m["runs"], m["lines"], m["analytic_settings"]
     ca, cm = m["cold_analytic"], m["cold_mbs"]
     wall = _walls(m)
     return [
-        "## 4. What each costs",
-        "",
         "| | analytic ODE | Exudyn MBS |",
         "|---|---|---|",
         f"| lines of code: the model | {lines['analytic model']} (`equations.py`: force laws, "
@@ -477,15 +465,12 @@ def _costs(m: dict) -> list[str]:
         "",
         "(Wall times are medians of 3 warm runs, Python user functions 1 run; the study "
         "is 23 parameters x 200 levels = 4600 runs per model.)",
-        "",
     ]
 
 
 def _ladder(m: dict) -> list[str]:
-    """Section 5: the verification ladder's rungs on both models."""
+    """The verification ladder's rungs on both models."""
     L = [
-        "## 5. The verification ladder on both",
-        "",
         "`python -m compare verify --model analytic|mbs` ([verification.md](verification.md); "
         "`compare/verify.py`), at nominal parameters:",
         "",
@@ -500,19 +485,16 @@ def _ladder(m: dict) -> list[str]:
         "convergence, rung 4 the MBS (or analytic) model with exact kinematics against the "
         "tight analytic one, rung 5 that the small-angle difference has the order "
         "phi_max^2/2. Each rung's line in `verify` says why its tolerance is what it is.",
-        "",
     ]
     return L
 
 
 def _choice(m: dict) -> list[str]:
-    """Section 6: which model for which purpose, with the measured costs."""
+    """Which model for which purpose, with the measured costs."""
     wall = _walls(m)
     python_over_symbolic = (wall["mbs one run at h, Python user functions"]
                             / wall["mbs one run at h"])
     return [
-        "## 6. Which one should a student choose?",
-        "",
         "- **To understand the model and to check a derivation**, write the ODE: every "
         "sign and every lever arm is on the page, the linear limit has a closed form to "
         "test against, and the energy balance can be integrated with the state. It is "
@@ -534,16 +516,24 @@ def _choice(m: dict) -> list[str]:
         "- **Always** verify both against the same ladder; the two together are the "
         "strongest check either one gets: independent force laws, independent solvers, "
         "the same answer to the accuracy each claims.",
-        "",
     ]
 
 
 def document(m: dict, pngs: list[str]) -> str:
-    """The page: the measured numbers `m` (see measure) in fixed prose, section by section."""
+    """The page: the measured numbers `m` (see measure) in fixed prose, section by section
+    (each section's function writes its body; the headings are here, the table of
+    contents)."""
     c = Comparison.of(m)
-    sections = (_header(), _term_by_term(m), _overlay(c, pngs), _differences(m, c),
-                _costs(m), _ladder(m), _choice(m))
-    return "\n".join(line for section in sections for line in section)
+    sections = (("1. The equations and the bodies, term by term", _term_by_term(m)),
+                ("2. The two answers overlaid, and their difference", _overlay(c, pngs)),
+                ("3. Where they differ, and why", _differences(m, c)),
+                ("4. What each costs", _costs(m)),
+                ("5. The verification ladder on both", _ladder(m)),
+                ("6. Which one should a student choose?", _choice(m)))
+    lines = [*_header(), ""]
+    for title, body in sections:
+        lines += [f"## {title}", "", *body, ""]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
