@@ -11,6 +11,7 @@
     result.indices()                                     # SI worst and memberships
     result.agreement()                                   # the MBS against the ODE
     rms_fig, si_fig = result.figures()
+    compare.StudyResult("results/quick", output="rms_wk").indices()  # a comfort metric
 
     gsa = compare.Morris(params=["m", "k_rs", "s_rs"], trajectories=10)
     result = gsa.run("results/morris", oat="results/quick")  # a GlobalResult

@@ -23,7 +23,8 @@ Guarantees (docs/faults.md says the same for users):
   its lock released by the kernel: the next writer takes it over and records
   the stale holder.
 - Rows are read with validation, each line on its own: a row that does not
-  parse, breaks the rules of a row (ok with an rms, failed without), does not
+  parse, breaks the rules of a row (ok with an rms, failed without; a truck's
+  ok run with every metric, any other run with none), does not
   match the plan (model, kinematics, parameter, level, value), appears twice,
   or whose `check` does not match is never trusted. The check is a CRC-32 of
   the row's cells and of the sweep's identity (plan, parameter values,
@@ -38,13 +39,17 @@ Guarantees (docs/faults.md says the same for users):
 A write that fails (disk full, read-only file system) raises StoreWriteError
 and leaves the previous complete file in place.
 
-Formats: "firetruck-oat sweep store 2" (this one: check column mandatory, the
-check covers the sweep identity, `error_estimate` column) and "... 1" (before:
-checks over the cells only, or no check column in its first version); a format
-1 store is read as it is and upgraded to format 2 on its next resume. A global
-study's store is "firetruck global sensitivity store 1": its rows must also
-match the design's samples, regenerated from the seed (a user's model is not
-imported to read a store).
+Formats: "firetruck-oat sweep store 3" (this one: a truck's run records every
+metric of firetruck_core.metrics.METRICS, `rms` and one column each for
+`METRIC_COLUMNS`, so that a report can analyse any of them: `--output NAME`),
+"... 2" (before: rms only; check column mandatory, the check covers the sweep
+identity, `error_estimate` column) and "... 1" (checks over the cells only, or no
+check column in its first version). A store keeps the layout it was created
+with: a format 2 store is read and resumed as it is (rms only), a format 1 store
+is upgraded to format 2 on its next resume. A global study's store is
+"firetruck global sensitivity store 2" (with the metric columns) or "... 1"
+(without); its rows must also match the design's samples, regenerated from the
+seed (a user's model is not imported to read a store).
 """
 
 from __future__ import annotations
