@@ -329,7 +329,8 @@ def figure(report: dict):
         ax.set_ylabel("Sobol' index (± 95 %)")
         ax.axhline(0, color="black", lw=0.6)
     ax.legend(fontsize=8)
-    ax.set_title(_design_title(report["provenance"]["design"]), fontsize=9)
+    ax.set_title(f"{_design_title(report['provenance']['design'])}; output {report['output']}",
+                 fontsize=9)
     return fig
 
 

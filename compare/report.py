@@ -266,16 +266,29 @@ def _save(fig, path: Path) -> None:
         fig.savefig(tmp, dpi=100, format="png")
 
 
+def _panels(report: dict, ylabel: str):
+    """A figure with one panel per parameter (titled, labelled), and for each panel its
+    parameter and, per model, its line style and results."""
+    prov, results = report["provenance"], report["results"]
+    params, models = prov["plan"]["params"], prov["plan"]["models"]
+    fig, axes = _grid(len(params))
+    panels = []
+    for ax, p in zip(axes, params):
+        ax.set_title(_title(p), fontsize=9)
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.tick_params(labelsize=7)
+        panels.append((ax, p, [(m, style, results[m][p]) for m, style in zip(models, STYLES)]))
+    return fig, panels
+
+
 def rms_figure(report: dict):
     """The output against parameter value, one panel per parameter, models overlaid (a
     Figure)."""
-    prov, results, output = report["provenance"], report["results"], report["output"]
-    params, models = prov["plan"]["params"], prov["plan"]["models"]
-    label = f"{symbol(output)} [{OUTPUTS[output][1]}]" if report["trucks"] else "output"
-    fig, axes = _grid(len(params))
-    for ax, p in zip(axes, params):
-        for m, style in zip(models, STYLES):
-            r = results[m][p]
+    prov, output = report["provenance"], report["output"]
+    fig, panels = _panels(report, f"{symbol(output)} [{OUTPUTS[output][1]}]"
+                          if report["trucks"] else "output")
+    for ax, p, lines in panels:
+        for m, style, r in lines:
             x = _values(prov, p, r["levels"])
             ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m,
                     lw=1.2)
@@ -283,33 +296,25 @@ def rms_figure(report: dict):
             if bad:
                 ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
                         transform=ax.get_xaxis_transform(), label=f"{m} failed")
-        ax.set_title(_title(p), fontsize=9)
-        ax.set_ylabel(label, fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=7)
+    panels[0][0].legend(fontsize=7)
     return fig
 
 
 def si_figure(report: dict):
     """SI per step against the step's start value, the set thresholds drawn (a Figure)."""
-    prov, results = report["provenance"], report["results"]
-    params, models = prov["plan"]["params"], prov["plan"]["models"]
-    fig, axes = _grid(len(params))
-    for ax, p in zip(axes, params):
-        for m, style in zip(models, STYLES):
-            r = results[m][p]
-            x = _values(prov, p, r["levels"][:-1])  # a step is drawn at its start p_i
+    fig, panels = _panels(report, "SI")
+    for ax, p, lines in panels:
+        for m, style, r in lines:
+            x = _values(report["provenance"], p, r["levels"][:-1])  # a step at its start p_i
             ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
                     label=m, lw=1.0)
         for t in THRESHOLDS:
             ax.axhline(t, color="grey", lw=0.7, ls="--")
         ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
         ax.set_ylim(bottom=0)
-        ax.set_title(_title(p), fontsize=9)
-        ax.set_ylabel("SI", fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=7, title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
-                   title_fontsize=7)
+    panels[0][0].legend(fontsize=7,
+                        title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
+                        title_fontsize=7)
     return fig
 
 
