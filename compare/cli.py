@@ -374,11 +374,15 @@ def cmd_gsa(args) -> int:
 
 
 def global_summary(directory: str, output: str) -> str:
-    """The study's summary: each model's parameters by the main index of `output`."""
-    rep = gsa_report.build(directory, output=output)
-    index = gsa.MAIN_INDEX[rep["method"]]
-    ranked = {m: gsa.ranking(r["indices"], rep["method"]) if r["indices"] else None
-              for m, r in rep["results"].items()}
+    """The study's summary: each model's parameters by the main index of `output` (the three
+    first; no OAT store beside: that is the report's)."""
+    provenance = store.read_provenance(directory)
+    method = provenance["design"]["method"]
+    results = gsa.analyze(provenance, store.read_rows(directory, provenance),
+                          store.table_of(provenance).column(output))
+    index = gsa.MAIN_INDEX[method]
+    ranked = {m: gsa.ranking(r["indices"], method) if r["indices"] else None
+              for m, r in results.items()}
     return (f"most influential by {index} of {output}: "
             + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
                         for m, order in ranked.items())

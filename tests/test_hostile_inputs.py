@@ -184,7 +184,8 @@ def test_the_report_lists_steps_whose_set_could_change(tmp_path):
     store.write_rows(tmp_path, [
         {"model": "analytic", "kinematics": "small-angle", "param": "m", "level_pct": lv,
          "value": plan.value("m", lv), "rms": r, "status": "ok", "reason": "", "wall_s": 0.0,
-         "steps": 1, "function_evaluations": 1, "error_estimate": e}
+         "steps": 1, "function_evaluations": 1, "error_estimate": e,
+         **dict.fromkeys(store.METRIC_COLUMNS, r)}
         for lv, (r, e) in values.items()], record)
     rep, text = report.write(tmp_path)
     steps = json.loads((tmp_path / report.REPORT_JSON).read_text())["uncertain_steps"]
