@@ -60,7 +60,10 @@ def build(directory, oat=None, output: str = "rms") -> dict:
                                   (a, b))
     oat_dir, versus = find_oat(directory, oat), None
     if oat_dir is not None:
-        oat_report = build_oat(oat_dir, output)
+        try:
+            oat_report = build_oat(oat_dir, output)
+        except store.StoreError as exc:  # say which of the two stores it is about
+            raise store.StoreError(f"the OAT store {oat_dir}: {exc}") from None
         oat_prov = oat_report["provenance"]
         within = gsa.oat_within(oat_prov, oat_report["rows"],
                                 dict(zip(provenance["design"]["params"],

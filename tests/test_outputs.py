@@ -191,3 +191,19 @@ def test_a_global_study_of_a_metric(tmp_path, capsys):
     code, out, _ = run(["report", str(directory), "--json", "--output", "vdv_wk"], capsys)
     assert code == cli.EXIT_OK and json.loads(out)["output"] == "vdv_wk"
     assert json.loads(out)["models"]["analytic"]["m_f"]["mu_star"] == truth["m_f"]["mu_star"]
+
+
+def test_an_oat_store_beside_a_global_one_is_read_for_the_same_output(tmp_path, capsys):
+    oat, directory = tmp_path / "oat", tmp_path / "morris"
+    assert run([*SWEEP, "--out", str(oat)], capsys)[0] == cli.EXIT_OK
+    assert run(["gsa", "--method", "morris", "--params", "m_f,k_rt", "--trajectories", "2",
+                "--quiet", "--out", str(directory)], capsys)[0] == cli.EXIT_OK
+    code, out, _ = run(["report", str(directory), "--oat", str(oat), "--json", "--output",
+                        "rms_wk"], capsys)
+    assert code == cli.EXIT_OK and json.loads(out)["oat"]["directory"] == str(oat)
+    as_format_2(oat)
+    code, _, err = run(["report", str(directory), "--oat", str(oat), "--output", "rms_wk"],
+                       capsys)
+    assert code == cli.EXIT_BAD_INPUT
+    one_line_error(err)
+    assert f"the OAT store {oat}" in err and "rms only" in err
