@@ -20,15 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
+from firetruck_core.metrics import METRICS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 from firetruck_core.road import (ISO8608_GD0, ROAD_LEAD, SAMPLE_SPACING as ROAD_SPACING, SineRoad,
                                  parse_road, write_profile_csv)
 
-from . import (calibrate, designs, executors, gsa_report, interrupts, models, report,
+from . import (calibrate, designs, executors, gsa, gsa_report, interrupts, models, report,
                reproduce, ride, store, verify)
 from .plan import (MODEL_CHOICES, STUDY_ACCURACY as SWEEP_ACCURACY, GlobalPlan, Plan,
                    model_names, parse_levels, with_study_accuracy)
 from .provenance import versions
+from .sensitivity import most_sensitive
 from .sweep import default_hard_wall_s, run_sweep
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_STORE_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -229,16 +231,23 @@ def study_options(args, specs: tuple) -> dict:
     return with_study_accuracy(specs, model_options(args))
 
 
-def sweep_plan(args) -> Plan:
+def study_plan(args, make) -> Plan | GlobalPlan:
+    """A study's plan from the command line: `make(**common)` builds it (an OAT or a global
+    plan) from what every study takes; each model's Settings are built once, so that bad
+    input of either kind is a UsageError before anything runs."""
     specs = _specs(args)
     base = study_base(args, specs)
     try:
-        plan = Plan(models=specs, params=_names(args.params), levels=parse_levels(args.levels),
-                    base=base, kinematics=args.kinematics, options=study_options(args, specs))
-        plan.record()  # builds each model's Settings once: bad options fail here
+        plan = make(models=specs, params=_names(args.params), base=base,
+                    kinematics=args.kinematics, options=study_options(args, specs))
+        plan.record()
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return plan
+
+
+def sweep_plan(args) -> Plan:
+    return study_plan(args, lambda **common: Plan(levels=parse_levels(args.levels), **common))
 
 
 def _directory(text: str, option: str) -> str:
@@ -250,7 +259,27 @@ def _directory(text: str, option: str) -> str:
 
 def cmd_sweep(args) -> int:
     make_executor = execution(args)
-    return run_study(sweep_plan(args), args, make_executor)
+    plan = sweep_plan(args)
+    code = run_study(plan, args, make_executor)
+    if code == EXIT_OK and not args.quiet:
+        print(oat_summary(args.out, args.output))
+    return code
+
+
+def oat_summary(directory: str, output: str) -> str:
+    """The sweep's summary: the most sensitive parameter of each model by `output`."""
+    rep = report.build(directory, output)
+    tops = {m: most_sensitive(by_param) for m, by_param in rep["results"].items()}
+    return (f"most sensitive by {output}: "
+            + "; ".join(f"{m} {top} (set 4 membership "
+                        f"{rep['results'][m][top]['membership'][3]:.3f})" if top
+                        else f"{m} none" for m, top in tops.items())
+            + f"; the report: {report_command(directory, output)}")
+
+
+def report_command(directory: str, output: str) -> str:
+    return (f"python -m compare report {shlex.quote(directory)}"
+            + (f" --output {output}" if output != "rms" else ""))
 
 
 def execution(args):
@@ -272,12 +301,16 @@ def execution(args):
 def run_study(plan, args, make_executor) -> int:
     """Run a plan (OAT or global) into --out: resumable, interruptible, exit codes as above."""
     hard_wall_s = args.hard_wall_s or default_hard_wall_s(plan)
+    try:  # before any run: an output the store will not hold
+        store.output_column(args.output, plan.record(), args.out)
+    except store.StoreError as exc:
+        raise UsageError(f"--output: {exc}") from None
     # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does; a second
     # signal exits at once (compare.interrupts).
     previous = interrupts.install()
     try:
         result = run_sweep(plan, args.out, make_executor=make_executor,
-                           hard_wall_s=hard_wall_s, progress=not args.quiet)
+                           hard_wall_s=hard_wall_s, progress=not args.quiet, output=args.output)
     except store.StoreWriteError as exc:
         print(f"error: {exc}; the store keeps its last complete table, nothing after it "
               "is claimed; rerun the same command to resume", file=sys.stderr)
@@ -314,19 +347,10 @@ def run_study(plan, args, make_executor) -> int:
 
 
 def global_plan(args) -> GlobalPlan:
-    specs = _specs(args)
-    base = study_base(args, specs)
-    try:
-        plan = GlobalPlan(method=args.method, models=specs, params=_names(args.params),
-                          range_pct=designs.parse_range(args.range),
-                          bounds=designs.parse_bounds(args.bounds),
-                          trajectories=args.trajectories, n=args.samples, seed=args.seed,
-                          base=base, kinematics=args.kinematics,
-                          options=study_options(args, specs))
-        plan.record()  # builds each model's Settings once: bad options fail here
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-    return plan
+    return study_plan(args, lambda **common: GlobalPlan(
+        method=args.method, range_pct=designs.parse_range(args.range),
+        bounds=designs.parse_bounds(args.bounds), trajectories=args.trajectories,
+        n=args.samples, seed=args.seed, **common))
 
 
 def run_count(plan: GlobalPlan) -> str:
@@ -346,8 +370,30 @@ def cmd_gsa(args) -> int:
         print(run_count(plan), flush=True)
     code = run_study(plan, args, make_executor)
     if code == EXIT_OK and not args.quiet:
-        print(f"indices, agreement and figures: python -m compare report {shlex.quote(args.out)}")
+        print(global_summary(args.out, args.output))
     return code
+
+
+def global_summary(directory: str, output: str) -> str:
+    """The study's summary: each model's parameters by the main index of `output` (the three
+    first; no OAT store beside: that is the report's)."""
+    provenance = store.read_provenance(directory)
+    method = provenance["design"]["method"]
+    results = gsa.analyze(provenance, store.read_rows(directory, provenance),
+                          store.table_of(provenance).column(output))
+    index = gsa.MAIN_INDEX[method]
+    ranked = {m: gsa.ranking(r["indices"], method) if r["indices"] else None
+              for m, r in results.items()}
+    return (f"most influential by {index} of {output}: "
+            + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
+                        for m, order in ranked.items())
+            + f"; indices, agreement and figures: {report_command(directory, output)}")
+
+
+def add_output_option(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--output", default="rms", metavar="NAME",
+                   help=f"the output {what}: {', '.join(METRICS)} (default rms, the spec's; "
+                        "a model of yours has one, rms)")
 
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
@@ -389,7 +435,7 @@ def cmd_reproduce(args) -> int:
     out = Path(_directory(args.out, "--out"))
     command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
     args.out = str(out / "study")
-    code = cmd_sweep(args)
+    code = run_study(sweep_plan(args), args, execution(args))
     if code != EXIT_OK:
         return code
     try:
@@ -488,44 +534,31 @@ def _rear_road(text: str) -> str:
 def cmd_report(args) -> int:
     _directory(args.directory, "DIR")
     try:
-        if gsa_report.is_global(store.read_provenance(args.directory)):
-            return report_global(args)
-        if args.oat is not None:
-            raise UsageError(f"--oat sets an OAT store beside a global one; {args.directory} "
-                             "is an OAT store")
-        rep, text = report.write(args.directory)
+        is_global = gsa_report.is_global(store.read_provenance(args.directory))
+        if is_global:
+            rep, text = gsa_report.write(args.directory, args.oat, args.output)
+            as_json, files = gsa_report.to_json(rep), (gsa_report.FIGURE[rep["method"]],)
+        else:
+            if args.oat is not None:
+                raise UsageError(f"--oat sets an OAT store beside a global one; "
+                                 f"{args.directory} is an OAT store")
+            rep, text = report.write(args.directory, args.output)
+            as_json, files = report.to_json(rep), (report.RMS_PNG, report.SI_PNG)
     except store.StoreWriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
     except store.StoreError as exc:
         raise UsageError(str(exc)) from None
-    if rep["in_progress"] is not None:
+    if not is_global and rep["in_progress"] is not None:
         print(f"note: a sweep is writing into {args.directory} now "
               f"({store.describe_holder(rep['in_progress'])}): the report is a snapshot of "
               f"{len(rep['rows'])} runs, {rep['missing']} still missing", file=sys.stderr)
     if args.json:
-        print(json.dumps(report.to_json(rep), allow_nan=False))
+        print(json.dumps(as_json, allow_nan=False))
     else:
         print(text, end="")
-        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
-              f"{report.RMS_PNG}, {report.SI_PNG})")
-    return EXIT_OK
-
-
-def report_global(args) -> int:
-    try:
-        rep, text = gsa_report.write(args.directory, args.oat)
-    except store.StoreWriteError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_STORE_WRITE
-    except store.StoreError as exc:
-        raise UsageError(str(exc)) from None
-    if args.json:
-        print(json.dumps(gsa_report.to_json(rep), allow_nan=False))
-    else:
-        print(text, end="")
-        print(f"(written to {args.directory}: {report.REPORT_MD}, {report.REPORT_JSON}, "
-              f"{gsa_report.FIGURE[rep['method']]})")
+        print(f"(written to {args.directory}: "
+              f"{', '.join((report.REPORT_MD, report.REPORT_JSON, *files))})")
     return EXIT_OK
 
 
@@ -600,6 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="the OAT sweep into a resumable results store")
     add_sweep_options(p, default_model="analytic")
+    add_output_option(p, "the summary analyses (the store records them all)")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     p.set_defaults(func=cmd_sweep)
 
@@ -628,6 +662,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_execution_options(p)
     add_model_options(p, method_flag="--solver-method")
     add_parameter_options(p, ("--param-file",))
+    add_output_option(p, "the summary analyses (the store records them all)")
     p.add_argument("--out", required=True, metavar="DIR", help="the results store directory")
     p.set_defaults(func=cmd_gsa)
 
@@ -638,7 +673,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output directory (the study's store goes to DIR/study)")
     p.add_argument("--calibration", metavar="CAL_DIR",
                    help="include the best points of a `calibrate` run from CAL_DIR")
-    p.set_defaults(func=cmd_reproduce)
+    p.set_defaults(func=cmd_reproduce, output="rms")  # the paper's study is of the RMS
 
     p = sub.add_parser("ride", help="ride comfort on ISO 8608 roads against speed, and the OAT "
                                     "ranking on a class-C road (DIR/ride.md)")
@@ -694,6 +729,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="tables, agreement and figures of a results store")
     p.add_argument("directory", metavar="DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_output_option(p, "analysed (one the store holds)")
     p.add_argument("--oat", metavar="OAT_DIR",
                    help="a global store only: set the OAT fuzzy ranking of this OAT store "
                         "beside the global one (default: DIR/oat if it is a store)")

@@ -33,7 +33,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
-import json
 import math
 import numbers
 import sys
@@ -41,6 +40,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
+
+from .provenance import jsonable
 
 # name -> (package, the kinematics it offers (the first is its default), the distributions
 # beyond the engine's whose versions its results depend on)
@@ -110,17 +111,6 @@ def _settings(model: str, kinematics: str, options: tuple):
     return make_settings(model, kinematics, **dict(options))
 
 
-def jsonable(value):
-    """Settings options and records as plain JSON values (dataclasses as dicts)."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        value = dataclasses.asdict(value)
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return json.loads(json.dumps(value))
-
-
 # -- what one run gives ------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -133,6 +123,9 @@ class Outcome:
     error_estimate: float | None = None
     steps: int | None = None
     function_evaluations: int | None = None
+    # A truck's metrics beside its RMS (firetruck_core.metrics.METRICS): the store records
+    # them for the trucks only.
+    metrics: Mapping[str, float] = field(default_factory=dict, hash=False)
 
     @property
     def ok(self) -> bool:
@@ -213,7 +206,8 @@ class Truck:
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
         r = self.simulate(point)
         return Outcome(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
-                       r.stats.steps, r.stats.function_evaluations)
+                       r.stats.steps, r.stats.function_evaluations,
+                       dict(r.metrics) if r.ok else {})
 
     def __call__(self, point: Mapping[str, float]) -> float:
         """The RMS of the body acceleration; RunFailed (with the reason) if the run failed."""
