@@ -43,6 +43,7 @@ SPEEDS = tuple(range(20, 101, 10))  # km/h
 SEEDS = 3
 OAT_LEVELS = tuple(range(5, 201, 5))
 OAT_CLASS = "C"
+OAT_OUTPUTS = ("rms", "rms_wk")  # the spec's output and the comfort metric
 RMS_T_START = 5.0  # s: the start (level road, then a 20 m ramp onto the profile) left out
 GRID = OutputGrid()  # the spec's 50 s at 0.01 s
 
@@ -103,25 +104,31 @@ def comfort_table(records: list[dict], models) -> dict:
 
 
 def oat_rankings(out: Path, model: str, levels, jobs: int = 1, progress: bool = False) -> dict:
-    """The OAT study on the sine road and on a class-C road: their fuzzy rankings and the
-    rank correlations between them."""
+    """The OAT study on the sine road and on a class-C road: per output (the spec's rms and
+    rms_wk) the fuzzy ranking on each road and the rank correlations between them."""
     from .api import OAT, StudyResult
 
     params = tuple(p for p in default_params() if p not in SINE_ROAD_PARAMS)
     roads = {"sine": None, f"iso8608-{OAT_CLASS}": RoadSpec("iso8608", road_class=OAT_CLASS)}
-    results = {}
+    stores = {}
     for label, road in roads.items():
-        options = {} if road is None else {"road": road}
-        study = OAT(models=model, params=params, levels=levels, options=options)
-        store = out / f"oat-{label}"
-        study.run(store, jobs=jobs, progress=progress)
-        by_param = StudyResult(store).report["results"][model]
-        results[label] = {"ranking": sensitivity.ranking(by_param),
-                          "results": {p: {"si_worst": r["si_worst"], "membership": r["membership"],
-                                          "failed": r["failed"]} for p, r in by_param.items()}}
-    sine, rough = (results[k]["ranking"] for k in roads)
+        study = OAT(models=model, params=params, levels=levels,
+                    options={} if road is None else {"road": road})
+        stores[label] = out / f"oat-{label}"
+        study.run(stores[label], jobs=jobs, progress=progress)
+    by_output = {}
+    for output in OAT_OUTPUTS:
+        results = {}
+        for label, store in stores.items():
+            by_param = StudyResult(store, output=output).report["results"][model]
+            results[label] = {
+                "ranking": sensitivity.ranking(by_param),
+                "results": {p: {"si_worst": r["si_worst"], "membership": r["membership"],
+                                "failed": r["failed"]} for p, r in by_param.items()}}
+        sine, rough = (results[k]["ranking"] for k in roads)
+        by_output[output] = {"roads": results, "correlation": gsa.rank_correlation(sine, rough)}
     return {"model": model, "levels": [min(levels), max(levels)], "params": list(params),
-            "roads": results, "correlation": gsa.rank_correlation(sine, rough)}
+            "roads": list(roads), "outputs": by_output}
 
 
 def speed_figure(data: dict):
@@ -165,25 +172,28 @@ def speed_figure(data: dict):
 
 
 def ranking_figure(oat: dict):
-    """Rank on the sine road against rank on the class-C road, one point per parameter."""
+    """Rank on the sine road against rank on the class-C road, one point per parameter,
+    one panel per output."""
     from matplotlib.figure import Figure
 
-    labels = list(oat["roads"])
-    ranks = [{p: i + 1 for i, p in enumerate(oat["roads"][k]["ranking"])} for k in labels]
-    fig = Figure(figsize=(5.5, 5.5))
-    ax = fig.subplots()
+    sine, rough = oat["roads"]
     n = len(oat["params"])
-    ax.plot([1, n], [1, n], color="grey", lw=0.8)
-    for p in oat["params"]:
-        ax.plot(ranks[0][p], ranks[1][p], "o", color="C0", ms=4)
-        ax.annotate(p, (ranks[0][p], ranks[1][p]), fontsize=7, xytext=(3, 2),
-                    textcoords="offset points")
-    ax.set_xlabel(f"OAT rank on the {labels[0]} road")
-    ax.set_ylabel(f"OAT rank on the {labels[1]} road")
-    ax.invert_xaxis()
-    ax.invert_yaxis()
-    rho = oat["correlation"]["spearman"]
-    ax.set_title(f"{oat['model']}: most sensitive at top right; Spearman {rho:.2f}", fontsize=9)
+    fig = Figure(figsize=(5.2 * len(oat["outputs"]), 5.2))
+    for ax, (output, x) in zip(fig.subplots(1, len(oat["outputs"]), squeeze=False)[0],
+                               oat["outputs"].items()):
+        ranks = [{p: i + 1 for i, p in enumerate(x["roads"][k]["ranking"])} for k in (sine, rough)]
+        ax.plot([1, n], [1, n], color="grey", lw=0.8)
+        for p in oat["params"]:
+            ax.plot(ranks[0][p], ranks[1][p], "o", color="C0", ms=4)
+            ax.annotate(p, (ranks[0][p], ranks[1][p]), fontsize=7, xytext=(3, 2),
+                        textcoords="offset points")
+        ax.set_xlabel(f"OAT rank on the {sine} road")
+        ax.set_ylabel(f"OAT rank on the {rough} road")
+        ax.invert_xaxis()
+        ax.invert_yaxis()
+        ax.set_title(f"{output}, {oat['model']}: Spearman {x['correlation']['spearman']:.2f}",
+                     fontsize=9)
+    fig.suptitle("Most sensitive at top right", fontsize=9)
     return fig
 
 
@@ -234,34 +244,42 @@ def markdown(data: dict) -> str:
         for c in data["classes"]:
             lines.append(f"| {c} | " + " | ".join(
                 _g(comfort["max_rel_diff"].get(f"{c}:{v}"), 2) for v in speeds) + " |")
-    oat = data["oat"]
-    if oat is not None:
-        labels = list(oat["roads"])
-        corr = oat["correlation"]
-        lines += ["", f"## The OAT ranking on a class-{OAT_CLASS} road beside the sine road's",
-                  "", f"The one-at-a-time study ({oat['model']} model, levels {oat['levels'][0]} "
-                  f"to {oat['levels'][1]} % of the base value, the study accuracy) on the sine road "
-                  f"and on the class-{OAT_CLASS} profile of seed 0, output the plain RMS of the "
-                  "spec. A and lambda describe the sine only, so both rankings cover the other "
-                  f"{len(oat['params'])} parameters. Ranked by the fuzzy memberships from "
-                  "set 4 down, then SI worst. Rank correlation: Spearman "
-                  f"{corr['spearman']:.2f}, Kendall {corr['kendall']:.2f}.", "",
-                  f"![ranks on the two roads]({RANKING_FIGURE})", "",
-                  "| rank | " + " | ".join(f"{k}: param | SI worst | set 4" for k in labels) + " |",
-                  "|---:|" + "---|---:|---:|" * len(labels)]
-        for i in range(len(oat["params"])):
-            cells = []
-            for k in labels:
-                p = oat["roads"][k]["ranking"][i]
-                r = oat["roads"][k]["results"][p]
-                set4 = None if r["membership"] is None else r["membership"][3]
-                cells.append(f"`{p}` | {_g(r['si_worst'])} | {_g(set4, 2)}")
-            lines.append(f"| {i + 1} | " + " | ".join(cells) + " |")
+    if data["oat"] is not None:
+        lines += _oat_section(data["oat"])
     failed = [r for r in data["runs"] if r["status"] != "ok"]
     lines += ["", "## Failed runs", ""]
     lines += ([f"- {r['model']}, class {r['class']}, seed {r['seed']}, {r['v']} km/h: "
                f"{r['message']}" for r in failed] or ["None."])
     return "\n".join(lines) + "\n"
+
+
+def _oat_section(oat: dict) -> list[str]:
+    sine, rough = oat["roads"]
+    corr = ", ".join(f"`{o}` Spearman {x['correlation']['spearman']:.2f}, Kendall "
+                     f"{x['correlation']['kendall']:.2f}" for o, x in oat["outputs"].items())
+    lines = ["", f"## The OAT ranking on a class-{OAT_CLASS} road beside the sine road's", "",
+             f"The one-at-a-time study ({oat['model']} model, levels {oat['levels'][0]} to "
+             f"{oat['levels'][1]} % of the base value, the study accuracy) on the sine road and "
+             f"on the class-{OAT_CLASS} profile of seed 0; each store holds every metric, so the "
+             "rankings of the spec's plain RMS and of the Wk-weighted RMS come from the same "
+             "runs. A and lambda describe the sine only, so every ranking covers the other "
+             f"{len(oat['params'])} parameters. Ranked by the fuzzy memberships from set 4 down, "
+             f"then SI worst. Rank correlation of the two roads' rankings: {corr}.", "",
+             f"![ranks on the two roads]({RANKING_FIGURE})", ""]
+    outputs = list(oat["outputs"])
+    header = [f"{o} on {road}: param (SI worst, set 4)" for o in outputs for road in (sine, rough)]
+    lines += ["| rank | " + " | ".join(header) + " |", "|---:|" + "---|" * len(header)]
+    for i in range(len(oat["params"])):
+        cells = []
+        for o in outputs:
+            for road in (sine, rough):
+                x = oat["outputs"][o]["roads"][road]
+                p = x["ranking"][i]
+                r = x["results"][p]
+                set4 = None if r["membership"] is None else r["membership"][3]
+                cells.append(f"`{p}` ({_g(r['si_worst'])}, {_g(set4, 2)})")
+        lines.append(f"| {i + 1} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, seeds=SEEDS,

@@ -45,12 +45,13 @@ def test_the_page_from_the_command_line(tmp_path):
             assert data["bands"]["analytic"][c][str(v)] == comfort(cell["mean"])
             assert f"{cell['mean']:.3g}" in page
     # the two OAT rankings rank the same 21 parameters (A and lambda belong to the sine)
-    rankings = [r["ranking"] for r in data["oat"]["roads"].values()]
-    assert sorted(rankings[0]) == sorted(rankings[1]) and len(rankings[0]) == 21
-    assert "A" not in rankings[0] and "lambda" not in rankings[0]
-    rho = data["oat"]["correlation"]["spearman"]
-    assert -1 <= rho <= 1 and f"Spearman {rho:.2f}" in page
-    assert math.isfinite(rho)
+    for output, x in data["oat"]["outputs"].items():
+        rankings = [r["ranking"] for r in x["roads"].values()]
+        assert sorted(rankings[0]) == sorted(rankings[1]) and len(rankings[0]) == 21
+        assert "A" not in rankings[0] and "lambda" not in rankings[0]
+        rho = x["correlation"]["spearman"]
+        assert math.isfinite(rho) and -1 <= rho <= 1
+        assert f"`{output}` Spearman {rho:.2f}" in page
 
 
 @pytest.mark.parametrize("flag, value, message", [
