@@ -44,8 +44,8 @@ from firetruck_core.road import ProfileRoad, SineRoad
  P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
  P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
  P_CORE, P_PROFILE, P_SPEED, P_WHEELBASE, P_PROFILE_START, P_PROFILE_DS,
- P_PROFILE_N) = range(37)
-N_PACKED = 37  # the profile's coefficients follow, 4 per interval (ascending powers)
+ P_PROFILE_N, P_COS_WTD, P_SIN_WTD) = range(39)
+N_PACKED = 39  # the profile's coefficients follow, 4 per interval (ascending powers)
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
@@ -76,6 +76,8 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     else:
         q[P_AMP] = drive.road.A
         q[P_OMEGA] = drive.omega
+        q[P_COS_WTD] = math.cos(drive.omega * drive.delay)
+        q[P_SIN_WTD] = math.sin(drive.omega * drive.delay)
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G
@@ -85,7 +87,7 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     return q
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def power_law(k, n, D, core):
     """k * sgn(D) * |D|**n : the spring law, and the damper law on the rate.
 
@@ -98,7 +100,7 @@ def power_law(k, n, D, core):
     return k * math.copysign(abs(D) ** n, D)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def power_law_slope(k, n, D, core):
     """d power_law / dD = k n |D|**(n-1); k core**(n-1) inside the linear core.
 
@@ -121,7 +123,7 @@ def power_law_energy(k, n, D, core):
     return k * abs(D) ** (n + 1.0) / (n + 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def profile_at(s, q):
     """Elevation and slope dz/ds of the packed profile at distance s (flat beyond its ends)."""
     start, ds, n = q[P_PROFILE_START], q[P_PROFILE_DS], int(q[P_PROFILE_N])
@@ -137,7 +139,7 @@ def profile_at(s, q):
             q[c + 1] + x * (2.0 * q[c + 2] + 3.0 * x * q[c + 3]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def road(t, q):
     """Road heights and rates under the front and rear tire: (u_f, u_f', u_r, u_r')."""
     tr = t - q[P_TD]
@@ -150,14 +152,18 @@ def road(t, q):
         return z_f, v * slope_f, z_r, v * slope_r
     A = q[P_AMP]
     w = q[P_OMEGA]
-    u_f = A * math.sin(w * t)
-    du_f = A * w * math.cos(w * t)
+    sin_wt = math.sin(w * t)
+    cos_wt = math.cos(w * t)
     if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:
-        return u_f, du_f, 0.0, 0.0
-    return u_f, du_f, A * math.sin(w * tr), A * w * math.cos(w * tr)
+        return A * sin_wt, A * w * cos_wt, 0.0, 0.0
+    # the rear wheel's sin(w (t - T_d)) and cos(w (t - T_d)) by the angle-difference
+    # formulas: one sine and one cosine per call instead of four
+    sin_wtr = sin_wt * q[P_COS_WTD] - cos_wt * q[P_SIN_WTD]
+    cos_wtr = cos_wt * q[P_COS_WTD] + sin_wt * q[P_SIN_WTD]
+    return A * sin_wt, A * w * cos_wt, A * sin_wtr, A * w * cos_wtr
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def deflections(t, y, q):
     """Deflections and their rates (D_sf, D_sr, D_tf, D_tr, D_sf', D_sr', D_tf', D_tr'), plus cos(phi) factor."""
     x_m, phi, x_f, x_r, v_m, w_phi, v_f, v_r = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
@@ -181,7 +187,7 @@ def deflections(t, y, q):
     return D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forces(t, y, q):
     """Connector forces (F_sf, F_sr, F_tf, F_tr) of spec section 2, and cos(phi) factor."""
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
@@ -193,7 +199,7 @@ def forces(t, y, q):
     return F_sf, F_sr, F_tf, F_tr, c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accelerations(t, y, q):
     """(x_m'', phi'', x_f'', x_r'') from the equations of motion (spec section 3)."""
     F_sf, F_sr, F_tf, F_tr, c = forces(t, y, q)
@@ -205,7 +211,7 @@ def accelerations(t, y, q):
     return acc_m, acc_phi, acc_f, acc_r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs_into(t, y, q, dy):
     """First-order form, written into dy (no allocation)."""
     acc_m, acc_phi, acc_f, acc_r = accelerations(t, y, q)

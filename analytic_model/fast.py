@@ -38,7 +38,7 @@ ERROR_EXPONENT = -1.0 / 8.0
 RUNNING, DONE, STEP_BUDGET, STEP_TOO_SMALL, NON_FINITE = 0, 1, 2, 3, 4
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _stage(K, s, t, y, h, q, ytmp):
     for i in range(8):
         acc = 0.0
