@@ -39,15 +39,35 @@ ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-
 # Measured choices of the paths (the figures: README, low-exponent region).
 STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
 DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
-# The explicit path's relative RMS error per unit rtol, measured at rtol 1e-9 against
-# rtol 1e-11..1e-12 on study points: at most 1.6e-7 with every exponent >= 1 (220
-# points over the 23 parameters), 2.8e-6 with an exponent in [0.5, 1) (the slope
-# of the law is infinite at zero there; worst at s_fs = 0.5). Proportional to rtol
-# above 1e-9 (rtol 1e-8: at most 2.8e-6, resp. 1.6e-6), not below it (rtol 1e-10
-# still gave 1.7e-7, resp. 1.1e-6): RTOL_FLOOR.
-EXPLICIT_ERROR_PER_RTOL = 300.0
-EXPLICIT_ERROR_PER_RTOL_BELOW_1 = 3000.0
-RTOL_FLOOR = 1e-9
+# The explicit path's rtol from the accuracy: accuracy / 100 (1e-9 at simulate's default
+# accuracy 1e-7, 1e-7 at the study's 1e-5), at most RTOL_FROM_ACCURACY_MAX, the loosest
+# rtol whose error was measured within accuracy / 2 (rtol 1e-6 gave up to 2.2e-4).
+RTOL_PER_ACCURACY = 0.01
+RTOL_FROM_ACCURACY_MAX = 1e-7
+# The explicit path's error estimate: the worst relative RMS error measured against
+# DOP853 at rtol 1e-12 (atol 1e-12 as the default; 321 study points, the 23 parameters
+# at 15 levels from 1 to 200 %, plus 16 points with exponents from 0.506 to 0.88), with
+# margin, at the tabled rtol at or above the run's (rtol, every exponent >= 1, an
+# exponent in [0.5, 1)); measured worst: 2.2e-7 / 6.3e-6 at rtol 1e-9, 9.5e-7 / 8.2e-6 at
+# 1e-8, 2.4e-6 / 4.9e-6 at 1e-7, 2.2e-4 / 1.6e-5 at 1e-6. Not proportional to rtol: it
+# does not shrink below 1e-9, and with an exponent below 1 (the law's slope is infinite
+# at zero) it stays near 1e-5 at any rtol. Beyond 1e-6: proportional (unmeasured).
+EXPLICIT_ERRORS = ((1e-9, 3e-7, 1.2e-5), (1e-8, 1.5e-6, 1.2e-5), (1e-7, 4e-6, 1.2e-5),
+                   (1e-6, 3e-4, 3e-4))
+
+
+def explicit_rtol(accuracy: float) -> float:
+    """The explicit path's rtol when none is given (see RTOL_PER_ACCURACY)."""
+    return min(RTOL_FROM_ACCURACY_MAX, RTOL_PER_ACCURACY * accuracy)
+
+
+def explicit_error_estimate(rtol: float, below_1: bool) -> float:
+    """The explicit path's error estimate at `rtol` (EXPLICIT_ERRORS)."""
+    for tabled, worst, worst_below_1 in EXPLICIT_ERRORS:
+        if rtol <= tabled * (1 + 1e-9):
+            return worst_below_1 if below_1 else worst
+    tabled, worst, worst_below_1 = EXPLICIT_ERRORS[-1]
+    return (worst_below_1 if below_1 else worst) * rtol / tabled
 
 
 @dataclass(frozen=True)
@@ -66,7 +86,8 @@ class Settings:
     at (the stiff path's stopping tolerance; it also sets the stiff path's
     integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
     "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
-    scipy's OdeSolver classes) and its tolerances `rtol`, `atol`; the budgets that
+    scipy's OdeSolver classes) and its tolerances `rtol` (default: from the
+    accuracy, `explicit_rtol`: 1e-9 at the default accuracy 1e-7), `atol`; the budgets that
     stop a run that crawls (`max_steps`: per solve on the explicit path, for all
     DELTA levels together on the stiff path; `max_wall_s` per run). A
     `linear_core` > 0 fixes DELTA (no continuation) on either path.
@@ -81,7 +102,7 @@ class Settings:
     road: RoadSpec = field(default_factory=RoadSpec)
     method: str = "DOP853"
     backend: str = "numba"
-    rtol: float = 1e-9
+    rtol: float | None = None  # None: explicit_rtol(accuracy)
     atol: float = 1e-12
     max_steps: int = 2_000_000
     max_wall_s: float = 600.0
@@ -107,6 +128,8 @@ class Settings:
         if not (math.isfinite(self.accuracy) and ACCURACY_RANGE[0] <= self.accuracy <= ACCURACY_RANGE[1]):
             raise ValueError(f"accuracy = {self.accuracy!r} must be in "
                              f"[{ACCURACY_RANGE[0]:g}, {ACCURACY_RANGE[1]:g}] (relative RMS error)")
+        if self.rtol is None:
+            object.__setattr__(self, "rtol", explicit_rtol(self.accuracy))
         if self.backend == "numba" and self.method != "DOP853":
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
@@ -239,14 +262,13 @@ def _explicit(params: ParameterSet, settings: Settings, road: SineRoad | Profile
                                                    settings.max_steps, settings.max_wall_s)
     else:
         Y, stats, reason = integrate_scipy(q, t_grid, settings)
-    n_min = smallest_exponent(params)
-    per_rtol = EXPLICIT_ERROR_PER_RTOL if n_min >= 1.0 else EXPLICIT_ERROR_PER_RTOL_BELOW_1
-    estimate = per_rtol * max(settings.rtol, RTOL_FLOOR)
+    below_1 = smallest_exponent(params) < 1.0
+    estimate = explicit_error_estimate(settings.rtol, below_1)
     solver = {**settings.solver_record(), "path": "explicit", "path_reason": why,
               "error_estimate": estimate,
-              "error_estimate_basis": f"{per_rtol:g} x max(rtol, {RTOL_FLOOR:g}) (the worst "
-                                      "measured against a tight solve on the study points, "
-                                      f"exponents {'>= 1' if n_min >= 1.0 else 'below 1'})"}
+              "error_estimate_basis": "the worst measured against DOP853 at rtol 1e-12 on study "
+                                      f"points at this rtol, exponents "
+                                      f"{'below 1' if below_1 else '>= 1'} (EXPLICIT_ERRORS)"}
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)
     return _response(params, settings, q, t_grid, Y, stats, solver, estimate)

@@ -3,7 +3,7 @@
 A port of scipy's `scipy.integrate._ivp.radau` (Hairer & Wanner, Solving ODEs II,
 sec. IV.8): the three-stage collocation system solved by simplified Newton
 iterations in the eigenbasis of the Butcher matrix (one real and one complex
-LU per step size), the embedded third-order error estimate, the predictive
+LU per step size, of the Newton matrix reduced to the velocity block), the embedded third-order error estimate, the predictive
 (Gustafsson) step-size controller, Jacobian reuse, and the cubic collocation
 polynomial as dense output. It takes the same steps as scipy's Radau given the
 same right-hand side, Jacobian and first step (tests compare the two).
@@ -37,6 +37,9 @@ from firetruck_core import SolverStats
 
 TRUCK, TRUCK_ENERGY, OSCILLATOR = 0, 1, 2
 N_STATES = {TRUCK: 8, TRUCK_ENERGY: 10, OSCILLATOR: 2}
+# Each system is second order: y = [x (m positions), v = x' (m), quadratures], so the
+# Newton matrix reduces to an m x m one (`_factor`, `_solve`).
+N_POSITIONS = {TRUCK: 4, TRUCK_ENERGY: 4, OSCILLATOR: 1}
 
 # Radau IIA 5 constants, as in scipy's radau.py.
 S6 = 6 ** 0.5
@@ -63,7 +66,8 @@ EPS = np.finfo(float).eps
 STARTUP_GRACE = 0.1
 
 # Scalars the kernel keeps between chunks (float and integer vectors).
-W_T, W_T_OLD, W_H_ABS, W_H_ABS_OLD, W_ERR_OLD = range(5)  # *_OLD < 0: none yet
+W_T, W_T_OLD, W_H_ABS, W_H_ABS_OLD, W_ERR_OLD, W_H_LU = range(6)  # *_OLD < 0: none yet
+# W_H_LU: the step size the current LU factors were made with
 (I_STEPS, I_NFEV, I_NJEV, I_NLU, I_SAMPLE, I_STATUS, I_HAS_SOL, I_LU_VALID,
  I_CURRENT_JAC, I_NEWTON_FAILED, I_REJECTED) = range(11)
 
@@ -131,25 +135,50 @@ def _lu_solve(LU, piv, b):
 
 
 @njit(cache=True)
-def _factor(J, h, LUr, pivr, LUc, pivc):
-    """LU of MU_REAL/h I - J and MU_COMPLEX/h I - J."""
-    n = J.shape[0]
-    for i in range(n):
-        for j in range(n):
-            LUr[i, j] = -J[i, j]
-            LUc[i, j] = -J[i, j]
-        LUr[i, i] += MU_REAL / h
-        LUc[i, i] += MU_COMPLEX / h
+def _factor(J, m, h, LUr, pivr, LUc, pivc):
+    """LU of the Newton matrices g I - J, g = MU_REAL/h and MU_COMPLEX/h, reduced to m x m.
+
+    The systems are second order with quadratures: J = [[0, I, 0], [J_x, J_v, 0], [0, 0, 0]]
+    (blocks of m, m and the rest), so g I - J is solved through its Schur complement
+    S = g I - J_v - J_x / g (`_solve`): an m x m LU instead of one of the whole state,
+    exact algebra (the eliminated block is g I).
+    """
+    g_real = MU_REAL / h
+    g_complex = MU_COMPLEX / h
+    for i in range(m):
+        for j in range(m):
+            LUr[i, j] = -J[m + i, m + j] - J[m + i, j] / g_real
+            LUc[i, j] = -J[m + i, m + j] - J[m + i, j] / g_complex
+        LUr[i, i] += g_real
+        LUc[i, i] += g_complex
     _lu_factor(LUr, pivr)
     _lu_factor(LUc, pivc)
 
 
 @njit(cache=True)
-def _newton(system, q, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, Z, F, ytmp, W, dW,
-            f_real, f_complex, nfev):
+def _solve(J, m, g, LU, piv, b, tmp):
+    """b := (g I - J)^-1 b, with the LU of its Schur complement from `_factor` (made with
+    this g): S v = b_v + J_x b_x / g, then x = (b_x + v) / g and the quadratures b / g."""
+    for i in range(m):
+        acc = b[m + i]
+        for j in range(m):
+            acc += J[m + i, j] * b[j] / g
+        tmp[i] = acc
+    _lu_solve(LU, piv, tmp)
+    for i in range(m):
+        b[i] = (b[i] + tmp[i]) / g
+        b[m + i] = tmp[i]
+    for i in range(2 * m, b.shape[0]):
+        b[i] /= g
+
+
+@njit(cache=True)
+def _newton(system, q, t, y, h, Z0, scale, tol, J, m, h_lu, LUr, pivr, LUc, pivc, Z, F, ytmp,
+            W, dW, f_real, f_complex, t_real, t_complex, nfev):
     """Simplified Newton iterations on the collocation system (scipy's
-    solve_collocation_system). Z holds the result; F, ytmp, W, dW, f_real and
-    f_complex are scratch. Returns (converged, n_iter, rate, nfev)."""
+    solve_collocation_system), with the LU factors made at step size h_lu. Z holds
+    the result; F, ytmp, W, dW, f_real, f_complex, t_real and t_complex are scratch.
+    Returns (converged, n_iter, rate, nfev)."""
     n = y.shape[0]
     M_real = MU_REAL / h
     M_complex = MU_COMPLEX / h
@@ -177,8 +206,8 @@ def _newton(system, q, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, Z, F, ytmp
             f_real[i] = F[0, i] * TI[0, 0] + F[1, i] * TI[0, 1] + F[2, i] * TI[0, 2] - M_real * W[0, i]
             f_complex[i] = (F[0, i] * TI_COMPLEX[0] + F[1, i] * TI_COMPLEX[1] + F[2, i] * TI_COMPLEX[2]
                             - M_complex * (W[1, i] + 1j * W[2, i]))
-        _lu_solve(LUr, pivr, f_real)
-        _lu_solve(LUc, pivc, f_complex)
+        _solve(J, m, MU_REAL / h_lu, LUr, pivr, f_real, t_real)
+        _solve(J, m, MU_COMPLEX / h_lu, LUc, pivc, f_complex, t_complex)
         acc = 0.0
         for i in range(n):
             dW[0, i] = f_real[i]
@@ -246,6 +275,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
     fast modes on the stiff cores that cost up to about that in the first seconds.
     """
     n = y.shape[0]
+    m = LUr.shape[0]
     n_grid = t_grid.shape[0]
     t_end = t_grid[n_grid - 1]
     newton_tol = max(10.0 * EPS / rtol, min(0.03, rtol ** 0.5))
@@ -261,6 +291,8 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
     dW = np.empty((3, n))
     f_real = np.empty(n)
     f_complex = np.empty(n, dtype=np.complex128)
+    t_real = np.empty(m)
+    t_complex = np.empty(m, dtype=np.complex128)
     t = work[W_T]
     nfev = ints[I_NFEV]
     status = RUNNING
@@ -303,12 +335,13 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
             rate = math.nan
             while not converged:
                 if not ints[I_LU_VALID]:
-                    _factor(J, h, LUr, pivr, LUc, pivc)
+                    _factor(J, m, h, LUr, pivr, LUc, pivc)
+                    work[W_H_LU] = h
                     ints[I_NLU] += 2
                     ints[I_LU_VALID] = 1
-                converged, n_iter, rate, nfev = _newton(system, q, t, y, h, Z0, scale, newton_tol,
-                                                        LUr, pivr, LUc, pivc, Znew, F, ytmp, W, dW,
-                                                        f_real, f_complex, nfev)
+                converged, n_iter, rate, nfev = _newton(
+                    system, q, t, y, h, Z0, scale, newton_tol, J, m, work[W_H_LU], LUr, pivr,
+                    LUc, pivc, Znew, F, ytmp, W, dW, f_real, f_complex, t_real, t_complex, nfev)
                 if not converged:
                     if ints[I_CURRENT_JAC]:
                         break
@@ -325,7 +358,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 y_new[i] = y[i] + Znew[2, i]
                 ZE[i] = (Znew[0, i] * E[0] + Znew[1, i] * E[1] + Znew[2, i] * E[2]) / h
                 err[i] = f[i] + ZE[i]
-            _lu_solve(LUr, pivr, err)
+            _solve(J, m, MU_REAL / work[W_H_LU], LUr, pivr, err, t_real)
             for i in range(n):
                 scale[i] = atol + max(abs(y[i]), abs(y_new[i])) * rtol
             error_norm = _norm(err, scale)
@@ -337,7 +370,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
                 nfev += 1
                 for i in range(n):
                     err[i] += ZE[i]
-                _lu_solve(LUr, pivr, err)
+                _solve(J, m, MU_REAL / work[W_H_LU], LUr, pivr, err, t_real)
                 error_norm = _norm(err, scale)
             if not math.isfinite(error_norm):
                 status = NON_FINITE
@@ -418,12 +451,13 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     J = np.empty((n, n))
     _rhs(system, 0.0, y, q, f)
     _jac(system, 0.0, y, q, J)
-    work = np.array([t_grid[0], 0.0, first_step, -1.0, -1.0])
+    work = np.array([t_grid[0], 0.0, first_step, -1.0, -1.0, first_step])
     ints = np.zeros(11, dtype=np.int64)
     ints[[I_NFEV, I_NJEV, I_SAMPLE, I_CURRENT_JAC]] = 1
     ints[I_STATUS] = RUNNING
-    arrays = (y, f, np.empty(n), np.empty((3, n)), J, np.empty((n, n)), np.empty(n, np.int64),
-              np.empty((n, n), np.complex128), np.empty(n, np.int64), Y)
+    m = N_POSITIONS[system]
+    arrays = (y, f, np.empty(n), np.empty((3, n)), J, np.empty((m, m)), np.empty(m, np.int64),
+              np.empty((m, m), np.complex128), np.empty(m, np.int64), Y)
     start = time.perf_counter()
     t_stop = t_grid[0]
     reason = ""
