@@ -313,13 +313,23 @@ def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoa
         wall_left = settings.max_wall_s - (time.perf_counter() - start)
         steps_left = settings.max_steps - total.steps
         # A level costs more steps than the one before (by the last ratio, measured up
-        # to about 4 on spring cores): one that cannot fit in what is left is not started.
+        # to about 4 on spring cores): one that cannot fit in what is left is not started,
+        # neither in all nor in its first chunk, which the pro-rata budget allows only
+        # its share of (spring cores spend most of their steps in the start-up: one
+        # started regardless was stopped there, after 0.1-0.2 of the budget, for nothing).
         if len(levels) >= 2:
             ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
             expected = levels[-1]["steps"] * ratio
+            expected_first = levels[-1]["first_chunk_steps"] * ratio
+            allowed_first = steps_left * (levels[-1]["chunk_s"] / t_grid[-1] + stiff.STARTUP_GRACE)
             if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
                 stop = (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
                         f"{steps_left} of the run's budget left")
+                break
+            if expected_first > allowed_first:
+                stop = (f"DELTA {delta:g} m not tried: its first {levels[-1]['chunk_s']:g} s "
+                        f"would need about {expected_first:.3g} steps, the pro-rata budget "
+                        f"allows {allowed_first:.3g}")
                 break
         if wall_left <= 0 or steps_left <= 0:
             stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"

@@ -440,8 +440,9 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
 
     Returns (states, stats, counts, reason): reason "" when ok; counts are the
     Jacobian evaluations and LU decompositions (scipy's njev, nlu), the steps
-    halved after the Newton iteration failed, and the steps rejected by the
-    error estimate.
+    halved after the Newton iteration failed, the steps rejected by the
+    error estimate, and the steps taken in the first chunk (the start-up, where
+    stiff cores cost most: up to 90 % of a run's steps in its first 2 s).
     """
     n = N_STATES[system]
     y = np.array(y0, dtype=np.float64)
@@ -461,9 +462,12 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     start = time.perf_counter()
     t_stop = t_grid[0]
     reason = ""
+    first_chunk_steps = -1
     while ints[I_STATUS] == RUNNING:
         t_stop += chunk_s
         radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps, work, ints, *arrays)
+        if first_chunk_steps < 0:
+            first_chunk_steps = int(ints[I_STEPS])
         if ints[I_STATUS] == RUNNING and time.perf_counter() - start > max_wall_s:
             reason = f"wall-time budget exceeded: {max_wall_s:g} s by t = {work[W_T]:.6g} s"
             break
@@ -473,5 +477,6 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     stats = SolverStats(steps=int(ints[I_STEPS]), function_evaluations=int(ints[I_NFEV]),
                         wall_s=time.perf_counter() - start)
     counts = {"jacobian_evaluations": int(ints[I_NJEV]), "lu_decompositions": int(ints[I_NLU]),
-              "newton_failures": int(ints[I_NEWTON_FAILED]), "rejected_steps": int(ints[I_REJECTED])}
+              "newton_failures": int(ints[I_NEWTON_FAILED]), "rejected_steps": int(ints[I_REJECTED]),
+              "first_chunk_steps": first_chunk_steps, "chunk_s": chunk_s}
     return Y, stats, counts, reason
