@@ -222,12 +222,16 @@ def stiff_tolerances(accuracy: float, delta: float) -> tuple[float, float]:
     """(rtol, atol) of the stiff path at core width `delta`.
 
     rtol = 1e-4 accuracy: the kinks at |x| = delta need it (measured: rtol 1e-8
-    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100:
-    the core must be resolved (atol 1e-8 at delta 1e-8 moved the RMS by 3e-5),
-    while a smaller atol only resolves fast, tiny oscillations on stiff spring
-    cores that carry no RMS (s_fs = 0.065: 9x the steps for 1.5e-6).
+    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100 at
+    accuracies up to 3.3e-6: the core must be resolved (atol 1e-8 at delta 1e-8
+    moved the RMS by 3e-5), while a smaller atol only resolves fast, tiny
+    oscillations on stiff spring cores that carry no RMS (s_fs = 0.065: 9x the
+    steps for 1.5e-6). Looser accuracies loosen it, 3000 accuracy delta, to
+    delta/30 at most: at delta 1e-6 against delta/1000 (rtol 1e-10), on d_rs 5 %,
+    d_fs 15 %, s_fs 10 and 35 %, s_rt 10 and 40 %, s_rs 30 %, s_ft 40 %, delta/30
+    moved the RMS by at most 2.7e-6 (delta/100: 3.9e-6) in 1.3-2x fewer steps.
     """
-    return 1e-4 * accuracy, 0.01 * delta
+    return 1e-4 * accuracy, delta * min(1 / 30, max(0.01, 3000.0 * accuracy))
 
 
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
