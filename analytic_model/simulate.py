@@ -386,7 +386,7 @@ def _estimate(d: list[float]) -> float:
     drop per decade, 0.12, 0.11, 0.10, 0.10), so a larger drop is partly chance
     (spring cores wander: s_rt = 0.22 dropped 100x, then rose 3x).
     """
-    return max(d[-1], 0.1 * d[-2])
+    return max(d[-1], d[-2] / 10)
 
 
 def _converged(levels, accuracy: float) -> bool:
