@@ -36,6 +36,21 @@ ERROR_EXPONENT = -1.0 / 8.0
 
 # Kernel status codes
 RUNNING, DONE, STEP_BUDGET, STEP_TOO_SMALL, NON_FINITE = 0, 1, 2, 3, 4
+STARTUP_GRACE = 0.02  # of the step budget, beyond its pro-rata share (`over_budget`)
+
+
+@njit(cache=True, inline="always")
+def min_step(t):
+    """The smallest step a kernel takes at t: ten units of t's round-off."""
+    return 10.0 * abs(np.nextafter(t, np.inf) - t)
+
+
+@njit(cache=True, inline="always")
+def over_budget(steps, max_steps, t, t_end, grace):
+    """The step budget, checked at every step, also pro rata of simulated time plus a
+    grace (a share of the budget), so a run that crawls stops early instead of after
+    the whole budget."""
+    return t < t_end and (steps >= max_steps or steps > max_steps * (t / t_end + grace))
 
 
 @njit(cache=True, inline="always")
@@ -73,12 +88,12 @@ def dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y):
             break
         if t >= t_stop:
             break
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs < min_step:
-            h_abs = min_step
+        h_min = min_step(t)
+        if h_abs < h_min:
+            h_abs = h_min
         rejected = False
         while True:
-            if h_abs < min_step:
+            if h_abs < h_min:
                 status = STEP_TOO_SMALL
                 break
             t_new = min(t + h_abs, t_end)
@@ -156,10 +171,7 @@ def dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y):
             f[i] = K[N_STAGES, i]
             if not math.isfinite(y[i]):
                 status = NON_FINITE
-        # The step budget is also checked pro rata (plus a 2 % grace), so a run that
-        # crawls is stopped early instead of after the whole budget.
-        if status == RUNNING and t < t_end and (
-                steps >= max_steps or steps > max_steps * (t / t_end + 0.02)):
+        if status == RUNNING and over_budget(steps, max_steps, t, t_end, STARTUP_GRACE):
             status = STEP_BUDGET
     work[0] = t
     work[1] = h_abs
@@ -177,6 +189,31 @@ _REASONS = {STEP_BUDGET: "step budget exceeded: {steps} steps by t = {t:.6g} s "
             NON_FINITE: "non-finite state or error estimate at t = {t:.6g} s"}
 
 
+def run_chunks(advance, status, t_now, steps, max_steps: int, max_wall_s: float,
+               chunk_s: float, t_start: float = 0.0):
+    """Drive a kernel: `advance(t_stop)` for t_stop = t_start + chunk_s, + 2 chunk_s, ...
+    while `status()` is RUNNING, checking the wall-clock budget between chunks.
+
+    Returns (reason, wall_s, steps after the first chunk); reason "" when the kernel
+    finished.
+    """
+    start = time.perf_counter()
+    t_stop = t_start
+    reason = ""
+    first_chunk_steps = -1
+    while status() == RUNNING:
+        t_stop += chunk_s
+        advance(t_stop)
+        if first_chunk_steps < 0:
+            first_chunk_steps = steps()
+        if status() == RUNNING and time.perf_counter() - start > max_wall_s:
+            reason = f"wall-time budget exceeded: {max_wall_s:g} s by t = {t_now():.6g} s"
+            break
+    if status() in _REASONS:
+        reason = _REASONS[status()].format(steps=steps(), t=t_now(), max_steps=max_steps)
+    return reason, time.perf_counter() - start, first_chunk_steps
+
+
 def integrate_compiled(q: np.ndarray, t_grid: np.ndarray, rtol: float, atol: float,
                        max_steps: int, max_wall_s: float, chunk_s: float = 5.0):
     """Solve onto t_grid from rest. Returns (states, stats, reason); reason "" when ok."""
@@ -185,17 +222,9 @@ def integrate_compiled(q: np.ndarray, t_grid: np.ndarray, rtol: float, atol: flo
     work[1] = 1e-6  # first step; the controller grows it within a few steps
     work[10:18] = equations.rhs(0.0, work[2:10], q)
     ints = np.array([0, 1, 1, RUNNING], dtype=np.int64)
-    start = time.perf_counter()
-    t_stop = 0.0
-    reason = ""
-    while ints[3] == RUNNING:
-        t_stop += chunk_s
-        dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y)
-        if ints[3] == RUNNING and time.perf_counter() - start > max_wall_s:
-            reason = f"wall-time budget exceeded: {max_wall_s:g} s by t = {work[0]:.6g} s"
-            break
-    if ints[3] in _REASONS:
-        reason = _REASONS[int(ints[3])].format(steps=int(ints[0]), t=work[0], max_steps=max_steps)
-    stats = SolverStats(steps=int(ints[0]), function_evaluations=int(ints[1]),
-                        wall_s=time.perf_counter() - start)
+    reason, wall_s, _ = run_chunks(
+        lambda t_stop: dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y),
+        lambda: int(ints[3]), lambda: work[0], lambda: int(ints[0]), max_steps, max_wall_s,
+        chunk_s)
+    stats = SolverStats(steps=int(ints[0]), function_evaluations=int(ints[1]), wall_s=wall_s)
     return Y, stats, reason

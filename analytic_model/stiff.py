@@ -26,13 +26,13 @@ rata of simulated time like `fast`.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from numba import njit
 
 from . import equations, oscillator
-from .fast import DONE, NON_FINITE, RUNNING, STEP_BUDGET, STEP_TOO_SMALL, _REASONS
+from .fast import (DONE, NON_FINITE, RUNNING, STEP_BUDGET, STEP_TOO_SMALL, min_step,
+                   over_budget, run_chunks)
 from firetruck_core import SolverStats
 
 TRUCK, TRUCK_ENERGY, OSCILLATOR = 0, 1, 2
@@ -302,18 +302,18 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
             break
         if t >= t_stop:
             break
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        h_min = min_step(t)
         h_abs = work[W_H_ABS]
         h_abs_old = work[W_H_ABS_OLD]
         error_norm_old = work[W_ERR_OLD]
-        if h_abs < min_step:
-            h_abs = min_step
+        if h_abs < h_min:
+            h_abs = h_min
             h_abs_old = -1.0
             error_norm_old = -1.0
         rejected = False
         accepted = False
         while not accepted:
-            if h_abs < min_step:
+            if h_abs < h_min:
                 status = STEP_TOO_SMALL
                 break
             t_new = min(t + h_abs, t_end)
@@ -422,9 +422,7 @@ def radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps,
         for i in range(n):
             if not math.isfinite(y[i]):
                 status = NON_FINITE
-        steps = ints[I_STEPS]
-        if status == RUNNING and t < t_end and (
-                steps >= max_steps or steps > max_steps * (t / t_end + STARTUP_GRACE)):
+        if status == RUNNING and over_budget(ints[I_STEPS], max_steps, t, t_end, STARTUP_GRACE):
             status = STEP_BUDGET
         if status != RUNNING:
             break
@@ -459,23 +457,13 @@ def integrate(system: int, q: np.ndarray, t_grid: np.ndarray, y0: np.ndarray, rt
     m = N_POSITIONS[system]
     arrays = (y, f, np.empty(n), np.empty((3, n)), J, np.empty((m, m)), np.empty(m, np.int64),
               np.empty((m, m), np.complex128), np.empty(m, np.int64), Y)
-    start = time.perf_counter()
-    t_stop = t_grid[0]
-    reason = ""
-    first_chunk_steps = -1
-    while ints[I_STATUS] == RUNNING:
-        t_stop += chunk_s
-        radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps, work, ints, *arrays)
-        if first_chunk_steps < 0:
-            first_chunk_steps = int(ints[I_STEPS])
-        if ints[I_STATUS] == RUNNING and time.perf_counter() - start > max_wall_s:
-            reason = f"wall-time budget exceeded: {max_wall_s:g} s by t = {work[W_T]:.6g} s"
-            break
-    if ints[I_STATUS] in _REASONS:
-        reason = _REASONS[int(ints[I_STATUS])].format(steps=int(ints[I_STEPS]), t=work[W_T],
-                                                       max_steps=max_steps)
+    reason, wall_s, first_chunk_steps = run_chunks(
+        lambda t_stop: radau_chunk(system, q, t_grid, t_stop, rtol, atol, max_steps, work, ints,
+                                   *arrays),
+        lambda: int(ints[I_STATUS]), lambda: work[W_T], lambda: int(ints[I_STEPS]), max_steps,
+        max_wall_s, chunk_s, t_grid[0])
     stats = SolverStats(steps=int(ints[I_STEPS]), function_evaluations=int(ints[I_NFEV]),
-                        wall_s=time.perf_counter() - start)
+                        wall_s=wall_s)
     counts = {"jacobian_evaluations": int(ints[I_NJEV]), "lu_decompositions": int(ints[I_NLU]),
               "newton_failures": int(ints[I_NEWTON_FAILED]), "rejected_steps": int(ints[I_REJECTED]),
               "first_chunk_steps": first_chunk_steps, "chunk_s": chunk_s}
