@@ -39,26 +39,32 @@ ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-
 # Measured choices of the paths (the figures: README, low-exponent region).
 STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
 DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
-# The explicit path's rtol from the accuracy: accuracy / 100 (1e-9 at simulate's default
-# accuracy 1e-7, 1e-7 at the study's 1e-5), at most RTOL_FROM_ACCURACY_MAX, the loosest
-# rtol whose error was measured within accuracy / 2 (rtol 1e-6 gave up to 2.2e-4).
-RTOL_PER_ACCURACY = 0.01
-RTOL_FROM_ACCURACY_MAX = 1e-7
-# The explicit path's error estimate: the worst relative RMS error measured against
-# DOP853 at rtol 1e-12 (atol 1e-12 as the default; 321 study points, the 23 parameters
-# at 15 levels from 1 to 200 %, plus 16 points with exponents from 0.506 to 0.88), with
-# margin, at the tabled rtol at or above the run's (rtol, every exponent >= 1, an
-# exponent in [0.5, 1)); measured worst: 2.2e-7 / 6.3e-6 at rtol 1e-9, 9.5e-7 / 8.2e-6 at
-# 1e-8, 2.4e-6 / 4.9e-6 at 1e-7, 2.2e-4 / 1.6e-5 at 1e-6. Not proportional to rtol: it
-# does not shrink below 1e-9, and with an exponent below 1 (the law's slope is infinite
-# at zero) it stays near 1e-5 at any rtol. Beyond 1e-6: proportional (unmeasured).
-EXPLICIT_ERRORS = ((1e-9, 3e-7, 1.2e-5), (1e-8, 1.5e-6, 1.2e-5), (1e-7, 4e-6, 1.2e-5),
-                   (1e-6, 3e-4, 3e-4))
+# The explicit path's rtol from the accuracy: accuracy / 300 within [1e-9, 3e-8] (1e-9 at
+# simulate's default accuracy 1e-7, 3e-8 at the study's 1e-5). Measured over the 4394
+# explicit runs of the default study against the same runs at rtol 1e-9: at 3e-8 every run
+# within 3e-6 (exponents >= 1) and 5.5e-6 (an exponent in [0.5, 1)) but one (d_rs = 165 %,
+# 2e-5: a point whose RMS moves by that much with round-off-level changes of the
+# equations; 6e-6 against rtol 1e-12 of the same code); at 1e-7 up to 1.3e-5 (m = 4 %,
+# c_rs = 18 %), so not looser.
+RTOL_PER_ACCURACY = 1 / 300
+RTOL_FROM_ACCURACY = (1e-9, 3e-8)
+# The explicit path's error estimate: the worst relative RMS error measured (against
+# DOP853 at rtol 1e-12 on 337 study points: the 23 parameters at 15 levels from 1 to 200 %
+# and 16 points with exponents from 0.506 to 0.88; at 3e-8 and 1e-7 also over the whole
+# study, above), with margin, at the tabled rtol at or above the run's: (rtol, every
+# exponent >= 1, an exponent in [0.5, 1)); measured worst: 2.2e-7 / 6.3e-6 at rtol 1e-9,
+# 9.5e-7 / 8.2e-6 at 1e-8, 3e-6 / 5.5e-6 at 3e-8, 1.3e-5 / 1.6e-5 at 1e-7, 2.2e-4 /
+# 1.6e-5 at 1e-6. Not proportional to rtol: it does not shrink below 1e-9, and with an
+# exponent below 1 (the law's slope is infinite at zero) it stays near 1e-5 at any rtol.
+# Beyond 1e-6: proportional (unmeasured).
+EXPLICIT_ERRORS = ((1e-9, 3e-7, 1.2e-5), (1e-8, 1.5e-6, 1.2e-5), (3e-8, 4e-6, 1.2e-5),
+                   (1e-7, 2e-5, 2e-5), (1e-6, 3e-4, 3e-4))
 
 
 def explicit_rtol(accuracy: float) -> float:
     """The explicit path's rtol when none is given (see RTOL_PER_ACCURACY)."""
-    return min(RTOL_FROM_ACCURACY_MAX, RTOL_PER_ACCURACY * accuracy)
+    low, high = RTOL_FROM_ACCURACY
+    return min(high, max(low, RTOL_PER_ACCURACY * accuracy))
 
 
 def explicit_error_estimate(rtol: float, below_1: bool) -> float:
@@ -87,7 +93,8 @@ class Settings:
     integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
     "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
     scipy's OdeSolver classes) and its tolerances `rtol` (default: from the
-    accuracy, `explicit_rtol`: 1e-9 at the default accuracy 1e-7), `atol`; the budgets that
+    accuracy, `explicit_rtol`: 1e-9 at the default accuracy 1e-7, 3e-8 at the
+    study's 1e-5), `atol`; the budgets that
     stop a run that crawls (`max_steps`: per solve on the explicit path, for all
     DELTA levels together on the stiff path; `max_wall_s` per run). A
     `linear_core` > 0 fixes DELTA (no continuation) on either path.

@@ -223,7 +223,12 @@ def section_accuracy(names, accuracy):
         above += e > accuracy
         if stiff:
             n_stiff += 1
-            within_bar += e <= max(r.error_estimate, ref.error_estimate, accuracy)
+            bar = max(r.error_estimate, ref.error_estimate, accuracy)
+            within_bar += e <= bar
+            if e > bar:
+                print(f"  outside its error bar: {n} at {lvl} %: {r.rms:.7g} (estimate "
+                      f"{r.error_estimate:.2g}) against {ref.rms:.7g} (estimate "
+                      f"{ref.error_estimate:.2g}): {e:.2g}")
             worst_stiff = max(worst_stiff, (e, f"{n} at {lvl} %, estimate {r.error_estimate:.2g}"))
         else:
             worst_explicit = max(worst_explicit, (e, f"{n} at {lvl} %"))

@@ -211,13 +211,15 @@ def test_linear_core_converges_to_the_spec_model():
 
 def test_explicit_rtol_follows_the_accuracy_unless_given():
     assert Settings().rtol == 1e-9  # simulate's default accuracy 1e-7: unchanged
-    assert Settings(accuracy=1e-5).rtol == 1e-7  # the study accuracy
-    assert Settings(accuracy=1e-2).rtol == 1e-7  # no looser than measured
+    assert Settings(accuracy=1e-5).rtol == 3e-8  # the study accuracy
+    assert Settings(accuracy=1e-6).rtol == pytest.approx(1e-6 / 300)
+    assert Settings(accuracy=1e-2).rtol == 3e-8  # no looser than measured
     assert Settings(accuracy=1e-5, rtol=1e-10).rtol == 1e-10  # the user's rtol is kept
 
 
-@pytest.mark.parametrize("name, level", [("m", 1), ("lambda", 1), ("k_rt", 200), ("d_rs", 200),
-                                         ("c_fs", 50), ("s_fs", 39), ("s_rs", 40), ("s_rt", 46)])
+@pytest.mark.parametrize("name, level", [("m", 1), ("m", 4), ("c_rs", 18), ("lambda", 1),
+                                         ("k_rt", 200), ("d_rs", 200), ("s_fs", 39),
+                                         ("s_rs", 40), ("s_rt", 46)])
 def test_explicit_path_at_the_study_accuracy_is_within_its_estimate(name, level):
     # Truth: the same equations solved tightly (compiled DOP853 at rtol 1e-12, itself held
     # to scipy's DOP853 above); the points are the worst of the measured sample, and
@@ -226,5 +228,5 @@ def test_explicit_path_at_the_study_accuracy_is_within_its_estimate(name, level)
     p = p0.replace({name: p0[name] * level / 100})
     r = simulate(p, Settings(accuracy=1e-5))
     ref = simulate(p, Settings(rtol=1e-12, atol=1e-15, path="explicit", max_steps=10**8))
-    assert r.ok and ref.ok and r.solver["path"] == "explicit" and r.solver["rtol"] == 1e-7
+    assert r.ok and ref.ok and r.solver["path"] == "explicit" and r.solver["rtol"] == 3e-8
     assert abs(r.rms - ref.rms) / ref.rms <= r.error_estimate <= 1.2e-5

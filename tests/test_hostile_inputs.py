@@ -46,13 +46,13 @@ def test_an_empty_directory_argument_is_refused(tmp_path, capsys, argv, monkeypa
 def test_a_default_written_out_on_resume_is_the_same_sweep(tmp_path, capsys):
     assert cli.main([*SWEEP, "--out", str(tmp_path)]) == cli.EXIT_OK
     # The analytic defaults in a sweep (analytic_model.Settings at the study accuracy
-    # 1e-5): rtol = accuracy / 100 = 1e-7, max_wall_s 600 s.
-    assert cli.main([*SWEEP, "--rtol", "1e-7", "--max-wall-s", "600",
+    # 1e-5): rtol 3e-8 (analytic_model.simulate.explicit_rtol), max_wall_s 600 s.
+    assert cli.main([*SWEEP, "--rtol", "3e-8", "--max-wall-s", "600",
                      "--out", str(tmp_path)]) == cli.EXIT_OK
     assert len(store.read_provenance(tmp_path)["sessions"]) == 1  # nothing was rerun
     capsys.readouterr()
     exit_2_one_line(capsys, [*SWEEP, "--rtol", "1e-8", "--out", str(tmp_path)],
-                    "analytic settings differ: rtol = 1e-07 stored, 1e-08 requested")
+                    "analytic settings differ: rtol = 3e-08 stored, 1e-08 requested")
 
 
 def test_stop_is_always_the_last_level():
