@@ -254,14 +254,16 @@ def section_growth(points, accuracy, growth_max):
         chunk = (region * (n // max(len(region), 1) + 1))[:n]
         _, w = run_all(chunk, default)
         print(f"  {n:5d} runs: {n / w:7.1f} runs/s")
-    print("cost per run against simulated time (nominal):")
+    print("cost per run against simulated time (nominal; the fastest of 5 after one unmeasured):")
     for t_end in (10.0, 50.0, 200.0):
         s = Settings(grid=OutputGrid(t_end=t_end), accuracy=accuracy)
-        start = time.perf_counter()
+        r = simulate(nominal(), s)
+        best = math.inf
         for _ in range(5):
-            r = simulate(nominal(), s)
-        print(f"  {t_end:5.0f} s simulated: {(time.perf_counter() - start) / 5 * 1e3:.1f} ms/run "
-              f"({r.stats.steps} steps)")
+            start = time.perf_counter()
+            simulate(nominal(), s)
+            best = min(best, time.perf_counter() - start)
+        print(f"  {t_end:5.0f} s simulated: {best * 1e3:.1f} ms/run ({r.stats.steps} steps)")
 
 
 def main() -> None:
