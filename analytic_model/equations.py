@@ -44,8 +44,8 @@ from firetruck_core.road import ProfileRoad, SineRoad
  P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
  P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
  P_CORE, P_PROFILE, P_SPEED, P_WHEELBASE, P_PROFILE_START, P_PROFILE_DS,
- P_PROFILE_N, P_COS_WTD, P_SIN_WTD) = range(39)
-N_PACKED = 39  # the profile's coefficients follow, 4 per interval (ascending powers)
+ P_PROFILE_N) = range(37)
+N_PACKED = 37  # the profile's coefficients follow, 4 per interval (ascending powers)
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
@@ -76,8 +76,6 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     else:
         q[P_AMP] = drive.road.A
         q[P_OMEGA] = drive.omega
-        q[P_COS_WTD] = math.cos(drive.omega * drive.delay)
-        q[P_SIN_WTD] = math.sin(drive.omega * drive.delay)
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G
@@ -152,15 +150,11 @@ def road(t, q):
         return z_f, v * slope_f, z_r, v * slope_r
     A = q[P_AMP]
     w = q[P_OMEGA]
-    sin_wt = math.sin(w * t)
-    cos_wt = math.cos(w * t)
+    u_f = A * math.sin(w * t)
+    du_f = A * w * math.cos(w * t)
     if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:
-        return A * sin_wt, A * w * cos_wt, 0.0, 0.0
-    # the rear wheel's sin(w (t - T_d)) and cos(w (t - T_d)) by the angle-difference
-    # formulas: one sine and one cosine per call instead of four
-    sin_wtr = sin_wt * q[P_COS_WTD] - cos_wt * q[P_SIN_WTD]
-    cos_wtr = cos_wt * q[P_COS_WTD] + sin_wt * q[P_SIN_WTD]
-    return A * sin_wt, A * w * cos_wt, A * sin_wtr, A * w * cos_wtr
+        return u_f, du_f, 0.0, 0.0
+    return u_f, du_f, A * math.sin(w * tr), A * w * math.cos(w * tr)
 
 
 @njit(cache=True, inline="always")
