@@ -85,7 +85,7 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     return q
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def power_law(k, n, D, core):
     """k * sgn(D) * |D|**n : the spring law, and the damper law on the rate.
 
@@ -98,7 +98,7 @@ def power_law(k, n, D, core):
     return k * math.copysign(abs(D) ** n, D)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def power_law_slope(k, n, D, core):
     """d power_law / dD = k n |D|**(n-1); k core**(n-1) inside the linear core.
 
@@ -121,7 +121,7 @@ def power_law_energy(k, n, D, core):
     return k * abs(D) ** (n + 1.0) / (n + 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def profile_at(s, q):
     """Elevation and slope dz/ds of the packed profile at distance s (flat beyond its ends)."""
     start, ds, n = q[P_PROFILE_START], q[P_PROFILE_DS], int(q[P_PROFILE_N])
@@ -137,7 +137,7 @@ def profile_at(s, q):
             q[c + 1] + x * (2.0 * q[c + 2] + 3.0 * x * q[c + 3]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def road(t, q):
     """Road heights and rates under the front and rear tire: (u_f, u_f', u_r, u_r')."""
     tr = t - q[P_TD]
@@ -157,7 +157,7 @@ def road(t, q):
     return u_f, du_f, A * math.sin(w * tr), A * w * math.cos(w * tr)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def deflections(t, y, q):
     """Deflections and their rates (D_sf, D_sr, D_tf, D_tr, D_sf', D_sr', D_tf', D_tr'), plus cos(phi) factor."""
     x_m, phi, x_f, x_r, v_m, w_phi, v_f, v_r = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
@@ -181,7 +181,7 @@ def deflections(t, y, q):
     return D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forces(t, y, q):
     """Connector forces (F_sf, F_sr, F_tf, F_tr) of spec section 2, and cos(phi) factor."""
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, y, q)
@@ -193,7 +193,7 @@ def forces(t, y, q):
     return F_sf, F_sr, F_tf, F_tr, c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accelerations(t, y, q):
     """(x_m'', phi'', x_f'', x_r'') from the equations of motion (spec section 3)."""
     F_sf, F_sr, F_tf, F_tr, c = forces(t, y, q)
@@ -205,7 +205,7 @@ def accelerations(t, y, q):
     return acc_m, acc_phi, acc_f, acc_r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs_into(t, y, q, dy):
     """First-order form, written into dy (no allocation)."""
     acc_m, acc_phi, acc_f, acc_r = accelerations(t, y, q)

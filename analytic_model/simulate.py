@@ -39,15 +39,41 @@ ACCURACY_RANGE = (1e-8, 0.1)  # relative RMS error; the stiff path's rtol is 1e-
 # Measured choices of the paths (the figures: README, low-exponent region).
 STIFF_BELOW = 0.5  # auto: the stiff path when the smallest exponent is below this
 DELTAS = tuple(10.0 ** -k for k in range(3, 11))  # the continuation: 1e-3 m (m/s) down to 1e-10
-# The explicit path's relative RMS error per unit rtol, measured at rtol 1e-9 against
-# rtol 1e-11..1e-12 on study points: at most 1.6e-7 with every exponent >= 1 (220
-# points over the 23 parameters), 2.8e-6 with an exponent in [0.5, 1) (the slope
-# of the law is infinite at zero there; worst at s_fs = 0.5). Proportional to rtol
-# above 1e-9 (rtol 1e-8: at most 2.8e-6, resp. 1.6e-6), not below it (rtol 1e-10
-# still gave 1.7e-7, resp. 1.1e-6): RTOL_FLOOR.
-EXPLICIT_ERROR_PER_RTOL = 300.0
-EXPLICIT_ERROR_PER_RTOL_BELOW_1 = 3000.0
-RTOL_FLOOR = 1e-9
+# The explicit path's rtol from the accuracy: accuracy / 300 within [1e-9, 3e-8] (1e-9 at
+# simulate's default accuracy 1e-7, 3e-8 at the study's 1e-5). Measured over the 4394
+# explicit runs of the default study against the same runs at rtol 1e-9: at 3e-8 every run
+# within 3e-6 (exponents >= 1) and 5.5e-6 (an exponent in [0.5, 1)) but one (d_rs = 165 %,
+# 2e-5: a point whose RMS moves by that much with round-off-level changes of the
+# equations; 6e-6 against rtol 1e-12 of the same code); at 1e-7 up to 1.3e-5 (m = 4 %,
+# c_rs = 18 %), so not looser.
+RTOL_PER_ACCURACY = 1 / 300
+RTOL_FROM_ACCURACY = (1e-9, 3e-8)
+# The explicit path's error estimate: the worst relative RMS error measured (against
+# DOP853 at rtol 1e-12 on 337 study points: the 23 parameters at 15 levels from 1 to 200 %
+# and 16 points with exponents from 0.506 to 0.88; at 3e-8 and 1e-7 also over the whole
+# study, above), with margin, at the tabled rtol at or above the run's: (rtol, every
+# exponent >= 1, an exponent in [0.5, 1)); measured worst: 2.2e-7 / 6.3e-6 at rtol 1e-9,
+# 9.5e-7 / 8.2e-6 at 1e-8, 3e-6 / 5.5e-6 at 3e-8, 1.3e-5 / 1.6e-5 at 1e-7, 2.2e-4 /
+# 1.6e-5 at 1e-6. Not proportional to rtol: it does not shrink below 1e-9, and with an
+# exponent below 1 (the law's slope is infinite at zero) it stays near 1e-5 at any rtol.
+# Beyond 1e-6: proportional (unmeasured).
+EXPLICIT_ERRORS = ((1e-9, 3e-7, 1.2e-5), (1e-8, 1.5e-6, 1.2e-5), (3e-8, 4e-6, 1.2e-5),
+                   (1e-7, 2e-5, 2e-5), (1e-6, 3e-4, 3e-4))
+
+
+def explicit_rtol(accuracy: float) -> float:
+    """The explicit path's rtol when none is given (see RTOL_PER_ACCURACY)."""
+    low, high = RTOL_FROM_ACCURACY
+    return min(high, max(low, RTOL_PER_ACCURACY * accuracy))
+
+
+def explicit_error_estimate(rtol: float, below_1: bool) -> float:
+    """The explicit path's error estimate at `rtol` (EXPLICIT_ERRORS)."""
+    for tabled, worst, worst_below_1 in EXPLICIT_ERRORS:
+        if rtol <= tabled * (1 + 1e-9):
+            return worst_below_1 if below_1 else worst
+    tabled, worst, worst_below_1 = EXPLICIT_ERRORS[-1]
+    return (worst_below_1 if below_1 else worst) * rtol / tabled
 
 
 @dataclass(frozen=True)
@@ -66,7 +92,9 @@ class Settings:
     at (the stiff path's stopping tolerance; it also sets the stiff path's
     integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
     "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
-    scipy's OdeSolver classes) and its tolerances `rtol`, `atol`; the budgets that
+    scipy's OdeSolver classes) and its tolerances `rtol` (default: from the
+    accuracy, `explicit_rtol`: 1e-9 at the default accuracy 1e-7, 3e-8 at the
+    study's 1e-5), `atol`; the budgets that
     stop a run that crawls (`max_steps`: per solve on the explicit path, for all
     DELTA levels together on the stiff path; `max_wall_s` per run). A
     `linear_core` > 0 fixes DELTA (no continuation) on either path.
@@ -81,7 +109,7 @@ class Settings:
     road: RoadSpec = field(default_factory=RoadSpec)
     method: str = "DOP853"
     backend: str = "numba"
-    rtol: float = 1e-9
+    rtol: float | None = None  # None: explicit_rtol(accuracy)
     atol: float = 1e-12
     max_steps: int = 2_000_000
     max_wall_s: float = 600.0
@@ -107,6 +135,8 @@ class Settings:
         if not (math.isfinite(self.accuracy) and ACCURACY_RANGE[0] <= self.accuracy <= ACCURACY_RANGE[1]):
             raise ValueError(f"accuracy = {self.accuracy!r} must be in "
                              f"[{ACCURACY_RANGE[0]:g}, {ACCURACY_RANGE[1]:g}] (relative RMS error)")
+        if self.rtol is None:
+            object.__setattr__(self, "rtol", explicit_rtol(self.accuracy))
         if self.backend == "numba" and self.method != "DOP853":
             raise ValueError(f"method {self.method!r} needs backend 'scipy' "
                              "(the numba backend is DOP853 only)")
@@ -199,12 +229,16 @@ def stiff_tolerances(accuracy: float, delta: float) -> tuple[float, float]:
     """(rtol, atol) of the stiff path at core width `delta`.
 
     rtol = 1e-4 accuracy: the kinks at |x| = delta need it (measured: rtol 1e-8
-    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100:
-    the core must be resolved (atol 1e-8 at delta 1e-8 moved the RMS by 3e-5),
-    while a smaller atol only resolves fast, tiny oscillations on stiff spring
-    cores that carry no RMS (s_fs = 0.065: 9x the steps for 1.5e-6).
+    moved the RMS by 1e-5, 1e-9 by 3e-8, at d_rs = 0.11). atol = delta/100 at
+    accuracies up to 3.3e-6: the core must be resolved (atol 1e-8 at delta 1e-8
+    moved the RMS by 3e-5), while a smaller atol only resolves fast, tiny
+    oscillations on stiff spring cores that carry no RMS (s_fs = 0.065: 9x the
+    steps for 1.5e-6). Looser accuracies loosen it, 3000 accuracy delta, to
+    delta/30 at most: at delta 1e-6 against delta/1000 (rtol 1e-10), on d_rs 5 %,
+    d_fs 15 %, s_fs 10 and 35 %, s_rt 10 and 40 %, s_rs 30 %, s_ft 40 %, delta/30
+    moved the RMS by at most 2.7e-6 (delta/100: 3.9e-6) in 1.3-2x fewer steps.
     """
-    return 1e-4 * accuracy, 0.01 * delta
+    return 1e-4 * accuracy, delta * min(1 / 30, max(0.01, 3000.0 * accuracy))
 
 
 def simulate(params: ParameterSet, settings: Settings | None = None) -> Response:
@@ -239,14 +273,13 @@ def _explicit(params: ParameterSet, settings: Settings, road: SineRoad | Profile
                                                    settings.max_steps, settings.max_wall_s)
     else:
         Y, stats, reason = integrate_scipy(q, t_grid, settings)
-    n_min = smallest_exponent(params)
-    per_rtol = EXPLICIT_ERROR_PER_RTOL if n_min >= 1.0 else EXPLICIT_ERROR_PER_RTOL_BELOW_1
-    estimate = per_rtol * max(settings.rtol, RTOL_FLOOR)
+    below_1 = smallest_exponent(params) < 1.0
+    estimate = explicit_error_estimate(settings.rtol, below_1)
     solver = {**settings.solver_record(), "path": "explicit", "path_reason": why,
               "error_estimate": estimate,
-              "error_estimate_basis": f"{per_rtol:g} x max(rtol, {RTOL_FLOOR:g}) (the worst "
-                                      "measured against a tight solve on the study points, "
-                                      f"exponents {'>= 1' if n_min >= 1.0 else 'below 1'})"}
+              "error_estimate_basis": "the worst measured against DOP853 at rtol 1e-12 on study "
+                                      f"points at this rtol, exponents "
+                                      f"{'below 1' if below_1 else '>= 1'} (EXPLICIT_ERRORS)"}
     if reason:
         return failed("analytic", settings.kinematics, params, solver, reason, stats)
     return _response(params, settings, q, t_grid, Y, stats, solver, estimate)
@@ -291,13 +324,23 @@ def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoa
         wall_left = settings.max_wall_s - (time.perf_counter() - start)
         steps_left = settings.max_steps - total.steps
         # A level costs more steps than the one before (by the last ratio, measured up
-        # to about 4 on spring cores): one that cannot fit in what is left is not started.
+        # to about 4 on spring cores): one that cannot fit in what is left is not started,
+        # neither in all nor in its first chunk, which the pro-rata budget allows only
+        # its share of (spring cores spend most of their steps in the start-up: one
+        # started regardless was stopped there, after 0.1-0.2 of the budget, for nothing).
         if len(levels) >= 2:
             ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
             expected = levels[-1]["steps"] * ratio
+            expected_first = levels[-1]["first_chunk_steps"] * ratio
+            allowed_first = steps_left * (levels[-1]["chunk_s"] / t_grid[-1] + stiff.STARTUP_GRACE)
             if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
                 stop = (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
                         f"{steps_left} of the run's budget left")
+                break
+            if expected_first > allowed_first:
+                stop = (f"DELTA {delta:g} m not tried: its first {levels[-1]['chunk_s']:g} s "
+                        f"would need about {expected_first:.3g} steps, the pro-rata budget "
+                        f"allows {allowed_first:.3g}")
                 break
         if wall_left <= 0 or steps_left <= 0:
             stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
@@ -350,7 +393,7 @@ def _estimate(d: list[float]) -> float:
     drop per decade, 0.12, 0.11, 0.10, 0.10), so a larger drop is partly chance
     (spring cores wander: s_rt = 0.22 dropped 100x, then rose 3x).
     """
-    return max(d[-1], 0.1 * d[-2])
+    return max(d[-1], d[-2] / 10)
 
 
 def _converged(levels, accuracy: float) -> bool:
