@@ -35,11 +35,12 @@ from .plan import Plan
 from .sensitivity import dominant_set, step_si
 from .store import write_atomic
 
-# Settings for the physics-or-numerics check: (label, Settings options).
+# Settings for the physics-or-numerics check: (label, Settings options over the study's).
+# The accuracy sets both paths' tolerances (the explicit rtol, the stiff continuation's).
 JUMP_VARIANTS = (
-    ("study setting (rtol 1e-9, 50 s)", {}),
-    ("rtol 1e-7", {"rtol": 1e-7, "atol": 1e-10}),
-    ("rtol 1e-11", {"rtol": 1e-11, "atol": 1e-14}),
+    ("the study's setting (50 s)", {}),
+    ("accuracy 1e-4", {"accuracy": 1e-4}),
+    ("accuracy 1e-7", {"accuracy": 1e-7}),
     ("25 s simulated", {"grid": OutputGrid(t_end=25.0)}),
     ("100 s simulated", {"grid": OutputGrid(t_end=100.0)}),
 )
@@ -140,9 +141,9 @@ def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
         lines += ["## Physics or numerics?", "",
                   "The steps of the analytic study whose SI jumps most above that of their "
                   "neighbours (SI > 0.6 and largest SI / median SI of the ten steps around), "
-                  "each recomputed with other "
-                  "integrator tolerances and simulated times. An SI that stays put under "
-                  "a tighter tolerance is the model's, not the solver's; one that changes with "
+                  "each recomputed at other "
+                  "accuracies (the solver tolerances follow) and simulated times. An SI that stays put at "
+                  "a tighter accuracy is the model's, not the solver's; one that changes with "
                   "the simulated time comes from a response that has not settled (transient "
                   "or irregular motion), a property of the RMS over a fixed record.", "",
                   "| param | step (values) | " + " | ".join(labels) + " |",
