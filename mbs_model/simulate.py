@@ -23,7 +23,9 @@ Every result is therefore computed twice, at h and at 2h; the run is accepted wh
     dRMS(h, 2h) <= accuracy * RMS(h) + atol      and
     max_i |a_i(h) - a_i(2h)| <= series_atol,
 
-where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`). Both
+where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`), and after
+a halving at least the previous comparison's dRMS / 4 (HALVING_FALL: errors at h and 2h that
+happen to agree must not pass as convergence). Both
 left-hand sides bound the error of the h result for any method order >= 1
 (err(h) ~ |X(h) - X(2h)| / (2**p - 1)); the power-law forces are not smooth at zero
 deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2:
@@ -33,9 +35,10 @@ the run's `error_estimate`.
 Otherwise the step is halved (comparing with the previous run) up to `max_refinements`
 times, then the run is reported failed with the estimate, never as a number (with path
 "auto", after at least one halving, it goes to the stiff path instead). A step that is
-unstable (non-finite result at h or 2h) is halved in the same way. The default first step,
-1.25 ms, is the largest at which almost every point of the study passes (at 2.5 ms against
-5 ms hardly any does).
+unstable (non-finite result at h or 2h) is halved in the same way. The first step follows
+from the accuracy (FIRST_STEP): 1.25 ms at the default 1e-6, the largest at which almost
+every point of the study passes (at 2.5 ms against 5 ms hardly any does); 5 ms at the study's
+1e-5, with the series tolerance scaled with the accuracy.
 """
 
 from __future__ import annotations
@@ -69,6 +72,21 @@ DELTAS = {"RK44": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e
 # stable to 2.8; at s_fs = 0.39, DELTA = 1e-6 the RMS error was 2.5e-5 at omega * h = 1.1,
 # 1e-6 at 0.28; the step check halves from here).
 CORE_STEP_PHASE = 1.0
+# The explicit path's first step and series tolerance when not given, from `accuracy` (RK44's
+# RMS error falls roughly as h**2 here; measured on 43 study points, 50 s, against the
+# analytic model at rtol 1e-10: at 1.25 ms at most 1.8e-7 off, at 5 ms at most 3.8e-6 except
+# where the check halves anyway, python benchmarks/bench_mbs.py): 1.25 ms below an accuracy
+# of 1e-5, 5 ms from 1e-5 on (the study's). The series tolerance is 100 * accuracy m/s^2
+# (1e-4 at the default 1e-6): at 5 ms the series of nominal-like points differ from 10 ms by
+# about 8e-4 m/s^2.
+FIRST_STEP = ((1e-5, 5e-3), (0.0, 1.25e-3))  # (accuracy from, first step)
+# max_refinements not given: halvings down to this step whatever the first (1.25 ms / 8).
+FINEST_STEP = 1.5625e-4
+SERIES_ATOL_PER_ACCURACY = 100.0  # m/s^2
+# An order-2 method's RMS difference shrinks by about 4 per step halving: a faster fall is two
+# errors that happen to agree (lambda at 5 %: RMS 8.7e-6 off at 2.5 ms, 1.2e-5 at 1.25 ms,
+# differing by 3e-6), so after a halving the estimate is at least the previous one / 4.
+HALVING_FALL = 4.0
 
 
 @dataclass(frozen=True)
@@ -83,14 +101,16 @@ class Settings:
     Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python").
     `path`: "auto" (`choose_path`, the default), "explicit" or "stiff" (module doc).
     Explicit path: `method` ("RK44", "RK67") and its fixed first `step_size` (must divide
-    the output step); x_m'' from the suspension force sensors, or with
+    the output step; not given: from `accuracy`, FIRST_STEP); x_m'' from the suspension force sensors, or with
     `end_of_step_accelerations` from the body's acceleration sensor at one more RHS
     evaluation per step (same values to round-off). `REFERENCE` holds the previous default
     (1 ms, end-of-step accelerations), the slower path that tests compare the default
     against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
     explicit check's tolerance on the RMS, with `atol`, and the stiff path's stopping
-    tolerance), `series_atol` the explicit check's tolerance on the acceleration series,
-    `max_refinements` the step halvings of the explicit check; `accuracy_check=False` runs the
+    tolerance), `series_atol` the explicit check's tolerance on the acceleration series (not
+    given: SERIES_ATOL_PER_ACCURACY * accuracy),
+    `max_refinements` the step halvings of the explicit check (not given: down to
+    FINEST_STEP, 3 from 1.25 ms, 5 from 5 ms); `accuracy_check=False` runs the
     explicit path once at `step_size` without any check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
     step), and `stiff_refinements`, the step halvings of its check (each doubles the cost of
@@ -107,12 +127,12 @@ class Settings:
     user_functions: str = "symbolic"
     path: str = "auto"
     method: str = "RK44"
-    step_size: float = 1.25e-3
+    step_size: float | None = None
     end_of_step_accelerations: bool = False
     accuracy: float = 1e-6
     atol: float = 1e-12
-    series_atol: float = 1e-4
-    max_refinements: int = 3
+    series_atol: float | None = None
+    max_refinements: int | None = None
     accuracy_check: bool = True
     stiff_step: float = 5e-4
     stiff_refinements: int = 2
@@ -120,6 +140,19 @@ class Settings:
     max_wall_s: float = 600.0
 
     def __post_init__(self):
+        if not (isinstance(self.accuracy, (int, float)) and math.isfinite(self.accuracy)
+                and 0 < self.accuracy < 1):
+            raise ValueError(f"accuracy = {self.accuracy!r} must be finite and in (0, 1) "
+                             "(relative RMS tolerance of the accuracy check)")
+        if self.step_size is None:  # from the accuracy (FIRST_STEP)
+            object.__setattr__(self, "step_size",
+                               next(h for a, h in FIRST_STEP if self.accuracy >= a))
+        if self.max_refinements is None and isinstance(self.step_size, (int, float)) \
+                and self.step_size > 0:  # down to FINEST_STEP
+            object.__setattr__(self, "max_refinements",
+                               max(0, round(math.log2(self.step_size / FINEST_STEP))))
+        if self.series_atol is None:
+            object.__setattr__(self, "series_atol", SERIES_ATOL_PER_ACCURACY * self.accuracy)
         if not isinstance(self.gravity, bool):
             raise ValueError(f"gravity = {self.gravity!r} must be True or False")
         if self.rear_road not in REAR_ROAD:
@@ -140,10 +173,6 @@ class Settings:
                     and abs(per_sample - round(per_sample)) < 1e-9 * per_sample):
                 raise ValueError(f"{name} = {h!r} must be in (0, {dt:g}] s and divide "
                                  f"the output step dt = {dt:g} s a whole number of times")
-        if not (isinstance(self.accuracy, (int, float)) and math.isfinite(self.accuracy)
-                and 0 < self.accuracy < 1):
-            raise ValueError(f"accuracy = {self.accuracy!r} must be finite and in (0, 1) "
-                             "(relative RMS tolerance of the accuracy check)")
         if not (isinstance(self.linear_core, (int, float)) and math.isfinite(self.linear_core)
                 and 0 <= self.linear_core <= MAX_LINEAR_CORE):
             raise ValueError(f"linear_core = {self.linear_core!r} must be in "
@@ -345,6 +374,7 @@ def _explicit(params, settings, system, budget, why):
         if settings.accuracy_check:
             coarse = attempt(2.0 * h)
             previous = None  # normalised estimate of the previous level
+            previous_change = 0.0  # its RMS change (absolute)
             for refinement in range(settings.max_refinements + 1):
                 if fine is None or coarse is None:
                     # Unstable at h or 2h: not accurate, no rate to judge by; halve.
@@ -352,12 +382,16 @@ def _explicit(params, settings, system, budget, why):
                     solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h,
                                           "passed": False,
                                           "diverged": diverged.get(h) or diverged[2.0 * h]}
+                    previous_change = 0.0
                     if refinement == settings.max_refinements:
                         break
                     h /= 2.0
                     coarse, fine = fine, attempt(h)
                     continue
-                rms_estimate = rms_change(fine, coarse, settings.rms_t_start)
+                change = rms_change(fine, coarse, settings.rms_t_start)
+                # at least the previous comparison's change / HALVING_FALL (a faster fall is luck)
+                rms_estimate = max(change, previous_change / HALVING_FALL)
+                previous_change = change
                 series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
                 # > 1 means not accurate enough: how far from the tolerances we are
                 norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
@@ -366,7 +400,7 @@ def _explicit(params, settings, system, budget, why):
                 estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
                 solver["accuracy"] = {
                     "step_size": h, "compared_with": 2.0 * h,
-                    "rms_estimate": float(rms_estimate),
+                    "rms_change": float(change), "rms_estimate": float(rms_estimate),
                     "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
                     "series_estimate": series_estimate, "passed": converged}
                 if converged or refinement == settings.max_refinements:
