@@ -1,15 +1,17 @@
 """Speed and accuracy of the MBS model: the default against its baselines, measured in one run.
 
     python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3] [--region-only]
-                                   [--region-reference]
+                                   [--region-reference] [--accuracy 1e-5]
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
-  - the default (`mbs_model.Settings()`),
+  - the default (`mbs_model.Settings()`, accuracy 1e-6),
+  - the default at the study's accuracy (--accuracy, default compare.plan.STUDY_ACCURACY),
+    and the same with Python user functions,
   - the reference path (`Settings(**mbs_model.REFERENCE)`, the previous default),
   - the same model with Python user functions at the default's solver setting,
   - exudyn.processing.ParameterVariation driving the Python-user-function model
     (useMultiProcessing=False: one process, the fair single-core comparison),
-with the ratios; then a sample of the OAT study (every parameter at --levels) against the
+with the ratios; then, at --accuracy, a sample of the OAT study (every parameter at --levels) against the
 analytic reference (exact kinematics, DOP853 rtol 1e-10, atol 1e-13) with the full-study
 estimate; runs/s at 10, 100, 1000 runs (1 s simulated each: the cost between runs); and
 the cost per run against simulated time (10, 50, 200 s); the low-exponent region (REGION:
@@ -28,6 +30,7 @@ from exudyn.processing import ParameterVariation
 
 import analytic_model
 import mbs_model
+from compare.plan import STUDY_ACCURACY
 from firetruck_core.parameters import NAMES, nominal
 from firetruck_core.response import OutputGrid
 
@@ -44,12 +47,16 @@ def best_of(repeat, fn):
     return min(walls), result
 
 
-def per_run_costs(repeat: int) -> dict[str, float]:
+def per_run_costs(repeat: int, accuracy: float) -> dict[str, float]:
     p = nominal()
     default = mbs_model.Settings()
     python_uf = mbs_model.Settings(user_functions="python")
+    study = mbs_model.Settings(accuracy=accuracy)
+    study_python = mbs_model.Settings(accuracy=accuracy, user_functions="python")
     cases = {
         "default (symbolic UFs)": lambda: mbs_model.simulate(p, default),
+        f"accuracy {accuracy:g} (symbolic UFs)": lambda: mbs_model.simulate(p, study),
+        f"accuracy {accuracy:g}, Python UFs": lambda: mbs_model.simulate(p, study_python),
         "reference path (1 ms, end-of-step acc.)":
             lambda: mbs_model.simulate(p, mbs_model.Settings(**mbs_model.REFERENCE)),
         "Python UFs, default solver setting": lambda: mbs_model.simulate(p, python_uf),
@@ -83,17 +90,22 @@ def per_run_costs(repeat: int) -> dict[str, float]:
     for name, wall in costs.items():
         if name != "default (symbolic UFs)":
             print(f"    {name:44s} {wall / base:6.2f}x")
+    print(f"  at accuracy {accuracy:g}: Python UFs / symbolic UFs = "
+          f"{costs[f'accuracy {accuracy:g}, Python UFs'] / costs[f'accuracy {accuracy:g} (symbolic UFs)']:.2f}x")
     return costs
 
 
-def study_sample(levels: list[int]) -> None:
+def study_sample(levels: list[int], accuracy: float) -> None:
     p0 = nominal()
+    settings = mbs_model.Settings(accuracy=accuracy)
     walls, steps, errors, flagged, worst = [], [], [], [], (0.0, None)
+    beyond = []  # runs whose difference from the reference exceeds their own estimate
+    region_walls = []
     for name in NAMES:
         for level in levels:
             p = p0.replace({name: p0[name] * level / 100})
             start = time.perf_counter()
-            r = mbs_model.simulate(p)
+            r = mbs_model.simulate(p, settings)
             walls.append(time.perf_counter() - start)
             steps.append(r.stats.steps)
             if not r.ok:
@@ -109,6 +121,10 @@ def study_sample(levels: list[int]) -> None:
                 continue
             e = abs(r.rms - ref.rms) / ref.rms
             errors.append(e)
+            if r.solver["path"] == "stiff":
+                region_walls.append(walls[-1])
+            if e > r.error_estimate:
+                beyond.append(f"{name}@{level}% ({e:.1e} > {r.error_estimate:.1e})")
             if e > worst[0]:
                 worst = (e, f"{name}@{level}%, {r.solver['path']} path")
     n = len(walls)
@@ -116,11 +132,13 @@ def study_sample(levels: list[int]) -> None:
     print(f"  {n} runs (23 parameters x levels {levels} %): mean {mean * 1e3:.0f} ms/run, "
           f"median {np.median(walls) * 1e3:.0f} ms, max {max(walls):.2f} s, "
           f"mean {np.mean(steps):.0f} steps/run")
-    print(f"  accuracy: {len(errors)} accepted and compared, worst relative RMS error "
-          f"{worst[0]:.2e} ({worst[1]}), {sum(e > 1e-6 for e in errors)} above 1e-6")
+    print(f"  accuracy {accuracy:g}: {len(errors)} accepted and compared, worst relative RMS "
+          f"error {worst[0]:.2e} ({worst[1]}), {sum(e > accuracy for e in errors)} above "
+          f"{accuracy:g}; beyond their own estimate: {len(beyond)}: {', '.join(beyond) or '-'}")
     print(f"  flagged (status failed): {len(flagged)}: {', '.join(flagged) or '-'}")
     print(f"  full-study estimate ({STUDY_RUNS} runs, this sample's mean): "
-          f"{mean * STUDY_RUNS / 60:.1f} min (target 3 min = 39 ms/run)")
+          f"{mean * STUDY_RUNS / 60:.1f} min (target 10 min = 130 ms/run); stiff-path runs "
+          f"{len(region_walls)} of {n}, {sum(region_walls):.0f} s of {sum(walls):.0f} s")
 
 
 # The low-exponent region (issue 12): points in percent of nominal, and the runs the
@@ -146,15 +164,16 @@ def reference_at(p, delta: float):
     return analytic_model.simulate(p, settings)
 
 
-def region(points, with_reference: bool) -> None:
-    """One default `simulate()` per point: path, integrator, DELTA reached, error estimate,
-    wall time; with_reference: the relative RMS difference from `reference_at`."""
+def region(points, with_reference: bool, accuracy: float) -> None:
+    """One `simulate()` at `accuracy` per point: path, integrator, DELTA reached, error
+    estimate, wall time; with_reference: the relative RMS difference from `reference_at`."""
     p0 = nominal()
-    walls, worst, failed_runs, reached = [], (0.0, None), [], []
+    settings = mbs_model.Settings(accuracy=accuracy)
+    walls, worst, failed_runs, reached, worst_diff = [], (0.0, None), [], [], (0.0, None)
     for name, level in points:
         p = p0.replace({name: p0[name] * level / 100})
         start = time.perf_counter()
-        r = mbs_model.simulate(p)
+        r = mbs_model.simulate(p, settings)
         walls.append(time.perf_counter() - start)
         label = f"{name}@{level}%"
         if not r.ok:
@@ -173,16 +192,24 @@ def region(points, with_reference: bool) -> None:
             worst = (r.error_estimate, label)
         if with_reference:
             ref = reference_at(p, delta)
-            line += (f"  | analytic at this DELTA: {ref.rms:.7f}, difference "
-                     f"{abs(r.rms - ref.rms) / ref.rms:.1e} ({ref.stats.wall_s:.0f} s)"
-                     if ref.ok else f"  | analytic failed: {ref.reason}")
+            if ref.ok:
+                diff = abs(r.rms - ref.rms) / ref.rms
+                if diff > worst_diff[0]:
+                    worst_diff = (diff, label)
+                line += (f"  | analytic at this DELTA: {ref.rms:.7f}, difference {diff:.1e}"
+                         f"{' BEYOND the estimate' if diff > r.error_estimate else ''}"
+                         f" ({ref.stats.wall_s:.0f} s)")
+            else:
+                line += f"  | analytic failed: {ref.reason}"
         print(line, flush=True)
     print(f"  {len(points)} runs: wall {sum(walls):.0f} s (mean {np.mean(walls):.1f} s, max "
           f"{max(walls):.1f} s), DELTA reached "
           + (f"{min(reached):.0e} .. {max(reached):.0e} ({len(reached)} continued runs)"
              if reached else "-")
           + f", worst error estimate {worst[0]:.1e} ({worst[1]}), "
-          f"failed {len(failed_runs)}: {', '.join(failed_runs) or '-'}")
+          + (f"worst difference from the analytic model {worst_diff[0]:.1e} ({worst_diff[1]}), "
+             if with_reference else "")
+          + f"failed {len(failed_runs)}: {', '.join(failed_runs) or '-'}")
 
 
 def scaling(repeat: int) -> None:
@@ -213,24 +240,27 @@ def main(argv=None) -> int:
                         help="only the low-exponent region (the REGION points)")
     parser.add_argument("--region-params", metavar="NAMES",
                         help="with --region-only: only these parameters' points (comma list)")
+    parser.add_argument("--accuracy", type=float, default=STUDY_ACCURACY,
+                        help="accuracy of the study sample and the region (default: the study's)")
     parser.add_argument("--region-reference", action="store_true",
                         help="compare each region point with the analytic model at its DELTA "
                              "(slow: minutes per spring point)")
     args = parser.parse_args(argv)
     if args.region_only:
-        print("low-exponent region (default settings):")
+        print(f"low-exponent region (accuracy {args.accuracy:g}):")
         region([point for point in REGION if args.region_params is None
-                or point[0] in args.region_params.split(",")], args.region_reference)
+                or point[0] in args.region_params.split(",")], args.region_reference,
+               args.accuracy)
         return 0
     start, stop, step = (int(x) for x in args.levels.split(":"))
     print(f"exudyn per-run cost, nominal, 50 s, checked (min of {args.repeat}):")
-    per_run_costs(args.repeat)
-    print("study sample against the analytic reference:")
-    study_sample(list(range(start, stop + 1, step)))
+    per_run_costs(args.repeat, args.accuracy)
+    print(f"study sample (accuracy {args.accuracy:g}) against the analytic reference:")
+    study_sample(list(range(start, stop + 1, step)), args.accuracy)
     print("cost growth:")
     scaling(args.repeat)
-    print("low-exponent region (default settings):")
-    region(REGION, args.region_reference)
+    print(f"low-exponent region (accuracy {args.accuracy:g}):")
+    region(REGION, args.region_reference, args.accuracy)
     return 0
 
 

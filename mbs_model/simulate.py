@@ -72,6 +72,12 @@ DELTAS = {"RK44": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e
 # stable to 2.8; at s_fs = 0.39, DELTA = 1e-6 the RMS error was 2.5e-5 at omega * h = 1.1,
 # 1e-6 at 0.28; the step check halves from here).
 CORE_STEP_PHASE = 1.0
+# Stiff path step check: when the acceleration series at h and 2h differ by more than this
+# fraction of the RMS (RMS of the difference / RMS), the runs are outside the range where an
+# RMS change estimates the error (at s_rs = 0.0725, DELTA 1e-6, RK44 at 31 and 62 us: series
+# 2.7 m/s^2 apart, RMS change 1.1e-2, the difference from the analytic model 3.9e-2); that
+# spread, which bounds |RMS(h) - RMS(2h)| (triangle inequality), is then the step error bar.
+NON_ASYMPTOTIC = 0.1
 # The explicit path's first step and series tolerance when not given, from `accuracy` (RK44's
 # RMS error falls roughly as h**2 here; measured on 43 study points, 50 s, against the
 # analytic model at rtol 1e-10: at 1.25 ms at most 1.8e-7 off, at 5 ms at most 3.8e-6 except
@@ -152,7 +158,8 @@ class Settings:
             object.__setattr__(self, "max_refinements",
                                max(0, round(math.log2(self.step_size / FINEST_STEP))))
         if self.series_atol is None:
-            object.__setattr__(self, "series_atol", SERIES_ATOL_PER_ACCURACY * self.accuracy)
+            object.__setattr__(self, "series_atol",  # rounded: 1e-4, not 9.999999999999999e-05
+                               float(f"{SERIES_ATOL_PER_ACCURACY * self.accuracy:.12g}"))
         if not isinstance(self.gravity, bool):
             raise ValueError(f"gravity = {self.gravity!r} must be True or False")
         if self.rear_road not in REAR_ROAD:
@@ -471,9 +478,10 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     (`finest`) that level is the explicit path's finest run, and the step check goes on
     halving from there (its estimates continue the explicit check's).
 
-    Step check at the last DELTA: halve the step (up to `stiff_refinements` times) until the
-    RMS change against the step before (`rms_change`, relative) is within
-    max(accuracy, DELTA error): a step error below the DELTA error buys nothing. The
+    Step check at the last DELTA (`_step_check`): against 2h, then halving the step (up to
+    `stiff_refinements` times) until the RMS change against the step before (`rms_change`,
+    relative) is within max(accuracy, DELTA error): a step error below the DELTA error buys
+    nothing; series outside the asymptotic range make their spread the step error. The
     continuation's differences come from runs at the same step (their step errors cancel;
     measured at d_rs = 0.11 on a 5 s record: the step error at 1 ms and at 0.5 ms was the
     same to 1e-6 for DELTA from 1e-5 to 1e-7).
@@ -550,8 +558,9 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         runs.append(run)
         levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "wall_s": round(budget.elapsed() - began, 3)})
-        if _converged([level["rms"] for level in levels], settings.accuracy):
-            break
+        values = [level["rms"] for level in levels]
+        if _converged(values, settings.accuracy) or _wandering(values):
+            break  # wandering: more levels cost more and cannot give a bound
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
@@ -563,29 +572,19 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         return fail(f"stiff path: {verdict}" + (f"; stopped by {stop}" if stop else ""))
 
     # Step check at the last DELTA.
-    delta, h = levels[-1]["delta"], levels[-1]["step_size"]
-    coarse, target = runs[-1], max(settings.accuracy, delta_error)
-    checks, step_stop = [], ""
-    for _ in range(settings.stiff_refinements):
-        began = budget.elapsed()
-        try:
-            fine = solve(delta, h / 2.0)
-        except SolveFailed as exc:
-            step_stop = f"h = {h / 2.0:g} s: {exc}"
-            break
-        h /= 2.0
-        estimate = rms_change(fine, coarse, settings.rms_t_start) / fine[3] if fine[3] > 0 else 0.0
-        checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": fine[3],
-                       "wall_s": round(budget.elapsed() - began, 3),
-                       "rms_estimate_rel": float(estimate),
-                       "series_estimate": float(np.max(np.abs(fine[2] - coarse[2])))})
-        coarse = fine
-        if estimate <= target:
-            break
+    delta, target = levels[-1]["delta"], max(settings.accuracy, delta_error)
+    h, final, checks, step_stop = _step_check(solve, delta, levels[-1]["step_size"], runs[-1],
+                                               not prior, target, settings, budget)
     solver["step_check"] = checks
     solver["step_check_stopped_by"] = step_stop
     step_error, step_verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks],
                                                target)
+    spread = max((c["series_spread_rel"] for c in checks), default=0.0)
+    if step_error is not None and spread > NON_ASYMPTOTIC:
+        step_error = max(step_error, spread)
+        step_verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between "
+                         f"steps (more than {NON_ASYMPTOTIC:g}: outside the range where RMS "
+                         "changes estimate the error, the spread is the error bar)")
     solver["step_verdict"] = step_verdict
     if step_error is None:
         solver["accuracy"] = {"passed": False, "step_check": checks}
@@ -597,12 +596,55 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     solver.update(step_size=h, linear_core=delta, error_estimate=error,
                   error_parts={"delta": delta_error, "step": step_error},
                   accuracy={"passed": error <= settings.accuracy, "error_estimate": error})
-    t, Y, acc, value = coarse
+    t, Y, acc, value = final
     budget.stats.wall_s = budget.elapsed()
     return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
                     metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
                     error_estimate=error)
+
+
+def _step_check(solve, delta, h, run, against_coarser, target, settings, budget):
+    """Step check at the last DELTA: (h, run, checks, stopped by) of the finest run.
+
+    First the run at h against one at 2h (half its cost; skipped after a refused explicit
+    path, whose comparisons continue here: `against_coarser` False), then halving (up to
+    `stiff_refinements` times) while the RMS estimate (`rms_change`, relative; at least the
+    previous one / HALVING_FALL, as the explicit check) is beyond `target`. Stops at once when
+    the series are outside the asymptotic range (`series_spread_rel` > NON_ASYMPTOTIC:
+    halving does not bring them back within the cost of a run, measured at s_rs = 0.0725).
+    """
+    t_start = settings.rms_t_start
+    checks, stop, previous = [], "", 0.0
+    pairs = [(2.0 * h, "coarse")] if against_coarser else []
+    pairs += [(h / 2.0 ** k, "fine") for k in range(1, settings.stiff_refinements + 1)]
+    fine = run
+    for step, kind in pairs:
+        began = budget.elapsed()
+        try:
+            other = solve(delta, step)
+        except SolveFailed as exc:
+            stop = f"h = {step:g} s: {exc}"
+            if kind == "coarse":
+                continue  # no coarser comparison: check by halving
+            break
+        coarse, fine = (other, fine) if kind == "coarse" else (fine, other)
+        if kind == "fine":
+            h = step
+        rms = fine[3]
+        change = rms_change(fine, coarse, t_start) / rms if rms > 0 else 0.0
+        estimate = max(change, previous / HALVING_FALL)
+        previous = change
+        keep = fine[0] >= t_start - T_START_SLACK
+        spread = float(np.sqrt(np.mean((fine[2][keep] - coarse[2][keep]) ** 2)) / rms) if rms > 0 else 0.0
+        checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": rms,
+                       "wall_s": round(budget.elapsed() - began, 3),
+                       "rms_change_rel": float(change), "rms_estimate_rel": float(estimate),
+                       "series_estimate": float(np.max(np.abs(fine[2] - coarse[2]))),
+                       "series_spread_rel": spread})
+        if estimate <= target or spread > NON_ASYMPTOTIC:
+            break
+    return h, fine, checks, stop
 
 
 def _differences(values: list[float]) -> list[float]:
@@ -616,6 +658,12 @@ def _converged(values: list[float], accuracy: float) -> bool:
     return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
 
 
+def _wandering(values: list[float]) -> bool:
+    """The differences rise again without exceeding an earlier one (`_sequence_error`)."""
+    d = _differences(values)
+    return len(d) >= 3 and d[-1] >= d[-2] and d[-1] <= max(d[:-2])
+
+
 def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple[float | None, str]:
     """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed)."""
     if not continued:
@@ -623,12 +671,12 @@ def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple
     if len(values) < 3:
         return None, (f"DELTA continuation without a bound: {len(values)} level(s) solved, "
                       "three at least are needed")
-    error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
+    error, verdict = _sequence_error(_differences(values), accuracy, at_least=2, wander=False)
     return error, f"DELTA continuation: {verdict}"
 
 
-def _sequence_error(d: list[float], target: float,
-                    at_least: int = 1) -> tuple[float | None, str]:
+def _sequence_error(d: list[float], target: float, at_least: int = 1,
+                    wander: bool = True) -> tuple[float | None, str]:
     """(error of the last value, verdict) from the differences d between consecutive values
     of a sequence that should converge (DELTA -> 0, or step halving); None = no bound.
 
@@ -639,7 +687,10 @@ def _sequence_error(d: list[float], target: float,
     below 1): the geometric tail d[-1] * r / (1 - r), and at least d[-1] (measured: RMS(DELTA)
     falls by about 10 per decade at d_rs = 0.11, the step error by about 2.8 per halving).
     Not falling, but no larger than the largest one before (a wandering sequence, e.g. a
-    tolerance-sensitive response): the larger of the last two. A growing one: no bound."""
+    tolerance-sensitive response): the larger of the last two, or with wander=False (the DELTA
+    continuation) no bound: at s_rs = 0.0725 the MBS levels wandered (differences 2.3e-2,
+    2.8e-3, 7.2e-3, bar 7.2e-3) while the run at the last DELTA was 5e-2 off the analytic
+    model there, an error no check of this path saw. A growing one: no bound."""
     if len(d) >= max(1, at_least) and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
         return d[-1], f"last difference {d[-1]:.2g} <= {target:.2g}"
     if not d or len(d) < at_least:
@@ -652,6 +703,9 @@ def _sequence_error(d: list[float], target: float,
         error = d[-1] * max(1.0, ratio / (1.0 - ratio))
         return error, (f"beyond {target:.2g} but falling (differences {shown}): error "
                        f"{error:.2g} (geometric tail)")
+    if d[-1] <= max(d[:-2], default=0.0) and not wander:
+        return None, (f"not converging, wandering (differences {shown}): the limit is "
+                      "ill-conditioned here, no error bar this path can defend")
     if d[-1] <= max(d[:-2], default=0.0):
         error = max(d[-2], d[-1])
         return error, (f"beyond {target:.2g}, wandering (differences {shown}): error {error:.2g} "

@@ -214,3 +214,34 @@ def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch, interrupt):
 def test_meaningless_stiff_settings_are_rejected(option, value, words):
     with pytest.raises(ValueError, match=words):
         mbs_model.Settings(**{"path": "stiff", option: value})
+
+
+def test_a_wandering_delta_limit_is_failed_with_the_reason():
+    # The RMS of the levels DELTA = 1e-3 .. 1e-6 measured at s_rs = 0.0725 (5 %): their
+    # differences fall, then rise again; that run was 5e-2 off the analytic model at the same
+    # DELTA, far beyond any bar from these numbers, so no bound is given
+    from mbs_model.simulate import _delta_error, _wandering
+    values = [0.8087391973, 0.7905937515, 0.7928032879, 0.7871419574]
+    assert _wandering(values)
+    error, verdict = _delta_error(values, 1e-5, True)
+    assert error is None and "wandering" in verdict and "ill-conditioned" in verdict
+    # a falling sequence (d_rs = 0.11, measured) keeps its bound
+    falling = [0.5038202799, 0.5049617717, 0.5050079151, 0.5050100586]
+    assert not _wandering(falling)
+    error, _ = _delta_error(falling, 1e-5, True)
+    assert error == pytest.approx(abs(falling[-1] - falling[-2]) / falling[-1])
+
+
+def test_the_stiff_step_check_starts_against_twice_the_step():
+    # d_fs at 10 %: the last DELTA's run at h is compared with one at 2h first (half its cost)
+    p = nominal().replace(d_fs=0.22)
+    r = mbs_model.simulate(p, mbs_model.Settings(grid=OutputGrid(t_end=2.0), accuracy=1e-5))
+    assert r.ok, r.reason
+    s = r.solver
+    first = s["step_check"][0]
+    assert first["step_size"] == s["levels"][-1]["step_size"]
+    assert first["compared_with"] == 2 * first["step_size"]
+    assert all(c["series_spread_rel"] >= 0 for c in s["step_check"])
+    # each estimate is at least the change before it / 4 (HALVING_FALL)
+    for before, after in zip(s["step_check"], s["step_check"][1:]):
+        assert after["rms_estimate_rel"] >= before["rms_change_rel"] / 4

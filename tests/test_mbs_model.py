@@ -224,3 +224,29 @@ def test_an_unconverged_run_is_flagged_by_the_accuracy_check():
 def test_meaningless_settings_are_rejected(option, value, words):
     with pytest.raises(ValueError, match=words):
         mbs_model.Settings(**{option: value})
+
+
+def test_the_first_step_and_the_series_tolerance_follow_the_accuracy():
+    default, study = mbs_model.Settings(), mbs_model.Settings(accuracy=1e-5)
+    assert (default.step_size, default.series_atol, default.max_refinements) == (1.25e-3, 1e-4, 3)
+    assert (study.step_size, study.series_atol, study.max_refinements) == (5e-3, 1e-3, 5)
+    # given values win
+    assert mbs_model.Settings(accuracy=1e-5, step_size=1e-3, series_atol=2e-4,
+                              max_refinements=1).step_size == 1e-3
+
+
+@pytest.mark.parametrize("name,level", [("m", 100), ("lambda", 5)])
+def test_the_study_accuracy_estimate_covers_the_error(name, level):
+    # Truth: the analytic model, exact kinematics, DOP853 at rtol 1e-10. At lambda 5 % the RMS
+    # errors at 2.5 and 1.25 ms agree (8.7e-6, 1.2e-5, measured): the h-vs-2h change alone
+    # (3e-6) would have passed a result 1.2e-5 off; the estimate's floor (the previous change
+    # / 4) sends it on to a smaller step.
+    p0 = nominal()
+    p = p0.replace({name: p0[name] * level / 100})
+    r = mbs_model.simulate(p, mbs_model.Settings(accuracy=1e-5, path="explicit"))
+    assert r.ok, r.reason
+    ref = analytic_model.simulate(p, analytic_model.Settings(kinematics="exact", rtol=1e-10,
+                                                             atol=1e-13))
+    assert ref.ok
+    error = abs(r.rms - ref.rms) / ref.rms
+    assert error <= r.error_estimate <= 1e-5
