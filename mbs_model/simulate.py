@@ -379,68 +379,12 @@ def _explicit(params, settings, system, budget, why):
         if not settings.accuracy_check and fine is None:
             raise SolveFailed(diverged[h])
         if settings.accuracy_check:
-            coarse = attempt(2.0 * h)
-            previous = None  # normalised estimate of the previous level
-            previous_change = 0.0  # its RMS change (absolute)
-            for refinement in range(settings.max_refinements + 1):
-                if fine is None or coarse is None:
-                    # Unstable at h or 2h: not accurate, no rate to judge by; halve.
-                    converged, previous = False, None
-                    solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h,
-                                          "passed": False,
-                                          "diverged": diverged.get(h) or diverged[2.0 * h]}
-                    previous_change = 0.0
-                    if refinement == settings.max_refinements:
-                        break
-                    h /= 2.0
-                    coarse, fine = fine, attempt(h)
-                    continue
-                change = rms_change(fine, coarse, settings.rms_t_start)
-                # at least the previous comparison's change / HALVING_FALL (a faster fall is luck)
-                rms_estimate = max(change, previous_change / HALVING_FALL)
-                previous_change = change
-                series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
-                # > 1 means not accurate enough: how far from the tolerances we are
-                norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
-                           series_estimate / settings.series_atol)
-                converged = bool(norm <= 1.0)
-                estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
-                solver["accuracy"] = {
-                    "step_size": h, "compared_with": 2.0 * h,
-                    "rms_change": float(change), "rms_estimate": float(rms_estimate),
-                    "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
-                    "series_estimate": series_estimate, "passed": converged}
-                if converged or refinement == settings.max_refinements:
-                    break
-                if previous is not None:
-                    # Hopeless at the observed rate even with every halving left (with a
-                    # margin of 10: the estimates are noisy near the tolerance): stop now.
-                    rate = norm / previous
-                    left = settings.max_refinements - refinement
-                    if norm * rate ** left > 10.0:
-                        solver["accuracy"]["halving_rate"] = rate
-                        break
-                previous = norm
-                h /= 2.0
-                coarse, fine = fine, attempt(h)
+            h, fine, converged = _halving_check(attempt, h, fine, settings, solver, estimates,
+                                                diverged)
             solver["steps_tried"] = tried
-            halved = len(tried) > 2
-            if not converged and "diverged" in solver["accuracy"]:
-                return fail(f"unstable at the smallest step tried (after {len(tried) - 2} step "
-                            f"halvings, max_refinements = {settings.max_refinements}): "
-                            f"{solver['accuracy']['diverged']}", halved)
             if not converged:
-                a = solver["accuracy"]
-                return fail(f"accuracy check failed after {len(tried) - 2} step halvings "
-                            f"(max_refinements = {settings.max_refinements}): at h = {h:g} s "
-                            f"the RMS changes by "
-                            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = "
-                            f"{settings.accuracy:g}) "
-                            f"and the acceleration series by up to {a['series_estimate']:.3g} "
-                            f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
-                            f"{2 * h:g} s" + (f"; stopped early, the estimate changes by a factor "
-                                              f"{a['halving_rate']:.2g} per halving, too slow for the halvings left"
-                                              if "halving_rate" in a else ""), halved)
+                return fail(_refusal(solver["accuracy"], len(tried) - 2, h, settings),
+                            len(tried) > 2)
         solver["steps_tried"] = tried
         solver["step_size"] = h
     except SolveFailed as exc:
@@ -454,6 +398,71 @@ def _explicit(params, settings, system, budget, why):
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
                     metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
                     error_estimate=estimate), False, None
+
+
+def _halving_check(attempt, h, fine, settings, solver, estimates, diverged):
+    """The explicit accuracy check (module doc) from the run `fine` at h: (h, run, passed) of
+    the last comparison. `attempt(h)` integrates at h (None where unstable, the reason in
+    `diverged`); the comparison's record goes to solver["accuracy"], each relative RMS
+    estimate to `estimates`."""
+    coarse = attempt(2.0 * h)
+    previous = None  # normalised estimate of the previous level
+    previous_change = 0.0  # its RMS change (absolute)
+    converged = False
+    for refinement in range(settings.max_refinements + 1):
+        if fine is None or coarse is None:
+            # Unstable at h or 2h: not accurate, no rate to judge by; halve.
+            converged, previous, previous_change = False, None, 0.0
+            solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h, "passed": False,
+                                  "diverged": diverged.get(h) or diverged[2.0 * h]}
+            if refinement == settings.max_refinements:
+                break
+            h /= 2.0
+            coarse, fine = fine, attempt(h)
+            continue
+        change = rms_change(fine, coarse, settings.rms_t_start)
+        # at least the previous comparison's change / HALVING_FALL (a faster fall is luck)
+        rms_estimate = max(change, previous_change / HALVING_FALL)
+        previous_change = change
+        series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
+        # > 1 means not accurate enough: how far from the tolerances we are
+        norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
+                   series_estimate / settings.series_atol)
+        converged = bool(norm <= 1.0)
+        estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
+        solver["accuracy"] = {
+            "step_size": h, "compared_with": 2.0 * h,
+            "rms_change": float(change), "rms_estimate": float(rms_estimate),
+            "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
+            "series_estimate": series_estimate, "passed": converged}
+        if converged or refinement == settings.max_refinements:
+            break
+        if previous is not None:
+            # Hopeless at the observed rate even with every halving left (with a margin of
+            # 10: the estimates are noisy near the tolerance): stop now.
+            rate = norm / previous
+            left = settings.max_refinements - refinement
+            if norm * rate ** left > 10.0:
+                solver["accuracy"]["halving_rate"] = rate
+                break
+        previous = norm
+        h /= 2.0
+        coarse, fine = fine, attempt(h)
+    return h, fine, converged
+
+
+def _refusal(a: dict, halvings: int, h: float, settings: Settings) -> str:
+    """The reason of a run the explicit check refuses (`a`: its last comparison)."""
+    if "diverged" in a:
+        return (f"unstable at the smallest step tried (after {halvings} step halvings, "
+                f"max_refinements = {settings.max_refinements}): {a['diverged']}")
+    return (f"accuracy check failed after {halvings} step halvings (max_refinements = "
+            f"{settings.max_refinements}): at h = {h:g} s the RMS changes by "
+            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = {settings.accuracy:g}) and the "
+            f"acceleration series by up to {a['series_estimate']:.3g} m/s^2 (series_atol = "
+            f"{settings.series_atol:g}) against h = {2 * h:g} s"
+            + (f"; stopped early, the estimate changes by a factor {a['halving_rate']:.2g} per "
+               "halving, too slow for the halvings left" if "halving_rate" in a else ""))
 
 
 def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> Response:
@@ -538,29 +547,15 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         budget.stats.wall_s = budget.elapsed()
         return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats)
 
-    levels, runs, stop, prior = [], [], "", []
+    levels, runs, prior = [], [], []
     if finest is not None and deltas == (0.0,):
         h, run, prior = finest
         runs.append(run)
         levels.append({"delta": 0.0, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "from": "the explicit path's finest run"})
         deltas = ()
-    for delta in deltas:
-        h = first_step(delta)
-        began = budget.elapsed()
-        try:
-            if levels:  # room for this level and one step halving after it?
-                budget.check(3 * n_steps(h), h)
-            run = solve(delta, h)
-        except SolveFailed as exc:  # includes Diverged
-            stop = f"DELTA {delta:g}, h = {h:g} s: {exc}"
-            break
-        runs.append(run)
-        levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
-                       "wall_s": round(budget.elapsed() - began, 3)})
-        values = [level["rms"] for level in levels]
-        if _converged(values, settings.accuracy) or _wandering(values):
-            break  # wandering: more levels cost more and cannot give a bound
+    stop = _continuation(deltas, first_step, solve, n_steps, budget, settings.accuracy,
+                         levels, runs)
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
@@ -577,14 +572,7 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
                                                not prior, target, settings, budget)
     solver["step_check"] = checks
     solver["step_check_stopped_by"] = step_stop
-    step_error, step_verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks],
-                                               target)
-    spread = max((c["series_spread_rel"] for c in checks), default=0.0)
-    if step_error is not None and spread > NON_ASYMPTOTIC:
-        step_error = max(step_error, spread)
-        step_verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between "
-                         f"steps (more than {NON_ASYMPTOTIC:g}: outside the range where RMS "
-                         "changes estimate the error, the spread is the error bar)")
+    step_error, step_verdict = _step_error(prior, checks, target)
     solver["step_verdict"] = step_verdict
     if step_error is None:
         solver["accuracy"] = {"passed": False, "step_check": checks}
@@ -602,6 +590,30 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
                     metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
                     error_estimate=error)
+
+
+def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs) -> str:
+    """Solve DELTA = deltas[0], [1], ... (each at `first_step(delta)`), appending each level's
+    record to `levels` and its run to `runs`, until the RMS values converge (`_converged`) or
+    wander (`_wandering`: more levels cost more and cannot give a bound). A level that fails or
+    would not fit the budgets with a step check after it ends the sequence: returns why
+    ("" when it ended otherwise)."""
+    for delta in deltas:
+        h = first_step(delta)
+        began = budget.elapsed()
+        try:
+            if levels:  # room for this level and a step check after it?
+                budget.check(3 * n_steps(h), h)
+            run = solve(delta, h)
+        except SolveFailed as exc:  # includes Diverged
+            return f"DELTA {delta:g}, h = {h:g} s: {exc}"
+        runs.append(run)
+        levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
+                       "wall_s": round(budget.elapsed() - began, 3)})
+        values = [level["rms"] for level in levels]
+        if _converged(values, accuracy) or _wandering(values):
+            break
+    return ""
 
 
 def _step_check(solve, delta, h, run, against_coarser, target, settings, budget):
@@ -645,6 +657,19 @@ def _step_check(solve, delta, h, run, against_coarser, target, settings, budget)
         if estimate <= target or spread > NON_ASYMPTOTIC:
             break
     return h, fine, checks, stop
+
+
+def _step_error(prior: list[float], checks: list[dict], target: float) -> tuple[float | None, str]:
+    """(step error, verdict) of the step check (`_sequence_error` of its estimates after the
+    explicit path's, `prior`); series outside the asymptotic range make their spread the bar."""
+    error, verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks], target)
+    spread = max((c["series_spread_rel"] for c in checks), default=0.0)
+    if error is not None and spread > NON_ASYMPTOTIC:
+        error = max(error, spread)
+        verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between "
+                    f"steps (more than {NON_ASYMPTOTIC:g}: outside the range where RMS changes "
+                    "estimate the error, the spread is the error bar)")
+    return error, verdict
 
 
 def _differences(values: list[float]) -> list[float]:
