@@ -53,8 +53,8 @@ import numpy as np
 from firetruck_core import REAR_ROAD, OutputGrid, ParameterSet, Response, SolverStats, failed, rms_of
 from firetruck_core.metrics import T_START_SLACK, metrics_of
 
-from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, USER_FUNCTIONS,
-                    Diverged, SolveFailed, Truck, core_frequency)
+from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, SPRING_LAWS,
+                    USER_FUNCTIONS, Diverged, SolveFailed, Truck, core_frequency)
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
@@ -490,7 +490,9 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     Step check at the last DELTA (`_step_check`): against 2h, then halving the step (up to
     `stiff_refinements` times) until the RMS change against the step before (`rms_change`,
     relative) is within max(accuracy, DELTA error): a step error below the DELTA error buys
-    nothing; series outside the asymptotic range make their spread the step error. The
+    nothing; series outside the asymptotic range make their spread the step error. RK44 on
+    spring cores: the one comparison against 2h, the step error the larger of RMS change and
+    series spread (`_step_error`: halving does not converge there). The
     continuation's differences come from runs at the same step (their step errors cancel;
     measured at d_rs = 0.11 on a 5 s record: the step error at 1 ms and at 0.5 ms was the
     same to 1e-6 for DELTA from 1e-5 to 1e-7).
@@ -568,11 +570,13 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
 
     # Step check at the last DELTA.
     delta, target = levels[-1]["delta"], max(settings.accuracy, delta_error)
-    h, final, checks, step_stop = _step_check(solve, delta, levels[-1]["step_size"], runs[-1],
-                                               not prior, target, settings, budget)
+    spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
+    h, final, checks, step_stop = _step_check(
+        solve, delta, levels[-1]["step_size"], runs[-1], not prior, target,
+        0 if spring_cores else settings.stiff_refinements, budget, settings.rms_t_start)
     solver["step_check"] = checks
     solver["step_check_stopped_by"] = step_stop
-    step_error, step_verdict = _step_error(prior, checks, target)
+    step_error, step_verdict = _step_error(prior, checks, target, spring_cores)
     solver["step_verdict"] = step_verdict
     if step_error is None:
         solver["accuracy"] = {"passed": False, "step_check": checks}
@@ -616,20 +620,20 @@ def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, 
     return ""
 
 
-def _step_check(solve, delta, h, run, against_coarser, target, settings, budget):
+def _step_check(solve, delta, h, run, against_coarser, target, halvings, budget, t_start):
     """Step check at the last DELTA: (h, run, checks, stopped by) of the finest run.
 
     First the run at h against one at 2h (half its cost; skipped after a refused explicit
     path, whose comparisons continue here: `against_coarser` False), then halving (up to
-    `stiff_refinements` times) while the RMS estimate (`rms_change`, relative; at least the
+    `halvings` times: stiff_refinements, 0 for RK44 on spring cores, `_step_error`) while the
+    RMS estimate (`rms_change`, relative; at least the
     previous one / HALVING_FALL, as the explicit check) is beyond `target`. Stops at once when
     the series are outside the asymptotic range (`series_spread_rel` > NON_ASYMPTOTIC:
     halving does not bring them back within the cost of a run, measured at s_rs = 0.0725).
     """
-    t_start = settings.rms_t_start
     checks, stop, previous = [], "", 0.0
     pairs = [(2.0 * h, "coarse")] if against_coarser else []
-    pairs += [(h / 2.0 ** k, "fine") for k in range(1, settings.stiff_refinements + 1)]
+    pairs += [(h / 2.0 ** k, "fine") for k in range(1, halvings + 1)]
     fine = run
     for step, kind in pairs:
         began = budget.elapsed()
@@ -659,16 +663,29 @@ def _step_check(solve, delta, h, run, against_coarser, target, settings, budget)
     return h, fine, checks, stop
 
 
-def _step_error(prior: list[float], checks: list[dict], target: float) -> tuple[float | None, str]:
-    """(step error, verdict) of the step check (`_sequence_error` of its estimates after the
-    explicit path's, `prior`); series outside the asymptotic range make their spread the bar."""
-    error, verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks], target)
-    spread = max((c["series_spread_rel"] for c in checks), default=0.0)
-    if error is not None and spread > NON_ASYMPTOTIC:
-        error = max(error, spread)
-        verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between "
-                    f"steps (more than {NON_ASYMPTOTIC:g}: outside the range where RMS changes "
-                    "estimate the error, the spread is the error bar)")
+def _step_error(prior: list[float], checks: list[dict], target: float,
+                spring_cores: bool) -> tuple[float | None, str]:
+    """(step error, verdict) of the step check.
+
+    RK44 on spring cores: the larger of the RMS change against 2h and the series spread
+    (RMS of the difference / RMS, which bounds the RMS change): there the RMS change
+    understates the error (s_ft = 0.055, DELTA 1e-5, 62.5 us against 125 us: change 5.6e-5,
+    spread 1.0e-3, the difference from the analytic model 2.3e-4) and halving does not
+    converge (s_fs = 0.13: change 1.4e-5, then 1.3e-4; spread 4.8e-4, then 1.1e-3).
+    Otherwise `_sequence_error` of the estimates (after the explicit path's, `prior`), or
+    the spread where it exceeds NON_ASYMPTOTIC and that."""
+    estimates = prior + [c["rms_estimate_rel"] for c in checks]
+    spread = checks[-1]["series_spread_rel"] if checks else 0.0
+    if spring_cores and checks:
+        error = max(estimates[-1], spread)
+        return error, (f"RK44 on spring cores: the larger of the RMS change "
+                       f"{estimates[-1]:.2g} and the series spread {spread:.2g} against 2h")
+    error, verdict = _sequence_error(estimates, target)
+    if error is not None and spread > NON_ASYMPTOTIC and spread > error:
+        error = spread
+        verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between the "
+                    f"last two steps (beyond {NON_ASYMPTOTIC:g}: outside the asymptotic range), "
+                    "the error bar")
     return error, verdict
 
 
