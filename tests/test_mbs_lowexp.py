@@ -245,3 +245,18 @@ def test_the_stiff_step_check_starts_against_twice_the_step():
     # each estimate is at least the change before it / 4 (HALVING_FALL)
     for before, after in zip(s["step_check"], s["step_check"][1:]):
         assert after["rms_estimate_rel"] >= before["rms_change_rel"] / 4
+
+
+def test_on_spring_cores_the_series_spread_is_the_step_error_bar():
+    # The check measured at s_ft = 0.055 (5 %), DELTA 1e-5, RK44 at 62.5 us against 125 us:
+    # RMS change 5.6e-5, series spread 1.0e-3; the analytic model at that DELTA was 2.3e-4
+    # away, so the change alone is no bar there, the spread is
+    from mbs_model.simulate import NON_ASYMPTOTIC, _step_error
+    checks = [{"rms_estimate_rel": 5.6e-5, "series_spread_rel": 1.0e-3}]
+    error, verdict = _step_error([], checks, 1e-4, spring_cores=True)
+    assert error == 1.0e-3 >= 2.3e-4 and "spring cores" in verdict
+    # elsewhere (damper cores: the trapezoidal rule converges under halving) the change
+    # stands, unless the series are outside the asymptotic range
+    assert _step_error([], checks, 1e-4, spring_cores=False)[0] == 5.6e-5
+    wild = [{"rms_estimate_rel": 5.6e-5, "series_spread_rel": 2 * NON_ASYMPTOTIC}]
+    assert _step_error([], wild, 1e-4, spring_cores=False)[0] == 2 * NON_ASYMPTOTIC
