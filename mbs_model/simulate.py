@@ -707,18 +707,32 @@ def _wandering(values: list[float]) -> bool:
 
 
 def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple[float | None, str]:
-    """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed)."""
+    """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed).
+
+    Wandering values (`_wandering`): the range of all of them. At s_rs = 0.0725 the levels
+    DELTA 1e-3 .. 1e-6 gave 0.8087, 0.7906, 0.7928, 0.7871 (differences 2.3e-2, 2.8e-3,
+    7.2e-3) and the last one was 5.0e-2 off the analytic model at DELTA 1e-6: the larger of
+    the last two differences (7.2e-3) plus the step error (1.3e-3 from the RMS change) would
+    not have covered it; the range (2.7e-2) plus the spring-core step error (the series
+    spread, 2.9e-2) does, with little margin: an error bar, not a digit."""
     if not continued:
         return 0.0, "one level (no DELTA continuation)"
     if len(values) < 3:
         return None, (f"DELTA continuation without a bound: {len(values)} level(s) solved, "
                       "three at least are needed")
-    error, verdict = _sequence_error(_differences(values), accuracy, at_least=2, wander=False)
+    if _wandering(values):
+        # An ill-conditioned limit (module constants: s_rs = 0.0725): the bar is everything
+        # the continuation saw, not the last differences.
+        error = (max(values) - min(values)) / abs(values[-1])
+        shown = ", ".join(f"{x:.2g}" for x in _differences(values))
+        return error, (f"DELTA continuation: wandering (differences {shown}), an ill-conditioned "
+                       f"limit: error bar {error:.2g}, the range of all levels' RMS")
+    error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
     return error, f"DELTA continuation: {verdict}"
 
 
-def _sequence_error(d: list[float], target: float, at_least: int = 1,
-                    wander: bool = True) -> tuple[float | None, str]:
+def _sequence_error(d: list[float], target: float,
+                    at_least: int = 1) -> tuple[float | None, str]:
     """(error of the last value, verdict) from the differences d between consecutive values
     of a sequence that should converge (DELTA -> 0, or step halving); None = no bound.
 
@@ -729,10 +743,8 @@ def _sequence_error(d: list[float], target: float, at_least: int = 1,
     below 1): the geometric tail d[-1] * r / (1 - r), and at least d[-1] (measured: RMS(DELTA)
     falls by about 10 per decade at d_rs = 0.11, the step error by about 2.8 per halving).
     Not falling, but no larger than the largest one before (a wandering sequence, e.g. a
-    tolerance-sensitive response): the larger of the last two, or with wander=False (the DELTA
-    continuation) no bound: at s_rs = 0.0725 the MBS levels wandered (differences 2.3e-2,
-    2.8e-3, 7.2e-3, bar 7.2e-3) while the run at the last DELTA was 5e-2 off the analytic
-    model there, an error no check of this path saw. A growing one: no bound."""
+    tolerance-sensitive response): the larger of the last two (the DELTA continuation takes
+    the range of its levels instead, `_delta_error`). A growing one: no bound."""
     if len(d) >= max(1, at_least) and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
         return d[-1], f"last difference {d[-1]:.2g} <= {target:.2g}"
     if not d or len(d) < at_least:
@@ -745,9 +757,6 @@ def _sequence_error(d: list[float], target: float, at_least: int = 1,
         error = d[-1] * max(1.0, ratio / (1.0 - ratio))
         return error, (f"beyond {target:.2g} but falling (differences {shown}): error "
                        f"{error:.2g} (geometric tail)")
-    if d[-1] <= max(d[:-2], default=0.0) and not wander:
-        return None, (f"not converging, wandering (differences {shown}): the limit is "
-                      "ill-conditioned here, no error bar this path can defend")
     if d[-1] <= max(d[:-2], default=0.0):
         error = max(d[-2], d[-1])
         return error, (f"beyond {target:.2g}, wandering (differences {shown}): error {error:.2g} "

@@ -216,20 +216,24 @@ def test_meaningless_stiff_settings_are_rejected(option, value, words):
         mbs_model.Settings(**{"path": "stiff", option: value})
 
 
-def test_a_wandering_delta_limit_is_failed_with_the_reason():
+def test_a_wandering_delta_limit_gets_the_range_of_its_levels_as_error_bar():
     # The RMS of the levels DELTA = 1e-3 .. 1e-6 measured at s_rs = 0.0725 (5 %): their
-    # differences fall, then rise again; that run was 5e-2 off the analytic model at the same
-    # DELTA, far beyond any bar from these numbers, so no bound is given
+    # differences fall, then rise again (an ill-conditioned limit); the last one was 5.0e-2
+    # off the analytic model at the same DELTA, far beyond the last differences (7.2e-3): the
+    # bar is the range of all levels
     from mbs_model.simulate import _delta_error, _wandering
     values = [0.8087391973, 0.7905937515, 0.7928032879, 0.7871419574]
     assert _wandering(values)
     error, verdict = _delta_error(values, 1e-5, True)
-    assert error is None and "wandering" in verdict and "ill-conditioned" in verdict
-    # a falling sequence (d_rs = 0.11, measured) keeps its bound
+    assert error == pytest.approx((values[0] - values[-1]) / values[-1])
+    assert "wandering" in verdict and "ill-conditioned" in verdict
+    # a falling sequence (d_rs = 0.11, measured) keeps the last difference as its bound
     falling = [0.5038202799, 0.5049617717, 0.5050079151, 0.5050100586]
     assert not _wandering(falling)
     error, _ = _delta_error(falling, 1e-5, True)
     assert error == pytest.approx(abs(falling[-1] - falling[-2]) / falling[-1])
+    # a growing one has no bound
+    assert _delta_error([0.70, 0.71, 0.74], 1e-5, True)[0] is None
 
 
 def test_the_stiff_step_check_starts_against_twice_the_step():
