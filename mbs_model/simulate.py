@@ -107,11 +107,11 @@ class Settings:
     Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python").
     `path`: "auto" (`choose_path`, the default), "explicit" or "stiff" (module doc).
     Explicit path: `method` ("RK44", "RK67") and its fixed first `step_size` (must divide
-    the output step; not given: from `accuracy`, FIRST_STEP); x_m'' from the suspension force sensors, or with
-    `end_of_step_accelerations` from the body's acceleration sensor at one more RHS
-    evaluation per step (same values to round-off). `REFERENCE` holds the previous default
-    (1 ms, end-of-step accelerations), the slower path that tests compare the default
-    against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
+    the output step; not given: from `accuracy`, FIRST_STEP); x_m'' from the suspension
+    force sensors, or with `end_of_step_accelerations` from the body's acceleration sensor
+    at one more RHS evaluation per step (same values to round-off). `REFERENCE` holds the
+    previous default (1 ms, end-of-step accelerations), the slower path that tests compare
+    the default against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
     explicit check's tolerance on the RMS, with `atol`, and the stiff path's stopping
     tolerance), `series_atol` the explicit check's tolerance on the acceleration series (not
     given: SERIES_ATOL_PER_ACCURACY * accuracy),
@@ -119,8 +119,9 @@ class Settings:
     FINEST_STEP, 3 from 1.25 ms, 5 from 5 ms); `accuracy_check=False` runs the
     explicit path once at `step_size` without any check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
-    step), and `stiff_refinements`, the step halvings of its check (each doubles the cost of
-    the run before; the default 2 ends the implicit trapezoidal rule at 0.125 ms). Budgets
+    step), and `stiff_refinements`, the step halvings of its check after the comparison
+    against 2h (each doubles the cost of the run before; the default 2 ends the implicit
+    trapezoidal rule at 0.125 ms; none for RK44 on spring cores, see `_step_error`). Budgets
     over all runs of one call: `max_steps` and `max_wall_s` (exceeded = failed, or on the
     stiff path: the continuation stops where it is, see `_stiff`).
     """
@@ -652,7 +653,8 @@ def _step_check(solve, delta, h, run, against_coarser, target, halvings, budget,
         estimate = max(change, previous / HALVING_FALL)
         previous = change
         keep = fine[0] >= t_start - T_START_SLACK
-        spread = float(np.sqrt(np.mean((fine[2][keep] - coarse[2][keep]) ** 2)) / rms) if rms > 0 else 0.0
+        difference = fine[2][keep] - coarse[2][keep]
+        spread = float(np.sqrt(np.mean(difference ** 2)) / rms) if rms > 0 else 0.0
         checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": rms,
                        "wall_s": round(budget.elapsed() - began, 3),
                        "rms_change_rel": float(change), "rms_estimate_rel": float(estimate),
