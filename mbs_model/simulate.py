@@ -111,11 +111,10 @@ class Settings:
     force sensors, or with `end_of_step_accelerations` from the body's acceleration sensor
     at one more RHS evaluation per step (same values to round-off). `REFERENCE` holds the
     previous default (1 ms, end-of-step accelerations), the slower path that tests compare
-    the default against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
-    explicit check's tolerance on the RMS, with `atol`, and the stiff path's stopping
-    tolerance), `series_atol` the explicit check's tolerance on the acceleration series (not
-    given: SERIES_ATOL_PER_ACCURACY * accuracy),
-    `max_refinements` the step halvings of the explicit check (not given: down to
+    the default against. Accuracy (module doc): `accuracy` is the relative RMS error a run
+    aims at (the explicit check's tolerance on the RMS, with `atol`, and the stiff path's
+    stopping tolerance), `series_atol` the explicit check's tolerance on the acceleration
+    series (not given: SERIES_ATOL_PER_ACCURACY * accuracy), `max_refinements` the step halvings of the explicit check (not given: down to
     FINEST_STEP, 3 from 1.25 ms, 5 from 5 ms); `accuracy_check=False` runs the
     explicit path once at `step_size` without any check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
