@@ -114,9 +114,10 @@ class Settings:
     the default against. Accuracy (module doc): `accuracy` is the relative RMS error a run
     aims at (the explicit check's tolerance on the RMS, with `atol`, and the stiff path's
     stopping tolerance), `series_atol` the explicit check's tolerance on the acceleration
-    series (not given: SERIES_ATOL_PER_ACCURACY * accuracy), `max_refinements` the step halvings of the explicit check (not given: down to
-    FINEST_STEP, 3 from 1.25 ms, 5 from 5 ms); `accuracy_check=False` runs the
-    explicit path once at `step_size` without any check (the solver record says so).
+    series (not given: SERIES_ATOL_PER_ACCURACY * accuracy), `max_refinements` the step
+    halvings of the explicit check (not given: down to FINEST_STEP, 3 from 1.25 ms, 5 from
+    5 ms); `accuracy_check=False` runs the explicit path once at `step_size` without any
+    check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
     step), and `stiff_refinements`, the step halvings of its check after the comparison
     against 2h (each doubles the cost of the run before; the default 2 ends the implicit
