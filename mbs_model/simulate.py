@@ -557,21 +557,21 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         levels.append({"delta": 0.0, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "from": "the explicit path's finest run"})
         deltas = ()
+    spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
     stop = _continuation(deltas, first_step, solve, n_steps, budget, settings.accuracy,
-                         levels, runs)
+                         levels, runs, _not_falling if spring_cores else _wandering)
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
         return fail(f"stiff path: no level solved; {stop}")
     delta_error, verdict = _delta_error([level["rms"] for level in levels], settings.accuracy,
-                                        continuation == "DELTA -> 0")
+                                        continuation == "DELTA -> 0", spring_cores)
     solver["delta_verdict"] = verdict
     if delta_error is None:
         return fail(f"stiff path: {verdict}" + (f"; stopped by {stop}" if stop else ""))
 
     # Step check at the last DELTA.
     delta, target = levels[-1]["delta"], max(settings.accuracy, delta_error)
-    spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
     h, final, checks, step_stop = _step_check(
         solve, delta, levels[-1]["step_size"], runs[-1], not prior, target,
         0 if spring_cores else settings.stiff_refinements, budget, settings.rms_t_start)
@@ -597,10 +597,12 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
                     error_estimate=error)
 
 
-def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs) -> str:
+def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs,
+                  unsettled) -> str:
     """Solve DELTA = deltas[0], [1], ... (each at `first_step(delta)`), appending each level's
     record to `levels` and its run to `runs`, until the RMS values converge (`_converged`) or
-    wander (`_wandering`: more levels cost more and cannot give a bound). A level that fails or
+    are `unsettled` (`_wandering`, on spring cores `_not_falling`: more levels cost more and
+    their bar is the range of the levels, `_delta_error`). A level that fails or
     would not fit the budgets with a step check after it ends the sequence: returns why
     ("" when it ended otherwise)."""
     for delta in deltas:
@@ -616,7 +618,7 @@ def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, 
         levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "wall_s": round(budget.elapsed() - began, 3)})
         values = [level["rms"] for level in levels]
-        if _converged(values, accuracy) or _wandering(values):
+        if _converged(values, accuracy) or unsettled(values):
             break
     return ""
 
@@ -702,14 +704,27 @@ def _converged(values: list[float], accuracy: float) -> bool:
     return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
 
 
+def _not_falling(values: list[float]) -> bool:
+    """At least two differences, the last no smaller than the one before."""
+    d = _differences(values)
+    return len(d) >= 2 and d[-1] >= d[-2]
+
+
 def _wandering(values: list[float]) -> bool:
     """The differences rise again without exceeding an earlier one (`_sequence_error`)."""
     d = _differences(values)
     return len(d) >= 3 and d[-1] >= d[-2] and d[-1] <= max(d[:-2])
 
 
-def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple[float | None, str]:
+def _delta_error(values: list[float], accuracy: float, continued: bool,
+                 spring_cores: bool = False) -> tuple[float | None, str]:
     """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed).
+
+    RK44 on spring cores: any sequence that stops falling gets the range as well, since its
+    levels run at different steps (each resolves its own core) and their differences carry
+    RK44's step error: at s_ft = 0.11 the levels 1e-3, 1e-4, 1e-5 differ by 6.1e-5, 1.2e-4
+    while the run at 1e-4 (1e-5) is 9.6e-5 (8.4e-5) off the analytic model at the same
+    DELTA, whose own RMS changes by 1.1e-4 from 1e-4 to 1e-5: step noise, not divergence.
 
     Wandering values (`_wandering`): the range of all of them. At s_rs = 0.0725 the levels
     DELTA 1e-3 .. 1e-6 gave 0.8087, 0.7906, 0.7928, 0.7871 (differences 2.3e-2, 2.8e-3,
@@ -722,13 +737,16 @@ def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple
     if len(values) < 3:
         return None, (f"DELTA continuation without a bound: {len(values)} level(s) solved, "
                       "three at least are needed")
-    if _wandering(values):
-        # An ill-conditioned limit (module constants: s_rs = 0.0725): the bar is everything
-        # the continuation saw, not the last differences.
+    if _wandering(values) or (spring_cores and _not_falling(values)):
+        # An ill-conditioned limit (s_rs = 0.0725), or step noise (spring cores): the bar is
+        # everything the continuation saw, not the last differences.
         error = (max(values) - min(values)) / abs(values[-1])
         shown = ", ".join(f"{x:.2g}" for x in _differences(values))
-        return error, (f"DELTA continuation: wandering (differences {shown}), an ill-conditioned "
-                       f"limit: error bar {error:.2g}, the range of all levels' RMS")
+        why = ("wandering, an ill-conditioned limit" if _wandering(values) else
+               "not falling; spring-core levels run at different steps, their differences "
+               "carry RK44's step error")
+        return error, (f"DELTA continuation: differences {shown}, {why}: error bar "
+                       f"{error:.2g}, the range of all levels' RMS")
     error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
     return error, f"DELTA continuation: {verdict}"
 

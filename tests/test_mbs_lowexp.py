@@ -264,3 +264,17 @@ def test_on_spring_cores_the_series_spread_is_the_step_error_bar():
     assert _step_error([], checks, 1e-4, spring_cores=False)[0] == 5.6e-5
     wild = [{"rms_estimate_rel": 5.6e-5, "series_spread_rel": 2 * NON_ASYMPTOTIC}]
     assert _step_error([], wild, 1e-4, spring_cores=False)[0] == 2 * NON_ASYMPTOTIC
+
+
+def test_a_spring_core_sequence_that_stops_falling_is_bounded_by_its_range():
+    # s_ft = 0.11 (10 %), measured: levels DELTA 1e-3, 1e-4, 1e-5 at steps 0.5, 0.25 and
+    # 0.0625 ms; the differences grow (6.1e-5, 1.2e-4) from step noise: the run at 1e-5 is
+    # 8.4e-5 off the analytic model at that DELTA (Radau, its own check), whose RMS changes
+    # by 1.1e-4 from 1e-4 to 1e-5; the range (1.8e-4) is the DELTA bar
+    from mbs_model.simulate import _delta_error
+    values = [0.2850046, 0.2849871, 0.2849521]
+    error, verdict = _delta_error(values, 1e-5, True, spring_cores=True)
+    assert error == pytest.approx((values[0] - values[-1]) / values[-1])
+    assert error >= 8.4e-5 and "different steps" in verdict
+    # on damper cores (all levels at one step) the same growth has no bound
+    assert _delta_error(values, 1e-5, True, spring_cores=False)[0] is None
