@@ -559,7 +559,10 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         deltas = ()
     spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
     stop = _continuation(deltas, first_step, solve, n_steps, budget, settings.accuracy,
-                         levels, runs, _not_falling if spring_cores else _wandering)
+                         levels, runs, _not_falling if spring_cores else _wandering,
+                         # the level + its check: against 2h only on spring cores, else
+                         # against 2h and one halving at least
+                         1.5 if spring_cores else 3.5)
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
@@ -598,19 +601,20 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
 
 
 def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs,
-                  unsettled) -> str:
+                  unsettled, room) -> str:
     """Solve DELTA = deltas[0], [1], ... (each at `first_step(delta)`), appending each level's
     record to `levels` and its run to `runs`, until the RMS values converge (`_converged`) or
     are `unsettled` (`_wandering`, on spring cores `_not_falling`: more levels cost more and
     their bar is the range of the levels, `_delta_error`). A level that fails or
-    would not fit the budgets with a step check after it ends the sequence: returns why
+    would not fit the budgets with a step check after it (`room` times its steps) ends the
+    sequence: returns why
     ("" when it ended otherwise)."""
     for delta in deltas:
         h = first_step(delta)
         began = budget.elapsed()
         try:
             if levels:  # room for this level and a step check after it?
-                budget.check(3 * n_steps(h), h)
+                budget.check(int(room * n_steps(h)), h)
             run = solve(delta, h)
         except SolveFailed as exc:  # includes Diverged
             return f"DELTA {delta:g}, h = {h:g} s: {exc}"
