@@ -23,7 +23,9 @@ Every result is therefore computed twice, at h and at 2h; the run is accepted wh
     dRMS(h, 2h) <= accuracy * RMS(h) + atol      and
     max_i |a_i(h) - a_i(2h)| <= series_atol,
 
-where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`). Both
+where dRMS is |RMS(h) - RMS(2h)| made robust against cancellation (`rms_change`), and after
+a halving at least the previous comparison's dRMS / 4 (HALVING_FALL: errors at h and 2h that
+happen to agree must not pass as convergence). Both
 left-hand sides bound the error of the h result for any method order >= 1
 (err(h) ~ |X(h) - X(2h)| / (2**p - 1)); the power-law forces are not smooth at zero
 deflection, so RK44's RMS error does not shrink as h**4 but erratically, roughly as h**2:
@@ -33,9 +35,10 @@ the run's `error_estimate`.
 Otherwise the step is halved (comparing with the previous run) up to `max_refinements`
 times, then the run is reported failed with the estimate, never as a number (with path
 "auto", after at least one halving, it goes to the stiff path instead). A step that is
-unstable (non-finite result at h or 2h) is halved in the same way. The default first step,
-1.25 ms, is the largest at which almost every point of the study passes (at 2.5 ms against
-5 ms hardly any does).
+unstable (non-finite result at h or 2h) is halved in the same way. The first step follows
+from the accuracy (FIRST_STEP): 1.25 ms at the default 1e-6, the largest at which almost
+every point of the study passes (at 2.5 ms against 5 ms hardly any does); 5 ms at the study's
+1e-5, with the series tolerance scaled with the accuracy.
 """
 
 from __future__ import annotations
@@ -52,8 +55,8 @@ from firetruck_core import (REAR_ROAD, Drive, OutputGrid, ParameterSet, Response
 from firetruck_core.metrics import T_START_SLACK, metrics_of
 from firetruck_core.road import RoadSpec
 
-from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, USER_FUNCTIONS,
-                    Diverged, SolveFailed, Truck, core_frequency, window_size)
+from .truck import (DAMPER_LAWS, MAX_LINEAR_CORE, METHODS, POWER_LAWS, SPRING_LAWS,
+                    USER_FUNCTIONS, Diverged, SolveFailed, Truck, core_frequency, window_size)
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
@@ -71,6 +74,27 @@ DELTAS = {"RK44": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), "trapezoidal": (1e-4, 1e
 # stable to 2.8; at s_fs = 0.39, DELTA = 1e-6 the RMS error was 2.5e-5 at omega * h = 1.1,
 # 1e-6 at 0.28; the step check halves from here).
 CORE_STEP_PHASE = 1.0
+# Stiff path step check: when the acceleration series at h and 2h differ by more than this
+# fraction of the RMS (RMS of the difference / RMS), the runs are outside the range where an
+# RMS change estimates the error (at s_rs = 0.0725, DELTA 1e-6, RK44 at 31 and 62 us: series
+# 2.7 m/s^2 apart, RMS change 1.1e-2, the difference from the analytic model 3.9e-2); that
+# spread, which bounds |RMS(h) - RMS(2h)| (triangle inequality), is then the step error bar.
+NON_ASYMPTOTIC = 0.1
+# The explicit path's first step and series tolerance when not given, from `accuracy` (RK44's
+# RMS error falls roughly as h**2 here; measured on 43 study points, 50 s, against the
+# analytic model at rtol 1e-10: at 1.25 ms at most 1.8e-7 off, at 5 ms at most 3.8e-6 except
+# where the check halves anyway, python benchmarks/bench_mbs.py): 1.25 ms below an accuracy
+# of 1e-5, 5 ms from 1e-5 on (the study's). The series tolerance is 100 * accuracy m/s^2
+# (1e-4 at the default 1e-6): at 5 ms the series of nominal-like points differ from 10 ms by
+# about 8e-4 m/s^2.
+FIRST_STEP = ((1e-5, 5e-3), (0.0, 1.25e-3))  # (accuracy from, first step)
+# max_refinements not given: halvings down to this step whatever the first (1.25 ms / 8).
+FINEST_STEP = 1.5625e-4
+SERIES_ATOL_PER_ACCURACY = 100.0  # m/s^2
+# An order-2 method's RMS difference shrinks by about 4 per step halving: a faster fall is two
+# errors that happen to agree (lambda at 5 %: RMS 8.7e-6 off at 2.5 ms, 1.2e-5 at 1.25 ms,
+# differing by 3e-6), so after a halving the estimate is at least the previous one / 4.
+HALVING_FALL = 4.0
 
 
 @dataclass(frozen=True)
@@ -87,18 +111,21 @@ class Settings:
     Exudyn: `user_functions` ("symbolic": C++ expression trees, default; "python").
     `path`: "auto" (`choose_path`, the default), "explicit" or "stiff" (module doc).
     Explicit path: `method` ("RK44", "RK67") and its fixed first `step_size` (must divide
-    the output step); x_m'' from the suspension force sensors, or with
-    `end_of_step_accelerations` from the body's acceleration sensor at one more RHS
-    evaluation per step (same values to round-off). `REFERENCE` holds the previous default
-    (1 ms, end-of-step accelerations), the slower path that tests compare the default
-    against. Accuracy (module doc): `accuracy` is the relative RMS error a run aims at (the
-    explicit check's tolerance on the RMS, with `atol`, and the stiff path's stopping
-    tolerance), `series_atol` the explicit check's tolerance on the acceleration series,
-    `max_refinements` the step halvings of the explicit check; `accuracy_check=False` runs the
-    explicit path once at `step_size` without any check (the solver record says so).
+    the output step; not given: from `accuracy`, FIRST_STEP); x_m'' from the suspension
+    force sensors, or with `end_of_step_accelerations` from the body's acceleration sensor
+    at one more RHS evaluation per step (same values to round-off). `REFERENCE` holds the
+    previous default (1 ms, end-of-step accelerations), the slower path that tests compare
+    the default against. Accuracy (module doc): `accuracy` is the relative RMS error a run
+    aims at (the explicit check's tolerance on the RMS, with `atol`, and the stiff path's
+    stopping tolerance), `series_atol` the explicit check's tolerance on the acceleration
+    series (not given: SERIES_ATOL_PER_ACCURACY * accuracy), `max_refinements` the step
+    halvings of the explicit check (not given: down to FINEST_STEP, 3 from 1.25 ms, 5 from
+    5 ms); `accuracy_check=False` runs the explicit path once at `step_size` without any
+    check (the solver record says so).
     Stiff path: `stiff_step`, the first step of its integrator (must divide the output
-    step), and `stiff_refinements`, the step halvings of its check (each doubles the cost of
-    the run before; the default 2 ends the implicit trapezoidal rule at 0.125 ms). Budgets
+    step), and `stiff_refinements`, the step halvings of its check after the comparison
+    against 2h (each doubles the cost of the run before; the default 2 ends the implicit
+    trapezoidal rule at 0.125 ms; none for RK44 on spring cores, see `_step_error`). Budgets
     over all runs of one call: `max_steps` and `max_wall_s` (exceeded = failed, or on the
     stiff path: the continuation stops where it is, see `_stiff`).
     """
@@ -112,12 +139,12 @@ class Settings:
     user_functions: str = "symbolic"
     path: str = "auto"
     method: str = "RK44"
-    step_size: float = 1.25e-3
+    step_size: float | None = None
     end_of_step_accelerations: bool = False
     accuracy: float = 1e-6
     atol: float = 1e-12
-    series_atol: float = 1e-4
-    max_refinements: int = 3
+    series_atol: float | None = None
+    max_refinements: int | None = None
     accuracy_check: bool = True
     stiff_step: float = 5e-4
     stiff_refinements: int = 2
@@ -125,6 +152,20 @@ class Settings:
     max_wall_s: float = 600.0
 
     def __post_init__(self):
+        if not (isinstance(self.accuracy, (int, float)) and math.isfinite(self.accuracy)
+                and 0 < self.accuracy < 1):
+            raise ValueError(f"accuracy = {self.accuracy!r} must be finite and in (0, 1) "
+                             "(relative RMS tolerance of the accuracy check)")
+        if self.step_size is None:  # from the accuracy (FIRST_STEP)
+            object.__setattr__(self, "step_size",
+                               next(h for a, h in FIRST_STEP if self.accuracy >= a))
+        if self.max_refinements is None and isinstance(self.step_size, (int, float)) \
+                and self.step_size > 0:  # down to FINEST_STEP
+            object.__setattr__(self, "max_refinements",
+                               max(0, round(math.log2(self.step_size / FINEST_STEP))))
+        if self.series_atol is None:
+            object.__setattr__(self, "series_atol",  # rounded: 1e-4, not 9.999999999999999e-05
+                               float(f"{SERIES_ATOL_PER_ACCURACY * self.accuracy:.12g}"))
         if not isinstance(self.gravity, bool):
             raise ValueError(f"gravity = {self.gravity!r} must be True or False")
         if self.rear_road not in REAR_ROAD:
@@ -149,10 +190,6 @@ class Settings:
                     and abs(per_sample - round(per_sample)) < 1e-9 * per_sample):
                 raise ValueError(f"{name} = {h!r} must be in (0, {dt:g}] s and divide "
                                  f"the output step dt = {dt:g} s a whole number of times")
-        if not (isinstance(self.accuracy, (int, float)) and math.isfinite(self.accuracy)
-                and 0 < self.accuracy < 1):
-            raise ValueError(f"accuracy = {self.accuracy!r} must be finite and in (0, 1) "
-                             "(relative RMS tolerance of the accuracy check)")
         if not (isinstance(self.linear_core, (int, float)) and math.isfinite(self.linear_core)
                 and 0 <= self.linear_core <= MAX_LINEAR_CORE):
             raise ValueError(f"linear_core = {self.linear_core!r} must be in "
@@ -362,63 +399,12 @@ def _explicit(params, settings, system, budget, why):
         if not settings.accuracy_check and fine is None:
             raise SolveFailed(diverged[h])
         if settings.accuracy_check:
-            coarse = attempt(2.0 * h)
-            previous = None  # normalised estimate of the previous level
-            for refinement in range(settings.max_refinements + 1):
-                if fine is None or coarse is None:
-                    # Unstable at h or 2h: not accurate, no rate to judge by; halve.
-                    converged, previous = False, None
-                    solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h,
-                                          "passed": False,
-                                          "diverged": diverged.get(h) or diverged[2.0 * h]}
-                    if refinement == settings.max_refinements:
-                        break
-                    h /= 2.0
-                    coarse, fine = fine, attempt(h)
-                    continue
-                rms_estimate = rms_change(fine, coarse, settings.rms_t_start)
-                series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
-                # > 1 means not accurate enough: how far from the tolerances we are
-                norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
-                           series_estimate / settings.series_atol)
-                converged = bool(norm <= 1.0)
-                estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
-                solver["accuracy"] = {
-                    "step_size": h, "compared_with": 2.0 * h,
-                    "rms_estimate": float(rms_estimate),
-                    "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
-                    "series_estimate": series_estimate, "passed": converged}
-                if converged or refinement == settings.max_refinements:
-                    break
-                if previous is not None:
-                    # Hopeless at the observed rate even with every halving left (with a
-                    # margin of 10: the estimates are noisy near the tolerance): stop now.
-                    rate = norm / previous
-                    left = settings.max_refinements - refinement
-                    if norm * rate ** left > 10.0:
-                        solver["accuracy"]["halving_rate"] = rate
-                        break
-                previous = norm
-                h /= 2.0
-                coarse, fine = fine, attempt(h)
+            h, fine, converged = _halving_check(attempt, h, fine, settings, solver, estimates,
+                                                diverged)
             solver["steps_tried"] = tried
-            halved = len(tried) > 2
-            if not converged and "diverged" in solver["accuracy"]:
-                return fail(f"unstable at the smallest step tried (after {len(tried) - 2} step "
-                            f"halvings, max_refinements = {settings.max_refinements}): "
-                            f"{solver['accuracy']['diverged']}", halved)
             if not converged:
-                a = solver["accuracy"]
-                return fail(f"accuracy check failed after {len(tried) - 2} step halvings "
-                            f"(max_refinements = {settings.max_refinements}): at h = {h:g} s "
-                            f"the RMS changes by "
-                            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = "
-                            f"{settings.accuracy:g}) "
-                            f"and the acceleration series by up to {a['series_estimate']:.3g} "
-                            f"m/s^2 (series_atol = {settings.series_atol:g}) against h = "
-                            f"{2 * h:g} s" + (f"; stopped early, the estimate changes by a factor "
-                                              f"{a['halving_rate']:.2g} per halving, too slow for the halvings left"
-                                              if "halving_rate" in a else ""), halved)
+                return fail(_refusal(solver["accuracy"], len(tried) - 2, h, settings),
+                            len(tried) > 2)
         solver["steps_tried"] = tried
         solver["step_size"] = h
     except SolveFailed as exc:
@@ -432,6 +418,71 @@ def _explicit(params, settings, system, budget, why):
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
                     metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
                     error_estimate=estimate), False, None
+
+
+def _halving_check(attempt, h, fine, settings, solver, estimates, diverged):
+    """The explicit accuracy check (module doc) from the run `fine` at h: (h, run, passed) of
+    the last comparison. `attempt(h)` integrates at h (None where unstable, the reason in
+    `diverged`); the comparison's record goes to solver["accuracy"], each relative RMS
+    estimate to `estimates`."""
+    coarse = attempt(2.0 * h)
+    previous = None  # normalised estimate of the previous level
+    previous_change = 0.0  # its RMS change (absolute)
+    converged = False
+    for refinement in range(settings.max_refinements + 1):
+        if fine is None or coarse is None:
+            # Unstable at h or 2h: not accurate, no rate to judge by; halve.
+            converged, previous, previous_change = False, None, 0.0
+            solver["accuracy"] = {"step_size": h, "compared_with": 2.0 * h, "passed": False,
+                                  "diverged": diverged.get(h) or diverged[2.0 * h]}
+            if refinement == settings.max_refinements:
+                break
+            h /= 2.0
+            coarse, fine = fine, attempt(h)
+            continue
+        change = rms_change(fine, coarse, settings.rms_t_start)
+        # at least the previous comparison's change / HALVING_FALL (a faster fall is luck)
+        rms_estimate = max(change, previous_change / HALVING_FALL)
+        previous_change = change
+        series_estimate = float(np.max(np.abs(fine[2] - coarse[2])))
+        # > 1 means not accurate enough: how far from the tolerances we are
+        norm = max(rms_estimate / (settings.accuracy * fine[3] + settings.atol),
+                   series_estimate / settings.series_atol)
+        converged = bool(norm <= 1.0)
+        estimates.append(float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0)
+        solver["accuracy"] = {
+            "step_size": h, "compared_with": 2.0 * h,
+            "rms_change": float(change), "rms_estimate": float(rms_estimate),
+            "rms_estimate_rel": float(rms_estimate / fine[3]) if fine[3] > 0 else 0.0,
+            "series_estimate": series_estimate, "passed": converged}
+        if converged or refinement == settings.max_refinements:
+            break
+        if previous is not None:
+            # Hopeless at the observed rate even with every halving left (with a margin of
+            # 10: the estimates are noisy near the tolerance): stop now.
+            rate = norm / previous
+            left = settings.max_refinements - refinement
+            if norm * rate ** left > 10.0:
+                solver["accuracy"]["halving_rate"] = rate
+                break
+        previous = norm
+        h /= 2.0
+        coarse, fine = fine, attempt(h)
+    return h, fine, converged
+
+
+def _refusal(a: dict, halvings: int, h: float, settings: Settings) -> str:
+    """The reason of a run the explicit check refuses (`a`: its last comparison)."""
+    if "diverged" in a:
+        return (f"unstable at the smallest step tried (after {halvings} step halvings, "
+                f"max_refinements = {settings.max_refinements}): {a['diverged']}")
+    return (f"accuracy check failed after {halvings} step halvings (max_refinements = "
+            f"{settings.max_refinements}): at h = {h:g} s the RMS changes by "
+            f"{a['rms_estimate_rel']:.3g} (relative; accuracy = {settings.accuracy:g}) and the "
+            f"acceleration series by up to {a['series_estimate']:.3g} m/s^2 (series_atol = "
+            f"{settings.series_atol:g}) against h = {2 * h:g} s"
+            + (f"; stopped early, the estimate changes by a factor {a['halving_rate']:.2g} per "
+               "halving, too slow for the halvings left" if "halving_rate" in a else ""))
 
 
 def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> Response:
@@ -456,9 +507,12 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     (`finest`) that level is the explicit path's finest run, and the step check goes on
     halving from there (its estimates continue the explicit check's).
 
-    Step check at the last DELTA: halve the step (up to `stiff_refinements` times) until the
-    RMS change against the step before (`rms_change`, relative) is within
-    max(accuracy, DELTA error): a step error below the DELTA error buys nothing. The
+    Step check at the last DELTA (`_step_check`): against 2h, then halving the step (up to
+    `stiff_refinements` times) until the RMS change against the step before (`rms_change`,
+    relative) is within max(accuracy, DELTA error): a step error below the DELTA error buys
+    nothing; series outside the asymptotic range make their spread the step error. RK44 on
+    spring cores: the one comparison against 2h, the step error the larger of RMS change and
+    series spread (`_step_error`: halving does not converge there). The
     continuation's differences come from runs at the same step (their step errors cancel;
     measured at d_rs = 0.11 on a 5 s record: the step error at 1 ms and at 0.5 ms was the
     same to 1e-6 for DELTA from 1e-5 to 1e-7).
@@ -515,62 +569,37 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
         budget.stats.wall_s = budget.elapsed()
         return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats)
 
-    levels, runs, stop, prior = [], [], "", []
+    levels, runs, prior = [], [], []
     if finest is not None and deltas == (0.0,):
         h, run, prior = finest
         runs.append(run)
         levels.append({"delta": 0.0, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "from": "the explicit path's finest run"})
         deltas = ()
-    for delta in deltas:
-        h = first_step(delta)
-        began = budget.elapsed()
-        try:
-            if levels:  # room for this level and one step halving after it?
-                budget.check(3 * n_steps(h), h)
-            run = solve(delta, h)
-        except SolveFailed as exc:  # includes Diverged
-            stop = f"DELTA {delta:g}, h = {h:g} s: {exc}"
-            break
-        runs.append(run)
-        levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
-                       "wall_s": round(budget.elapsed() - began, 3)})
-        if _converged([level["rms"] for level in levels], settings.accuracy):
-            break
+    spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
+    stop = _continuation(deltas, first_step, solve, n_steps, budget, settings.accuracy,
+                         levels, runs, _not_falling if spring_cores else _wandering,
+                         # the level + its check: against 2h only on spring cores, else
+                         # against 2h and one halving at least
+                         1.5 if spring_cores else 3.5)
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
         return fail(f"stiff path: no level solved; {stop}")
     delta_error, verdict = _delta_error([level["rms"] for level in levels], settings.accuracy,
-                                        continuation == "DELTA -> 0")
+                                        continuation == "DELTA -> 0", spring_cores)
     solver["delta_verdict"] = verdict
     if delta_error is None:
         return fail(f"stiff path: {verdict}" + (f"; stopped by {stop}" if stop else ""))
 
     # Step check at the last DELTA.
-    delta, h = levels[-1]["delta"], levels[-1]["step_size"]
-    coarse, target = runs[-1], max(settings.accuracy, delta_error)
-    checks, step_stop = [], ""
-    for _ in range(settings.stiff_refinements):
-        began = budget.elapsed()
-        try:
-            fine = solve(delta, h / 2.0)
-        except SolveFailed as exc:
-            step_stop = f"h = {h / 2.0:g} s: {exc}"
-            break
-        h /= 2.0
-        estimate = rms_change(fine, coarse, settings.rms_t_start) / fine[3] if fine[3] > 0 else 0.0
-        checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": fine[3],
-                       "wall_s": round(budget.elapsed() - began, 3),
-                       "rms_estimate_rel": float(estimate),
-                       "series_estimate": float(np.max(np.abs(fine[2] - coarse[2])))})
-        coarse = fine
-        if estimate <= target:
-            break
+    delta, target = levels[-1]["delta"], max(settings.accuracy, delta_error)
+    h, final, checks, step_stop = _step_check(
+        solve, delta, levels[-1]["step_size"], runs[-1], not prior, target,
+        0 if spring_cores else settings.stiff_refinements, budget, settings.rms_t_start)
     solver["step_check"] = checks
     solver["step_check_stopped_by"] = step_stop
-    step_error, step_verdict = _sequence_error(prior + [c["rms_estimate_rel"] for c in checks],
-                                               target)
+    step_error, step_verdict = _step_error(prior, checks, target, spring_cores)
     solver["step_verdict"] = step_verdict
     if step_error is None:
         solver["accuracy"] = {"passed": False, "step_check": checks}
@@ -582,12 +611,109 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     solver.update(step_size=h, linear_core=delta, error_estimate=error,
                   error_parts={"delta": delta_error, "step": step_error},
                   accuracy={"passed": error <= settings.accuracy, "error_estimate": error})
-    t, Y, acc, value = coarse
+    t, Y, acc, value = final
     budget.stats.wall_s = budget.elapsed()
     return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
                     status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
                     metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
                     error_estimate=error)
+
+
+def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs,
+                  unsettled, room) -> str:
+    """Solve DELTA = deltas[0], [1], ... (each at `first_step(delta)`), appending each level's
+    record to `levels` and its run to `runs`, until the RMS values converge (`_converged`) or
+    are `unsettled` (`_wandering`, on spring cores `_not_falling`: more levels cost more and
+    their bar is the range of the levels, `_delta_error`). A level that fails or
+    would not fit the budgets with a step check after it (`room` times its steps) ends the
+    sequence: returns why
+    ("" when it ended otherwise)."""
+    for delta in deltas:
+        h = first_step(delta)
+        began = budget.elapsed()
+        try:
+            if levels:  # room for this level and a step check after it?
+                budget.check(int(room * n_steps(h)), h)
+            run = solve(delta, h)
+        except SolveFailed as exc:  # includes Diverged
+            return f"DELTA {delta:g}, h = {h:g} s: {exc}"
+        runs.append(run)
+        levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
+                       "wall_s": round(budget.elapsed() - began, 3)})
+        values = [level["rms"] for level in levels]
+        if _converged(values, accuracy) or unsettled(values):
+            break
+    return ""
+
+
+def _step_check(solve, delta, h, run, against_coarser, target, halvings, budget, t_start):
+    """Step check at the last DELTA: (h, run, checks, stopped by) of the finest run.
+
+    First the run at h against one at 2h (half its cost; skipped after a refused explicit
+    path, whose comparisons continue here: `against_coarser` False), then halving (up to
+    `halvings` times: stiff_refinements, 0 for RK44 on spring cores, `_step_error`) while the
+    RMS estimate (`rms_change`, relative; at least the
+    previous one / HALVING_FALL, as the explicit check) is beyond `target`. Stops at once when
+    the series are outside the asymptotic range (`series_spread_rel` > NON_ASYMPTOTIC:
+    halving does not bring them back within the cost of a run, measured at s_rs = 0.0725).
+    """
+    checks, stop, previous = [], "", 0.0
+    pairs = [(2.0 * h, "coarse")] if against_coarser else []
+    pairs += [(h / 2.0 ** k, "fine") for k in range(1, halvings + 1)]
+    fine = run
+    for step, kind in pairs:
+        began = budget.elapsed()
+        try:
+            other = solve(delta, step)
+        except SolveFailed as exc:
+            stop = f"h = {step:g} s: {exc}"
+            if kind == "coarse":
+                continue  # no coarser comparison: check by halving
+            break
+        coarse, fine = (other, fine) if kind == "coarse" else (fine, other)
+        if kind == "fine":
+            h = step
+        rms = fine[3]
+        change = rms_change(fine, coarse, t_start) / rms if rms > 0 else 0.0
+        estimate = max(change, previous / HALVING_FALL)
+        previous = change
+        keep = fine[0] >= t_start - T_START_SLACK
+        difference = fine[2][keep] - coarse[2][keep]
+        spread = float(np.sqrt(np.mean(difference ** 2)) / rms) if rms > 0 else 0.0
+        checks.append({"step_size": h, "compared_with": 2.0 * h, "rms": rms,
+                       "wall_s": round(budget.elapsed() - began, 3),
+                       "rms_change_rel": float(change), "rms_estimate_rel": float(estimate),
+                       "series_estimate": float(np.max(np.abs(fine[2] - coarse[2]))),
+                       "series_spread_rel": spread})
+        if estimate <= target or spread > NON_ASYMPTOTIC:
+            break
+    return h, fine, checks, stop
+
+
+def _step_error(prior: list[float], checks: list[dict], target: float,
+                spring_cores: bool) -> tuple[float | None, str]:
+    """(step error, verdict) of the step check.
+
+    RK44 on spring cores: the larger of the RMS change against 2h and the series spread
+    (RMS of the difference / RMS, which bounds the RMS change): there the RMS change
+    understates the error (s_ft = 0.055, DELTA 1e-5, 62.5 us against 125 us: change 5.6e-5,
+    spread 1.0e-3, the difference from the analytic model 2.3e-4) and halving does not
+    converge (s_fs = 0.13: change 1.4e-5, then 1.3e-4; spread 4.8e-4, then 1.1e-3).
+    Otherwise `_sequence_error` of the estimates (after the explicit path's, `prior`), or
+    the spread where it exceeds NON_ASYMPTOTIC and that."""
+    estimates = prior + [c["rms_estimate_rel"] for c in checks]
+    spread = checks[-1]["series_spread_rel"] if checks else 0.0
+    if spring_cores and checks:
+        error = max(estimates[-1], spread)
+        return error, (f"RK44 on spring cores: the larger of the RMS change "
+                       f"{estimates[-1]:.2g} and the series spread {spread:.2g} against 2h")
+    error, verdict = _sequence_error(estimates, target)
+    if error is not None and spread > NON_ASYMPTOTIC and spread > error:
+        error = spread
+        verdict += (f"; the acceleration series differ by {spread:.2g} of the RMS between the "
+                    f"last two steps (beyond {NON_ASYMPTOTIC:g}: outside the asymptotic range), "
+                    "the error bar")
+    return error, verdict
 
 
 def _differences(values: list[float]) -> list[float]:
@@ -601,13 +727,49 @@ def _converged(values: list[float], accuracy: float) -> bool:
     return len(d) >= 2 and d[-1] <= accuracy and d[-1] < d[-2]
 
 
-def _delta_error(values: list[float], accuracy: float, continued: bool) -> tuple[float | None, str]:
-    """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed)."""
+def _not_falling(values: list[float]) -> bool:
+    """At least two differences, the last no smaller than the one before."""
+    d = _differences(values)
+    return len(d) >= 2 and d[-1] >= d[-2]
+
+
+def _wandering(values: list[float]) -> bool:
+    """The differences rise again without exceeding an earlier one (`_sequence_error`)."""
+    d = _differences(values)
+    return len(d) >= 3 and d[-1] >= d[-2] and d[-1] <= max(d[:-2])
+
+
+def _delta_error(values: list[float], accuracy: float, continued: bool,
+                 spring_cores: bool = False) -> tuple[float | None, str]:
+    """(DELTA error, verdict) of the continuation's RMS values; None = no bound (failed).
+
+    RK44 on spring cores: any sequence that stops falling gets the range as well, since its
+    levels run at different steps (each resolves its own core) and their differences carry
+    RK44's step error: at s_ft = 0.11 the levels 1e-3, 1e-4, 1e-5 differ by 6.1e-5, 1.2e-4
+    while the run at 1e-4 (1e-5) is 9.6e-5 (8.4e-5) off the analytic model at the same
+    DELTA, whose own RMS changes by 1.1e-4 from 1e-4 to 1e-5: step noise, not divergence.
+
+    Wandering values (`_wandering`): the range of all of them. At s_rs = 0.0725 the levels
+    DELTA 1e-3 .. 1e-6 gave 0.8087, 0.7906, 0.7928, 0.7871 (differences 2.3e-2, 2.8e-3,
+    7.2e-3) and the last one was 5.0e-2 off the analytic model at DELTA 1e-6: the larger of
+    the last two differences (7.2e-3) plus the step error (1.3e-3 from the RMS change) would
+    not have covered it; the range (2.7e-2) plus the spring-core step error (the series
+    spread, 2.9e-2) does, with little margin: an error bar, not a digit."""
     if not continued:
         return 0.0, "one level (no DELTA continuation)"
     if len(values) < 3:
         return None, (f"DELTA continuation without a bound: {len(values)} level(s) solved, "
                       "three at least are needed")
+    if _wandering(values) or (spring_cores and _not_falling(values)):
+        # An ill-conditioned limit (s_rs = 0.0725), or step noise (spring cores): the bar is
+        # everything the continuation saw, not the last differences.
+        error = (max(values) - min(values)) / abs(values[-1])
+        shown = ", ".join(f"{x:.2g}" for x in _differences(values))
+        why = ("wandering, an ill-conditioned limit" if _wandering(values) else
+               "not falling; spring-core levels run at different steps, their differences "
+               "carry RK44's step error")
+        return error, (f"DELTA continuation: differences {shown}, {why}: error bar "
+                       f"{error:.2g}, the range of all levels' RMS")
     error, verdict = _sequence_error(_differences(values), accuracy, at_least=2)
     return error, f"DELTA continuation: {verdict}"
 
@@ -624,7 +786,8 @@ def _sequence_error(d: list[float], target: float,
     below 1): the geometric tail d[-1] * r / (1 - r), and at least d[-1] (measured: RMS(DELTA)
     falls by about 10 per decade at d_rs = 0.11, the step error by about 2.8 per halving).
     Not falling, but no larger than the largest one before (a wandering sequence, e.g. a
-    tolerance-sensitive response): the larger of the last two. A growing one: no bound."""
+    tolerance-sensitive response): the larger of the last two (the DELTA continuation takes
+    the range of its levels instead, `_delta_error`). A growing one: no bound."""
     if len(d) >= max(1, at_least) and d[-1] <= target and (len(d) == 1 or d[-1] < d[-2]):
         return d[-1], f"last difference {d[-1]:.2g} <= {target:.2g}"
     if not d or len(d) < at_least:

@@ -214,3 +214,67 @@ def test_an_interrupt_in_the_implicit_solve_propagates(monkeypatch, interrupt):
 def test_meaningless_stiff_settings_are_rejected(option, value, words):
     with pytest.raises(ValueError, match=words):
         mbs_model.Settings(**{"path": "stiff", option: value})
+
+
+def test_a_wandering_delta_limit_gets_the_range_of_its_levels_as_error_bar():
+    # The RMS of the levels DELTA = 1e-3 .. 1e-6 measured at s_rs = 0.0725 (5 %): their
+    # differences fall, then rise again (an ill-conditioned limit); the last one was 5.0e-2
+    # off the analytic model at the same DELTA, far beyond the last differences (7.2e-3): the
+    # bar is the range of all levels
+    from mbs_model.simulate import _delta_error, _wandering
+    values = [0.8087391973, 0.7905937515, 0.7928032879, 0.7871419574]
+    assert _wandering(values)
+    error, verdict = _delta_error(values, 1e-5, True)
+    assert error == pytest.approx((values[0] - values[-1]) / values[-1])
+    assert "wandering" in verdict and "ill-conditioned" in verdict
+    # a falling sequence (d_rs = 0.11, measured) keeps the last difference as its bound
+    falling = [0.5038202799, 0.5049617717, 0.5050079151, 0.5050100586]
+    assert not _wandering(falling)
+    error, _ = _delta_error(falling, 1e-5, True)
+    assert error == pytest.approx(abs(falling[-1] - falling[-2]) / falling[-1])
+    # a growing one has no bound
+    assert _delta_error([0.70, 0.71, 0.74], 1e-5, True)[0] is None
+
+
+def test_the_stiff_step_check_starts_against_twice_the_step():
+    # d_fs at 10 %: the last DELTA's run at h is compared with one at 2h first (half its cost)
+    p = nominal().replace(d_fs=0.22)
+    r = mbs_model.simulate(p, mbs_model.Settings(grid=OutputGrid(t_end=2.0), accuracy=1e-5))
+    assert r.ok, r.reason
+    s = r.solver
+    first = s["step_check"][0]
+    assert first["step_size"] == s["levels"][-1]["step_size"]
+    assert first["compared_with"] == 2 * first["step_size"]
+    assert all(c["series_spread_rel"] >= 0 for c in s["step_check"])
+    # each estimate is at least the change before it / 4 (HALVING_FALL)
+    for before, after in zip(s["step_check"], s["step_check"][1:]):
+        assert after["rms_estimate_rel"] >= before["rms_change_rel"] / 4
+
+
+def test_on_spring_cores_the_series_spread_is_the_step_error_bar():
+    # The check measured at s_ft = 0.055 (5 %), DELTA 1e-5, RK44 at 62.5 us against 125 us:
+    # RMS change 5.6e-5, series spread 1.0e-3; the analytic model at that DELTA was 2.3e-4
+    # away, so the change alone is no bar there, the spread is
+    from mbs_model.simulate import NON_ASYMPTOTIC, _step_error
+    checks = [{"rms_estimate_rel": 5.6e-5, "series_spread_rel": 1.0e-3}]
+    error, verdict = _step_error([], checks, 1e-4, spring_cores=True)
+    assert error == 1.0e-3 >= 2.3e-4 and "spring cores" in verdict
+    # elsewhere (damper cores: the trapezoidal rule converges under halving) the change
+    # stands, unless the series are outside the asymptotic range
+    assert _step_error([], checks, 1e-4, spring_cores=False)[0] == 5.6e-5
+    wild = [{"rms_estimate_rel": 5.6e-5, "series_spread_rel": 2 * NON_ASYMPTOTIC}]
+    assert _step_error([], wild, 1e-4, spring_cores=False)[0] == 2 * NON_ASYMPTOTIC
+
+
+def test_a_spring_core_sequence_that_stops_falling_is_bounded_by_its_range():
+    # s_ft = 0.11 (10 %), measured: levels DELTA 1e-3, 1e-4, 1e-5 at steps 0.5, 0.25 and
+    # 0.0625 ms; the differences grow (6.1e-5, 1.2e-4) from step noise: the run at 1e-5 is
+    # 8.4e-5 off the analytic model at that DELTA (Radau, its own check), whose RMS changes
+    # by 1.1e-4 from 1e-4 to 1e-5; the range (1.8e-4) is the DELTA bar
+    from mbs_model.simulate import _delta_error
+    values = [0.2850046, 0.2849871, 0.2849521]
+    error, verdict = _delta_error(values, 1e-5, True, spring_cores=True)
+    assert error == pytest.approx((values[0] - values[-1]) / values[-1])
+    assert error >= 8.4e-5 and "different steps" in verdict
+    # on damper cores (all levels at one step) the same growth has no bound
+    assert _delta_error(values, 1e-5, True, spring_cores=False)[0] is None
