@@ -189,6 +189,7 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     if not inline:
         _check_sendable(plan)
     started, start = store.now(), time.perf_counter()
+    revision = store.git_revision()  # the code that runs: a commit during the sweep is not it
     record = plan.record()
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
@@ -196,7 +197,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
         run = _Run(plan, directory, record, on_disk, executor=executor,
                    make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
                    progress=progress, flush_s=flush_s, max_pending=max_pending)
-        session = {"started": started, "lock": lock, "output": output}
+        session = {"started": started, "lock": lock, "output": output,
+                   "git_revision": revision}
         try:
             while run.todo or run.suspects or run.pending:
                 run.step()
@@ -379,7 +381,8 @@ class _Run:
         if self.new:
             store.log_session(self.directory, session["started"], self.new,
                               _engine(self.pool, self.limit, self.deaths, interrupted,
-                                      session["lock"]), session["output"])
+                                      session["lock"]), session["output"],
+                              session["git_revision"])
 
     def stop(self, exc: BaseException, session: dict) -> None:
         """The loop was left by `exc` (an interrupt, a broken caller's executor, a failed

@@ -192,3 +192,13 @@ def test_store_files_get_the_usual_mode_not_mkstemps_0600(tmp_path):
     os.umask(umask)
     for name in (store.RESULTS, store.PROVENANCE):
         assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_a_session_records_the_revision_it_started_with(tmp_path, monkeypatch):
+    """A commit made while a long sweep runs is not the sweep's code: the session keeps the
+    revision of its start (the store's own `git_revision` is its creation's)."""
+    revisions = iter(["at-start", "later", "later", "later"])
+    monkeypatch.setattr(store, "git_revision", lambda: next(revisions))
+    run_sweep(PLAN, tmp_path / "s")
+    sessions = store.read_provenance(tmp_path / "s")["sessions"]
+    assert [s["git_revision"] for s in sessions] == ["at-start"]
