@@ -238,7 +238,10 @@ def markdown(data: dict) -> str:
         worst = max(comfort["max_rel_diff"].values(), default=None)
         lines += ["", f"## {models[1]} against {models[0]}", "",
                   f"Largest relative difference of rms_wk over every class, speed and profile: "
-                  f"{_g(worst, 2)}.", "",
+                  f"{_g(worst, 2)}. Each model runs at its own default (the analytic model in "
+                  "the paper's small-angle form, the MBS with exact kinematics), so the "
+                  "difference includes the kinematic one (about phi²/2 of the pitch angle "
+                  "phi, larger on rougher roads), not only the two implementations'.", "",
                   "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
                   "|---|" + "---:|" * len(speeds)]
         for c in data["classes"]:
