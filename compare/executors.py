@@ -196,8 +196,9 @@ class DaskExecutor(Executor):
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         # Teardown after an interrupt can make tornado/distributed log errors from callbacks
-        # of the closing connections: noise once the sweep has saved its results.
-        for name in ("tornado", "distributed"):
+        # of the closing connections: noise once the sweep has saved its results. Dask's
+        # logging config gives tornado.application a level of its own, so it is named too.
+        for name in ("tornado", "tornado.application", "distributed"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
         try:
             self._executor.shutdown(wait=wait and not cancel_futures)
