@@ -248,6 +248,7 @@ def test_an_unwritable_store_directory_is_exit_3_for_the_report(tmp_path):
 
 # -- any user -----------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_tool_starts_with_a_read_only_install_and_an_unwritable_home(tmp_path):
     """A shared install: the package directories and HOME are not writable (checked by
     running without root's privileges), so numba has neither of its cache places."""

@@ -71,6 +71,7 @@ def uninterrupted() -> str:
     return without_timing((directory / store.RESULTS).read_text())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", [1, 2])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_mbs_runs_stops_the_sweep_and_the_resume_is_the_same_table(

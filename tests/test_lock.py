@@ -113,6 +113,7 @@ def test_a_writer_whose_store_became_another_sweep_writes_nothing(tmp_path):
     assert (tmp_path / store.RESULTS).read_text() == before
 
 
+@pytest.mark.slow
 def test_without_a_lock_two_copies_of_one_sweep_lose_nothing(tmp_path):
     # The case: a second copy started later, killed after the first finished, used
     # to leave only what it had in memory.
