@@ -150,6 +150,19 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: i
         D_sr = preload("D0_sr", displacement[1])
         return [0.0, power("k_rs", "s_rs", D_sr) + power("c_rs", "d_rs", velocity[1]), 0.0]
 
+    def front_tire(displacement, velocity, u, du):  # the tire law on road height u, rate du
+        D_tf = preload("D0_tf", displacement) - u
+        dD_tf = velocity - du
+        return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
+
+    def rear_tire(t, displacement, velocity, u, du):
+        if delayed_rear:  # "zero-before-delay": no road before T_d
+            on = ops.step(t, P["t_rear_on"])
+            u, du = on * u, on * du
+        D_tr = preload("D0_tr", displacement) - u
+        dD_tr = velocity - du
+        return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
+
     if window:  # a sampled profile: its spline pieces under each wheel (RoadWindows)
         def road_at(W, s):
             """(z, dz/ds) at distance s from the window W of pieces: a balanced tree of
@@ -171,38 +184,22 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: i
 
         def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
             z, dz = road_at(P["road_front"], P["speed"] * t)
-            D_tf = preload("D0_tf", displacement) - z
-            dD_tf = velocity - P["speed"] * dz
-            return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
+            return front_tire(displacement, velocity, z, P["speed"] * dz)
 
         def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
             u, dz = road_at(P["road_rear"], P["speed"] * t - P["wheelbase"])
-            du = P["speed"] * dz
-            if delayed_rear:  # "zero-before-delay": no road before T_d
-                on = ops.step(t, P["t_rear_on"])
-                u, du = on * u, on * du
-            D_tr = preload("D0_tr", displacement) - u
-            dD_tr = velocity - du
-            return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
+            return rear_tire(t, displacement, velocity, u, P["speed"] * dz)
 
         return suspension_front, suspension_rear, tire_front, tire_rear
 
     def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
-        D_tf = preload("D0_tf", displacement) - A * ops.sin(w * t)
-        dD_tf = velocity - A * w * ops.cos(w * t)
-        return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
+        return front_tire(displacement, velocity, A * ops.sin(w * t), A * w * ops.cos(w * t))
 
     def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
         A, w = P["A"], P["omega"]
-        u = A * ops.sin(w * (t - P["T_d"]))
-        du = A * w * ops.cos(w * (t - P["T_d"]))
-        if delayed_rear:  # "zero-before-delay": no road before T_d
-            on = ops.step(t, P["t_rear_on"])
-            u, du = on * u, on * du
-        D_tr = preload("D0_tr", displacement) - u
-        dD_tr = velocity - du
-        return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
+        return rear_tire(t, displacement, velocity, A * ops.sin(w * (t - P["T_d"])),
+                         A * w * ops.cos(w * (t - P["T_d"])))
 
     return suspension_front, suspension_rear, tire_front, tire_rear
 
