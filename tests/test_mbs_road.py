@@ -20,7 +20,7 @@ import analytic_model
 import mbs_model
 from compare import cli
 from firetruck_core import Drive, OutputGrid, nominal
-from firetruck_core.road import ProfileRoad, RoadSpec, SineRoad, iso8608, parse_road, write_profile_csv
+from firetruck_core.road import SineRoad, iso8608, parse_road, write_profile_csv
 from mbs_model.truck import RoadWindows, _force_laws, _PythonOps, law_values, window_size
 
 AGREEMENT = 1e-5  # relative, issue 15
@@ -65,15 +65,20 @@ def test_tire_laws_read_the_core_road_at_any_time():
                     expected, rel=1e-12, abs=1e-9)
 
 
-def test_iso8608_class_c_matches_the_analytic_model():
-    p = nominal()
-    road = parse_road("iso8608:C", 1)
+def both_models_agree(p, road):
+    """The MBS and the analytic model (exact kinematics) on `road` over T_END: both ok, RMS
+    and series within AGREEMENT; returns (mbs, analytic)."""
     grid = OutputGrid(t_end=T_END)
     m = mbs_model.simulate(p, mbs_model.Settings(road=road, grid=grid))
     a = analytic(p, road, grid=grid)
     assert m.ok and a.ok, (m.reason, a.reason)
     rms_diff, series_diff = differences(m, a)
     assert rms_diff <= AGREEMENT and series_diff <= AGREEMENT, (rms_diff, series_diff)
+    return m, a
+
+
+def test_iso8608_class_c_matches_the_analytic_model():
+    m, a = both_models_agree(nominal(), parse_road("iso8608:C", 1))
     assert m.solver["road"] == "iso8608:C" and m.solver["road_seed"] == 1
     assert m.metrics["rms_wk"] == pytest.approx(a.metrics["rms_wk"], rel=AGREEMENT)
 
@@ -86,12 +91,7 @@ def test_a_csv_road_matches_the_analytic_model(tmp_path):
     iso8608("D", 3).to_csv(path, spacing=0.01)
     road = parse_road(f"csv:{path}")
     assert window_size(road.road(p), p.v_ms, 2.5e-3) == 8
-    grid = OutputGrid(t_end=T_END)
-    m = mbs_model.simulate(p, mbs_model.Settings(road=road, grid=grid))
-    a = analytic(p, road, grid=grid)
-    assert m.ok and a.ok, (m.reason, a.reason)
-    rms_diff, series_diff = differences(m, a)
-    assert rms_diff <= AGREEMENT and series_diff <= AGREEMENT, (rms_diff, series_diff)
+    both_models_agree(p, road)
 
 
 def test_a_csv_of_the_sine_road_gives_the_sine_response(tmp_path):
