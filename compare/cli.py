@@ -463,8 +463,7 @@ def cmd_ride(args) -> int:
     except ValueError as exc:
         raise UsageError(f"--oat-levels: {exc}") from None
     command = "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
-    model_list = ("analytic", "mbs") if args.model == "both" else (args.model,)
-    path = ride.write_page(out, model_list, classes, speeds, args.seeds,
+    path = ride.write_page(out, MODEL_CHOICES[args.model], classes, speeds, args.seeds,
                            None if args.oat_model == "none" else args.oat_model, oat_levels,
                            args.jobs, not args.quiet, command)
     if not args.quiet:
@@ -678,7 +677,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("ride", help="ride comfort on ISO 8608 roads against speed, and the OAT "
                                     "ranking on a class-C road (DIR/ride.md)")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--model", choices=("both", "analytic", "mbs"), default="both",
+    p.add_argument("--model", choices=tuple(MODEL_CHOICES), default="both",
                    help="the models of the comfort-against-speed study (default both)")
     p.add_argument("--classes", default=ride.CLASSES, metavar="LETTERS",
                    help=f"ISO 8608 road classes (default {ride.CLASSES})")

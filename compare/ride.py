@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from firetruck_core import OutputGrid
-from firetruck_core.metrics import COMFORT_BANDS
+from firetruck_core.metrics import COMFORT_BANDS, comfort as bands_of
 from firetruck_core.road import ISO8608_GD0, RoadSpec
 
 from . import gsa, sensitivity
@@ -303,6 +303,8 @@ def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, 
                  for c, by_v in by_class.items()} for m, by_class in comfort["rms_wk"].items()}
     oat = None if oat_model is None else oat_rankings(out, oat_model, tuple(oat_levels), jobs,
                                                       progress)
+    # through JSON once: the page is drawn from exactly what ride.json holds (speeds as keys
+    # become strings there), so re-drawing it from the file gives the same page
     data = json.loads(json.dumps({
         "command": command, "models": models, "classes": list(classes), "speeds": list(speeds),
         "seeds": seeds, "rms_t_start": RMS_T_START, "runs": runs, "comfort": comfort,
@@ -317,6 +319,4 @@ def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, 
 
 
 def _bands(rms_wk: float | None) -> list[str]:
-    from firetruck_core.metrics import comfort
-
-    return [] if rms_wk is None else comfort(rms_wk)
+    return [] if rms_wk is None else bands_of(rms_wk)

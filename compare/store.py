@@ -998,17 +998,16 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
     return rows, rejected
 
 
-def log_session(directory: str | Path, started: str, new_runs: int,
-                engine: dict | None = None, output: str | None = None,
-                revision: str | None = None) -> None:
-    """Append one sweep session (time, runs, engine, the output its summary analysed, code
-    revision at its start (`revision`; default: now), versions) to the provenance."""
+def log_session(directory: str | Path, started: str, new_runs: int, engine: dict,
+                output: str | None, revision: str | None) -> None:
+    """Append one sweep session (time, runs, engine, the output its summary analysed, the
+    code revision it started with, versions) to the provenance."""
     directory = Path(directory)
     provenance = read_provenance(directory)
     provenance["sessions"].append({
         "started": started, "finished": now(), "new_runs": new_runs, **(engine or {}),
         **({"output": output} if output else {}),
-        "git_revision": revision if revision is not None else git_revision(),
+        "git_revision": revision,
         "versions": versions(provenance["plan"]["models"],
                              global_design="design" in provenance)})
     _write_provenance(directory, provenance)
