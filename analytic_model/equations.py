@@ -282,6 +282,13 @@ def body_acceleration_series(t, Y, q):
 def energy_rhs(t, z, q):
     """State plus two accumulators: z[8] = energy dissipated, z[9] = work done by the road."""
     dz = np.empty(10)
+    energy_rhs_into(t, z, q, dz)
+    return dz
+
+
+@njit(cache=True, inline="always")
+def energy_rhs_into(t, z, q, dz):
+    """`energy_rhs` written into dz (no allocation)."""
     rhs_into(t, z[:8], q, dz[:8])
     D_sf, D_sr, D_tf, D_tr, dD_sf, dD_sr, dD_tf, dD_tr, c = deflections(t, z[:8], q)
     core = q[P_CORE]
@@ -293,7 +300,6 @@ def energy_rhs(t, z, q):
     dz[8] = diss
     # The road pushes the tire with -F_t (F_t > 0 is tension) and moves with u'.
     dz[9] = -F_tf * du_f - F_tr * du_r
-    return dz
 
 
 @njit(cache=True)

@@ -72,17 +72,17 @@ W_T, W_T_OLD, W_H_ABS, W_H_ABS_OLD, W_ERR_OLD, W_H_LU = range(6)  # *_OLD < 0: n
  I_CURRENT_JAC, I_NEWTON_FAILED, I_REJECTED) = range(11)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rhs(system, t, y, q, out):
     if system == TRUCK:
         equations.rhs_into(t, y, q, out)
     elif system == TRUCK_ENERGY:
-        out[:] = equations.energy_rhs(t, y, q)
+        equations.energy_rhs_into(t, y, q, out)
     else:
         oscillator.rhs_into(t, y, q, out)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _jac(system, t, y, q, J):
     if system == TRUCK:
         equations.jacobian_into(t, y, q, J)
@@ -96,7 +96,7 @@ def _jac(system, t, y, q, J):
         oscillator.jacobian_into(t, y, q, J)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lu_factor(A, piv):
     """In-place LU with partial pivoting (real or complex), as LAPACK getrf."""
     n = A.shape[0]
@@ -117,7 +117,7 @@ def _lu_factor(A, piv):
                 A[i, j] -= A[i, k] * A[k, j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lu_solve(LU, piv, b):
     """Solve with the factors of _lu_factor, in place on b."""
     n = LU.shape[0]
@@ -134,7 +134,7 @@ def _lu_solve(LU, piv, b):
         b[i] /= LU[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _factor(J, m, h, LUr, pivr, LUc, pivc):
     """LU of the Newton matrices g I - J, g = MU_REAL/h and MU_COMPLEX/h, reduced to m x m.
 
@@ -155,7 +155,7 @@ def _factor(J, m, h, LUr, pivr, LUc, pivc):
     _lu_factor(LUc, pivc)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _solve(J, m, g, LU, piv, b, tmp):
     """b := (g I - J)^-1 b, with the LU of its Schur complement from `_factor` (made with
     this g): S v = b_v + J_x b_x / g, then x = (b_x + v) / g and the quadratures b / g."""
@@ -172,7 +172,7 @@ def _solve(J, m, g, LU, piv, b, tmp):
         b[i] /= g
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _newton(system, q, t, y, h, Z0, scale, tol, J, m, h_lu, LUr, pivr, LUc, pivc, Z, F, ytmp,
             W, dW, f_real, f_complex, t_real, t_complex, nfev):
     """Simplified Newton iterations on the collocation system (scipy's
@@ -233,7 +233,7 @@ def _newton(system, q, t, y, h, Z0, scale, tol, J, m, h_lu, LUr, pivr, LUc, pivc
     return converged, k + 1, rate, nfev
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _norm(v, scale):
     """RMS of v / scale (scipy's norm of the scaled error)."""
     acc = 0.0
@@ -242,7 +242,7 @@ def _norm(v, scale):
     return math.sqrt(acc / v.shape[0])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _collocation(Z, y_old, x, i):
     """Component i of a step's cubic collocation polynomial at x = (t - t_old)/h
     (scipy's RadauDenseOutput: y_old + (Z.T P) [x, x^2, x^3])."""
