@@ -44,8 +44,8 @@ from firetruck_core.road import ProfileRoad, SineRoad
  P_A_ARM, P_B_ARM, P_SFS, P_SRS, P_DFS, P_DRS, P_SFT, P_SRT,
  P_AMP, P_OMEGA, P_TD, P_EXACT, P_G, P_D0SF, P_D0SR, P_D0TF, P_D0TR, P_REAR_DELAYED,
  P_CORE, P_PROFILE, P_SPEED, P_WHEELBASE, P_PROFILE_START, P_PROFILE_DS,
- P_PROFILE_N) = range(37)
-N_PACKED = 37  # the profile's coefficients follow, 4 per interval (ascending powers)
+ P_PROFILE_N, P_SIN_WTD, P_COS_WTD) = range(39)
+N_PACKED = 39  # the profile's coefficients follow, 4 per interval (ascending powers)
 
 
 def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False,
@@ -76,6 +76,8 @@ def pack(p: ParameterSet, kinematics: str = "small-angle", gravity: bool = False
     else:
         q[P_AMP] = drive.road.A
         q[P_OMEGA] = drive.omega
+        q[P_SIN_WTD] = math.sin(drive.omega * drive.delay)
+        q[P_COS_WTD] = math.cos(drive.omega * drive.delay)
     q[P_EXACT] = 1.0 if kinematics == "exact" else 0.0
     if gravity:
         q[P_G] = G
@@ -150,11 +152,16 @@ def road(t, q):
         return z_f, v * slope_f, z_r, v * slope_r
     A = q[P_AMP]
     w = q[P_OMEGA]
-    u_f = A * math.sin(w * t)
-    du_f = A * w * math.cos(w * t)
+    sin_f = math.sin(w * t)
+    cos_f = math.cos(w * t)
+    u_f = A * sin_f
+    du_f = A * w * cos_f
     if q[P_REAR_DELAYED] != 0.0 and tr < 0.0:
         return u_f, du_f, 0.0, 0.0
-    return u_f, du_f, A * math.sin(w * tr), A * w * math.cos(w * tr)
+    # the rear's phase w (t - T_d) by the angle-difference identity: no second sin and cos
+    sin_r = sin_f * q[P_COS_WTD] - cos_f * q[P_SIN_WTD]
+    cos_r = cos_f * q[P_COS_WTD] + sin_f * q[P_SIN_WTD]
+    return u_f, du_f, A * sin_r, A * w * cos_r
 
 
 @njit(cache=True, inline="always")
