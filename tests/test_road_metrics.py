@@ -156,7 +156,10 @@ def test_a_csv_of_the_sine_road_gives_the_sine_response(tmp_path):
     path = tmp_path / "sine.csv"
     ProfileRoad(s[0], 0.05, sine.elevation(s)).to_csv(path)
     grid = __import__("firetruck_core").OutputGrid(t_end=10.0)
-    reference = simulate(p, Settings(grid=grid))
-    from_csv = simulate(p, Settings(grid=grid, road=parse_road(f"csv:{path}")))
+    # solved tightly, so that the comparison sees the road, not the solver (at the default
+    # rtol 1e-9 the two step sequences alone differ by about 1e-7)
+    tight = dict(grid=grid, rtol=1e-11, atol=1e-14)
+    reference = simulate(p, Settings(**tight))
+    from_csv = simulate(p, Settings(**tight, road=parse_road(f"csv:{path}")))
     assert from_csv.ok and from_csv.rms == pytest.approx(reference.rms, rel=1e-7)
     assert from_csv.metrics["rms_wk"] == pytest.approx(reference.metrics["rms_wk"], rel=1e-7)
