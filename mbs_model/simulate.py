@@ -244,12 +244,13 @@ _TRUCKS: dict[tuple, Truck] = {}
 
 
 def truck(user_functions: str = "symbolic", gravity: bool = False,
-          rear_road: str = "as-written", core: bool = False, window: int = 0) -> Truck:
+          rear_road: str = "as-written", cores: tuple[str, ...] = (), window: int = 0) -> Truck:
     """This process's system for the given user-function kind and model options (built on
-    first use; the options decide which terms the force laws contain; `core`: with the
-    linear core, for the stiff path and a fixed `linear_core`; `window`: 0 for the sine
-    road, else a sampled profile read through windows of that many spline pieces)."""
-    key = (user_functions, gravity, rear_road, core, window)
+    first use; the options decide which terms the force laws contain; `cores`: the exponents
+    whose laws have the linear core, for the stiff path and a fixed `linear_core`
+    (`exponents_below_one`); `window`: 0 for the sine road, else a sampled profile read
+    through windows of that many spline pieces)."""
+    key = (user_functions, gravity, rear_road, tuple(cores), window)
     if key not in _TRUCKS:
         _TRUCKS[key] = Truck(*key)
     return _TRUCKS[key]
@@ -338,7 +339,11 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     window = window_size(road, params.v_ms, max(2.0 * settings.step_size, settings.stiff_step))
 
     def system(core: bool) -> Truck:
-        found = truck(settings.user_functions, settings.gravity, settings.rear_road, core, window)
+        """The system for this run; core: with the linear core on the laws whose exponent is
+        below 1 (the only ones it changes, `truck.core_values`)."""
+        cores = tuple(exponents_below_one(params)) if core else ()
+        found = truck(settings.user_functions, settings.gravity, settings.rear_road, cores,
+                      window)
         found.set_parameters(params, settings.gravity, settings.rear_road,
                              road if window else None)
         if core:

@@ -25,8 +25,8 @@ The same force-law code serves both user-function kinds: "symbolic" records it o
 exudyn.symbolic named Reals (evaluated in C++, values changed with SetValue), "python" calls it
 with plain floats read from a dict at every evaluation.
 
-Linear core (a system built with core=True): inside |x| < DELTA each law with exponent n < 1
-is the straight line k * DELTA**(n-1) * x through 0 that meets it at |x| = DELTA (the same
+Linear core (a system built with `cores`, the exponents whose laws have one): inside
+|x| < DELTA each such law with exponent n < 1 is the straight line k * DELTA**(n-1) * x through 0 that meets it at |x| = DELTA (the same
 DELTA for deflections, m, and rates, m/s; laws with n >= 1 untouched), as the analytic model's
 `linear_core`. DELTA and the line's slope are named values of the laws (`core_<n>`,
 `slope_<n>`), changed in place by `Truck.set_linear_core` (no rebuild).
@@ -119,7 +119,8 @@ class _SymbolicOps:
     if_then_else = staticmethod(esym.IfThenElse)  # evaluates only the branch it takes
 
 
-def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: int = 0):
+def _force_laws(P, ops, gravity: bool, delayed_rear: bool, cores: tuple[str, ...] = (),
+                window: int = 0):
     """The four connector user functions of spec section 2, reading their values from P.
 
     window = 0: the sine road, u(t) = A sin(omega t); window > 0: a sampled profile, its
@@ -127,8 +128,10 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: i
 
     Terms an option switches off are left out of the law when it is built (not multiplied by
     zero at every call): each operation costs time in every RK stage (the linear core's test
-    and branch cost 15 % of an RK44 run, measured, so only a system built with `core` has
-    them).
+    and branch cost 15 % of an RK44 run, measured, so only the laws whose exponent is in
+    `cores` have them: at s_fs = 0.13, DELTA 1e-6, RK44 at 62.5 us, the core on the s_fs law
+    alone took 0.91x the time per step of cores on all six laws, median of 25 interleaved
+    pairs, results bit-identical).
     """
 
     def preload(name, D):  # static deflection (gravity option) + deflection from it
@@ -138,7 +141,7 @@ def _force_laws(P, ops, gravity: bool, delayed_rear: bool, core: bool, window: i
         """k * sgn(D) * |D|**n, or inside its linear core (|D| < core_n, set by
         `Truck.set_linear_core`) the line slope_n * D that meets it at |D| = core_n."""
         law = P[k] * ops.sign(D) * ops.abs(D) ** P[n]
-        if not core:
+        if n not in cores:
             return law
         return ops.if_then_else(ops.abs(D) < P[f"core_{n}"], P[f"slope_{n}"] * D, law)
 
@@ -359,16 +362,20 @@ class Truck:
     """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
 
     def __init__(self, user_functions: str = "symbolic", gravity: bool = False,
-                 rear_road: str = "as-written", core: bool = False, window: int = 0):
+                 rear_road: str = "as-written", cores: tuple[str, ...] = (), window: int = 0):
         if user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
         # The model options shape the force laws and items, so a system is built per option
-        # set; `core`: the laws have the linear core (`set_linear_core`); `window`: 0 for the
+        # set; `cores`: the exponents whose laws have the linear core (`set_linear_core`;
+        # the others pay no test for it); `window`: 0 for the
         # sine road, else the tire laws read a sampled profile through windows of this many
         # spline pieces (`window_size`, `RoadWindows`).
         self.user_functions, self.gravity, self.rear_road = user_functions, gravity, rear_road
-        self.core, self.window = core, window
+        unknown = set(cores) - {n for _, n in POWER_LAWS}
+        if unknown:
+            raise ValueError(f"cores {sorted(unknown)} are not force-law exponents")
+        self.cores, self.window = tuple(cores), window
         self.mass = 1.0  # superstructure mass of the current parameters (x_m'' from forces)
         self.SC = exu.SystemContainer()
         self.mbs = mbs = self.SC.AddSystem()
@@ -380,7 +387,8 @@ class Truck:
         else:
             self.P = {n: 0.0 for n in LAW_NAMES}
             ops = _PythonOps
-        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", core, window)
+        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", self.cores,
+                           window)
         self.roads = RoadWindows(window, self.P, user_functions == "symbolic") if window else None
 
         mbs.AddObject(ObjectGround())
@@ -509,9 +517,11 @@ class Truck:
         self._set_values(core_values(self.params, self.gravity, linear_core))
 
     def _check_core(self, linear_core: float) -> None:
-        if linear_core > 0 and not self.core:
-            raise ValueError(f"linear_core = {linear_core:g}: this system's force laws have "
-                             "no linear core (build it with core=True)")
+        missing = [n for _, n in POWER_LAWS if self.params[n] < 1.0 and n not in self.cores]
+        if linear_core > 0 and missing:
+            raise ValueError(f"linear_core = {linear_core:g}: this system's laws of "
+                             f"{', '.join(missing)} have no linear core (build it with "
+                             f"cores={tuple(missing)!r})")
 
     def _set_values(self, values: dict[str, float]) -> None:
         for name, value in values.items():

@@ -47,7 +47,8 @@ def test_force_laws_with_a_core_are_the_analytic_power_law(delta):
     # exponents below 1 get the core (s_fs, d_rs, s_ft), the others are untouched
     p = nominal().replace(s_fs=0.3, d_rs=0.2, s_ft=0.5)
     P = law_values(p, False, "as-written", delta)
-    front, rear, tire_front, _ = _force_laws(P, _PythonOps, False, False, core=True)
+    front, rear, tire_front, _ = _force_laws(P, _PythonOps, False, False,
+                                             cores=("s_fs", "d_rs", "s_ft"))
     values = [0.0, delta / 3, 0.999999 * delta, delta, 1.000001 * delta, 2 * delta, 0.05]
     for x in values + [-x for x in values]:
         for v in (0.0, 0.4 * delta, 3 * delta, -0.2):
@@ -67,18 +68,21 @@ def test_force_laws_with_a_core_are_the_analytic_power_law(delta):
 def test_the_core_is_changed_in_place_without_a_rebuild():
     short = mbs_model.Settings(grid=OutputGrid(t_end=1.0), accuracy_check=False, path="explicit")
     p = nominal().replace(s_rt=0.55, d_fs=0.66)
-    system = mbs_model.truck("symbolic", core=True)
+    system = mbs_model.truck("symbolic", cores=("s_rt", "d_fs"))
     n_objects = system.mbs.systemData.NumberOfObjects()
     wide = mbs_model.simulate(p, replace(short, linear_core=1e-2))
     narrow = mbs_model.simulate(p, replace(short, linear_core=1e-3))
     again = mbs_model.simulate(p, replace(short, linear_core=1e-2))
     assert wide.ok and narrow.ok and again.ok
-    assert mbs_model.truck("symbolic", core=True) is system
+    assert mbs_model.truck("symbolic", cores=("s_rt", "d_fs")) is system
     assert system.mbs.systemData.NumberOfObjects() == n_objects
     assert wide.rms != narrow.rms and wide.rms == again.rms
-    # a system built without the core refuses one
-    with pytest.raises(ValueError, match="no linear core"):
-        mbs_model.truck("symbolic").set_linear_core(1e-3)
+    # a system without the core on every law with an exponent below 1 refuses one
+    for cores in ((), ("s_rt",)):
+        partial = mbs_model.truck("symbolic", cores=cores)
+        partial.set_parameters(p)
+        with pytest.raises(ValueError, match="d_fs have no linear core"):
+            partial.set_linear_core(1e-3)
 
 
 def test_symbolic_and_python_laws_with_a_core_agree_to_round_off():
@@ -278,3 +282,20 @@ def test_a_spring_core_sequence_that_stops_falling_is_bounded_by_its_range():
     assert error >= 8.4e-5 and "different steps" in verdict
     # on damper cores (all levels at one step) the same growth has no bound
     assert _delta_error(values, 1e-5, True, spring_cores=False)[0] is None
+
+
+def test_a_core_only_on_the_laws_below_one_changes_nothing():
+    # the other laws' core is 0 (never taken), so leaving its test out of them is the same
+    # arithmetic: bit-identical on a spring and on a damper core
+    all_laws = tuple(n for _, n in truck_module.POWER_LAWS)
+    for name, value, run in (("s_fs", 0.39, lambda s: s.run("RK44", 2.5e-4, 1.0, 0.01)),
+                             ("d_rs", 0.22, lambda s: s.run_implicit(5e-4, 1.0, 0.01, 1e-6))):
+        p = nominal().replace({name: value})
+        results = []
+        for cores in (all_laws, (name,)):
+            system = truck_module.Truck("symbolic", cores=cores)
+            system.set_parameters(p)
+            system.set_linear_core(1e-6)
+            results.append(run(system))
+        assert np.array_equal(results[0][2], results[1][2]) and results[0][2].any()
+        assert np.array_equal(results[0][1], results[1][1])
