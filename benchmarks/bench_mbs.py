@@ -2,6 +2,7 @@
 
     python benchmarks/bench_mbs.py [--levels 10:200:38] [--repeat 3] [--region-only]
                                    [--region-reference] [--road-only] [--accuracy 1e-5]
+                                   [--region-sample 5:60:5 [--baseline DIR]]
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
   - the default (`mbs_model.Settings()`, accuracy 1e-6),
@@ -18,12 +19,23 @@ the cost per run against simulated time (10, 50, 200 s); the low-exponent region
 path, DELTA reached, error estimate, wall time per run; with --region-reference the difference
 from the analytic model at the same DELTA). Wall times are the minimum of --repeat (the
 machine is shared; the region runs once); step counts are exact.
+
+--region-sample START:STOP:STEP: only the six exponent rows at these levels (percent), the
+wall per row; with --baseline DIR the same points also with the mbs_model found in DIR (a
+checkout of an earlier revision: `git archive REV | tar -x -C DIR`) in a second process, the
+two taking turns point by point (one at a time), old against new per row; with
+--region-reference the largest |MBS - analytic| / error estimate per row (analytic model at
+each run's final DELTA, `reference_at`).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -213,6 +225,82 @@ def region(points, with_reference: bool, accuracy: float) -> None:
           + f"failed {len(failed_runs)}: {', '.join(failed_runs) or '-'}")
 
 
+EXPONENTS = ("s_fs", "s_rs", "s_ft", "s_rt", "d_fs", "d_rs")
+
+
+def run_point(name: str, level: int, accuracy: float) -> dict:
+    """One `simulate()` at name = level % of nominal: what --region-sample compares."""
+    p0 = nominal()
+    p = p0.replace({name: p0[name] * level / 100})
+    start = time.perf_counter()
+    r = mbs_model.simulate(p, mbs_model.Settings(accuracy=accuracy))
+    wall = time.perf_counter() - start
+    return {"name": name, "level": level, "wall": wall, "ok": r.ok, "reason": r.reason,
+            "rms": r.rms, "estimate": r.error_estimate, "steps": r.stats.steps,
+            "delta": r.solver.get("linear_core") or 0.0,
+            "levels": len(r.solver.get("levels", []))}
+
+
+def baseline_worker(accuracy: float) -> int:
+    """--baseline-worker: run_point for each 'name level' line of stdin, one JSON line out."""
+    for line in sys.stdin:
+        name, level = line.split()
+        print(json.dumps(run_point(name, int(level), accuracy)), flush=True)
+    return 0
+
+
+def region_sample(levels: list[int], baseline: str | None, with_reference: bool,
+                  accuracy: float) -> None:
+    """The six exponent rows at `levels`: wall per row and point; with `baseline` the same
+    points with that directory's mbs_model, alternating point by point."""
+    worker = None
+    if baseline:
+        env = {**os.environ, "PYTHONPATH": os.path.abspath(baseline)}
+        worker = subprocess.Popen([sys.executable, os.path.abspath(__file__),
+                                   "--baseline-worker", "--accuracy", str(accuracy)],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                                  env=env, cwd=os.path.abspath(baseline))
+    rows = {}
+    for name in EXPONENTS:
+        for level in levels:
+            runs = {}
+            if worker:
+                worker.stdin.write(f"{name} {level}\n")
+                worker.stdin.flush()
+                runs["old"] = json.loads(worker.stdout.readline())
+            runs["new"] = run_point(name, level, accuracy)
+            line = f"  {name}@{level:3d}%"
+            for kind, r in runs.items():
+                line += (f"  {kind}: {r['wall']:6.1f} s, {r['levels']} levels, DELTA "
+                         f"{r['delta']:5.0e}, RMS {r['rms']:.6f} +- {r['estimate']:.1e}"
+                         if r["ok"] else f"  {kind}: {r['wall']:6.1f} s FAILED: {r['reason']}")
+            new = runs["new"]
+            if with_reference and new["ok"]:
+                p0 = nominal()
+                ref = reference_at(p0.replace({name: p0[name] * level / 100}), new["delta"])
+                new["ratio"] = (abs(new["rms"] - ref.rms) / ref.rms / new["estimate"]
+                                if ref.ok else math.nan)
+                line += f"  |new - analytic| / estimate {new['ratio']:.2g}"
+            print(line, flush=True)
+            rows.setdefault(name, []).append(runs)
+    if worker:
+        worker.stdin.close()
+        worker.wait()
+    print("  per row (wall summed over the sample, s):")
+    for name, runs in rows.items():
+        line = f"    {name}:"
+        for kind in runs[0]:
+            walls = [r[kind]["wall"] for r in runs]
+            failed = sum(not r[kind]["ok"] for r in runs)
+            line += f"  {kind} {sum(walls):7.1f} s (failed {failed})"
+        if "old" in runs[0]:
+            line += (f"  new / old {sum(r['new']['wall'] for r in runs) / sum(r['old']['wall'] for r in runs):.2f}")
+        ratios = [r["new"]["ratio"] for r in runs if "ratio" in r["new"]]
+        if ratios:
+            line += f"  max |new - analytic| / estimate {max(ratios):.2g}"
+        print(line, flush=True)
+
+
 def scaling(repeat: int) -> None:
     # Short records (1 s) so that 1000 runs fit; the check refines more there (the transient
     # dominates the RMS), so the cost per integration step is the number to compare.
@@ -314,9 +402,23 @@ def main(argv=None) -> int:
     parser.add_argument("--region-reference", action="store_true",
                         help="compare each region point with the analytic model at its DELTA "
                              "(slow: minutes per spring point)")
+    parser.add_argument("--region-sample", metavar="START:STOP:STEP",
+                        help="only the six exponent rows at these levels, wall per row")
+    parser.add_argument("--baseline", metavar="DIR",
+                        help="with --region-sample: the same points with DIR's mbs_model")
+    parser.add_argument("--baseline-worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--road-only", action="store_true",
                         help="only the profile road cost per run (profile_road_cost)")
     args = parser.parse_args(argv)
+    if args.baseline_worker:
+        return baseline_worker(args.accuracy)
+    if args.region_sample:
+        start, stop, step = (int(x) for x in args.region_sample.split(":"))
+        print(f"exponent rows at {start}..{stop} % step {step} (accuracy {args.accuracy:g})"
+              + (f", against {args.baseline}" if args.baseline else "") + ":")
+        region_sample(list(range(start, stop + 1, step)), args.baseline,
+                      args.region_reference, args.accuracy)
+        return 0
     if args.road_only:
         print(f"profile road cost per run, nominal, 50 s (min of {args.repeat}):")
         profile_road_cost(args.repeat)

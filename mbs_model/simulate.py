@@ -80,6 +80,17 @@ CORE_STEP_PHASE = 1.0
 # 2.7 m/s^2 apart, RMS change 1.1e-2, the difference from the analytic model 3.9e-2); that
 # spread, which bounds |RMS(h) - RMS(2h)| (triangle inequality), is then the step error bar.
 NON_ASYMPTOTIC = 0.1
+# Spring cores: the continuation ends at a level (from the third on, its differences falling)
+# whose DELTA error (`_delta_error`) is at most 1/SETTLED of its step error (`_step_error`,
+# the comparison against 2h, run after that level) when that step error is beyond the
+# accuracy: a further level costs at least as much again (its step can only be smaller) and
+# lowers the bar by at most 1/SETTLED at the same step; in practice the finer levels' bars
+# were often wider (their cores are stiffer). Measured on the spring rows at 5, 10, .. 60 %
+# (python benchmarks/bench_mbs.py --region-sample 5:60:5 --baseline <main>, one process at
+# a time, alternating): walls 0.63x (s_fs 0.75, s_rs 0.55, s_ft 0.58, s_rt 0.68, with the
+# per-law cores), bars e.g. s_ft 30 % 3.6e-2 -> 2.9e-3, s_rs 40 % 8.3e-4 -> 2.7e-4, wider
+# at s_rs 5 % 5.6e-2 -> 1.2e-1, s_ft 40 % 2.9e-3 -> 1.0e-2, s_rt 50 % 2.5e-3 -> 6.4e-3.
+SETTLED = 4.0
 # The explicit path's first step and series tolerance when not given, from `accuracy` (RK44's
 # RMS error falls roughly as h**2 here; measured on 43 study points, 50 s, against the
 # analytic model at rtol 1e-10: at 1.25 ms at most 1.8e-7 off, at 5 ms at most 3.8e-6 except
@@ -507,7 +518,9 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     each a full run at its first step, until two consecutive RMS differ by at most `accuracy`
     (relative) and less than the difference before (`_delta_error`); a level that fails
     (e.g. Newton at its minimum step) or would not fit the budgets together with its step
-    check ends the sequence at the level before. Fixed DELTA (linear_core > 0), or no
+    check ends the sequence at the level before; on spring cores so does a level whose DELTA
+    error is small against its step error (SETTLED: its step check then runs after it, before
+    the next level). Fixed DELTA (linear_core > 0), or no
     exponent below 1: one level, no DELTA error; for a run the explicit check refused
     (`finest`) that level is the explicit path's finest run, and the step check goes on
     halving from there (its estimates continue the explicit check's).
@@ -582,11 +595,39 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
                        "from": "the explicit path's finest run"})
         deltas = ()
     spring_cores = not trapezoidal and bool(exponents_below_one(params, SPRING_LAWS))
+    checked = {}  # spring cores: level index -> its step check (_step_check's result)
+
+    def check_level(i: int):
+        if i not in checked:  # against 2h only on spring cores: the target does not matter
+            checked[i] = _step_check(solve, levels[i]["delta"], levels[i]["step_size"], runs[i],
+                                     not prior, settings.accuracy, 0, budget,
+                                     settings.rms_t_start)
+            levels[i]["step_check"] = checked[i][2]
+        return checked[i]
+
+    def settled(values: list[float]) -> bool:
+        """Spring cores: the DELTA error is below 1/SETTLED of this level's step error, which
+        is beyond the accuracy (module constant SETTLED)."""
+        delta_error, _ = _delta_error(values, settings.accuracy, True, True)
+        if delta_error is None:
+            return False
+        checks = check_level(len(values) - 1)[2]
+        step_error = _step_error(prior, checks, settings.accuracy, True)[0] if checks else None
+        if step_error is None or step_error <= settings.accuracy \
+                or SETTLED * delta_error > step_error:
+            return False
+        solver["settled"] = (f"DELTA error {delta_error:.2g} <= step error {step_error:.2g} / "
+                             f"{SETTLED:g} at DELTA {levels[-1]['delta']:g}, h = "
+                             f"{levels[-1]['step_size']:g} s (beyond accuracy "
+                             f"{settings.accuracy:g}): no further level")
+        return True
+
     stop = _continuation(deltas, first_step, solve, n_steps, budget, settings.accuracy,
                          levels, runs, _not_falling if spring_cores else _wandering,
                          # the level + its check: against 2h only on spring cores, else
                          # against 2h and one halving at least
-                         1.5 if spring_cores else 3.5)
+                         1.5 if spring_cores else 3.5,
+                         settled if spring_cores and continuation == "DELTA -> 0" else None)
     solver["levels"] = levels
     solver["stopped_by"] = stop
     if not levels:
@@ -597,11 +638,14 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
     if delta_error is None:
         return fail(f"stiff path: {verdict}" + (f"; stopped by {stop}" if stop else ""))
 
-    # Step check at the last DELTA.
+    # Step check at the last DELTA (on spring cores perhaps done by `settled` already).
     delta, target = levels[-1]["delta"], max(settings.accuracy, delta_error)
-    h, final, checks, step_stop = _step_check(
-        solve, delta, levels[-1]["step_size"], runs[-1], not prior, target,
-        0 if spring_cores else settings.stiff_refinements, budget, settings.rms_t_start)
+    if spring_cores:
+        h, final, checks, step_stop = check_level(len(levels) - 1)
+    else:
+        h, final, checks, step_stop = _step_check(
+            solve, delta, levels[-1]["step_size"], runs[-1], not prior, target,
+            settings.stiff_refinements, budget, settings.rms_t_start)
     solver["step_check"] = checks
     solver["step_check_stopped_by"] = step_stop
     step_error, step_verdict = _step_error(prior, checks, target, spring_cores)
@@ -625,11 +669,12 @@ def _stiff(params, settings, system, budget, why, explicit_attempt, finest) -> R
 
 
 def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs,
-                  unsettled, room) -> str:
+                  unsettled, room, settled=None) -> str:
     """Solve DELTA = deltas[0], [1], ... (each at `first_step(delta)`), appending each level's
-    record to `levels` and its run to `runs`, until the RMS values converge (`_converged`) or
-    are `unsettled` (`_wandering`, on spring cores `_not_falling`: more levels cost more and
-    their bar is the range of the levels, `_delta_error`). A level that fails or
+    record to `levels` and its run to `runs`, until the RMS values converge (`_converged`), are
+    `unsettled` (`_wandering`, on spring cores `_not_falling`: more levels cost more and
+    their bar is the range of the levels, `_delta_error`) or, from the third level on,
+    `settled(values)` (spring cores: see SETTLED). A level that fails or
     would not fit the budgets with a step check after it (`room` times its steps) ends the
     sequence: returns why
     ("" when it ended otherwise)."""
@@ -646,7 +691,8 @@ def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, 
         levels.append({"delta": delta, "step_size": h, "rms": run[3], "steps": n_steps(h),
                        "wall_s": round(budget.elapsed() - began, 3)})
         values = [level["rms"] for level in levels]
-        if _converged(values, accuracy) or unsettled(values):
+        if _converged(values, accuracy) or unsettled(values) \
+                or (settled is not None and len(values) >= 3 and settled(values)):
             break
     return ""
 

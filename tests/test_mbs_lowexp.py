@@ -17,7 +17,7 @@ import analytic_model
 import mbs_model
 from analytic_model.equations import power_law
 from firetruck_core import OutputGrid, nominal
-from mbs_model.simulate import DELTAS
+from mbs_model.simulate import DELTAS, SETTLED
 from mbs_model.truck import _force_laws, _PythonOps, law_values
 
 AGREEMENT = 1e-4  # relative RMS, MBS against the analytic model at the same DELTA (issue 12)
@@ -299,3 +299,18 @@ def test_a_core_only_on_the_laws_below_one_changes_nothing():
             results.append(run(system))
         assert np.array_equal(results[0][2], results[1][2]) and results[0][2].any()
         assert np.array_equal(results[0][1], results[1][1])
+
+
+def test_a_spring_core_continuation_ends_where_its_delta_error_is_small_against_its_step_error():
+    # s_rs at 40 % on 5 s: three levels, the DELTA error within a quarter of RK44's step error
+    # against 2h (beyond the accuracy), so no further level (SETTLED)
+    p = nominal().replace(s_rs=0.58)
+    r = mbs_model.simulate(p, mbs_model.Settings(grid=OutputGrid(t_end=5.0), accuracy=1e-5))
+    assert r.ok, r.reason
+    assert "settled" in r.solver and len(r.solver["levels"]) == 3
+    parts, delta = r.solver["error_parts"], r.solver["linear_core"]
+    assert SETTLED * parts["delta"] <= parts["step"] and parts["step"] > 1e-5
+    # the truths: the analytic model at the same DELTA (the step error) and at DELTA / 100
+    # (with the DELTA error of the levels the continuation did not run)
+    assert relative(r.rms, analytic_at(p, delta, 5.0, stiff=False).rms) <= parts["step"]
+    assert relative(r.rms, analytic_at(p, delta / 100, 5.0, stiff=False).rms) <= r.error_estimate
