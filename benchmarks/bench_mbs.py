@@ -249,10 +249,12 @@ def baseline_worker(accuracy: float) -> int:
     return 0
 
 
-def region_sample(levels: list[int], baseline: str | None, with_reference: bool,
+def region_sample(names, levels: list[int], baseline: str | None, with_reference: bool,
                   accuracy: float) -> None:
-    """The six exponent rows at `levels`: wall per row and point; with `baseline` the same
-    points with that directory's mbs_model, alternating point by point."""
+    """The exponent rows `names` at `levels`: wall per row and point; with `baseline` the
+    same points with that directory's mbs_model, alternating point by point; with_reference:
+    |MBS - analytic| / estimate, the analytic model at the run's final DELTA (the step error)
+    and at DELTA / 100 (with the DELTA error of the levels not run)."""
     worker = None
     if baseline:
         env = {**os.environ, "PYTHONPATH": os.path.abspath(baseline)}
@@ -261,7 +263,7 @@ def region_sample(levels: list[int], baseline: str | None, with_reference: bool,
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                                   env=env, cwd=os.path.abspath(baseline))
     rows = {}
-    for name in EXPONENTS:
+    for name in names:
         for level in levels:
             runs = {}
             if worker:
@@ -277,10 +279,14 @@ def region_sample(levels: list[int], baseline: str | None, with_reference: bool,
             new = runs["new"]
             if with_reference and new["ok"]:
                 p0 = nominal()
-                ref = reference_at(p0.replace({name: p0[name] * level / 100}), new["delta"])
-                new["ratio"] = (abs(new["rms"] - ref.rms) / ref.rms / new["estimate"]
-                                if ref.ok else math.nan)
-                line += f"  |new - analytic| / estimate {new['ratio']:.2g}"
+                ratios = []
+                for delta in ((new["delta"], new["delta"] / 100) if new["delta"] else (0.0,)):
+                    ref = reference_at(p0.replace({name: p0[name] * level / 100}), delta)
+                    ratios.append(abs(new["rms"] - ref.rms) / ref.rms / new["estimate"]
+                                  if ref.ok else math.nan)
+                new["ratio"] = max(ratios)
+                line += ("  |new - analytic| / estimate "
+                         + ", ".join(f"{x:.2g}" for x in ratios))
             print(line, flush=True)
             rows.setdefault(name, []).append(runs)
     if worker:
@@ -396,7 +402,8 @@ def main(argv=None) -> int:
     parser.add_argument("--region-only", action="store_true",
                         help="only the low-exponent region (the REGION points)")
     parser.add_argument("--region-params", metavar="NAMES",
-                        help="with --region-only: only these parameters' points (comma list)")
+                        help="with --region-only or --region-sample: only these parameters' "
+                             "points (comma list)")
     parser.add_argument("--accuracy", type=float, default=STUDY_ACCURACY,
                         help="accuracy of the study sample and the region (default: the study's)")
     parser.add_argument("--region-reference", action="store_true",
@@ -416,7 +423,8 @@ def main(argv=None) -> int:
         start, stop, step = (int(x) for x in args.region_sample.split(":"))
         print(f"exponent rows at {start}..{stop} % step {step} (accuracy {args.accuracy:g})"
               + (f", against {args.baseline}" if args.baseline else "") + ":")
-        region_sample(list(range(start, stop + 1, step)), args.baseline,
+        names = args.region_params.split(",") if args.region_params else EXPONENTS
+        region_sample(names, list(range(start, stop + 1, step)), args.baseline,
                       args.region_reference, args.accuracy)
         return 0
     if args.road_only:

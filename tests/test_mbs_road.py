@@ -49,7 +49,7 @@ def test_tire_laws_read_the_core_road_at_any_time():
     P = law_values(p, False, "as-written", road=road)
     windows = RoadWindows(window_size(road, p.v_ms, h), P, symbolic=False)
     windows.set_road(road, p.v_ms, p.L)
-    _, _, tire_front, tire_rear = _force_laws(P, _PythonOps, False, False, False, windows.size)
+    _, _, tire_front, tire_rear = _force_laws(P, _PythonOps, False, False, (), windows.size)
     windows.begin(h)
     for step in range(1, 12001):  # 30 s of steps; the laws checked on every 37th
         t = step * h
