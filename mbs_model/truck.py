@@ -26,8 +26,9 @@ exudyn.symbolic named Reals (evaluated in C++, values changed with SetValue), "p
 with plain floats read from a dict at every evaluation.
 
 Linear core (a system built with `cores`, the exponents whose laws have one): inside
-|x| < DELTA each such law with exponent n < 1 is the straight line k * DELTA**(n-1) * x through 0 that meets it at |x| = DELTA (the same
-DELTA for deflections, m, and rates, m/s; laws with n >= 1 untouched), as the analytic model's
+|x| < DELTA each such law with exponent n < 1 is the straight line k * DELTA**(n-1) * x
+through 0 that meets it at |x| = DELTA (the same DELTA for deflections, m, and rates, m/s;
+laws with n >= 1 untouched), as the analytic model's
 `linear_core`. DELTA and the line's slope are named values of the laws (`core_<n>`,
 `slope_<n>`), changed in place by `Truck.set_linear_core` (no rebuild).
 
