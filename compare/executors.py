@@ -88,10 +88,11 @@ def executor_factory(jobs: int = 1, executor: str | None = None) -> ExecutorFact
 DASK_MISSING = ("--executor {spec}: needs Dask distributed, which is not installed "
                 "(pip install -e \".[dask]\")")
 # How many workers may die while running one task before Dask gives up on it
-# (KilledWorker, a failed row). Dask counts every task assigned to a dying
-# worker, queued ones too, so 1 would also fail innocent tasks queued behind a
-# crashing one; 3 is Dask's own default, set here so a user's Dask config
-# cannot turn retries off (0) or make a crashing task run forever.
+# (KilledWorker: the sweep reruns it alone, then records it failed). Dask counts
+# every task assigned to a dying worker, queued ones too, so 1 would give up on
+# innocent tasks queued behind a crashing one at once; 3 is Dask's own default,
+# set here so a user's Dask config cannot turn retries off (0) or make a crashing
+# task run forever.
 ALLOWED_FAILURES = 3
 CONNECT_TIMEOUT_S = 20
 # No dashboard, and the scheduler's HTTP server (health, metrics) on a free port
@@ -125,7 +126,7 @@ class ExecutorUnavailable(RuntimeError):
 
 
 class WorkerDied(Exception):
-    """Dask gave up on a task: every worker that ran it died (its failed row's reason)."""
+    """Dask gave up on a task: every worker that ran it died (the sweep reruns it alone)."""
 
 
 _one_task_per_process = threading.Lock()

@@ -675,11 +675,14 @@ def load_rows(directory: str | Path, provenance: dict | None = None
     parsed on its own, so a damaged line costs only its own row. A row is not
     trusted if it does not parse, fails its check, does not match the plan, or if
     its key appears on more than one line (neither copy is trusted). A bad header
-    raises StoreError.
+    raises StoreError. No table at all is no rows: a sweep killed between creating
+    the provenance and the empty table leaves that store.
     """
     directory = Path(directory)
     provenance = provenance if provenance is not None else read_provenance(directory)
     path = directory / RESULTS
+    if not os.path.lexists(path):  # a dangling link is not "no table": read it and fail
+        return [], []
     try:
         # errors="replace": a damaged byte fails its row's check instead of the file
         data = read_regular_file(path)
@@ -986,8 +989,7 @@ def open_store(directory: str | Path, record: dict) -> tuple[list[dict], list[st
     if diff:
         raise StoreError(f"{directory} holds a different sweep: {diff}; "
                          "use another --out directory")
-    rows, rejected = (load_rows(directory, stored) if (directory / RESULTS).exists()
-                      else ([], []))
+    rows, rejected = load_rows(directory, stored)
     layout = table_of(stored)  # a format 1 store: format 2's (its rows have no metrics)
     write_atomic(directory / RESULTS, format_rows(layout.sort(rows), stored))
     if stored["format"] != layout.format:

@@ -42,8 +42,10 @@ pool stops the sweep as before: finished rows are saved, BrokenExecutor
 propagates. InlineExecutor runs tasks in this process: a crash there ends the
 sweep, and the hard wall limit cannot apply. On a Dask cluster
 (`executors.DaskExecutor`) Dask itself reruns the tasks of a worker that died,
-on other workers, and ends a task whose workers keep dying with WorkerDied (a
-failed row); its futures never break, so none of the above applies there, and
+on other workers, and gives up on a task whose workers keep dying (WorkerDied).
+Dask counts a death against every task queued on that worker too, so such a task
+is a suspect: rerun alone once everything else is done, it is a failed row only if
+it is given up again. Dask futures never break, so the pool is never replaced, and
 its workers cannot be killed from here (no hard wall limit).
 """
 
@@ -314,6 +316,13 @@ class _Run:
                 self._add(future.result())
             except BrokenExecutor:
                 lost.append(task)
+            except executors.WorkerDied as exc:
+                # Dask also counts the deaths of a worker against the tasks queued on it or
+                # whose results it held: an innocent task can be given up beside a culprit.
+                if self.solo:
+                    self._add(_row(task, reason=f"WorkerDied: {exc}, again when rerun alone"))
+                else:
+                    self.suspects.append(task)
             except Exception as exc:  # e.g. the task could not be sent to a worker
                 self._add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
         return lost

@@ -13,13 +13,14 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import Future
 
 import dask
 import pytest
 from distributed import LocalCluster
 
 from compare import cli, executors, store
-from compare.executors import executor_factory
+from compare.executors import InlineExecutor, executor_factory
 from compare.sweep import run_sweep
 
 
@@ -74,8 +75,57 @@ def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_addr
     bad = [r for r in crashed.rows if r["status"] == "failed"]
     assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
     n = executors.ALLOWED_FAILURES + 1  # Dask's retries, then it gives up: never forever
-    assert bad[0]["reason"] == ("WorkerDied: worker process died while running it, "
-                                f"on {n} Dask workers in turn")  # no random key or address
+    assert bad[0]["reason"] == ("WorkerDied: worker process died while running it, "  # no key
+                                f"on {n} Dask workers in turn, again when rerun alone")
+    good = [line for line in without_timing(results(tmp_path)).splitlines()
+            if ",failed," not in line]
+    assert good == [line for line in serial.splitlines()
+                    if not line.startswith("analytic,small-angle,{},{},".format(*faults.BAD))]
+
+
+class _DyingWorker(Future):
+    """A task on the fake cluster below: its outcome is decided when the engine reads it."""
+
+    def __init__(self, cluster, fn, task):
+        super().__init__()
+        self.cluster, self.fn, self.task = cluster, fn, task
+        self.set_result(None)  # done at once for wait(); result() says how it went
+
+    def result(self, timeout=None):
+        self.cluster.in_flight.discard(self)
+        if (self.task.param, self.task.level_pct) == self.cluster.bad or self in self.cluster.victims:
+            raise executors.WorkerDied("worker process died while running it, on 4 Dask "
+                                       "workers in turn")
+        return self.fn(self.task)
+
+
+class _DaskLikeCluster(InlineExecutor):
+    """Dask's rule for a dying worker, without Dask: the bad task always kills its worker,
+    and Dask gives up on every task in flight beside it too (queued on that worker)."""
+
+    def __init__(self, bad):
+        self.bad, self.in_flight, self.victims = bad, set(), set()
+
+    def submit(self, fn, /, task):
+        future = _DyingWorker(self, fn, task)
+        if (task.param, task.level_pct) == self.bad:
+            self.victims |= self.in_flight
+        elif any((f.task.param, f.task.level_pct) == self.bad for f in self.in_flight):
+            self.victims.add(future)
+        self.in_flight.add(future)
+        return future
+
+
+def test_a_task_given_up_beside_a_crashing_one_is_rerun_alone(tmp_path, serial, small_plan,
+                                                              faults, results, without_timing):
+    # The truth is the serial table: every innocent run of the small plan is in it, and
+    # only the task that kills its workers, also when alone, is a failed row.
+    cluster = _DaskLikeCluster(bad=faults.BAD)
+    done = run_sweep(small_plan, tmp_path, cluster, max_pending=4)
+    assert cluster.victims  # the bad task did take innocent ones down with it at first
+    bad = [r for r in done.rows if r["status"] == "failed"]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
+    assert bad[0]["reason"].endswith("in turn, again when rerun alone")
     good = [line for line in without_timing(results(tmp_path)).splitlines()
             if ",failed," not in line]
     assert good == [line for line in serial.splitlines()

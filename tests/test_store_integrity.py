@@ -181,6 +181,8 @@ RESULTS_DAMAGE = {
         d, _rows(d), (*store.COLUMNS_1, "check"))),
     "a directory": ("table", lambda d: ((d / store.RESULTS).unlink(), (d / store.RESULTS).mkdir())),
     "a FIFO": ("table", lambda d: ((d / store.RESULTS).unlink(), os.mkfifo(d / store.RESULTS))),
+    "a dangling link": ("table", lambda d: ((d / store.RESULTS).unlink(),
+                                            (d / store.RESULTS).symlink_to(d / "gone.csv"))),
 }
 
 
@@ -207,6 +209,16 @@ def test_a_damaged_table_is_refused_or_its_rows_rerun(tmp_path, damage):
         assert code == cli.EXIT_BAD_INPUT
         one_line_error(err)
         assert store.RESULTS in err
+
+
+def test_a_store_killed_before_its_first_table_has_no_rows_and_resumes(tmp_path):
+    # A new store writes its provenance, then its empty table: a SIGKILL between the two
+    # leaves a store with no results.csv, which is a store with no rows yet.
+    directory = fresh_copy(tmp_path)
+    (directory / store.RESULTS).unlink()
+    assert store.read_rows(directory) == []
+    assert run([*SWEEP, "--out", str(directory)])[0] == cli.EXIT_OK
+    assert without_timing((directory / store.RESULTS).read_text()) == reference_table()
 
 
 def test_rows_of_another_sweep_are_not_trusted(tmp_path):
