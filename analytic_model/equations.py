@@ -212,7 +212,11 @@ def accelerations(t, y, q):
     return acc_m, acc_phi, acc_f, acc_r
 
 
-@njit(cache=True, inline="always")
+# rhs_into and energy_rhs_into are called, not inlined by numba (inline="always"): each
+# inline copies the whole force-law tree into its caller, which made the integrators' first
+# compile 2-3x longer (48 s against 17 s for DOP853) for a run time within noise. They
+# allocate nothing, so they need no reference counting (_nrt=False: see fast.py).
+@njit(cache=True, _nrt=False)
 def rhs_into(t, y, q, dy):
     """First-order form, written into dy (no allocation)."""
     acc_m, acc_phi, acc_f, acc_r = accelerations(t, y, q)
@@ -293,7 +297,7 @@ def energy_rhs(t, z, q):
     return dz
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def energy_rhs_into(t, z, q, dz):
     """`energy_rhs` written into dz (no allocation)."""
     rhs_into(t, z[:8], q, dz[:8])

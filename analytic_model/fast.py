@@ -63,12 +63,16 @@ def _stage(K, s, t, y, h, q, ytmp):
     equations.rhs_into(t + C[s] * h, ytmp, q, K[s])
 
 
+# Rows of dop853_chunk's scratch array: 16 stages, 7 dense-output rows, y, f, y_new, ytmp.
+SCRATCH_ROWS = 16 + 7 + 4
+
+
 @njit(cache=True, _nrt=False)
 def dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y, scratch):
     """Advance from the state in `work` to t_stop (or the end), filling Y at the grid times.
 
     work = [t, h_abs, y(8), f(8)]; ints = [steps, nfev, next sample, status]; scratch: a
-    (27, 8) array the kernel works in (it allocates nothing, so it is compiled without
+    (SCRATCH_ROWS, 8) array the kernel works in (it allocates nothing, so it is compiled without
     numba's reference counting, which cost 12 % of a run in its array views).
     Returns nothing; status in ints[3].
     """
@@ -226,7 +230,7 @@ def integrate_compiled(q: np.ndarray, t_grid: np.ndarray, rtol: float, atol: flo
     work[1] = 1e-6  # first step; the controller grows it within a few steps
     work[10:18] = equations.rhs(0.0, work[2:10], q)
     ints = np.array([0, 1, 1, RUNNING], dtype=np.int64)
-    scratch = np.empty((27, 8))
+    scratch = np.empty((SCRATCH_ROWS, 8))
     reason, wall_s, _ = run_chunks(
         lambda t_stop: dop853_chunk(q, t_grid, t_stop, rtol, atol, max_steps, work, ints, Y,
                                     scratch),
