@@ -52,33 +52,25 @@ def test_nominal_matches_the_analytic_model():
 
 
 LEVELS = (0.1, 0.6, 1.5, 2.0)
-# Exponents at 10 % (0.11 ... 0.22) make the force law's slope infinite at zero: RK44 does not
-# converge under step halving there (nor does the tight DOP853 reference finish), so these
-# points take the stiff path (DELTA continuation), whose agreement with the analytic model
-# at the same DELTA is tested in test_mbs_lowexp.py; tire exponents at 60 % (0.66) converge so
-# slowly that 0.125 ms may not reach 1e-6 (measured: s_rt refused, s_ft accepted at
-# 0.125 ms), and a refused run goes to the stiff path too. Every other point must be solved
-# on the explicit path, and solved accurately.
-MAY_BE_STIFF = {(name, 0.1) for name in EXPONENT_NAMES} | {("s_ft", 0.6), ("s_rt", 0.6)}
+# The exponents from 70 % up. Below, their runs leave the explicit path: at 10 % (0.11 ... 0.22)
+# the force law's slope is infinite at zero and RK44 does not converge under step halving,
+# and the tire exponents at 60 % (0.66) converge too slowly for 0.125 ms to reach 1e-6
+# (measured: s_rt and s_ft refused). Those runs take the stiff path (DELTA continuation), at
+# 15-27 s each; its agreement with the analytic model at the same DELTA, and that a run the
+# explicit check refuses goes there, are tested in test_mbs_lowexp.py.
+EXPONENT_LEVELS = (0.7, 1.5, 2.0)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_every_parameter_across_its_range(name):
-    """At 10/60/150/200 % of nominal: accurate, or on the stiff path with its error estimate
-    (or reported failed by it, with the reason)."""
+    """At 10/60/150/200 % of nominal (exponents: 70/150/200 %): solved on the explicit path,
+    accurately against the tight DOP853 reference."""
     p0 = nominal()
-    for level in LEVELS:
+    for level in EXPONENT_LEVELS if name in EXPONENT_NAMES else LEVELS:
         changes = ((name, p0[name] * level),)
         r = mbs_model.simulate(p0.replace(dict(changes)))
-        if r.solver["path"] == "stiff":
-            assert (name, level) in MAY_BE_STIFF, (name, level, r.solver["path_reason"])
-            if r.ok:
-                assert r.error_estimate > 0 and r.solver["levels"], (name, level)
-            else:
-                assert r.rms is None and r.reason.startswith("stiff path"), (name, level)
-            continue
-        assert r.status == "ok", (name, level, r.reason)
+        assert r.status == "ok" and r.solver["path"] == "explicit", (name, level, r.reason)
         ref = reference(changes)
         assert ref.ok, (name, level, ref.reason)
         error = relative_rms_error(r, ref)
