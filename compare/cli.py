@@ -48,11 +48,11 @@ class _Parser(argparse.ArgumentParser):
 def parse_assignment(text: str) -> tuple[str, float]:
     """'k_fs=3e5' -> ('k_fs', 300000.0), validated."""
     name, sep, value = text.partition("=")
-    name = name.strip()
+    name = name.strip(" \t")  # str.strip() would also drop control characters like \x1f
     if not sep or not name:
         raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
     try:
-        return name, validate_value(name, value.strip())
+        return name, validate_value(name, value)  # float() allows spaces around a number
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

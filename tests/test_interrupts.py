@@ -27,9 +27,10 @@ def sigint_as_in_a_terminal():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-# 16 MBS runs near nominal (about 0.4 s each): a first save after 2 s, more than 2 s left.
-# long enough that the signal after the first save (2 s) comes before the end on any machine
-MBS = ["sweep", "--model", "mbs", "--params", "m", "--levels", "95:134", "--quiet"]
+# 40 MBS runs near nominal at accuracy 1e-4 (0.15-0.45 s each): the first save comes after
+# 2 s, with runs left on any machine, so the signal after it comes before the end.
+MBS = ["sweep", "--model", "mbs", "--params", "m", "--levels", "95:134", "--accuracy", "1e-4",
+       "--quiet"]
 MBS_RUNS = 40
 
 

@@ -2,7 +2,7 @@
 
 import math
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from firetruck_core.parameters import ALLOWED_RANGE, NAMES, SPEC_BY_NAME, allowed_range_text, nominal
@@ -63,6 +63,7 @@ def test_unknown_names_are_rejected_by_name(name, value):
 
 
 @given(names, st.one_of(numbers.map(repr), junk))
+@example("m", "1\x1f")  # str.strip() removes \x1f (float() does not): once accepted as 1
 def test_set_option_parsing(name, text):
     try:
         p = base_parameters(None, [f"{name}={text}"])
