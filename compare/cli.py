@@ -212,11 +212,12 @@ def study_base(args, specs: tuple):
     changes = {}
     for text in args.assignments:
         name, sep, value = text.partition("=")
-        if not sep or not name.strip():
+        name = name.strip(" \t")  # blanks only, as for the trucks (parse_assignment)
+        if not sep or not name:
             raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
-        if name.strip() in changes:
-            raise UsageError(f"parameter {name.strip()!r} is set twice with --set")
-        changes[name.strip()] = value.strip()
+        if name in changes:
+            raise UsageError(f"parameter {name!r} is set twice with --set")
+        changes[name] = value.strip(" \t")
     return changes
 
 
