@@ -212,10 +212,9 @@ def accelerations(t, y, q):
     return acc_m, acc_phi, acc_f, acc_r
 
 
-# rhs_into and energy_rhs_into are called, not inlined by numba (inline="always"): each
-# inline copies the whole force-law tree into its caller, which made the integrators' first
-# compile 2-3x longer (48 s against 17 s for DOP853) for a run time within noise. They
-# allocate nothing, so they need no reference counting (_nrt=False: see fast.py).
+# rhs_into and energy_rhs_into are called, not inlined (inline="always"): an inline copies
+# the whole force-law tree into each call site, which multiplies the first compile for no
+# run-time gain (docs/analytic.md). They allocate nothing: no reference counting (_nrt=False).
 @njit(cache=True, _nrt=False)
 def rhs_into(t, y, q, dy):
     """First-order form, written into dy (no allocation)."""

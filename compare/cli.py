@@ -45,12 +45,18 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def parse_assignment(text: str) -> tuple[str, float]:
-    """'k_fs=3e5' -> ('k_fs', 300000.0), validated."""
+def split_assignment(text: str) -> tuple[str, str]:
+    """'k_fs = 3e5' -> ('k_fs', ' 3e5'): the name without its blanks, the value as written."""
     name, sep, value = text.partition("=")
     name = name.strip(" \t")  # str.strip() would also drop control characters like \x1f
     if not sep or not name:
         raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
+    return name, value
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """'k_fs=3e5' -> ('k_fs', 300000.0), validated."""
+    name, value = split_assignment(text)
     try:
         return name, validate_value(name, value)  # float() allows spaces around a number
     except ValueError as exc:
@@ -211,10 +217,7 @@ def study_base(args, specs: tuple):
                          "parameters with --set NAME=VALUE")
     changes = {}
     for text in args.assignments:
-        name, sep, value = text.partition("=")
-        name = name.strip(" \t")  # blanks only, as for the trucks (parse_assignment)
-        if not sep or not name:
-            raise UsageError(f"--set expects NAME=VALUE, got {text!r}")
+        name, value = split_assignment(text)
         if name in changes:
             raise UsageError(f"parameter {name!r} is set twice with --set")
         changes[name] = value.strip(" \t")

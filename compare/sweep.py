@@ -44,7 +44,7 @@ sweep, and the hard wall limit cannot apply. On a Dask cluster
 (`executors.DaskExecutor`) Dask itself reruns the tasks of a worker that died,
 on other workers, and gives up on a task whose workers keep dying (WorkerDied).
 Dask counts a death against every task queued on that worker too, so such a task
-is a suspect: rerun alone once everything else is done, it is a failed row only if
+is a suspect: rerun alone, with nothing else in flight, it is a failed row only if
 it is given up again. Dask futures never break, so the pool is never replaced, and
 its workers cannot be killed from here (no hard wall limit).
 """

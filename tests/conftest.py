@@ -150,7 +150,7 @@ class ExitOnceOnBad:
 
 @pytest.fixture(scope="session")
 def faults():
-    """The misbehaving task functions (pass one as run_sweep's task_fn) and `BAD`, the task
-    they misbehave on."""
-    return SimpleNamespace(BAD=BAD, exit_on_bad=exit_on_bad, segfault_on_bad=segfault_on_bad,
+    """The misbehaving task functions (pass one as run_sweep's task_fn), `BAD`, the task
+    they misbehave on, and `is_bad(task)`."""
+    return SimpleNamespace(BAD=BAD, is_bad=_is_bad, exit_on_bad=exit_on_bad, segfault_on_bad=segfault_on_bad,
                            hang_on_bad=hang_on_bad, ExitOnceOnBad=ExitOnceOnBad)

@@ -72,15 +72,23 @@ def test_a_task_that_always_kills_its_worker_is_a_failed_row(tmp_path, dask_addr
     crashed = run_sweep(small_plan, tmp_path,
                         make_executor=executor_factory(executor=dask_address),
                         task_fn=faults.exit_on_bad)
-    bad = [r for r in crashed.rows if r["status"] == "failed"]
-    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
     n = executors.ALLOWED_FAILURES + 1  # Dask's retries, then it gives up: never forever
-    assert bad[0]["reason"] == ("WorkerDied: worker process died while running it, "  # no key
-                                f"on {n} Dask workers in turn, again when rerun alone")
-    good = [line for line in without_timing(results(tmp_path)).splitlines()
+    assert _only_the_bad_task_failed(crashed, tmp_path, serial, faults, results,
+                                     without_timing) == (
+        "WorkerDied: worker process died while running it, "  # no random key or address
+        f"on {n} Dask workers in turn, again when rerun alone")
+
+
+def _only_the_bad_task_failed(done, directory, serial, faults, results, without_timing) -> str:
+    """Asserts that the one failed row is the bad task's and that every other row is the
+    serial table's; returns the failed row's reason."""
+    bad = [r for r in done.rows if r["status"] == "failed"]
+    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
+    good = [line for line in without_timing(results(directory)).splitlines()
             if ",failed," not in line]
     assert good == [line for line in serial.splitlines()
                     if not line.startswith("analytic,small-angle,{},{},".format(*faults.BAD))]
+    return bad[0]["reason"]
 
 
 class _DyingWorker(Future):
@@ -93,7 +101,7 @@ class _DyingWorker(Future):
 
     def result(self, timeout=None):
         self.cluster.in_flight.discard(self)
-        if (self.task.param, self.task.level_pct) == self.cluster.bad or self in self.cluster.victims:
+        if self.cluster.is_bad(self.task) or self in self.cluster.victims:
             raise executors.WorkerDied("worker process died while running it, on 4 Dask "
                                        "workers in turn")
         return self.fn(self.task)
@@ -103,14 +111,14 @@ class _DaskLikeCluster(InlineExecutor):
     """Dask's rule for a dying worker, without Dask: the bad task always kills its worker,
     and Dask gives up on every task in flight beside it too (queued on that worker)."""
 
-    def __init__(self, bad):
-        self.bad, self.in_flight, self.victims = bad, set(), set()
+    def __init__(self, is_bad):
+        self.is_bad, self.in_flight, self.victims = is_bad, set(), set()
 
     def submit(self, fn, /, task):
         future = _DyingWorker(self, fn, task)
-        if (task.param, task.level_pct) == self.bad:
+        if self.is_bad(task):
             self.victims |= self.in_flight
-        elif any((f.task.param, f.task.level_pct) == self.bad for f in self.in_flight):
+        elif any(self.is_bad(f.task) for f in self.in_flight):
             self.victims.add(future)
         self.in_flight.add(future)
         return future
@@ -120,16 +128,11 @@ def test_a_task_given_up_beside_a_crashing_one_is_rerun_alone(tmp_path, serial, 
                                                               faults, results, without_timing):
     # The truth is the serial table: every innocent run of the small plan is in it, and
     # only the task that kills its workers, also when alone, is a failed row.
-    cluster = _DaskLikeCluster(bad=faults.BAD)
+    cluster = _DaskLikeCluster(faults.is_bad)
     done = run_sweep(small_plan, tmp_path, cluster, max_pending=4)
     assert cluster.victims  # the bad task did take innocent ones down with it at first
-    bad = [r for r in done.rows if r["status"] == "failed"]
-    assert [(r["param"], r["level_pct"]) for r in bad] == [faults.BAD]
-    assert bad[0]["reason"].endswith("in turn, again when rerun alone")
-    good = [line for line in without_timing(results(tmp_path)).splitlines()
-            if ",failed," not in line]
-    assert good == [line for line in serial.splitlines()
-                    if not line.startswith("analytic,small-angle,{},{},".format(*faults.BAD))]
+    reason = _only_the_bad_task_failed(done, tmp_path, serial, faults, results, without_timing)
+    assert reason.endswith("in turn, again when rerun alone")
 
 
 def _descendants(processes, pid: int) -> set[int]:
