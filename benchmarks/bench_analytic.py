@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT))
 
 from analytic_model import Settings, simulate  # noqa: E402
 from analytic_model.simulate import STIFF_BELOW, smallest_exponent  # noqa: E402
-from compare.plan import DEFAULT_LEVELS, STUDY_ACCURACY, parse_param_names  # noqa: E402
+from compare.engine.plan import DEFAULT_LEVELS, STUDY_ACCURACY, parse_param_names  # noqa: E402
 from firetruck_core import NAMES, OutputGrid, nominal  # noqa: E402
 
 SAMPLE_LEVELS = (1, 5, 20, 40, 70, 100, 140, 200)  # x 23 parameters = 184 runs

@@ -43,7 +43,7 @@ from exudyn.processing import ParameterVariation
 
 import analytic_model
 import mbs_model
-from compare.plan import STUDY_ACCURACY
+from compare.engine.plan import STUDY_ACCURACY
 from firetruck_core.parameters import NAMES, nominal
 from firetruck_core.response import OutputGrid
 

@@ -13,11 +13,11 @@ __all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "
 
 def __getattr__(name):
     if name in ("Outcome", "Truck"):
-        from . import models
+        from compare.engine import models
 
         return getattr(models, name)
     if name in __all__:
-        from . import api
+        from compare import api
 
         return getattr(api, name)
     raise AttributeError(f"module 'compare' has no attribute {name!r}")

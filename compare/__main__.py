@@ -1,11 +1,11 @@
 import os
 import sys
 
-from .interrupts import EXIT_INTERRUPTED, install
+from compare.cli.interrupts import EXIT_INTERRUPTED, install
 
 install()  # before the tool's imports: Ctrl-C during start-up is an interrupt, not a traceback
 try:
-    from .cli import main
+    from compare.cli import main
 
     code = main()
 except KeyboardInterrupt:

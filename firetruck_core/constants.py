@@ -9,3 +9,7 @@ KINEMATICS = ("small-angle", "exact")
 # The rear road before the wheelbase delay T_d: as written for all t (the spec's
 # default; the rear tire starts pre-deflected) or zero until T_d.
 REAR_ROAD = ("as-written", "zero-before-delay")
+
+# The two truck models and the kinematics each offers (the first its default): the one
+# place their names live; the engine maps them to their packages.
+TRUCK_MODELS = {"analytic": KINEMATICS, "mbs": ("exact",)}

@@ -20,15 +20,17 @@ from __future__ import annotations
 
 import csv
 import functools
+import hashlib
+import io
 import math
 import os
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .constants import REAR_ROAD
+from .files import decode_text, read_regular_file, write_text
 from .parameters import ParameterSet
 
 ISO8608_N0 = 0.1  # cycles/m, the reference spatial frequency
@@ -124,42 +126,63 @@ class ProfileRoad:
 
 
 def write_profile_csv(path: str | Path, distance: np.ndarray, elevation: np.ndarray) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        out = csv.writer(f, lineterminator="\n")
-        out.writerow(["distance_m", "elevation_m"])
-        out.writerows(zip(map(repr, map(float, distance)), map(repr, map(float, elevation))))
+    """Write a profile as distance_m,elevation_m, atomically (a full disk leaves the previous
+    file whole; firetruck_core.files)."""
+    out = io.StringIO()
+    rows = csv.writer(out, lineterminator="\n")
+    rows.writerow(["distance_m", "elevation_m"])
+    rows.writerows(zip(map(repr, map(float, distance)), map(repr, map(float, elevation))))
+    write_text(path, out.getvalue())
 
 
 def read_profile_csv(path: str | Path) -> ProfileRoad:
-    """A measured profile: a CSV with the header distance_m,elevation_m and uniform spacing."""
+    """A measured profile: a CSV with the header distance_m,elevation_m and uniform spacing.
+
+    The file must end with a newline, as this tool writes it: a last line without one is a
+    truncated file (a copy or a write cut short), refused rather than read as a shorter road.
+    """
+    return _read_profile(path)[0]
+
+
+def _read_profile(path: str | Path) -> tuple[ProfileRoad, str]:
+    """The profile and the SHA-256 of the file's bytes (what a study records of it)."""
     path = Path(path)
     name = f"road profile {str(path)!r}"
     try:
-        info = os.stat(path)
-        if not stat.S_ISREG(info.st_mode):
-            raise ValueError(f"{name} is not a regular file")
-        if info.st_size > MAX_PROFILE_BYTES:
-            raise ValueError(f"{name} is larger than {MAX_PROFILE_BYTES // 2**20} MiB")
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise ValueError(f"cannot read {name}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{name} is not UTF-8 text") from None
+        data = read_regular_file(path, MAX_PROFILE_BYTES)
+        text = decode_text(data, path)
+    except ValueError as exc:
+        message = str(exc).replace(f"cannot read {str(path)!r}", f"cannot read {name}")
+        raise ValueError(message if message.startswith("cannot read") else f"{name}: {message}"
+                         ) from None
+    if text and not text.endswith("\n"):
+        raise ValueError(f"{name}: the last line does not end with a newline (a truncated "
+                         "file?); end the file with a newline")
     rows = list(csv.reader(text.splitlines()))
     if not rows or [c.strip() for c in rows[0]] != ["distance_m", "elevation_m"]:
         raise ValueError(f"{name}: the first line must be the header distance_m,elevation_m")
-    try:
-        data = np.array([[float(a), float(b)] for a, b in (r for r in rows[1:] if r)])
-    except ValueError:
-        raise ValueError(f"{name}: every row must hold two numbers, distance_m,elevation_m") from None
-    if data.shape[0] < 4 or not np.all(np.isfinite(data)):
-        raise ValueError(f"{name}: needs at least 4 rows of finite numbers")
-    steps = np.diff(data[:, 0])
+    values = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            a, b = (float(x) for x in row)
+        except ValueError:
+            raise ValueError(f"{name}, line {line}: every row must hold two numbers, "
+                             "distance_m,elevation_m") from None
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ValueError(f"{name}, line {line}: {','.join(row)} is not finite")
+        values.append((a, b))
+    data_ = np.array(values, dtype=float).reshape(-1, 2)
+    if data_.shape[0] < 4:
+        raise ValueError(f"{name}: needs at least 4 rows, has {data_.shape[0]}")
+    steps = np.diff(data_[:, 0])
     spacing = float(np.mean(steps))
     if spacing <= 0 or np.max(np.abs(steps - spacing)) > 1e-6 * max(spacing, 1.0):
         raise ValueError(f"{name}: distance_m must increase in uniform steps "
                          f"(found steps from {steps.min():g} to {steps.max():g} m)")
-    return ProfileRoad(float(data[0, 0]), spacing, data[:, 1], source=f"csv:{path}")
+    profile = ProfileRoad(float(data_[0, 0]), spacing, data_[:, 1], source=f"csv:{path}")
+    return profile, hashlib.sha256(data).hexdigest()
 
 
 def iso8608(road_class: str, seed: int, band: tuple[float, float] = ISO8608_BAND) -> ProfileRoad:
@@ -204,6 +227,7 @@ class RoadSpec:
     road_class: str = ""
     path: str = ""
     seed: int = 0
+    digest: str = ""  # csv: SHA-256 of the file's content, so a study records what it ran on
 
     @property
     def uses_sine_parameters(self) -> bool:
@@ -216,7 +240,12 @@ class RoadSpec:
             return SineRoad(p.A, p["lambda"])
         if self.kind == "iso8608":
             return _iso8608_cached(self.road_class, self.seed)
-        return _csv_cached(self.path, *_file_signature(self.path))
+        profile, digest = _csv_cached(self.path, *_file_signature(self.path))
+        if self.digest and digest != self.digest:
+            raise ValueError(f"road file {self.path} has changed since this road was read "
+                             f"(content SHA-256 {digest[:12]}..., recorded "
+                             f"{self.digest[:12]}...)")
+        return profile
 
     def text(self) -> str:
         return {"sine": "sine", "iso8608": f"iso8608:{self.road_class}",
@@ -237,8 +266,8 @@ def _file_signature(path: str) -> tuple:
 
 
 @functools.lru_cache(maxsize=8)
-def _csv_cached(path: str, mtime_ns, size) -> ProfileRoad:  # re-read when the file changes
-    return read_profile_csv(path)
+def _csv_cached(path: str, mtime_ns, size) -> tuple[ProfileRoad, str]:  # re-read on a change
+    return _read_profile(path)
 
 
 def parse_road(text: str, seed: int = 0) -> RoadSpec:
@@ -252,8 +281,8 @@ def parse_road(text: str, seed: int = 0) -> RoadSpec:
     if kind == "iso8608" and arg.strip().upper() in ISO8608_GD0:
         return RoadSpec("iso8608", road_class=arg.strip().upper(), seed=seed)
     if kind == "csv" and arg:
-        read_profile_csv(arg)  # refuse a bad file now, not in the middle of a study
-        return RoadSpec("csv", path=str(Path(arg).resolve()), seed=seed)
+        _, digest = _read_profile(arg)  # refuse a bad file now, not in the middle of a study
+        return RoadSpec("csv", path=str(Path(arg).resolve()), seed=seed, digest=digest)
     raise ValueError(f"road {text!r}: expected sine, iso8608:CLASS (CLASS one of A-H) or "
                      "csv:FILE (columns distance_m,elevation_m)")
 

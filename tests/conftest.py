@@ -21,8 +21,8 @@ from types import SimpleNamespace
 import pytest
 
 import helpers
-from compare.plan import Plan
-from compare.sweep import run_task
+from compare.engine.plan import Plan
+from compare.engine.sweep import run_task
 from firetruck_core import OutputGrid
 
 

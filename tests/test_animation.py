@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from compare import animation, cli
+from compare.studies import animation
+
+from compare import cli
 from firetruck_core import Drive, OutputGrid, Response, STATE_NAMES, failed, nominal
 
 K = 10.0  # exaggeration

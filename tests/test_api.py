@@ -8,7 +8,7 @@ import pytest
 
 import compare
 from analytic_model import Settings, simulate
-from compare.plan import Plan
+from compare.engine.plan import Plan
 from firetruck_core import nominal
 
 

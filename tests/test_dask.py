@@ -19,9 +19,13 @@ import dask
 import pytest
 from distributed import LocalCluster
 
-from compare import cli, executors, store
-from compare.executors import InlineExecutor, executor_factory
-from compare.sweep import run_sweep
+from compare import cli
+
+from compare.engine import executors
+
+from compare import store
+from compare.engine.executors import InlineExecutor, executor_factory
+from compare.engine.sweep import run_sweep
 
 
 @pytest.fixture(scope="module")

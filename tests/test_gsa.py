@@ -23,9 +23,11 @@ import pytest
 
 import compare
 import models_for_tests
-from compare import cli, gsa, store
-from compare.designs import Morris, Problem, Sobol
-from compare.plan import GlobalPlan
+from compare import cli
+from compare.analysis import gsa
+from compare import store
+from compare.analysis.designs import Morris, Problem, Sobol
+from compare.engine.plan import GlobalPlan
 from helpers import one_line_error, results, wait_for_first_flush, without_timing
 
 TESTS = Path(__file__).parent

@@ -17,9 +17,11 @@ import numpy as np
 import pytest
 
 from firetruck_core import rms
-from compare import cli, report, store
-from compare.plan import Plan, parse_levels
-from compare.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
+from compare import cli
+from compare.reports import oat as report
+from compare import store
+from compare.engine.plan import Plan, parse_levels
+from compare.analysis.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
 from helpers import disk_fills_after, one_line_error
 
 SWEEP = ["sweep", "--params", "m_f", "--levels", "99:100", "--quiet"]

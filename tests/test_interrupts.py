@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 
 from firetruck_core.parameters import nominal
-from compare import cli, store
+from compare import cli
+from compare import store
 from mbs_model.truck import SolveFailed, Truck
 from helpers import wait_for_first_flush, without_timing
 
@@ -138,7 +139,7 @@ def test_a_second_sigterm_while_stopping_exits_130(tmp_path):
 
 
 def test_a_signal_ignored_at_start_stays_ignored():
-    from compare import interrupts
+    from compare.cli import interrupts
 
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a background job
     try:

@@ -16,9 +16,10 @@ import pytest
 
 from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
-from compare import cli, store
-from compare.plan import Plan
-from compare.sweep import run_sweep
+from compare import cli
+from compare import store
+from compare.engine.plan import Plan
+from compare.engine.sweep import run_sweep
 from helpers import one_line_error, wait_for_first_flush, without_timing
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}

@@ -15,8 +15,10 @@ import math
 import pytest
 
 import compare
-from compare import cli, designs, store
-from compare.sensitivity import THRESHOLDS
+from compare import cli
+from compare.analysis import designs
+from compare import store
+from compare.analysis.sensitivity import THRESHOLDS
 from firetruck_core.metrics import METRICS, metrics_of
 from firetruck_core.response import OutputGrid
 from helpers import one_line_error, results

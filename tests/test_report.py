@@ -8,8 +8,10 @@ import sys
 
 import pytest
 
-from compare import report, store
-from compare.plan import Plan
+from compare.reports import oat as report
+
+from compare import store
+from compare.engine.plan import Plan
 
 
 def run_cli(*args):

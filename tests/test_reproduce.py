@@ -5,11 +5,11 @@ import json
 import pytest
 
 from firetruck_core import NAMES, nominal
-from compare import paper_checks
-from compare.calibrate import Point, T_STARTS, sampled_levels, score
+from compare.analysis import paper_checks
+from compare.studies.calibrate import Point, T_STARTS, sampled_levels, score
 from compare.cli import main
-from compare.paper import TABLE2
-from compare.sensitivity import analyze
+from compare.analysis.paper import TABLE2
+from compare.analysis.sensitivity import analyze
 
 
 def test_distance_is_zero_for_the_paper_and_hand_computed_otherwise():
@@ -115,7 +115,7 @@ def test_calibrate_cli_rejects_bad_input(tmp_path, capsys):
 
 
 def test_jumps_pick_the_step_that_stands_out_from_its_neighbours():
-    from compare.reproduce import jumps
+    from compare.studies.reproduce import jumps
     levels = list(range(1, 31))
     rms = [1.0 * 1.01 ** i for i in range(30)]  # SI about 1 everywhere (set 3)
     rms[15:] = [x * 1.2 for x in rms[15:]]  # one step of about 21 %

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from compare import ride
+from compare.studies import ride
 from firetruck_core.metrics import comfort
 
 LINEAR = {name: 1.0 for name in ("s_fs", "s_rs", "s_ft", "s_rt", "d_fs", "d_rs")}

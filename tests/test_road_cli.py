@@ -6,6 +6,7 @@ import json
 import pytest
 
 from compare import cli
+from compare.cli.commands import sweep_study
 
 
 def simulate_json(capsys, *argv):
@@ -52,6 +53,6 @@ def test_bad_road_input_is_one_line_exit_2(tmp_path, capsys, argv, message):
 
 
 def test_a_sweep_on_a_random_road_leaves_out_the_sine_parameters(tmp_path):
-    plan = cli.sweep_plan(cli.build_parser().parse_args(
-        ["sweep", "--road", "iso8608:C", "--out", str(tmp_path / "s")]))
+    plan = sweep_study(cli.build_parser().parse_args(
+        ["sweep", "--road", "iso8608:C", "--out", str(tmp_path / "s")])).plan()
     assert "A" not in plan.params and "lambda" not in plan.params and len(plan.params) == 21

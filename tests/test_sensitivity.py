@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from compare.agreement import agreement, compare_param, relative_difference
-from compare.sensitivity import (analyze, analyze_table, dominant_set, fuzzy_set,
+from compare.analysis.agreement import agreement, compare_param, relative_difference
+from compare.analysis.sensitivity import (analyze, analyze_table, dominant_set, fuzzy_set,
                                  most_sensitive, step_si)
 
 

@@ -22,9 +22,12 @@ from hypothesis import strategies as st
 
 from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
-from compare import cli, models, report, store
-from compare.plan import Plan
-from compare.sweep import run_sweep
+from compare import cli
+from compare.engine import models
+from compare.reports import oat as report
+from compare import store
+from compare.engine.plan import Plan
+from compare.engine.sweep import run_sweep
 from helpers import one_line_error, without_timing
 
 SWEEP = ["sweep", "--params", "m_f,k_rt", "--levels", "99:100", "--quiet"]

@@ -14,9 +14,11 @@ import pytest
 
 from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
-from compare import cli, models, store
-from compare.plan import Plan, parse_levels, parse_param_names
-from compare.sweep import InlineExecutor, run_sweep, tasks
+from compare import cli
+from compare.engine import models, sweep
+from compare import store
+from compare.engine.plan import Plan, parse_levels, parse_param_names
+from compare.engine.sweep import InlineExecutor, run_sweep, tasks
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}
 PLAN = Plan(params=("m", "k_rt"), levels=(50, 75, 100, 125, 150), options=SHORT)
@@ -198,7 +200,7 @@ def test_a_session_records_the_revision_it_started_with(tmp_path, monkeypatch):
     """A commit made while a long sweep runs is not the sweep's code: the session keeps the
     revision of its start (the store's own `git_revision` is its creation's)."""
     revisions = iter(["at-start", "later", "later", "later"])
-    monkeypatch.setattr(store, "git_revision", lambda: next(revisions))
+    monkeypatch.setattr(sweep, "git_revision", lambda: next(revisions))
     run_sweep(PLAN, tmp_path / "s")
     sessions = store.read_provenance(tmp_path / "s")["sessions"]
     assert [s["git_revision"] for s in sessions] == ["at-start"]

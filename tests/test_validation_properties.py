@@ -6,7 +6,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from firetruck_core.parameters import ALLOWED_RANGE, NAMES, SPEC_BY_NAME, allowed_range_text, nominal
-from compare.cli import UsageError, base_parameters, main
+from compare.cli import UsageError, main
+from compare.cli.options import base_parameters
 
 names = st.sampled_from(NAMES)
 # numbers of every kind: NaN, infinities, zero, negative, tiny, huge
@@ -103,9 +104,10 @@ import tempfile
 
 import pytest
 
-from compare.cli import build_parser, sweep_plan
-from compare.executors import MAX_JOBS, executor_factory
-from compare.plan import MAX_LEVEL_PCT
+from compare.cli import build_parser
+from compare.cli.commands import sweep_study
+from compare.engine.executors import MAX_JOBS, executor_factory
+from compare.engine.plan import MAX_LEVEL_PCT
 
 ints = st.one_of(st.integers(min_value=-5, max_value=250),
                  st.sampled_from([0, -1, MAX_LEVEL_PCT, MAX_LEVEL_PCT + 1, 10**30, -10**30]))
@@ -117,7 +119,7 @@ level_texts = st.one_of(
 
 def plan_of(*argv):
     """The sweep plan of `python -m compare sweep ARGV` (parsed, validated, not run)."""
-    return sweep_plan(build_parser().parse_args(["sweep", "--out", "unused", *argv]))
+    return sweep_study(build_parser().parse_args(["sweep", "--out", "unused", *argv])).plan()
 
 
 def expected_levels(text):
@@ -183,7 +185,7 @@ def test_sweep_jobs_out_of_range_exit_2(capsys, jobs):
     assert code == 2 and "--jobs" in err and str(MAX_JOBS) in err and err.count("\n") == 1
 
 
-@settings(max_examples=150)
+@settings(max_examples=150, deadline=1000)  # each example builds the trucks' plan twice
 @given(names, numbers, st.sampled_from([2, 100, 200, 1000, MAX_LEVEL_PCT]))
 def test_sweep_set_is_checked_up_to_the_top_level(name, value, top):
     """--set NAME=VALUE, then NAME swept up to `top` %: every level must be a valid value."""

@@ -9,7 +9,8 @@ import mbs_model
 from analytic_model import equations, fast
 from firetruck_core import nominal
 from firetruck_core.response import Response, failed
-from compare import cli, verify
+from compare import cli
+from compare.engine import verify
 from mbs_model.truck import Truck
 
 RUNG_NAMES = ["linear limit", "energy", "convergence", "agreement", "small angle"]

@@ -26,10 +26,10 @@ import math
 
 import numpy as np
 
-from . import designs
-from .sensitivity import analyze as oat_analyze
-from .sensitivity import outputs_by_run
-from .sensitivity import ranking as oat_ranking
+from compare.analysis import designs
+from compare.analysis.sensitivity import analyze as oat_analyze
+from compare.analysis.sensitivity import outputs_by_run
+from compare.analysis.sensitivity import ranking as oat_ranking
 
 MAIN_INDEX = {"morris": "mu_star", "sobol": "ST"}
 CONF = {"mu_star": "mu_star_conf", "S1": "S1_conf", "ST": "ST_conf"}

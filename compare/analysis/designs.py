@@ -37,6 +37,7 @@ import numpy as np
 CONF_LEVEL = 0.95  # of every interval reported
 RESAMPLES = 1000  # bootstrap resamples for the intervals (SALib's default is 100)
 DEFAULT_RANGE = (50.0, 150.0)  # percent of the base value
+MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MORRIS_LEVELS = 4  # grid levels of Morris' trajectories (SALib's default)
 MAX_RUNS = 10_000_000  # a design larger than this is a typo, not a study
 

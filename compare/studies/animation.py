@@ -25,7 +25,7 @@ import numpy as np
 
 from firetruck_core import OutputGrid, ParameterSet, Response
 
-from .api import parameters, simulate
+from compare.api import parameters, simulate
 
 WHEEL_RADIUS = 0.55  # m, illustration
 COM_HEIGHT = 1.6  # m above the road at rest, illustration

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from .sensitivity import dominant_set
+from compare.analysis.sensitivity import dominant_set
 
 
 def relative_difference(a: float | None, b: float | None) -> float | None:

@@ -39,14 +39,15 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 
-from .provenance import jsonable
+from firetruck_core.jsonio import jsonable
 
 # name -> (package, the kinematics it offers (the first is its default), the distributions
 # beyond the engine's whose versions its results depend on)
-TRUCKS = {"analytic": ("analytic_model", ("small-angle", "exact"), ()),
-          "mbs": ("mbs_model", ("exact",), ("exudyn",))}
+TRUCKS = {"analytic": ("analytic_model", TRUCK_MODELS["analytic"], ()),
+          "mbs": ("mbs_model", TRUCK_MODELS["mbs"], ("exudyn",))}
 MODELS = tuple(TRUCKS)
 PACKAGE = {m: pkg for m, (pkg, _, _) in TRUCKS.items()}
 KINEMATICS = {m: kin for m, (_, kin, _) in TRUCKS.items()}
@@ -75,6 +76,33 @@ def own_options(model: str, options: dict) -> dict:
     """The part of `options` that belongs to `model` (None values left out: defaults)."""
     names = option_names(model)
     return {k: v for k, v in options.items() if k in names and v is not None}
+
+
+def options_from_python(options) -> dict:
+    """Settings options as a Python caller gives them: a road may be its text ("sine",
+    "iso8608:C", "csv:FILE"), read as the command line reads `--road`.
+
+    Parameters
+    ----------
+    options : mapping
+        Settings options.
+
+    Returns
+    -------
+    dict
+        The options, a road as a RoadSpec.
+
+    Example
+    -------
+    >>> options_from_python({"road": "iso8608:C"})["road"].text()
+    'iso8608:C'
+    """
+    from firetruck_core.road import parse_road
+
+    options = dict(options)
+    if isinstance(options.get("road"), str):
+        options["road"] = parse_road(options["road"])
+    return options
 
 
 def make_settings(model: str, kinematics: str | None = None, **options):

@@ -1,48 +1,14 @@
-"""Where a result came from: package versions, platform, git revision; records as JSON values."""
+"""Where a result came from: package versions, platform, git revision."""
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.metadata
-import json
-import math
 import platform
 import subprocess
 from pathlib import Path
 
-
-def _same(x: float) -> float:
-    return x
-
-
-def jsonable(value, nonfinite=_same):
-    """`value` as plain JSON values: dataclasses as dicts, tuples as lists, keys as strings.
-
-    JSON has no infinity and no NaN: a float that is not finite becomes `nonfinite(x)`
-    (default: kept, as Python's json writes and reads it back: the settings in a store's
-    provenance, whose identity must not change); `null_nonfinite`, `text_infinity` are the
-    reports' choices. Anything else that JSON cannot hold is a TypeError.
-    """
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        value = dataclasses.asdict(value)
-    if isinstance(value, dict):
-        return {str(k): jsonable(v, nonfinite) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v, nonfinite) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return nonfinite(value)
-    return json.loads(json.dumps(value))
-
-
-def null_nonfinite(x: float) -> None:
-    """NaN or infinity as null (a measurement that does not exist: a rung whose run failed)."""
-    return None
-
-
-def text_infinity(x: float) -> str | None:
-    """Infinity as "inf" / "-inf" (an infinite SI, a step from RMS 0, is a result); NaN as
-    null."""
-    return None if math.isnan(x) else "inf" if x > 0 else "-inf"
+from compare.engine.models import DISTRIBUTIONS
+from compare.store import is_global
 
 
 def _version(dist: str) -> str | None:
@@ -56,8 +22,6 @@ def versions(models=None, global_design: bool = False) -> dict[str, str | None]:
     """Versions of the packages that produce a result: the engine's, those of the models
     run (a name or names; None: every truck's; exudyn only where the MBS runs), and SALib
     for a global design."""
-    from .models import DISTRIBUTIONS
-
     names = ["firetruck-oat", "numpy", "scipy", "numba"]
     models = DISTRIBUTIONS if models is None else [models] if isinstance(models, str) else models
     for m in models:
@@ -71,7 +35,7 @@ def versions(models=None, global_design: bool = False) -> dict[str, str | None]:
 
 def git_revision() -> str | None:
     """The checkout's commit (with '+dirty' when it has uncommitted changes), or None."""
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                              text=True, timeout=10)
@@ -88,3 +52,47 @@ def platform_record() -> dict[str, str]:
     return {"system": platform.system(), "release": platform.release(),
             "machine": platform.machine(), "processor": platform.processor(),
             "python": platform.python_version()}
+
+
+def study_versions(record: dict) -> dict[str, str | None]:
+    """The versions a study's results depend on (its models' and its design's).
+
+    Parameters
+    ----------
+    record : dict
+        A plan's or a store's record.
+
+    Returns
+    -------
+    dict
+        Distribution name -> version.
+
+    Example
+    -------
+    >>> "numpy" in study_versions({"plan": {"models": ["analytic"]}})
+    True
+    """
+    return versions(record["plan"]["models"], global_design=is_global(record))
+
+
+def origin(record: dict) -> dict:
+    """What a new store records of where its results come from: versions, platform, git
+    revision.
+
+    Parameters
+    ----------
+    record : dict
+        The plan's record.
+
+    Returns
+    -------
+    dict
+        ``{"versions": ..., "platform": ..., "git_revision": ...}``.
+
+    Example
+    -------
+    >>> sorted(origin({"plan": {"models": ["analytic"]}}))
+    ['git_revision', 'platform', 'versions']
+    """
+    return {"versions": study_versions(record), "platform": platform_record(),
+            "git_revision": git_revision()}

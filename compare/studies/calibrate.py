@@ -39,9 +39,9 @@ from analytic_model import Settings, simulate
 from firetruck_core import NAMES, OutputGrid, nominal
 from firetruck_core import rms_of
 
-from . import paper_checks
-from .sensitivity import SETS, fuzzy_set, step_si
-from .store import write_atomic
+from compare.analysis import paper_checks
+from compare.analysis.sensitivity import SETS, fuzzy_set, step_si
+from firetruck_core.files import write_text
 
 T_STARTS = (0.0, 5.0, 10.0)  # seconds of start-up left out of the RMS
 SI_BASES = ("previous", "nominal")
@@ -119,7 +119,7 @@ def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: i
             start = time.perf_counter()
             data = run_point(point, pairs_every, max_steps)
             data["wall_s"] = time.perf_counter() - start
-            write_atomic(path, json.dumps(data))
+            write_text(path, json.dumps(data))
     rows = []
     for path in sorted((out / "points").glob(f"*_K{pairs_every}.json")):
         data = json.loads(path.read_text())
@@ -139,7 +139,7 @@ def write_landscape(out: Path, rows: list[dict]) -> None:
     csv_lines = [",".join(c.rstrip("_") for c in columns)]
     csv_lines += [",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in columns)
                   for r in rows]
-    write_atomic(out / "calibration.csv", "\n".join(csv_lines) + "\n")
+    write_text(out / "calibration.csv", "\n".join(csv_lines) + "\n")
     ranked = sorted((r for r in rows if r["distance"] is not None), key=lambda r: r["distance"])
     lines = ["# Road calibration against the paper's Table 2", "",
              "Objective: mean absolute membership difference to Table 2 (0 = perfect).", "",
@@ -171,7 +171,7 @@ def write_landscape(out: Path, rows: list[dict]) -> None:
               "with other values into the same directory adds to this landscape: `python -m "
               "compare calibrate --out DIR --lambda ... --v ... [--A ...] [--gravity off,on] "
               "[--rear-road ...]`."]
-    write_atomic(out / "calibration.md", "\n".join(lines) + "\n")
+    write_text(out / "calibration.md", "\n".join(lines) + "\n")
     plot_landscape(out / "landscape.png", rows)
 
 

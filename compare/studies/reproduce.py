@@ -29,11 +29,12 @@ from pathlib import Path
 from analytic_model import Settings, simulate
 from firetruck_core import OutputGrid
 
-from . import paper_checks, report
-from .paper import CITATION, TABLE2
-from .plan import Plan
-from .sensitivity import dominant_set, step_si
-from .store import write_atomic
+from compare.analysis import paper_checks
+from compare.reports import oat as report
+from compare.analysis.paper import CITATION, TABLE2
+from compare.engine.plan import Plan
+from compare.analysis.sensitivity import dominant_set, step_si
+from firetruck_core.files import write_text
 
 # Settings for the physics-or-numerics check: (label, Settings options over the study's).
 # The accuracy sets both paths' tolerances (the explicit rtol, the stiff continuation's).
@@ -161,6 +162,9 @@ def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
     return "\n".join(lines)
 
 
+STUDY_DIR = "study"  # the study's store, inside the reproduction's directory
+
+
 def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str = "") -> Path:
     """From the finished study in DIR/study: the report, DIR/reproduction.md and .json."""
     study = out / "study"
@@ -174,9 +178,9 @@ def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str
         md = Path(calibration_dir) / "calibration.md"
         calibration = md.read_text() if md.exists() else f"(no {md} found)"
     path = out / "reproduction.md"
-    write_atomic(path, markdown(rep, jump_rows, calibration,
+    write_text(path, markdown(rep, jump_rows, calibration,
                                 command or "python -m compare reproduce"))
-    write_atomic(out / "reproduction.json", json.dumps(
+    write_text(out / "reproduction.json", json.dumps(
         {"findings": {m: paper_checks.check_findings(r, plan.base.to_dict())
                       for m, r in rep["results"].items()},
          "distance": {m: paper_checks.membership_distance(

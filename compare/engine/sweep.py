@@ -62,10 +62,14 @@ from dataclasses import dataclass, field
 
 from tqdm import tqdm
 
-from . import executors, models, store
-from .designs import Sample
-from .executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
-from .plan import GlobalPlan, Plan
+from compare.engine import executors
+from compare.engine import models
+from compare import store
+from compare.analysis.designs import Sample
+from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
+from compare.engine.plan import GlobalPlan, Plan
+from compare.engine.provenance import git_revision, origin, study_versions
+from firetruck_core.files import now
 
 
 @dataclass(frozen=True)
@@ -190,12 +194,12 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
         executor is None and make_executor in (None, InlineExecutor))
     if not inline:
         _check_sendable(plan)
-    started, start = store.now(), time.perf_counter()
-    revision = store.git_revision()  # the code that runs: a commit during the sweep is not it
+    started, start = now(), time.perf_counter()
+    revision = git_revision()  # the code that runs: a commit during the sweep is not it
     record = plan.record()
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
-        on_disk, rejected = store.open_store(directory, record)
+        on_disk, rejected = store.open_store(directory, record, origin(record))
         run = _Run(plan, directory, record, on_disk, executor=executor,
                    make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
                    progress=progress, flush_s=flush_s, max_pending=max_pending)
@@ -391,7 +395,7 @@ class _Run:
             store.log_session(self.directory, session["started"], self.new,
                               _engine(self.pool, self.limit, self.deaths, interrupted,
                                       session["lock"]), session["output"],
-                              session["git_revision"])
+                              session["git_revision"], study_versions(self.record))
 
     def stop(self, exc: BaseException, session: dict) -> None:
         """The loop was left by `exc` (an interrupt, a broken caller's executor, a failed

@@ -29,10 +29,11 @@ from firetruck_core import OutputGrid
 from firetruck_core.metrics import COMFORT_BANDS, comfort as bands_of
 from firetruck_core.road import ISO8608_GD0, RoadSpec
 
-from . import gsa, sensitivity
-from .plan import SINE_ROAD_PARAMS, default_params
-from .provenance import git_revision, versions
-from .store import write_atomic
+from compare.analysis import gsa
+from compare.analysis import sensitivity
+from compare.engine.plan import SINE_ROAD_PARAMS, default_params
+from compare.engine.provenance import git_revision, versions
+from firetruck_core.files import write_text
 
 PAGE = "ride.md"
 DATA = "ride.json"
@@ -41,6 +42,7 @@ RANKING_FIGURE = "ride-ranking.png"
 CLASSES = "ABCDE"
 SPEEDS = tuple(range(20, 101, 10))  # km/h
 SEEDS = 3
+MAX_SEEDS = 100  # 100 profiles per class and speed: beyond any use, and bounded
 OAT_LEVELS = tuple(range(5, 201, 5))
 OAT_CLASS = "C"
 OAT_OUTPUTS = ("rms", "rms_wk")  # the spec's output and the comfort metric
@@ -52,7 +54,7 @@ def comfort_runs(models, classes=CLASSES, speeds=SPEEDS, seeds=SEEDS, base=None,
                  progress=None) -> list[dict]:
     """One record per (model, class, seed, speed): the metrics of the run, or its failure;
     `base`: changes to the nominal parameters (a dict), the speed set per run."""
-    from .api import simulate
+    from compare.api import simulate
 
     records = []
     for road_class in classes:
@@ -106,7 +108,7 @@ def comfort_table(records: list[dict], models) -> dict:
 def oat_rankings(out: Path, model: str, levels, jobs: int = 1, progress: bool = False) -> dict:
     """The OAT study on the sine road and on a class-C road: per output (the spec's rms and
     rms_wk) the fuzzy ranking on each road and the rank correlations between them."""
-    from .api import OAT, StudyResult
+    from compare.api import OAT, StudyResult
 
     params = tuple(p for p in default_params() if p not in SINE_ROAD_PARAMS)
     roads = {"sine": None, f"iso8608-{OAT_CLASS}": RoadSpec("iso8608", road_class=OAT_CLASS)}
@@ -310,11 +312,11 @@ def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, 
         "seeds": seeds, "rms_t_start": RMS_T_START, "runs": runs, "comfort": comfort,
         "bands": bands, "oat": oat, "versions": versions(models),
         "git_revision": git_revision()}))
-    write_atomic(out / DATA, json.dumps(data, indent=1, allow_nan=False) + "\n")
+    write_text(out / DATA, json.dumps(data, indent=1, allow_nan=False) + "\n")
     speed_figure(data).savefig(out / SPEED_FIGURE, dpi=110)
     if oat is not None:
         ranking_figure(data["oat"]).savefig(out / RANKING_FIGURE, dpi=110)
-    write_atomic(out / PAGE, markdown(data))
+    write_text(out / PAGE, markdown(data))
     return out / PAGE
 
 

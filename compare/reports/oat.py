@@ -16,11 +16,13 @@ from pathlib import Path
 
 from firetruck_core.parameters import SPEC_BY_NAME
 
-from . import paper, store
-from .agreement import agreement
-from .provenance import jsonable, text_infinity
-from .designs import level_value
-from .sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
+from compare.analysis import paper
+from compare import store
+from firetruck_core.files import save_figure, write_text
+from compare.analysis.agreement import agreement
+from firetruck_core.jsonio import jsonable, text_infinity
+from compare.analysis.designs import level_value
+from compare.analysis.sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
 
 REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
@@ -261,9 +263,8 @@ def _title(param: str) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    """Save a figure as the store saves its files: a temporary file, then a rename."""
-    with store.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
+    """Save a figure through the one file layer (atomically)."""
+    save_figure(fig, path, dpi=100, close=False)
 
 
 def _panels(report: dict, ylabel: str):
@@ -332,9 +333,29 @@ def write(directory, output: str = "rms") -> tuple[dict, str]:
     report = build(directory, output)
     text = markdown(report)
     directory = Path(directory)
-    store.write_atomic(directory / REPORT_MD, text)
-    store.write_atomic(directory / REPORT_JSON,
+    write_text(directory / REPORT_MD, text)
+    write_text(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
     figures(report, directory)
     return report, text
 
+
+
+def report_command(directory: str, output: str) -> str:
+    """The command that prints the report of the store at `directory` (of `output`)."""
+    import shlex
+
+    return (f"python -m compare report {shlex.quote(directory)}"
+            + (f" --output {output}" if output != "rms" else ""))
+
+
+def summary_line(report: dict, command: str) -> str:
+    """A study's summary in one line: the most sensitive parameter of each model by the
+    report's output, and the command for the whole report."""
+    results, output = report["results"], report["output"]
+    tops = {m: most_sensitive(by_param) for m, by_param in results.items()}
+    return (f"most sensitive by {output}: "
+            + "; ".join(f"{m} {top} (set 4 membership "
+                        f"{results[m][top]['membership'][3]:.3f})" if top
+                        else f"{m} none" for m, top in tops.items())
+            + f"; the report: {command}")

@@ -15,10 +15,12 @@ import json
 import math
 from pathlib import Path
 
-from . import gsa, store
-from .provenance import jsonable, text_infinity
-from .report import REPORT_JSON, REPORT_MD, _save, _table, output_line
-from .report import build as build_oat
+from compare.analysis import gsa
+from compare import store
+from firetruck_core.files import write_text
+from firetruck_core.jsonio import jsonable, text_infinity
+from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, _table, output_line
+from compare.reports.oat import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
 OAT_SUBDIR = "oat"
@@ -343,9 +345,22 @@ def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
     report = build(directory, oat, output)
     text = markdown(report)
     directory = Path(directory)
-    store.write_atomic(directory / REPORT_MD, text)
-    store.write_atomic(directory / REPORT_JSON,
+    write_text(directory / REPORT_MD, text)
+    write_text(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
     _save(figure(report), directory / FIGURE[report["method"]])
     return report, text
 
+
+
+def summary_line(report: dict, command: str) -> str:
+    """A global study's summary in one line: each model's parameters by the main index
+    (the three first), and the command for the whole report."""
+    method = report["method"]
+    index = gsa.MAIN_INDEX[method]
+    ranked = {m: gsa.ranking(r["indices"], method) if r["indices"] else None
+              for m, r in report["results"].items()}
+    return (f"most influential by {index} of {report['output']}: "
+            + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
+                        for m, order in ranked.items())
+            + f"; indices, agreement and figures: {command}")

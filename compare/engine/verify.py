@@ -35,7 +35,7 @@ from analytic_model.energy import EnergyBalance, energy_balance
 from firetruck_core import Drive, OutputGrid, ParameterSet, Response, rms
 from firetruck_core.parameters import EXPONENT_NAMES
 
-from .provenance import jsonable, null_nonfinite
+from firetruck_core.jsonio import jsonable, null_nonfinite
 
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
 T_ENERGY = 10.0  # s: the balance holds at every instant, 10 s covers ~14 road periods

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import statistics
 
-from .paper import TABLE2
-from .sensitivity import SET_NAMES, most_sensitive
+from compare.analysis.paper import TABLE2
+from compare.analysis.sensitivity import SET_NAMES, most_sensitive
 
 # The parameters the paper calls "not sensitive at all" (masses of the axles,
 # inertia, tire damping, front damper coefficient and exponent, front tire exponent).

@@ -24,15 +24,17 @@ from functools import cached_property
 
 from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
-from . import designs, models
-from .provenance import jsonable
+from compare import store
+from compare.analysis import designs
+from compare.analysis.designs import MAX_LEVEL_PCT
+from compare.engine import models
+from firetruck_core.jsonio import jsonable
 
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
 # The relative RMS error a study run needs: an error e per RMS moves an SI by at most about
 # 200 e, so 1e-5 moves it by 0.002, fifty times below the smallest set threshold (0.1).
 STUDY_ACCURACY = 1e-5
 DEFAULT_LEVELS = tuple(range(1, 201))  # percent of nominal, the paper's 1..200 %
-MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MODEL_CHOICES = {**{m: (m,) for m in models.MODELS}, "both": models.MODELS}
 
 
@@ -341,8 +343,6 @@ class GlobalPlan(_Models):
         self._resolve_models()
         self._check_params()
         self.design  # bad ranges, sizes and seeds fail here
-        from . import store  # (store imports plan)
-
         store.GlobalTable(self.record())  # a parameter named as a column of the table fails
 
     @cached_property

@@ -23,8 +23,8 @@ import analytic_model
 import mbs_model
 from firetruck_core import nominal
 
-from . import verify
-from .provenance import git_revision, versions
+from compare.engine import verify
+from compare.engine.provenance import git_revision, versions
 
 COMMAND = "python -m compare.teaching docs/"
 FIGURES = "teaching"  # folder beside teaching.md

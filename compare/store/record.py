@@ -1,0 +1,229 @@
+"""The study record (provenance.json): the one place that knows its keys.
+
+A record says what a store's rows are: the plan (models, parameters, levels or a global
+design), the parameter set, each model's settings, versions, sessions. `is_global` is the
+one test of whether a study is a global design; `Study` a typed view for readers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from firetruck_core.constants import TRUCK_MODELS
+from firetruck_core.files import read_regular_file, decode_text
+from firetruck_core.parameters import NAMES, ParameterSet, validate_value
+
+from compare.analysis import designs
+from compare.analysis.designs import MAX_LEVEL_PCT, level_value
+
+from .errors import StoreError
+
+PROVENANCE = "provenance.json"
+FORMAT = "firetruck-oat sweep store 3"
+FORMAT_2 = "firetruck-oat sweep store 2"
+FORMAT_1 = "firetruck-oat sweep store 1"
+GLOBAL_FORMAT = "firetruck global sensitivity store 2"
+GLOBAL_FORMAT_1 = "firetruck global sensitivity store 1"
+OAT_FORMATS, GLOBAL_FORMATS = (FORMAT, FORMAT_2, FORMAT_1), (GLOBAL_FORMAT, GLOBAL_FORMAT_1)
+
+
+def is_global(record: dict) -> bool:
+    """Whether a study record (a plan's or a store's) is a global design's (Morris, Sobol'),
+    not an OAT sweep's."""
+    return "design" in record
+
+
+@dataclass(frozen=True)
+class Study:
+    """A typed view of a study record, for readers of a store.
+
+    Parameters
+    ----------
+    record : dict
+        A validated provenance record (`read_provenance`) or a plan's record.
+
+    Example
+    -------
+    >>> Study({"plan": {"models": ["analytic"], "params": ["m"], "levels": [50, 100]}}).is_global
+    False
+    """
+
+    record: dict
+
+    @property
+    def is_global(self) -> bool:
+        """A global design's study (Morris, Sobol'), not an OAT sweep."""
+        return is_global(self.record)
+
+    @property
+    def models(self) -> list[str]:
+        """The models, the reference first."""
+        return list(self.record["plan"]["models"])
+
+    @property
+    def params(self) -> list[str]:
+        """The parameters varied, in plan order."""
+        return list(self.record["plan"]["params"])
+
+    @property
+    def method(self) -> str:
+        """"oat", or the global design's method ("morris", "sobol")."""
+        return self.record["design"]["method"] if self.is_global else "oat"
+
+    @property
+    def trucks(self) -> bool:
+        """Whether every model is one of the trucks (their metrics and the paper apply)."""
+        return all(m in TRUCK_MODELS for m in self.models)
+
+
+def _read_store_file(path: Path) -> str:
+    """A store file's text (exactly as this tool writes it: UTF-8, no byte-order mark)."""
+    try:
+        data = read_regular_file(path)
+        if data.startswith(b"\xef\xbb\xbf"):
+            raise ValueError(f"{str(path)!r} begins with a byte-order mark (this tool writes none)")
+        return decode_text(data, path)
+    except ValueError as exc:
+        raise StoreError(str(exc)) from None
+
+
+def _type_name(value) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
+            int: "a number", float: "a number", type(None): "null"}.get(type(value), "?")
+
+
+def _expect(path: Path, where: str, value, kinds: tuple, what: str):
+    """`value` if it is of one of `kinds` (a boolean is not a number); StoreError otherwise."""
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        raise StoreError(f"{path}: {where} is {_type_name(value)}, expected {what}")
+    return value
+
+
+def validate_provenance(data, path: Path) -> dict:
+    """`data` if it is a complete, consistent provenance record; StoreError naming the first
+    problem otherwise (so that no later step meets a missing key or a wrong type)."""
+    if not isinstance(data, dict) or data.get("format") not in (*OAT_FORMATS, *GLOBAL_FORMATS):
+        raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} or "
+                         f"{GLOBAL_FORMAT!r} expected)")
+    is_global = data["format"] in GLOBAL_FORMATS
+    for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision",
+                *(("design",) if is_global else ())):
+        if key not in data:
+            raise StoreError(f"{path}: the key {key!r} is missing")
+    plan = _expect(path, "plan", data["plan"], (dict,), "an object")
+    for key in ("models", "params", "kinematics", *(() if is_global else ("levels",))):
+        if key not in plan:
+            raise StoreError(f"{path}: the key 'plan.{key}' is missing")
+    _expect(path, "plan.options", plan.get("options", {}), (dict,), "an object")
+    for key, kind in (("models", str), ("params", str), ("levels", int)):
+        items = _expect(path, f"plan.{key}", plan.get(key, []), (list,), "a list")
+        for item in items:
+            _expect(path, f"an item of plan.{key}", item, (kind,),
+                    "a string" if kind is str else "a whole number")
+    if any(not 1 <= x <= MAX_LEVEL_PCT for x in plan.get("levels", [])):
+        raise StoreError(f"{path}: plan.levels must be in 1..{MAX_LEVEL_PCT} %")
+    pset = _expect(path, "parameter_set", data["parameter_set"], (dict,), "an object")
+    values = _expect(path, "parameter_set.values", pset.get("values"), (dict,), "an object")
+    for key in ("name", "citation"):
+        _expect(path, f"parameter_set.{key}", pset.get(key), (str,), "a string")
+    trucks = [m in TRUCK_MODELS for m in plan["models"]]
+    if not plan["models"] or (any(trucks) and not all(trucks)):
+        raise StoreError(f"{path}: plan.models must be one or more trucks "
+                         f"({', '.join(TRUCK_MODELS)}) or models of one kind of yours")
+    if all(trucks):
+        _validate_truck_values(path, values)
+    else:
+        _validate_user_values(path, plan, values)
+    if is_global:
+        _validate_design(path, data["design"], plan, values)
+    elif all(trucks):
+        _validate_truck_plan(path, plan, values)
+    elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
+        raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
+    kinematics = _expect(path, "plan.kinematics", plan["kinematics"], (dict,), "an object")
+    settings = _expect(path, "settings", data["settings"], (dict,), "an object")
+    for m in plan["models"]:
+        offered = TRUCK_MODELS.get(m, ("",))  # a user's model has none
+        if kinematics.get(m) not in offered:
+            raise StoreError(f"{path}: plan.kinematics of {m!r} is {kinematics.get(m)!r}, "
+                             f"expected one of {', '.join(map(repr, offered))}")
+        _expect(path, f"settings.{m}", settings.get(m), (dict,), "an object")
+    if set(kinematics) != set(plan["models"]):
+        raise StoreError(f"{path}: plan.kinematics names other models than plan.models")
+    sessions = _expect(path, "sessions", data["sessions"], (list,), "a list")
+    for s in sessions:
+        _expect(path, "a session", s, (dict,), "an object")
+    _expect(path, "created", data["created"], (str,), "a string")
+    _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
+    return data
+
+
+def _validate_truck_values(path: Path, values: dict) -> None:
+    unknown = sorted(set(values) - set(NAMES))
+    if unknown:
+        raise StoreError(f"{path}: parameter_set.values has an unknown parameter {unknown[0]!r}")
+    missing = [n for n in NAMES if n not in values]
+    if missing:
+        raise StoreError(f"{path}: parameter_set.values is missing {', '.join(missing)}")
+
+
+def _validate_truck_plan(path: Path, plan: dict, values: dict) -> None:
+    """An OAT plan of the trucks: known, distinct parameters, two or more increasing levels,
+    every value of the plan in its parameter's range."""
+    try:
+        ParameterSet(values)
+        params, levels = plan["params"], plan["levels"]
+        if not params or len(set(params)) != len(params):
+            raise ValueError("plan.params must be one or more distinct parameters")
+        unknown = [p for p in params if p not in NAMES]
+        if unknown:
+            raise ValueError(f"unknown parameter {unknown[0]!r}")
+        if len(levels) < 2 or list(levels) != sorted(set(levels)):
+            raise ValueError("levels must be two or more increasing whole percents")
+        for p in params:
+            validate_value(p, level_value(values[p], levels[-1]))
+    except ValueError as exc:
+        raise StoreError(f"{path}: the plan is not valid: {exc}") from None
+
+
+def _validate_user_values(path: Path, plan: dict, values: dict) -> None:
+    """A user's model is not imported to read its store: its values are checked as numbers."""
+    for name, value in values.items():
+        _expect(path, f"parameter_set.values.{name}", value, (int, float), "a number")
+        if not math.isfinite(value):
+            raise StoreError(f"{path}: parameter_set.values.{name} is not finite")
+    unknown = [p for p in plan["params"] if p not in values]
+    if unknown:
+        raise StoreError(f"{path}: plan.params has {unknown[0]!r}, which has no base value")
+
+
+def _validate_design(path: Path, design, plan: dict, values: dict) -> None:
+    _expect(path, "design", design, (dict,), "an object")
+    try:
+        designs.from_record(design)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StoreError(f"{path}: the design is not valid ({type(exc).__name__}: "
+                         f"{exc})") from None
+    if design["params"] != plan["params"]:
+        raise StoreError(f"{path}: design.params and plan.params differ")
+    unknown = [p for p in plan["params"] if p not in values]
+    if unknown:
+        raise StoreError(f"{path}: design.params has {unknown[0]!r}, which has no base value")
+
+
+def read_provenance(directory: str | Path) -> dict:
+    path = Path(directory) / PROVENANCE
+    if not path.exists() and not path.is_symlink():
+        raise StoreError(f"{directory} is not a sweep store: cannot read {PROVENANCE} "
+                         "(No such file or directory)")
+    text = _read_store_file(path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise StoreError(f"{path}: invalid JSON ({exc})") from None
+    except RecursionError:
+        raise StoreError(f"{path}: invalid JSON (nested too deeply)") from None
+    return validate_provenance(data, path)

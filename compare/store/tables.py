@@ -1,0 +1,361 @@
+"""The table formats of a store: columns, headers, the check of a row, the two layouts.
+
+`OATTable` is the OAT sweep's layout (one row per model x parameter x level), `GlobalTable`
+a global design's (one row per model x sample); `table_of(record)` gives a record's. The
+check of a row is a CRC-32 of its cells and of the study's identity (`digest`).
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import hashlib
+import io
+import json
+import math
+import zlib
+
+from firetruck_core.constants import TRUCK_MODELS
+from firetruck_core.metrics import METRICS
+
+from compare.analysis import designs
+from compare.analysis.designs import level_value
+
+from .errors import StoreError
+from .record import FORMAT, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1, is_global
+
+RESULTS = "results.csv"
+# The metrics a truck's run records beside the spec's RMS (firetruck_core.metrics), one
+# column each from format 3 on (a user's model leaves them empty).
+METRIC_COLUMNS = tuple(m for m in METRICS if m != "rms")
+COLUMNS_1 = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
+             "reason", "wall_s", "steps", "function_evaluations")
+DATA_COLUMNS_2 = (*COLUMNS_1, "error_estimate")
+COLUMNS_2 = (*DATA_COLUMNS_2, "check")
+DATA_COLUMNS = (*DATA_COLUMNS_2, *METRIC_COLUMNS)
+COLUMNS = (*DATA_COLUMNS, "check")
+# The headers a table can have: (data columns, has a check column, check covers the identity).
+HEADERS = {COLUMNS: (DATA_COLUMNS, True, True)}
+HEADERS_2 = {COLUMNS_2: (DATA_COLUMNS_2, True, True),
+             (*COLUMNS_1, "check"): (COLUMNS_1, True, False),  # format 1
+             COLUMNS_1: (COLUMNS_1, False, False)}  # format 1, before the check column
+# Not in the check, so that two runs of one plan give byte-identical files apart
+# from this column (timing is not a result).
+UNCHECKED = ("wall_s",)
+# What identifies a row of the OAT table. Everything that keys rows goes through a table's key.
+KEY_COLUMNS = ("model", "param", "level_pct")
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)  # round-trips exactly
+    return " ".join(str(value).split())  # one line per row, whatever the reason text holds
+
+
+def check(cells: dict[str, str], sweep: str | None = None,
+          columns: tuple[str, ...] = DATA_COLUMNS) -> str:
+    """CRC-32 of a row's cells as written (all but UNCHECKED) and of the sweep's `digest`
+    (None: the format 1 check, cells only), 8 hex digits."""
+    parts = ([sweep] if sweep is not None else []) + [cells[c] for c in columns
+                                                      if c not in UNCHECKED]
+    return f"{zlib.crc32(chr(0x1f).join(parts).encode('utf-8')):08x}"
+
+
+def _optional(text: str, kind):
+    return None if text == "" else kind(text)
+
+
+def _check_outcome(row: dict, output: str, nonnegative: bool) -> None:
+    """The rules of a row: ok with a finite output, failed without; a sane error estimate."""
+    if row["status"] not in ("ok", "failed"):
+        raise ValueError(f"status {row['status']!r} is neither ok nor failed")
+    y = row[output]
+    if row["status"] == "ok" and (y is None or not math.isfinite(y) or (nonnegative and y < 0)):
+        raise ValueError(f"status ok without a finite {output}" + (" >= 0" if nonnegative else ""))
+    if row["status"] == "failed" and y is not None:
+        raise ValueError(f"status failed with an {output}")
+    e = row["error_estimate"]
+    if e is not None and not (math.isfinite(e) and e >= 0):
+        raise ValueError(f"error_estimate {e!r} is not a finite number >= 0")
+
+
+OUTCOME_COLUMNS = ("status", "reason", "wall_s", "steps", "function_evaluations",
+                   "error_estimate")
+
+
+class _Table:
+    """What both table layouts share: the outcome cells of a row, and the metric columns.
+
+    A store keeps the layout it was created with: one written before the metric columns
+    (`legacy`, or older) holds the spec's RMS only (`outputs`), and a resume keeps it so.
+    `output` is the column of the model's own output (a truck's RMS).
+    """
+
+    newest: str  # the format with the metric columns
+    legacy: str  # the format before them
+    output: str
+
+    def __init__(self, record: dict):
+        self.record = record
+        # A plan's record (no format yet) is a new store: the newest layout.
+        self.metrics = record.get("format", self.newest) == self.newest
+        self.format = self.newest if self.metrics else self.legacy
+        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
+
+    @property
+    def trucks(self) -> bool:
+        return all(m in TRUCK_MODELS for m in self.record["plan"]["models"])
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """The outputs a study in this layout can be analysed by (`--output NAME`)."""
+        return METRICS if self.metrics and self.trucks else ("rms",)
+
+    def column(self, output: str) -> str:
+        """The column holding `output`; StoreError (a ValueError) naming the outputs this
+        store holds otherwise."""
+        if output in self.outputs:
+            return self.output if output == "rms" else output
+        if output not in METRICS:
+            raise StoreError(f"unknown output {output!r}; choose from {', '.join(METRICS)}")
+        if not self.trucks:
+            raise StoreError(f"output {output!r} is a truck's metric; model "
+                             f"{self.record['plan']['models'][0]!r} has one output (its "
+                             "value): choose rms")
+        raise StoreError(f"output {output!r} is not in this store: it is in format "
+                         f"{self.record['format']!r}, written before the stores recorded "
+                         f"{', '.join(METRIC_COLUMNS)}, and holds rms only; sweep into a new "
+                         "--out for the other outputs")
+
+    def _outcome(self, cells: dict) -> dict:
+        """The cells every table has after its design's: the output, what the run says,
+        the metrics."""
+        return {self.output: _optional(cells[self.output], float), "status": cells["status"],
+                "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
+                "steps": _optional(cells["steps"], int),
+                "function_evaluations": _optional(cells["function_evaluations"], int),
+                "error_estimate": _optional(cells.get("error_estimate", ""), float),
+                **{c: _optional(cells[c], float) for c in self.metric_columns}}
+
+    def _check(self, row: dict) -> None:
+        """The rules of a row. An RMS is never negative; a user model's output, in its place,
+        may be. A truck's ok run has every metric (finite, >= 0); any other run none."""
+        truck = row["model"] in TRUCK_MODELS
+        _check_outcome(row, self.output, nonnegative=truck)
+        for c in self.metric_columns:
+            x = row[c]
+            if truck and row["status"] == "ok" and (x is None or not math.isfinite(x) or x < 0):
+                raise ValueError(f"status ok without a finite {c} >= 0")
+            if (not truck or row["status"] == "failed") and x is not None:
+                raise ValueError(f"a {c} in a row of a failed run or of a model that is no "
+                                 "truck")
+
+
+class OATTable(_Table):
+    """The OAT table: one row per model x parameter x level, sorted by model and parameter
+    in plan order, then level; the output column is `rms` (a user model's output)."""
+
+    newest, legacy, output = FORMAT, FORMAT_2, "rms"
+
+    def __init__(self, record: dict):
+        super().__init__(record)
+        self.columns = DATA_COLUMNS if self.metrics else DATA_COLUMNS_2
+        self.headers = HEADERS if self.metrics else HEADERS_2
+
+    def key(self, row: dict) -> tuple:
+        """The key of a row: a sweep has one row per key (model, param, level)."""
+        return tuple(row[c] for c in KEY_COLUMNS)
+
+    def sort(self, rows) -> list[dict]:
+        plan = self.record["plan"]
+        model_rank = {m: i for i, m in enumerate(plan["models"])}
+        param_rank = {p: i for i, p in enumerate(plan["params"])}
+        return sorted(rows, key=lambda r: (model_rank[r["model"]], param_rank[r["param"]],
+                                           r["level_pct"]))
+
+    def task_columns(self, model: str, sample) -> dict:
+        """The design's cells of the row a run of `model` at `sample` makes."""
+        return {"kinematics": self.record["plan"]["kinematics"][model], **sample.descriptor}
+
+    def identity(self) -> dict:
+        """What makes two records the same sweep: the plan (without the options as given:
+        their effect is in the settings), the parameter values and the effective settings."""
+        plan = self.record["plan"]
+        return {"plan": {k: plan[k] for k in ("models", "kinematics", "params", "levels")},
+                "parameter_set": self.record["parameter_set"]["values"],
+                "settings": self.record["settings"]}
+
+    def parse(self, cells: dict) -> dict:
+        row = {"model": cells["model"], "kinematics": cells["kinematics"],
+               "param": cells["param"], "level_pct": int(cells["level_pct"]),
+               "value": float(cells["value"]), **self._outcome(cells)}
+        self._check(row)
+        return row
+
+    def mismatch(self, row: dict) -> str | None:
+        """How a row disagrees with the sweep's plan (model, kinematics, param, level, value)."""
+        record = self.record
+        plan, key = record["plan"], self.key(row)
+        if row["model"] not in plan["models"]:
+            return f"row {key}: model {row['model']!r} is not in the plan"
+        if row["param"] not in plan["params"]:
+            return f"row {key}: parameter {row['param']!r} is not in the plan"
+        if row["level_pct"] not in plan["levels"]:
+            return f"row {key}: level {row['level_pct']} % is not in the plan"
+        if row["kinematics"] != plan["kinematics"][row["model"]]:
+            return (f"row {key}: kinematics {row['kinematics']!r}, the plan's are "
+                    f"{plan['kinematics'][row['model']]!r}")
+        value = level_value(record["parameter_set"]["values"][row["param"]], row["level_pct"])
+        if row["value"] != value:
+            return (f"row {key}: value {row['value']!r}, the plan's is {value!r} "
+                    f"({row['level_pct']} % of the base value)")
+        return None
+
+
+class GlobalTable(_Table):
+    """The table of a global design (Morris, Sobol'): one row per model x sample, keyed by
+    (model, sample id), sorted by model, then sample; a column per varied parameter holds
+    the sample's value, `output` the model's output (a truck's RMS)."""
+
+    newest, legacy, output = GLOBAL_FORMAT, GLOBAL_FORMAT_1, "output"
+
+    def __init__(self, record: dict):
+        super().__init__(record)
+        self.params = tuple(record["design"]["params"])
+        clash = sorted(set(self.params) & {"model", "sample", "output", "check",
+                                           *OUTCOME_COLUMNS, *self.metric_columns})
+        if clash:
+            raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
+                             "rename it")
+        self.columns = ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS,
+                        *self.metric_columns)
+        self.headers = {(*self.columns, "check"): (self.columns, True, True)}
+
+    @functools.cached_property
+    def matrix(self):
+        """The design's samples (regenerated from its seed: the rows must match them)."""
+        return designs.from_record(self.record["design"]).matrix
+
+    def key(self, row: dict) -> tuple:
+        return row["model"], row["sample"]
+
+    def sort(self, rows) -> list[dict]:
+        model_rank = {m: i for i, m in enumerate(self.record["plan"]["models"])}
+        return sorted(rows, key=lambda r: (model_rank[r["model"]], int(r["sample"])))
+
+    def task_columns(self, model: str, sample) -> dict:
+        return {"sample": sample.id, **sample.descriptor}
+
+    def identity(self) -> dict:
+        plan = self.record["plan"]
+        return {"design": self.record["design"],
+                "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
+                "parameter_set": self.record["parameter_set"]["values"],
+                "settings": self.record["settings"]}
+
+    def parse(self, cells: dict) -> dict:
+        if not cells["sample"].isdigit() or cells["sample"] != str(int(cells["sample"])):
+            raise ValueError(f"sample id {cells['sample']!r} is not a row number")
+        row = {"model": cells["model"], "sample": cells["sample"],
+               **{p: float(cells[p]) for p in self.params}, **self._outcome(cells)}
+        self._check(row)
+        return row
+
+    def mismatch(self, row: dict) -> str | None:
+        """How a row disagrees with the design (model, sample id, the sample's values)."""
+        key = self.key(row)
+        if row["model"] not in self.record["plan"]["models"]:
+            return f"row {key}: model {row['model']!r} is not in the study"
+        i = int(row["sample"])
+        if i >= len(self.matrix):
+            return f"row {key}: the design has {len(self.matrix)} samples"
+        for p, x in zip(self.params, self.matrix[i]):
+            if row[p] != float(x):
+                return f"row {key}: {p} = {row[p]!r}, the design's sample has {float(x)!r}"
+        return None
+
+
+def table_of(record: dict) -> OATTable | GlobalTable:
+    """The table layout of a store's record: a global design's, or the OAT sweep's."""
+    return GlobalTable(record) if is_global(record) else OATTable(record)
+
+
+
+def sort_rows(rows, record: dict) -> list[dict]:
+    """Deterministic order (OAT: model, parameter in plan order, level; global: model,
+    sample)."""
+    return table_of(record).sort(rows)
+
+
+def digest(record: dict) -> str:
+    """A fingerprint of the sweep's identity, part of every row's check."""
+    text = json.dumps(table_of(record).identity(), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+OPTIONAL_COLUMNS = ("error_estimate", *METRIC_COLUMNS)
+
+
+def format_rows(rows, record: dict) -> str:
+    sweep, table = digest(record), table_of(record)
+    out = io.StringIO()
+    writer_ = csv.writer(out, lineterminator="\n")
+    writer_.writerow((*table.columns, "check"))
+    for row in rows:
+        # (rows made before a column existed have no such key: an empty cell)
+        cells = {c: _cell(row.get(c) if c in OPTIONAL_COLUMNS else row[c])
+                 for c in table.columns}
+        writer_.writerow([*cells.values(), check(cells, sweep, table.columns)])
+    return out.getvalue()
+
+
+def difference(stored: dict, wanted: dict) -> str | None:
+    """The first difference between two sweep identities, in words; None if the same sweep.
+
+    Settings are compared as they take effect, not as given on the command line: an option
+    given at its default value is the same sweep.
+    """
+    kinds = [("an OAT sweep", "a global study")[is_global(r)] for r in (stored, wanted)]
+    if kinds[0] != kinds[1]:
+        return f"it holds {kinds[0]}, and {kinds[1]} is requested"
+    a, b = table_of(stored).identity(), table_of(wanted).identity()
+    for key in sorted(set(a.get("design", {})) | set(b.get("design", {}))):
+        if a["design"].get(key) != b["design"].get(key):
+            return (f"design {key} differs (stored {_short(a['design'].get(key))}, "
+                    f"requested {_short(b['design'].get(key))})")
+    for key in a["plan"]:
+        if a["plan"][key] != b["plan"][key]:
+            return f"plan {key} differ (stored {_short(a['plan'][key])}, " \
+                   f"requested {_short(b['plan'][key])})"
+    for name in sorted(set(a["parameter_set"]) | set(b["parameter_set"])):
+        if a["parameter_set"].get(name) != b["parameter_set"].get(name):
+            return (f"parameter set differs: {name} = {a['parameter_set'].get(name)!r} stored, "
+                    f"{b['parameter_set'].get(name)!r} requested")
+    for model in sorted(set(a["settings"]) | set(b["settings"])):
+        old, new = a["settings"].get(model, {}), b["settings"].get(model, {})
+        for key in sorted(set(old) | set(new)):
+            changed = _changed_file(old.get(key), new.get(key))
+            if changed:
+                return (f"the road file {changed} has changed since the store was made (its "
+                        "content is not what the stored runs ran on); restore it, or use "
+                        "another --out")
+            if old.get(key) != new.get(key):
+                return (f"{model} settings differ: {key} = {old.get(key)!r} stored, "
+                        f"{new.get(key)!r} requested")
+    return None
+
+
+def _changed_file(old, new) -> str | None:
+    """The path of an input file (a CSV road) whose recorded content digest differs."""
+    if isinstance(old, dict) and isinstance(new, dict) and old.get("path") \
+            and old.get("path") == new.get("path") and old.get("digest") != new.get("digest"):
+        return old["path"]
+    return None
+
+
+def _short(value) -> str:
+    if isinstance(value, list) and len(value) > 6:
+        return f"[{', '.join(map(str, value[:3]))}, ..., {value[-1]}] ({len(value)} items)"
+    return repr(value)
