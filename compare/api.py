@@ -42,6 +42,7 @@ from pathlib import Path
 
 from firetruck_core import ParameterSet, Response, nominal
 from firetruck_core.files import WriteError
+from firetruck_core.jsonio import jsonable, null_nonfinite
 
 from compare import store
 from compare.analysis import designs, gsa
@@ -73,7 +74,7 @@ __all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METH
            "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
            "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
            "T_STUDY", "Truck", "WriteError", "default_hard_wall_s", "model_names", "describe_holder",
-           "executor_factory", "ladder", "open_result", "parameters", "parse_bounds",
+           "executor_factory", "ladder", "modes", "open_result", "parameters", "parse_bounds",
            "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
            "write_report"]
 
@@ -234,6 +235,53 @@ def verification_ladder(model: str = "mbs", params=None):
     True
     """
     return ladder(model, params).to_pandas()
+
+
+def modes(model: str = "both", params=None, *, gravity: bool = False) -> dict:
+    """Natural frequencies, damping ratios and mode shapes of one truck or both.
+
+    The power laws have no finite tangent stiffness at zero deflection unless their
+    exponent is 1, so a model is linearised about the static equilibrium under gravity
+    (``gravity=True``, any exponents) or about zero deflection in the linear limit (spring
+    exponents 1). The analytic model's Jacobian is compared with Exudyn's own eigenvalue
+    computation of the multibody system.
+
+    Parameters
+    ----------
+    model : {"analytic", "mbs", "both"}
+        The models.
+    params : ParameterSet, mapping or None
+        The point (as for `parameters`).
+    gravity : bool
+        Linearise about the static equilibrium under gravity.
+
+    Returns
+    -------
+    dict
+        ``{MODEL: {"frequencies_hz": [...], "damping_ratios": [...], "shapes": [[...]],
+        "names": [...], "linearisation": str}}`` with the modes in ascending frequency,
+        each shape over the states x_m, phi, x_f, x_r; for both models also
+        ``"comparison"`` (`firetruck_core.modes.compare_modes`, modes paired by MAC).
+
+    Example
+    -------
+    >>> modes("analytic", gravity=True)["analytic"]["frequencies_hz"]   # doctest: +SKIP
+    [0.962, 1.464, 7.844, 8.721]
+    """
+    from firetruck_core.modes import compare_modes
+
+    names = MODEL_CHOICES.get(model) if isinstance(model, str) else None
+    if names is None:
+        raise ValueError(f"model {model!r}: choose from {', '.join(MODEL_CHOICES)}")
+    params = parameters(params)
+    out = {}
+    for m in names:
+        r = models.modes(m, params, gravity)
+        out[m] = {k: r[k] for k in ("frequencies_hz", "damping_ratios", "shapes", "names",
+                                    "linearisation")}
+    if len(names) == 2:
+        out["comparison"] = compare_modes(out[names[0]], out[names[1]])
+    return jsonable(out, null_nonfinite)
 
 
 def _check_jobs(jobs, executor) -> None:

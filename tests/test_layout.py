@@ -1,4 +1,10 @@
-"""The package layout the design promises: who may import whom (checked on the source)."""
+"""The package layout the design promises: who may import whom (checked on the source).
+
+Top level: a shared core, two models that never import each other, one engine. Inside the
+engine, layers: cli -> studies -> api -> reports | engine -> store -> analysis; a layer
+imports only layers below it (reports and engine never each other), and only the engine
+imports the model packages.
+"""
 
 import ast
 from pathlib import Path
@@ -14,16 +20,43 @@ FORBIDDEN = {
     "mbs_model": {"analytic_model", "compare"},  # the MBS is an independent implementation
 }
 
+# layer of compare -> the parts of compare it may import (besides itself)
+LAYERS = {
+    "analysis": set(),
+    "store": {"analysis"},
+    "engine": {"store", "analysis"},
+    "reports": {"store", "analysis"},
+    "api": {"reports", "engine", "store", "analysis"},
+    "studies": {"api", "reports", "engine", "store", "analysis"},
+    "cli": {"api", "studies"},
+}
+MODELS = {"analytic_model", "mbs_model"}
+TOP_LEVEL = {"__init__.py", "__main__.py", "api.py"}
 
-def imported_packages(path: Path) -> set[str]:
+
+def imports(path: Path) -> set[str]:
+    """Dotted names of the modules a file imports (absolute imports; relative ones resolved
+    against the file's package)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
+    inside = path.is_relative_to(ROOT)
+    package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1]) if inside else ""
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            names.update(a.name.split(".")[0] for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names.add(node.module.split(".")[0])
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            names.add(module)
+            names.update(f"{module}.{a.name}" for a in node.names)
     return names
+
+
+def imported_packages(path: Path) -> set[str]:
+    return {n.split(".")[0] for n in imports(path) if n}
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
@@ -33,6 +66,79 @@ def test_package_imports_nothing_it_must_not(package):
     offending = {f"{f.relative_to(ROOT)} imports {name}"
                  for f in files for name in imported_packages(f) & FORBIDDEN[package]}
     assert not offending, sorted(offending)
+
+
+def layer_of(path: Path) -> str:
+    parts = path.relative_to(ROOT / "compare").parts
+    return parts[0] if len(parts) > 1 else Path(parts[0]).stem
+
+
+@pytest.mark.parametrize("layer", sorted(LAYERS))
+def test_each_layer_of_compare_imports_only_the_layers_below(layer):
+    where = ROOT / "compare" / layer
+    files = sorted(where.rglob("*.py")) if where.is_dir() else [where.with_suffix(".py")]
+    offending = set()
+    for f in files:
+        for name in imports(f):
+            parts = name.split(".")
+            if parts[0] in MODELS and layer != "engine":
+                offending.add(f"{f.relative_to(ROOT)} imports the model package {parts[0]}")
+            if parts[0] == "compare" and len(parts) > 1:
+                target = parts[1]
+                if target in LAYERS and target != layer and target not in LAYERS[layer]:
+                    offending.add(f"{f.relative_to(ROOT)} imports compare.{target}")
+    assert not offending, sorted(offending)
+
+
+def test_compare_top_level_holds_only_the_front_door():
+    top = {p.name for p in (ROOT / "compare").iterdir() if p.suffix == ".py"}
+    assert top <= TOP_LEVEL, sorted(top - TOP_LEVEL)
+    packages = {p.name for p in (ROOT / "compare").iterdir()
+                if p.is_dir() and (p / "__init__.py").exists()}
+    assert packages == set(LAYERS) - {"api"}, sorted(packages)
+
+
+def _module_graph() -> dict[str, set[str]]:
+    modules = {}
+    for f in ROOT.glob("*/**/*.py"):
+        if f.parts[len(ROOT.parts)] in ("tests", "benchmarks", "docs", "examples"):
+            continue
+        name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
+        modules[name.removesuffix(".__init__")] = f
+    graph = {}
+    for name, f in modules.items():
+        targets = set()
+        for imported in imports(f):
+            while imported and imported not in modules:
+                imported = imported.rpartition(".")[0]
+            if imported and imported != name:
+                targets.add(imported)
+        graph[name] = targets
+    return graph
+
+
+def test_no_import_circle_between_modules():
+    """Every module-level or lazy import counts: a circle is a circle."""
+    graph = _module_graph()
+    state, circles = {}, []
+
+    def visit(node, path):
+        state[node] = "open"
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == "open":
+                circles.append(path[path.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt, path + [nxt])
+        state[node] = "done"
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    # a package's __init__ re-exporting its own modules is not a circle of the design
+    circles = [c for c in circles if not all(m.startswith(c[0].rpartition(".")[0] or c[0])
+                                             and (m == c[0] or m.startswith(c[0] + "."))
+                                             for m in c)]
+    assert not circles, circles
 
 
 def test_the_checker_sees_imports_inside_functions(tmp_path):

@@ -296,6 +296,32 @@ def cmd_verify(args) -> int:
     return EXIT_OK if result.passed else EXIT_FAILED
 
 
+def cmd_modes(args) -> int:
+    params = opt.base_parameters(args.params_file, args.assignments)
+    result = _usage(api.modes, args.model, params, gravity=args.gravity)
+    if args.json:
+        print(json.dumps({m: r for m, r in result.items() if m != "comparison"},
+                         allow_nan=False))
+        return EXIT_OK
+    for m, r in result.items():
+        if m == "comparison":
+            continue
+        print(f"{m}: linearised about the {r['linearisation']}")
+        for f, z, name, shape in zip(r["frequencies_hz"], r["damping_ratios"], r["names"],
+                                     r["shapes"]):
+            damping = "overdamped" if z is None else f"zeta {z:.4g}"
+            print(f"  {f:9.5f} Hz  {damping:<18} {name:<15} shape (x_m, phi, x_f, x_r) "
+                  f"= ({', '.join(f'{x:+.3f}' for x in shape)})")
+    if "comparison" in result:
+        c = result["comparison"]
+        damping = c["max_damping_ratio_abs_diff"]
+        print(f"analytic against mbs, modes paired by shape: smallest MAC {c['min_mac']:.9f}, "
+              f"largest frequency difference {c['max_frequency_rel_diff']:.2e} (relative), "
+              "largest damping-ratio difference "
+              + ("n/a" if damping is None else f"{damping:.2e}"))
+    return EXIT_OK
+
+
 def cmd_road(args) -> int:
     """Write the road as distance_m,elevation_m from s = -ROAD_LEAD to --length, 0.05 m apart."""
     if not (math.isfinite(args.length) and 0 < args.length <= 1e6):
@@ -340,7 +366,7 @@ def cmd_animate(args) -> int:
 
 HANDLERS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "gsa": cmd_gsa,
             "reproduce": cmd_reproduce, "ride": cmd_ride, "calibrate": cmd_calibrate,
-            "road": cmd_road, "report": cmd_report, "verify": cmd_verify,
+            "road": cmd_road, "report": cmd_report, "verify": cmd_verify, "modes": cmd_modes,
             "animate": cmd_animate}
 
 

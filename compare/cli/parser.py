@@ -227,6 +227,19 @@ def _verify(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _modes(sub) -> None:
+    p = sub.add_parser("modes", help="natural frequencies, damping ratios and mode shapes of "
+                                     "the models, linearised at rest")
+    p.add_argument("--model", choices=tuple(api.MODEL_CHOICES), default="both",
+                   help="analytic, mbs or both (default both: compared mode by mode)")
+    p.add_argument("--gravity", action="store_true",
+                   help="linearise about the static equilibrium under gravity (any "
+                        "exponents); without it, about zero deflection, which needs the "
+                        "linear limit (spring exponents s_fs, s_rs, s_ft, s_rt = 1)")
+    add_parameter_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def _animate(sub) -> None:
     p = sub.add_parser("animate", help="a GIF of the truck riding the road, the ODE and the "
                                        "MBS overlaid")
@@ -244,7 +257,7 @@ def _animate(sub) -> None:
 
 COMMANDS = {"simulate": _simulate, "sweep": _sweep, "gsa": _gsa, "reproduce": _reproduce,
             "ride": _ride, "calibrate": _calibrate, "road": _road, "report": _report,
-            "verify": _verify, "animate": _animate}
+            "verify": _verify, "modes": _modes, "animate": _animate}
 
 
 def build_parser(handlers: dict) -> Parser:

@@ -130,7 +130,36 @@ def make_settings(model: str, kinematics: str | None = None, **options):
 
 
 def simulate(model: str, params, settings):
+    """One run of truck `model` with its Settings (a firetruck_core.Response)."""
     return package(model).simulate(params, settings)
+
+
+def modes(model: str, params, gravity: bool) -> dict:
+    """The modes of truck `model` linearised at rest (its package's `modes` module).
+
+    Parameters
+    ----------
+    model : {"analytic", "mbs"}
+        The truck.
+    params : ParameterSet
+        The point.
+    gravity : bool
+        About the static equilibrium under gravity (True) or zero deflection (False: the
+        linear limit, spring exponents 1).
+
+    Returns
+    -------
+    dict
+        frequencies_hz, damping_ratios, shapes (over x_m, phi, x_f, x_r), names,
+        linearisation, and the model's own extras.
+
+    Example
+    -------
+    >>> modes("analytic", None, True)["names"][0]   # doctest: +SKIP
+    'body pitch'
+    """
+    package(model)  # a known model, or the one-line error
+    return importlib.import_module(f"{PACKAGE[model]}.modes").modes(params, gravity=gravity)
 
 
 @functools.lru_cache(maxsize=None)

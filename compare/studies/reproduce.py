@@ -26,12 +26,12 @@ import math
 import statistics
 from pathlib import Path
 
-from analytic_model import Settings, simulate
 from firetruck_core import OutputGrid
 
 from compare.analysis import paper_checks
 from compare.reports import oat as report
 from compare.analysis.paper import CITATION, TABLE2
+from compare.engine import models
 from compare.engine.plan import Plan
 from compare.analysis.sensitivity import dominant_set, step_si
 from firetruck_core.files import write_text
@@ -75,9 +75,9 @@ def jump_check(results: dict, base, options: dict, top: int = 5) -> list[dict]:
         row = {"param": p, "levels": (i, j), "values": (i / 100 * base[p], j / 100 * base[p]),
                "si": {}}
         for label, changes in JUMP_VARIANTS:
-            settings = Settings(**{**options, **changes})
-            a = simulate(base.replace({p: base[p] * i / 100}), settings)
-            b = simulate(base.replace({p: base[p] * j / 100}), settings)
+            settings = models.make_settings("analytic", **{**options, **changes})
+            a = models.simulate("analytic", base.replace({p: base[p] * i / 100}), settings)
+            b = models.simulate("analytic", base.replace({p: base[p] * j / 100}), settings)
             row["si"][label] = (step_si(a.rms, b.rms, j - i) if a.ok and b.ok else None)
         rows.append(row)
     return rows
@@ -167,7 +167,7 @@ STUDY_DIR = "study"  # the study's store, inside the reproduction's directory
 
 def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str = "") -> Path:
     """From the finished study in DIR/study: the report, DIR/reproduction.md and .json."""
-    study = out / "study"
+    study = out / STUDY_DIR
     rep, _ = report.write(study)
     jump_rows = None
     if "analytic" in rep["results"]:

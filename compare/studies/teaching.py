@@ -19,11 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-import analytic_model
-import mbs_model
 from firetruck_core import nominal
 
-from compare.engine import verify
+from compare.engine import models, verify
 from compare.engine.provenance import git_revision, versions
 
 COMMAND = "python -m compare.teaching docs/"
@@ -93,7 +91,7 @@ def _code_lines(*names: str) -> int:
 
 def _inventory() -> list[tuple[str, str, str]]:
     """(item, type, what) of the built Exudyn system, read from the system itself."""
-    system = mbs_model.truck("symbolic")
+    system = models.package("mbs").truck("symbolic")
     system.set_parameters(nominal())
     mbs = system.mbs
     rows = []
@@ -118,6 +116,7 @@ def _inventory() -> list[tuple[str, str, str]]:
 
 def measure() -> dict:
     """Everything the document reports, measured now."""
+    analytic_model, mbs_model = models.package("analytic"), models.package("mbs")
     p = nominal()
     out: dict = {"cold_analytic": _cold(COLD_ANALYTIC), "cold_mbs": _cold(COLD_MBS)}
     tight = dict(verify.TIGHT)
@@ -256,7 +255,7 @@ MAPPING = [
 
 def _output_row() -> tuple[str, str]:
     """How the MBS produces x_m'' with its current default settings (read when generated)."""
-    if getattr(mbs_model.Settings(), "end_of_step_accelerations", True):
+    if getattr(models.package("mbs").Settings(), "end_of_step_accelerations", True):
         item = ("`SensorNode(Coordinates_tt)` of the body node, with "
                 "`computeEndOfStepAccelerations` (from the state at the sample)")
     else:
