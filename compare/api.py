@@ -48,12 +48,14 @@ from compare import store
 from compare.analysis import designs, gsa
 from compare.analysis.sensitivity import SET_NAMES, SETS
 from compare.engine import executors, models, verify
+from compare.engine import ladder as ladder_rungs
 from compare.engine.executors import ExecutorUnavailable
 from compare.engine.models import Outcome, RunFailed, Truck
 from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
                                  parse_levels, with_study_accuracy)
 from compare.engine.provenance import versions
 from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
+from compare.reports import against
 from compare.reports import gsa as gsa_report
 from compare.reports import oat as report
 from compare.store import StoreError, StoreLocked, StoreWriteError
@@ -73,8 +75,8 @@ __all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METH
            "LADDER_MODELS", "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "ExecutorUnavailable",
            "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
            "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
-           "T_STUDY", "Truck", "WriteError", "default_hard_wall_s", "model_names", "describe_holder",
-           "executor_factory", "ladder", "modes", "open_result", "parameters", "parse_bounds",
+           "T_STUDY", "Truck", "WriteError", "compare_stores", "default_hard_wall_s", "model_names", "describe_holder",
+           "executor_factory", "ladder", "modes", "open_result", "run_models", "parameters", "parse_bounds",
            "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
            "write_report"]
 
@@ -142,26 +144,83 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
     return models.simulate(model, parameters(params), settings)
 
 
+def run_models(model, params=None, *, kinematics: str | None = None, **options) -> dict:
+    """One run of each model named, side by side: the trucks' full record, a model of yours'
+    outcome, and each model's relative difference from the first (the reference).
+
+    Parameters
+    ----------
+    model : str or sequence
+        As for `OAT` (``"both"``, ``"analytic,MODULE:NAME"``, ...).
+    params : mapping, optional
+        The trucks' point (as for `parameters`), or changes to a model of yours' nominal
+        values.
+    kinematics, **options
+        The trucks' (as for `simulate`).
+
+    Returns
+    -------
+    dict
+        ``models`` (names, the reference first), ``runs`` (name -> the record ``simulate
+        --json`` prints: a truck's `Response.summary`, a model of yours' status, output,
+        reason, error estimate) and ``rel_diff`` (name -> relative difference from the
+        reference's output; None where either failed).
+
+    Example
+    -------
+    >>> run_models("quarter_car.ode:model,quarter_car.mbs:model")["rel_diff"]  # doctest: +SKIP
+    """
+    # The plan resolves the models, their base point and options as a study does (its
+    # levels are not used: each model runs once, at the base point).
+    plan = Plan(models=model_names(model), params=None, levels=(99, 100),
+                base=_base(model, params), kinematics=kinematics,
+                options=models.options_from_python(options))
+    runs, values = {}, {}
+    for name in plan.models:
+        obj = plan.model(name)
+        if isinstance(obj, models.Truck):
+            response = obj.simulate()
+            runs[name] = response.summary()
+            values[name] = response.rms if response.ok else None
+            continue
+        outcome = ladder_rungs.value(obj, dict(plan.base))
+        runs[name] = {"model": name, "status": outcome.status, "output": outcome.output,
+                      "reason": outcome.reason, "error_estimate": outcome.error_estimate,
+                      "params": dict(plan.base)}
+        values[name] = outcome.output if outcome.ok else None
+    ref = values[plan.models[0]]
+    rel = {m: (None if ref is None or v is None else abs(v - ref) / abs(ref) if ref else
+               abs(v)) for m, v in values.items()}
+    return jsonable({"models": list(plan.models), "runs": runs, "rel_diff": rel},
+                    null_nonfinite)
+
+
 @dataclass
 class Ladder:
-    """The verification ladder's outcome on one model and point.
+    """The verification ladder's outcome on one model, or on a reference and others.
 
     Attributes
     ----------
-    model : verify.Model
-        The model under test.
-    params : ParameterSet
-        The point.
+    models : list
+        The models under test (`verify.Model` records for a truck's own ladder, UserModel
+        objects for the general one).
+    params : ParameterSet or None
+        The trucks' point (None for models of yours: their nominal point and a sample).
     rungs : list of verify.Rung
         One record per rung (name, measured, tolerance, passed, detail).
     wall_s : float
         The ladder's run time.
     """
 
-    model: object
-    params: ParameterSet
+    models: list
+    params: ParameterSet | None
     rungs: list
     wall_s: float
+
+    @property
+    def model(self):
+        """The (last) model under test."""
+        return self.models[-1]
 
     @property
     def passed(self) -> bool:
@@ -170,6 +229,8 @@ class Ladder:
 
     def to_json(self) -> dict:
         """The ladder as one JSON object (as ``verify --json`` prints it)."""
+        if self.params is None:
+            return ladder_rungs.to_json(self.models, self.rungs, self.wall_s)
         return verify.to_json(self.model, self.params, self.rungs, self.wall_s)
 
     def to_pandas(self):
@@ -181,37 +242,68 @@ class Ladder:
                               "detail": r.detail} for r in self.rungs])
 
 
-def ladder(model: str = "mbs", params=None) -> Ladder:
-    """Run the verification ladder on a truck.
+def ladder(model: str = "mbs", params=None, *, reference: str | None = None,
+           points: int = 8, seed: int = 0,
+           agreement_rtol: float | None = None) -> Ladder:
+    """Run the verification ladder on a truck, or on any model or pair.
 
     Parameters
     ----------
-    model : {"analytic", "mbs"}
-        The model under test.
+    model : str or sequence
+        ``"analytic"``, ``"mbs"`` (each truck's five rungs against independent truths:
+        closed form, energy, convergence, the other model, small angle), ``"both"`` (the
+        MBS's rungs, its agreement rung against the ODE), or models of yours
+        (``"MODULE:NAME[,MODULE:NAME]"``, objects): agreement with the first at the nominal
+        point and a seeded sample, self-convergence, determinism, reference points.
     params : ParameterSet, mapping or None
-        The point (as for `parameters`); it needs a road (A > 0).
+        The trucks' point (as for `parameters`); it needs a road (A > 0).
+    reference : str, optional
+        A CSV of reference points (parameter columns, `expected`, `tolerance`), models of
+        yours only.
+    points, seed : int
+        The agreement rung's sample: `points` beside the nominal one, from `seed`.
+    agreement_rtol : float, optional
+        The agreement rung's tolerance (relative; default `ladder_rungs.AGREEMENT_RTOL`).
 
     Returns
     -------
     Ladder
-        The rungs, each against an independent truth (closed form, energy, a tight
-        reference solve, the other model).
 
     Example
     -------
-    >>> ladder("analytic").passed   # doctest: +SKIP
+    >>> ladder("quarter_car.ode:model,quarter_car.mbs:model").passed   # doctest: +SKIP
     True
     """
-    if model not in verify.MODELS:
-        raise ValueError(f"model {model!r}: choose from {', '.join(verify.MODELS)}")
-    params = parameters(params)
-    if params.A == 0:
-        raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
-                         "compare")
-    under_test = verify.MODELS[model]()
+    names = model_names(model)
+    if all(isinstance(m, str) and m in verify.MODELS for m in names) and reference is None:
+        under_test = names[1:] or names[:1]
+        if len(under_test) != 1:
+            raise ValueError(f"model {model!r}: the trucks' ladder runs on one truck (or "
+                             "both: the MBS against the ODE)")
+        params = parameters(params)
+        if params.A == 0:
+            raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
+                             "compare")
+        truck = verify.MODELS[under_test[0]]()
+        start = time.perf_counter()
+        rungs = verify.run_ladder(truck, params)
+        return Ladder([truck], params, rungs, time.perf_counter() - start)
+    if params is not None:
+        raise ValueError("params is the trucks' point; a model of yours is verified at its "
+                         "nominal point and a sample around it")
+    if isinstance(points, bool) or not isinstance(points, int) or points < 0:
+        raise ValueError(f"points must be a whole number >= 0; got {points!r}")
+    objects = [models.as_user_model(models.resolve(m)) for m in names]
     start = time.perf_counter()
-    rungs = verify.run_ladder(under_test, params)
-    return Ladder(under_test, params, rungs, time.perf_counter() - start)
+    rungs = ladder_rungs.run_ladder(
+        objects, points=points, seed=seed, reference=reference,
+        agreement_rtol=ladder_rungs.AGREEMENT_RTOL if agreement_rtol is None
+        else agreement_rtol)
+    if not rungs:
+        raise ValueError(f"model {model!r}: no rung applies (give a second model to agree "
+                         "with, a reference file, or a model with an accuracy setting or a "
+                         "MODULE:NAME)")
+    return Ladder(objects, None, rungs, time.perf_counter() - start)
 
 
 def verification_ladder(model: str = "mbs", params=None):
@@ -815,3 +907,33 @@ def write_report(directory: str | Path, output: str = "rms",
     rep, text = report.write(directory, output)
     return {"global": False, "report": rep, "markdown": text, "json": report.to_json(rep),
             "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}
+
+
+def compare_stores(directory: str | Path, other: str | Path, output: str = "rms") -> dict:
+    """Two stores of the same plan compared as one: every model of `other` against the
+    first model (the reference) of `directory`.
+
+    Parameters
+    ----------
+    directory, other : str or Path
+        Two stores of the same design, parameters, levels or samples and base point.
+    output : str
+        The output compared.
+
+    Returns
+    -------
+    dict
+        ``report`` (the comparison, `compare.reports.against.build`), ``markdown`` and
+        ``json`` (with the keys of a store's own ``agreement``).
+
+    Raises
+    ------
+    StoreError
+        A store cannot be read, or the plans differ (naming the first difference).
+
+    Example
+    -------
+    >>> compare_stores("results/ode", "results/mbs")["json"]["agreement"]   # doctest: +SKIP
+    """
+    rep = against.build(directory, other, output)
+    return {"report": rep, "markdown": against.markdown(rep), "json": against.to_json(rep)}

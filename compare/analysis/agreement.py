@@ -20,6 +20,11 @@ import math
 
 from compare.analysis.sensitivity import dominant_set
 
+# A relative output difference that can move an SI by a whole set threshold: an error e per
+# run moves an SI by at most about 200 e, and the smallest threshold is 0.1. Above it the
+# report flags the pair: the two models do not answer the study's question alike.
+FLAG_RTOL = 5e-4
+
 
 def relative_difference(a: float | None, b: float | None) -> float | None:
     if a is None or b is None:
@@ -76,11 +81,14 @@ def agreement(results_a: dict, results_b: dict, names: tuple[str, str]) -> dict:
     scored = [(r["max_membership_diff"], r["max_abs_si_diff"] or 0.0, -i, p)
               for i, (p, r) in enumerate(per_param.items())
               if r["max_membership_diff"] is not None]
+    largest = _max(r["max_rms_rel_diff"] for r in per_param.values())
     return {
         "models": list(names),
         "same_set_fraction": sum(same) / len(same) if same else None,
         "steps_compared": len(same),
-        "max_rms_rel_diff": _max(r["max_rms_rel_diff"] for r in per_param.values()),
+        "max_rms_rel_diff": largest,
+        "flagged": largest is not None and largest > FLAG_RTOL,
+        "flag_rtol": FLAG_RTOL,
         "worst_param": max(scored)[3] if scored else None,
         "params": per_param,
     }

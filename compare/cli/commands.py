@@ -40,6 +40,9 @@ def _usage(call, *args, **kwargs):
 
 
 def cmd_simulate(args) -> int:
+    specs = _usage(api.model_names, args.model)
+    if specs != (args.model,) or args.model not in api.TRUCKS:
+        return simulate_models(args, specs)
     params = opt.base_parameters(args.params_file, args.assignments)
     options = opt.model_options(args)
     response = _usage(api.simulate, args.model, params, kinematics=args.kinematics, **options)
@@ -59,19 +62,41 @@ def cmd_simulate(args) -> int:
     return EXIT_OK if response.ok else EXIT_FAILED
 
 
-def study_common(args) -> dict:
-    """What every study of the command line takes: models, parameters, base, kinematics and
-    the trucks' options (a user's model: --set changes over its own nominal values)."""
-    specs = _usage(api.model_names, args.model)
-    trucks = all(isinstance(m, str) and m in api.TRUCKS for m in specs)
-    if trucks:
-        base = opt.base_parameters(args.params_file, args.assignments)
-    elif args.params_file:
+def simulate_models(args, specs) -> int:
+    """`simulate` of several models, or of a model of yours: one run each, side by side."""
+    options = {k: v for k, v in opt.model_options(args).items() if v is not None}
+    result = _usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
+                    **options)
+    if args.json:
+        print(json.dumps(result, allow_nan=False), flush=True)
+    else:
+        for m in result["models"]:
+            run, d = result["runs"][m], result["rel_diff"][m]
+            value = run.get("rms", run.get("output"))
+            print(f"{m}: " + (f"{value:.9g}" if run["status"] != "failed" else
+                              f"FAILED: {run['reason']}")
+                  + ("" if m == result["models"][0] or d is None
+                     else f" (relative difference from {result['models'][0]}: {d:.3g})"))
+    return EXIT_OK if all(r["status"] != "failed" for r in result["runs"].values()) \
+        else EXIT_FAILED
+
+
+def base_of(args, specs) -> object:
+    """The base point of the command's models: the trucks' parameter set (nominal, FILE.toml,
+    --set), or --set changes over a model of yours' nominal values."""
+    if all(isinstance(m, str) and m in api.TRUCKS for m in specs):
+        return opt.base_parameters(args.params_file, args.assignments)
+    if args.params_file:
         raise UsageError("--param-file is a truck parameter set; change a user model's "
                          "parameters with --set NAME=VALUE")
-    else:
-        base = opt.user_changes(args.assignments)
-    return dict(models=specs, params=opt.names(args.params), base=base,
+    return opt.user_changes(args.assignments)
+
+
+def study_common(args) -> dict:
+    """What every study of the command line takes: models, parameters, base, kinematics and
+    the trucks' options."""
+    specs = _usage(api.model_names, args.model)
+    return dict(models=specs, params=opt.names(args.params), base=base_of(args, specs),
                 kinematics=args.kinematics, options=opt.model_options(args),
                 output=args.output)
 
@@ -259,6 +284,8 @@ def cmd_calibrate(args) -> int:
 
 def cmd_report(args) -> int:
     opt.directory(args.directory, "DIR")
+    if args.against is not None:
+        return report_against(args)
     try:
         written = api.write_report(args.directory, args.output, args.oat)
     except api.WriteError as exc:
@@ -279,20 +306,50 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def report_against(args) -> int:
+    """`report DIR --against OTHER`: the models of OTHER against DIR's reference."""
+    opt.directory(args.against, "--against")
+    if args.oat is not None:
+        raise UsageError("--oat and --against: give one")
+    try:
+        compared = api.compare_stores(args.directory, args.against, args.output)
+    except (api.StoreError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    if args.json:
+        print(json.dumps(compared["json"], allow_nan=False))
+    else:
+        print(compared["markdown"], end="")
+    return EXIT_OK
+
+
 def cmd_verify(args) -> int:
-    params = opt.base_parameters(args.params_file, args.assignments)
-    result = _usage(api.ladder, args.model, params)
+    specs = _usage(api.model_names, args.model)
+    trucks = all(isinstance(m, str) and m in api.LADDER_MODELS for m in specs)
+    if trucks and args.reference is None:
+        params = opt.base_parameters(args.params_file, args.assignments)
+        result = _usage(api.ladder, args.model, params)
+    else:
+        if args.assignments or args.params_file:
+            raise UsageError("--set and --param-file are the trucks' point; a model of yours "
+                             "is verified at its nominal point and a sample around it")
+        result = _usage(api.ladder, args.model, reference=args.reference,
+                        points=args.points, seed=args.seed)
     if args.json:
         print(json.dumps(result.to_json(), allow_nan=False))
-    else:
+        return EXIT_OK if result.passed else EXIT_FAILED
+    if result.params is not None:
         model = result.model
         print(f"verification ladder: model {model.name} ({model.kinematics} kinematics), "
-              f"parameter set {params.name}")
-        for i, r in enumerate(result.rungs, 1):
-            print(f"{i} {r.line()}")
-        print(f"{sum(r.passed for r in result.rungs)} of {len(result.rungs)} rungs pass in "
-              f"{result.wall_s:.1f} s (rungs 1-3 use shortened records, 4-5 the full "
-              f"{api.T_STUDY:g} s)")
+              f"parameter set {result.params.name}")
+    else:
+        print(f"verification ladder: {', '.join(m.name for m in result.models)}"
+              + (" (the first is the reference)" if len(result.models) > 1 else ""))
+    for i, r in enumerate(result.rungs, 1):
+        print(f"{i} {r.line()}")
+    print(f"{sum(r.passed for r in result.rungs)} of {len(result.rungs)} rungs pass in "
+          f"{result.wall_s:.1f} s"
+          + (f" (rungs 1-3 use shortened records, 4-5 the full {api.T_STUDY:g} s)"
+             if result.params is not None else ""))
     return EXIT_OK if result.passed else EXIT_FAILED
 
 

@@ -100,7 +100,9 @@ def add_sweep_options(p, default_model: str, user_models: bool = True) -> None:
 
 def _simulate(sub) -> None:
     p = sub.add_parser("simulate", help="one simulation, prints its RMS")
-    p.add_argument("--model", choices=api.TRUCKS, default="analytic")
+    p.add_argument("--model", default="analytic", metavar="analytic|mbs|both|MODULE:NAME[,...]",
+                   help="a truck (default analytic), or several models side by side (a "
+                        "comma-separated list; the first is the reference)")
     add_model_options(p)
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -217,12 +219,23 @@ def _report(sub) -> None:
     p.add_argument("--oat", metavar="OAT_DIR",
                    help="a global store only: set the OAT fuzzy ranking of this OAT store "
                         "beside the global one (default: DIR/oat if it is a store)")
+    p.add_argument("--against", metavar="OTHER",
+                   help="compare the models of the store OTHER with the first model of DIR "
+                        "(two stores of the same plan); prints, writes nothing")
 
 
 def _verify(sub) -> None:
-    p = sub.add_parser("verify", help="the verification ladder on one model and point")
-    p.add_argument("--model", choices=api.LADDER_MODELS, default="mbs",
-                   help="the model under test (default mbs)")
+    p = sub.add_parser("verify", help="the verification ladder on a model or a pair")
+    p.add_argument("--model", default="mbs", metavar="analytic|mbs|both|MODULE:NAME[,...]",
+                   help="a truck (its five rungs; default mbs), or models of yours, the first "
+                        "the reference (agreement, self-convergence, determinism, reference "
+                        "points)")
+    p.add_argument("--reference", metavar="FILE.csv",
+                   help="reference points for a model of yours: parameter columns, expected, "
+                        "tolerance (absolute)")
+    p.add_argument("--points", type=int, default=8, metavar="N",
+                   help="agreement at the nominal point and N sampled points (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sampled points")
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -344,6 +344,11 @@ def _check_parameters(where: str, parameters) -> dict[str, float]:
     return out
 
 
+# What a model of yours may declare of itself (all optional): its parameters' units, the
+# name and unit of its output, and the accuracy it runs at (with `with_accuracy(a)`).
+DECLARED = ("units", "output", "output_unit", "accuracy")
+
+
 @dataclass(frozen=True, eq=False)
 class UserModel:
     """A user's model behind the protocol: `name`, `parameters`, `evaluate`.
@@ -406,7 +411,14 @@ class UserModel:
         return x
 
     def record(self) -> dict:
-        return {"model": self.ref or self.name}
+        """What the store records of the model: its name, and what it declares of itself
+        (`units` of its parameters, `output` and `output_unit`, `accuracy`), which the
+        report shows instead of anything of the trucks'."""
+        declared = {key: getattr(self.target, key, None) for key in DECLARED}
+        kinds = {"units": Mapping, "output": str, "output_unit": str, "accuracy": numbers.Real}
+        declared = {k: dict(v) if k == "units" else v for k, v in declared.items()
+                    if isinstance(v, kinds[k]) and not isinstance(v, bool)}
+        return jsonable({"model": self.ref or self.name, **declared})
 
     def __reduce__(self):
         # Workers import the model by name (its module may hold what does not pickle).
@@ -419,6 +431,11 @@ class UserModel:
 def _load(ref: str) -> UserModel:
     """Once per process: the model "MODULE:NAME" names."""
     return UserModel._of(_import(ref), ref, ref)
+
+
+def as_user_model(model) -> "UserModel":
+    """Any model behind the user-model protocol (a Truck is wrapped by its name)."""
+    return model if isinstance(model, UserModel) else UserModel._of(model, model.name, None)
 
 
 def resolve(spec, base=None, kinematics: str | None = None, options: dict | None = None):

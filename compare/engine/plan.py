@@ -102,20 +102,43 @@ def parse_param_names(text: str, known=NAMES, model: str | None = None) -> tuple
 
 
 def model_names(spec) -> tuple:
-    """A study's models from 'analytic', 'mbs', 'both', 'MODULE:NAME', or a sequence of
-    names and model objects (one object alone is one model)."""
+    """A study's models from 'analytic', 'mbs', 'both', 'MODULE:NAME', a comma-separated
+    list of those ('analytic,mypkg.ode:model'; the first is the reference), or a sequence
+    of names and model objects (one object alone is one model).
+
+    Parameters
+    ----------
+    spec : str, model object or sequence
+        The models as given.
+
+    Returns
+    -------
+    tuple
+        Truck names, "MODULE:NAME" strings and model objects, in order.
+
+    Example
+    -------
+    >>> model_names("both,tests.m:f")
+    ('analytic', 'mbs', 'tests.m:f')
+    """
     if isinstance(spec, str):
+        parts = [s.strip() for s in spec.split(",")]
+        if len(parts) > 1:
+            if not all(parts):
+                raise ValueError(f"model {spec!r}: an empty name in the list")
+            return tuple(m for part in parts for m in model_names(part))
         if spec in MODEL_CHOICES:
             return MODEL_CHOICES[spec]
         if ":" not in spec:
             raise ValueError(f"model {spec!r}: choose from {', '.join(MODEL_CHOICES)} or give "
-                             "MODULE:NAME")
+                             "MODULE:NAME (or a comma-separated list of those)")
         return (spec,)
     if isinstance(spec, Sequence):
         return tuple(spec)
+    if isinstance(spec, (int, float)) or spec is None:
+        raise TypeError(f"models must be a name ({', '.join(MODEL_CHOICES)}, MODULE:NAME), a "
+                        f"model object or a sequence of them; got {spec!r}")
     return (spec,)
-
-
 
 
 class _Models:
@@ -180,10 +203,19 @@ class _Models:
 
     def _user_base(self, users) -> None:
         parameters = users[0].parameters
-        if len(users) != len(self.models) or any(
-                u.parameters.keys() != parameters.keys() for u in users):
-            raise ValueError(f"models {', '.join(self.models)}: the models of one study must "
-                             "have the same parameters")
+        if len(users) != len(self.models):
+            raise ValueError(f"models {', '.join(self.models)}: a model of yours shares a "
+                             "study only with models of the same parameters, not with the "
+                             "trucks")
+        for u in users[1:]:
+            lacks = [p for p in parameters if p not in u.parameters]
+            extra = [p for p in u.parameters if p not in parameters]
+            if lacks or extra:
+                which = (f"model {u.name!r} lacks parameter {lacks[0]!r} of {users[0].name!r}"
+                         if lacks else f"model {u.name!r} has parameter {extra[0]!r}, which "
+                         f"{users[0].name!r} lacks")
+                raise ValueError(f"{which}: the models of one study must have the same "
+                                 "parameters")
         if self.kinematics or self.options:
             given = ", ".join(["kinematics"] * bool(self.kinematics) + sorted(self.options))
             raise ValueError(f"model {self.models[0]!r} takes no {given}: kinematics and model "

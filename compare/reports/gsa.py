@@ -12,14 +12,14 @@ model is given (`oat`) or sits in the subdirectory `oat` of the global store.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from compare.analysis import gsa
 from compare import store
 from firetruck_core.files import write_text
 from firetruck_core.jsonio import jsonable, text_infinity
-from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, _table, output_line
+from compare.reports.markdown import number, table as _table
+from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, output_line
 from compare.reports.oat import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -55,11 +55,10 @@ def build(directory, oat=None, output: str = "rms") -> dict:
     method = provenance["design"]["method"]
     models = provenance["plan"]["models"]
     results = gsa.analyze(provenance, rows, column)
-    agreement = None
-    if len(models) == 2:
-        a, b = models
-        agreement = gsa.agreement(results[a]["indices"], results[b]["indices"], method,
-                                  (a, b))
+    # every model against the first, the reference ("agreement": the first of them)
+    agreements = [gsa.agreement(results[models[0]]["indices"], results[m]["indices"], method,
+                                (models[0], m)) for m in models[1:]]
+    agreement = agreements[0] if agreements else None
     oat_dir, versus = find_oat(directory, oat), None
     if oat_dir is not None:
         try:
@@ -82,7 +81,8 @@ def build(directory, oat=None, output: str = "rms") -> dict:
                              for m in models if m in oat_report["results"]}}
     return {"directory": str(directory), "provenance": provenance, "rows": rows,
             "output": output, "outputs": table.outputs, "trucks": table.trucks,
-            "method": method, "results": results, "agreement": agreement, "oat": versus,
+            "method": method, "results": results, "agreement": agreement,
+            "agreements": agreements, "oat": versus,
             "in_progress": in_progress}
 
 
@@ -99,6 +99,7 @@ def to_json(report: dict) -> dict:
         "ranking": {m: gsa.ranking(r["indices"], report["method"]) if r["indices"] else None
                     for m, r in results.items()},
         "agreement": report["agreement"],
+        "agreements": report["agreements"],
         "oat": report["oat"],
         "in_progress": report["in_progress"],
     }
@@ -110,9 +111,7 @@ def to_json(report: dict) -> dict:
 # --- Markdown ---------------------------------------------------------------------------
 
 def _g(x, digits=3) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    return f"{x:.{digits}g}"
+    return number(x, digits)
 
 
 def _pm(x, conf) -> str:
@@ -194,7 +193,8 @@ def _model_section(m: str, result: dict, record: dict, method: str) -> list[str]
     return lines
 
 
-def _agreement_section(agr: dict, method: str) -> list[str]:
+def agreement_section(agr: dict, method: str) -> list[str]:
+    """The section on one model's indices against the reference's."""
     a, b = agr["models"]
     keys = ("mu_star",) if method == "morris" else ("S1", "ST")
     n = len(agr["params"])
@@ -272,8 +272,8 @@ def markdown(report: dict) -> str:
     lines += ["", EXPLAIN[method]]
     for m, result in report["results"].items():
         lines += _model_section(m, result, prov, method)
-    if report["agreement"]:
-        lines += _agreement_section(report["agreement"], method)
+    for agr in report["agreements"]:
+        lines += agreement_section(agr, method)
     if report["oat"]:
         lines += _oat_section(report["oat"], method)
     lines += ["", "## Figure", "", f"![indices]({FIGURE[method]})"]

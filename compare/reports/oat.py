@@ -22,11 +22,12 @@ from firetruck_core.files import save_figure, write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.analysis.designs import level_value
+from compare.reports.markdown import fraction as _f, number as _g, table as _table
 from compare.analysis.sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
 
 REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
-STYLES = ("-", "--")  # first model solid, second dashed: visible where they coincide
+STYLES = ("-", "--", ":", "-.")  # the reference solid, then dashed...: visible where they coincide
 # The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
 OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
            "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
@@ -35,9 +36,19 @@ OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
            "peak": ("the largest |x_m''|", "m/s²")}
 
 
-def output_line(output: str, outputs, trucks: bool) -> str:
-    """The report's line saying which output was analysed (and which others the store has)."""
-    what = f"{OUTPUTS[output][0]}, {OUTPUTS[output][1]}" if trucks else "the model's value"
+def model_label(model: str, plan: dict) -> str:
+    """A model as the report names it: a truck with its kinematics, a model of yours by name."""
+    kinematics = plan["kinematics"].get(model)
+    return f"{model} ({kinematics} kinematics)" if kinematics else model
+
+
+def output_line(output: str, outputs, trucks: bool, own: dict | None = None) -> str:
+    """The report's line saying which output was analysed (and which others the store has);
+    `own`: what a model of yours declares of its output (name, unit)."""
+    own = own or {}
+    mine = ", ".join(x for x in (own.get("output"), own.get("output_unit")) if x)
+    what = (f"{OUTPUTS[output][0]}, {OUTPUTS[output][1]}" if trucks
+            else f"the model's value: {mine}" if mine else "the model's value")
     others = [o for o in outputs if o != output]
     return (f"- Output analysed: `{output}` ({what})"
             + (f"; the store also holds {', '.join(f'`{o}`' for o in others)} "
@@ -62,7 +73,8 @@ def build(directory, output: str = "rms") -> dict:
     rows = store.read_rows(directory, provenance)
     plan = provenance["plan"]
     results = analyze_table(rows, plan["models"], plan["params"], plan["levels"], column)
-    pair = plan["models"][:2]
+    ref = plan["models"][0]
+    agreements = [agreement(results[ref], results[m], (ref, m)) for m in plan["models"][1:]]
     return {
         "directory": str(directory),
         "provenance": provenance,
@@ -76,8 +88,9 @@ def build(directory, output: str = "rms") -> dict:
         # are not judged.
         "uncertain": (uncertain_steps(rows, plan["models"], plan["params"], plan["levels"])
                       if output == "rms" else None),
-        "agreement": (agreement(results[pair[0]], results[pair[1]], tuple(pair))
-                      if len(pair) == 2 else None),
+        # every model against the first, the reference; "agreement" the first of them
+        "agreements": agreements,
+        "agreement": agreements[0] if agreements else None,
         "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
     }
 
@@ -92,8 +105,9 @@ def to_json(report: dict) -> dict:
                    for m, by_param in results.items()},
         "most_sensitive": {m: most_sensitive(by_param) for m, by_param in results.items()},
         "agreement": report["agreement"],
-        "paper": {p: {"si_worst": si, "membership": mem}
-                  for p, (si, mem) in paper.TABLE2.items()},
+        "agreements": report["agreements"],
+        "paper": ({p: {"si_worst": si, "membership": mem}
+                   for p, (si, mem) in paper.TABLE2.items()} if report["trucks"] else None),
         "missing_runs": report["missing"],
         "in_progress": report["in_progress"],
         "output": report["output"],
@@ -102,23 +116,6 @@ def to_json(report: dict) -> dict:
 
 
 # --- Markdown ---------------------------------------------------------------------------
-
-def _g(x, digits=4) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, float) and math.isinf(x):
-        return "inf"
-    return f"{x:.{digits}g}"
-
-
-def _f(x) -> str:
-    return "–" if x is None else f"{x:.3f}"
-
-
-def _table(header, rows) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return lines + ["| " + " | ".join(map(str, r)) + " |" for r in rows]
-
 
 def model_table(results: dict, with_paper: bool = True) -> list[str]:
     """Ours in the paper's Table 2 layout, with the paper's numbers beside them (none for a
@@ -176,8 +173,18 @@ def uncertain_section(uncertain: dict | None, output: str = "rms") -> list[str]:
     return lines
 
 
+def flag_line(agr: dict) -> str:
+    """The verdict on a pair: flagged when its output differs by more than can move an SI
+    across a set threshold."""
+    if not agr.get("flagged"):
+        return ""
+    return (f" **Flagged: the models disagree** (largest relative difference "
+            f"{_g(agr['max_rms_rel_diff'], 3)} > {agr['flag_rtol']:g}, enough to move an SI "
+            "across a set threshold).")
+
+
 def markdown(report: dict) -> str:
-    prov, results, agr = report["provenance"], report["results"], report["agreement"]
+    prov, results = report["provenance"], report["results"]
     plan, pset = prov["plan"], prov["parameter_set"]
     levels, output = plan["levels"], report["output"]
     y = symbol(output)
@@ -185,14 +192,14 @@ def markdown(report: dict) -> str:
     lines = [
         f"# OAT sweep report: {report['directory']}", "",
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
-        "- Models: " + ", ".join(f"{m} ({plan['kinematics'][m]} kinematics)"
-                                  for m in plan["models"]),
+        "- Models: " + ", ".join(model_label(m, plan) for m in plan["models"])
+        + " (the first is the reference)" * (len(plan["models"]) > 1),
         f"- Parameters: {len(plan['params'])}; levels: {len(levels)} from {levels[0]} % to "
         f"{levels[-1]} % of the base value",
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
-        output_line(output, report["outputs"], report["trucks"]),
+        output_line(output, report["outputs"], report["trucks"], declared(report)),
     ]
     if report["in_progress"] is not None:
         lines.append(f"- **In progress**: a sweep is writing into this store "
@@ -210,29 +217,30 @@ def markdown(report: dict) -> str:
                       "divided by its step, so it stays per 1 %.")
     for m, by_param in results.items():
         top = most_sensitive(by_param)
-        lines += ["", f"## {m} ({plan['kinematics'][m]} kinematics)", ""]
+        lines += ["", f"## {model_label(m, plan)}", ""]
         if top:
             lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
                       f"{_f(by_param[top]['membership'][3])})"
-                      + ("; the paper's is `s_rs` (0.7)." if top in paper.TABLE2
+                      + ("; the paper's is `s_rs` (0.7)." if report["trucks"]
                          and output == "rms" else "."), ""]
         elif any(r["membership"] is not None for r in by_param.values()):
             ok = [x for r in by_param.values() for x in r["rms"] if x is not None]
             why = f"every {y} is zero" if ok and not any(ok) else "every SI is 0"
             lines += [f"No sensitive parameter: {why} (nothing changes from step to step).", ""]
-        lines += model_table(by_param, with_paper=output == "rms")
-    if agr:
+        lines += model_table(by_param, with_paper=output == "rms" and report["trucks"])
+    for agr in report["agreements"]:
         a, b = agr["models"]
         lines += ["", f"## Agreement: {b} against {a}", "",
                   f"Steps in the same fuzzy set: {_f(agr['same_set_fraction'])} of "
                   f"{agr['steps_compared']}; largest {y} relative difference "
                   f"{_g(agr['max_rms_rel_diff'], 3)}; worst parameter (largest membership "
-                  f"difference): `{agr['worst_param']}`.", ""]
+                  f"difference): `{agr['worst_param']}`." + flag_line(agr), ""]
         lines += agreement_table(agr, output)
     lines += uncertain_section(report["uncertain"], output)
     lines += ["", "## Figures", "", f"![{y} against parameter value]({RMS_PNG})", "",
-              f"![SI per step with the set thresholds]({SI_PNG})", "",
-              f"The paper's numbers: {paper.CITATION}."]
+              f"![SI per step with the set thresholds]({SI_PNG})"]
+    if report["trucks"]:
+        lines += ["", f"The paper's numbers: {paper.CITATION}."]
     return "\n".join(lines) + "\n"
 
 
@@ -257,9 +265,24 @@ def _values(prov: dict, param: str, levels) -> list[float]:
     return [level_value(p0, level) for level in levels]
 
 
-def _title(param: str) -> str:
-    """A panel's title: the parameter and its unit (a user model's parameter has none)."""
-    return f"{param} [{SPEC_BY_NAME[param].unit}]" if param in SPEC_BY_NAME else param
+def declared(report: dict) -> dict:
+    """What the reference model declares of itself in the store (a user's model: `units`,
+    `output`, `output_unit`; empty for the trucks, whose units are the spec's)."""
+    prov = report["provenance"]
+    return {} if report["trucks"] else prov["settings"][prov["plan"]["models"][0]]
+
+
+def unit_of(param: str, report: dict) -> str | None:
+    """A parameter's unit: the spec's for the trucks, the model's own declaration otherwise."""
+    if report["trucks"]:
+        return SPEC_BY_NAME[param].unit if param in SPEC_BY_NAME else None
+    return declared(report).get("units", {}).get(param)
+
+
+def _title(param: str, report: dict) -> str:
+    """A panel's title: the parameter and its unit (where the model declares one)."""
+    unit = unit_of(param, report)
+    return f"{param} [{unit}]" if unit else param
 
 
 def _save(fig, path: Path) -> None:
@@ -275,7 +298,7 @@ def _panels(report: dict, ylabel: str):
     fig, axes = _grid(len(params))
     panels = []
     for ax, p in zip(axes, params):
-        ax.set_title(_title(p), fontsize=9)
+        ax.set_title(_title(p, report), fontsize=9)
         ax.set_ylabel(ylabel, fontsize=8)
         ax.tick_params(labelsize=7)
         panels.append((ax, p, [(m, style, results[m][p]) for m, style in zip(models, STYLES)]))
@@ -286,8 +309,11 @@ def rms_figure(report: dict):
     """The output against parameter value, one panel per parameter, models overlaid (a
     Figure)."""
     prov, output = report["provenance"], report["output"]
+    own = declared(report)
     fig, panels = _panels(report, f"{symbol(output)} [{OUTPUTS[output][1]}]"
-                          if report["trucks"] else "output")
+                          if report["trucks"] else
+                          f"{own.get('output', 'output')}"
+                          + (f" [{own['output_unit']}]" if own.get("output_unit") else ""))
     for ax, p, lines in panels:
         for m, style, r in lines:
             x = _values(prov, p, r["levels"])

@@ -1,0 +1,140 @@
+"""Two stores of the same plan compared as one: `report DIR --against OTHER`.
+
+A verification run often sweeps each model into a store of its own (on different
+machines, at different times, or a model added later). Two stores hold the same plan
+when they vary the same parameters over the same levels (OAT) or the same design
+(global: method, parameters, bounds, size, seed) from the same base point; then every
+model of OTHER is compared with the first model of DIR, the reference, exactly as the
+models of one store are: per step for OAT, index by index for a global design.
+"""
+
+from __future__ import annotations
+
+from compare import store
+from compare.analysis import gsa
+from compare.analysis.agreement import agreement
+from compare.reports import gsa as gsa_report
+from compare.reports import oat
+from compare.reports.markdown import fraction, number
+from firetruck_core.jsonio import jsonable, text_infinity
+
+
+def plan_difference(a: dict, b: dict) -> str | None:
+    """The first difference between the plans of two store records, in words; None if the
+    same plan (the models and their settings may differ: they are what is compared).
+
+    Parameters
+    ----------
+    a, b : dict
+        Two stores' provenance records.
+
+    Returns
+    -------
+    str or None
+
+    Example
+    -------
+    >>> plan = {"plan": {"params": ["m"], "levels": [50, 100]},
+    ...         "parameter_set": {"values": {"m": 1.0}}}
+    >>> plan_difference(plan, plan) is None
+    True
+    """
+    kinds = [("an OAT sweep", "a global study")[store.is_global(r)] for r in (a, b)]
+    if kinds[0] != kinds[1]:
+        return f"one holds {kinds[0]}, the other {kinds[1]}"
+    if store.is_global(a):
+        for key in sorted(set(a["design"]) | set(b["design"])):
+            if a["design"].get(key) != b["design"].get(key):
+                return (f"design {key}: {a['design'].get(key)!r} against "
+                        f"{b['design'].get(key)!r}")
+    for key in ("params", "levels"):
+        if a["plan"].get(key) != b["plan"].get(key):
+            return f"plan {key}: {a['plan'].get(key)!r} against {b['plan'].get(key)!r}"
+    va, vb = a["parameter_set"]["values"], b["parameter_set"]["values"]
+    for name in list(va) + [n for n in vb if n not in va]:
+        if va.get(name) != vb.get(name):
+            return f"base point: {name} = {va.get(name)!r} against {vb.get(name)!r}"
+    return None
+
+
+def _labels(models_a, models_b, directory, other) -> list[tuple[str, str]]:
+    """(reference label, label) per model of OTHER; a name in both stores gets its store."""
+    ref = models_a[0]
+    same = ref in models_b
+    ref_label = f"{ref} ({directory})" if same else ref
+    return [(ref_label, f"{m} ({other})" if m in models_a else m) for m in models_b]
+
+
+def build(directory, other, output: str = "rms") -> dict:
+    """The agreement of every model of the store `other` with the reference (the first
+    model) of the store `directory`.
+
+    Parameters
+    ----------
+    directory, other : str or Path
+        Two stores of the same plan.
+    output : str
+        The output compared (one both stores hold).
+
+    Returns
+    -------
+    dict
+        ``global``, ``directory``, ``against``, ``output``, ``agreements`` (one per model of
+        `other`, with the keys of a store's own agreement) and ``agreement`` (the first).
+
+    Raises
+    ------
+    compare.store.StoreError
+        A store cannot be read, or the two hold different plans (naming the first
+        difference).
+
+    Example
+    -------
+    >>> build("results/ode", "results/mbs")["agreement"]["max_rms_rel_diff"]  # doctest: +SKIP
+    """
+    a, b = store.read_provenance(directory), store.read_provenance(other)
+    diff = plan_difference(a, b)
+    if diff:
+        raise store.StoreError(f"{directory} and {other} hold different plans ({diff}): only "
+                               "stores of the same plan compare")
+    is_global = store.is_global(a)
+    rep_a = gsa_report.build(directory, None, output) if is_global else oat.build(directory, output)
+    rep_b = gsa_report.build(other, None, output) if is_global else oat.build(other, output)
+    ref = a["plan"]["models"][0]
+    agreements = []
+    for m, labels in zip(b["plan"]["models"],
+                         _labels(a["plan"]["models"], b["plan"]["models"], directory, other)):
+        if is_global:
+            agreements.append(gsa.agreement(rep_a["results"][ref]["indices"],
+                                            rep_b["results"][m]["indices"], a["design"]["method"],
+                                            labels))
+        else:
+            agreements.append(agreement(rep_a["results"][ref], rep_b["results"][m], labels))
+    return {"global": is_global, "directory": str(directory), "against": str(other),
+            "output": output, "method": a["design"]["method"] if is_global else "oat",
+            "agreements": agreements, "agreement": agreements[0]}
+
+
+def to_json(report: dict) -> dict:
+    """The `report DIR --against OTHER --json` object."""
+    return jsonable({k: report[k] for k in ("directory", "against", "output", "method",
+                                            "agreement", "agreements")}, text_infinity)
+
+
+def markdown(report: dict) -> str:
+    """The comparison as markdown: one agreement section per model of OTHER."""
+    lines = [f"# {report['against']} against {report['directory']}", "",
+             f"- Output compared: `{report['output']}`; the reference is the first model of "
+             f"{report['directory']}"]
+    for agr in report["agreements"]:
+        if report["global"]:
+            lines += gsa_report.agreement_section(agr, report["method"])
+            continue
+        a, b = agr["models"]
+        lines += ["", f"## Agreement: {b} against {a}", "",
+                  f"Steps in the same fuzzy set: {fraction(agr['same_set_fraction'])} of "
+                  f"{agr['steps_compared']}; largest relative difference "
+                  f"{number(agr['max_rms_rel_diff'], 3)}; worst parameter: "
+                  f"`{agr['worst_param']}`." + oat.flag_line(agr), ""]
+        lines += oat.agreement_table(agr, report["output"])
+    return "\n".join(lines) + "\n"
