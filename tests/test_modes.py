@@ -261,3 +261,31 @@ def test_mbs_newton_returns_to_the_static_equilibrium():
         mbs.Assemble()
     assert 1 <= steps <= 5 and residual <= 1e-6
     assert np.max(np.abs(q)) < 1e-9
+
+
+def test_the_modes_page_quotes_the_committed_results_and_they_are_current():
+    """docs/modes.md's tables are docs/modes/*.json (rounded as printed), and the committed
+    analytic modes are what the model gives now (to 1e-9)."""
+    import json
+    import re
+    from pathlib import Path
+
+    from compare import api
+
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    page = (docs / "modes.md").read_text()
+    for name, changes in (("gravity", None), ("linear-limit", dict.fromkeys(
+            ("s_fs", "s_rs", "s_ft", "s_rt", "d_fs", "d_rs"), 1.0))):
+        committed = json.loads((docs / "modes" / f"{name}.json").read_text())
+        for i in range(4):
+            a, m = committed["analytic"], committed["mbs"]
+            row = (f"| {a['names'][i]} | {a['frequencies_hz'][i]:.6f} | "
+                   f"{m['frequencies_hz'][i]:.6f} | {a['damping_ratios'][i]:.6f} | "
+                   f"{m['damping_ratios'][i]:.6f} |")
+            assert row in page, row
+        fresh = api.modes("analytic", changes, gravity=name == "gravity")["analytic"]
+        assert np.allclose(fresh["frequencies_hz"], committed["analytic"]["frequencies_hz"],
+                           rtol=1e-9, atol=0)
+        assert np.allclose(fresh["damping_ratios"], committed["analytic"]["damping_ratios"],
+                           rtol=1e-9, atol=1e-12)
+    assert re.search(r"0\.69 Hz", page)

@@ -31,6 +31,14 @@ from compare.cli.parser import build_parser as _build_parser
 from compare.studies import calibrate, reproduce, ride
 
 
+def model_list(text: str) -> tuple:
+    """--model as a tuple of models (a comma-separated list), or a UsageError naming it."""
+    try:
+        return api.model_names(text)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"--model {exc}") from None
+
+
 def _usage(call, *args, **kwargs):
     """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line)."""
     try:
@@ -40,7 +48,7 @@ def _usage(call, *args, **kwargs):
 
 
 def cmd_simulate(args) -> int:
-    specs = _usage(api.model_names, args.model)
+    specs = model_list(args.model)
     if specs != (args.model,) or args.model not in api.TRUCKS:
         return simulate_models(args, specs)
     params = opt.base_parameters(args.params_file, args.assignments)
@@ -95,7 +103,7 @@ def base_of(args, specs) -> object:
 def study_common(args) -> dict:
     """What every study of the command line takes: models, parameters, base, kinematics and
     the trucks' options."""
-    specs = _usage(api.model_names, args.model)
+    specs = model_list(args.model)
     return dict(models=specs, params=opt.names(args.params), base=base_of(args, specs),
                 kinematics=args.kinematics, options=opt.model_options(args),
                 output=args.output)
@@ -323,7 +331,7 @@ def report_against(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    specs = _usage(api.model_names, args.model)
+    specs = model_list(args.model)
     trucks = all(isinstance(m, str) and m in api.LADDER_MODELS for m in specs)
     if trucks and args.reference is None:
         params = opt.base_parameters(args.params_file, args.assignments)

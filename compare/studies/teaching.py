@@ -1,6 +1,6 @@
 """The teaching document: the truck as equations and as a multibody system, side by side.
 
-    python -m compare.teaching docs/
+    python -m compare.studies.teaching docs/
 
 writes docs/teaching.md and its figures in docs/teaching/. Every number in the document
 is measured here when it is generated (runs, timings, the verification ladder, the items
@@ -24,10 +24,10 @@ from firetruck_core import nominal
 from compare.engine import models, verify
 from compare.engine.provenance import git_revision, versions
 
-COMMAND = "python -m compare.teaching docs/"
+COMMAND = "python -m compare.studies.teaching docs/"
 FIGURES = "teaching"  # folder beside teaching.md
 DPI = 90
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]  # the repository
 
 
 # --- measurements -------------------------------------------------------------------------
@@ -146,8 +146,12 @@ def measure() -> dict:
     out["lines"] = {"analytic model": _code_lines("analytic_model/equations.py"),
                     "analytic solver": _code_lines("analytic_model/simulate.py",
                                                    "analytic_model/fast.py"),
-                    "mbs model": _code_lines("mbs_model/truck.py"),
-                    "mbs solver": _code_lines("mbs_model/simulate.py")}
+                    "mbs model": _code_lines("mbs_model/truck.py", "mbs_model/laws.py",
+                                             "mbs_model/road_windows.py"),
+                    "mbs solver": _code_lines("mbs_model/simulate.py", "mbs_model/settings.py",
+                                              "mbs_model/runs.py", "mbs_model/explicit.py",
+                                              "mbs_model/stiff.py",
+                                              "mbs_model/error_bars.py")}
     out["inventory"] = _inventory()
     out["ladder"] = {}
     for name in ("analytic", "mbs"):
