@@ -18,15 +18,15 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
-from firetruck_core import Drive, OutputGrid, ParameterSet, Response, SolverStats, failed
+from firetruck_core import Drive, ParameterSet, Response, Scenario, SolverStats, failed
 from firetruck_core.metrics import metrics_of
 from firetruck_core.parameters import EXPONENT_NAMES
-from firetruck_core.road import ProfileRoad, RoadSpec, SineRoad
+from firetruck_core.road import ProfileRoad, SineRoad
 
 from . import equations, fast, stiff
 
@@ -77,36 +77,55 @@ def explicit_error_estimate(rtol: float, below_1: bool) -> float:
 
 
 @dataclass(frozen=True)
-class Settings:
-    """What to simulate and how.
+class Settings(Scenario):
+    """How the reference ODE is solved, on top of what is simulated (`Scenario`).
 
-    Model options: `kinematics` ("small-angle", the paper's, or "exact"),
-    `gravity` (gravity with static pre-load), `rear_road` ("as-written" or
-    "zero-before-delay"), `rms_t_start` (seconds of start-up discarded from the
-    RMS; 0 = the spec's whole record), `linear_core` (the regularisation of
-    exponents below 1 described in `equations`; 0 = off, the spec's model), `road`
-    (firetruck_core.road.RoadSpec: the spec's sine by default, an ISO 8608 class or a
-    measured profile).
-    Solver: `path` "auto" (the default: `choose_path`), "explicit" or "stiff"
-    (see the module docstring); `accuracy`, the relative RMS error the run aims
-    at (the stiff path's stopping tolerance; it also sets the stiff path's
-    integrator tolerances, `stiff_tolerances`); for the explicit path `backend`
-    "numba" (compiled DOP853, the default) or "scipy" (any of METHODS through
-    scipy's OdeSolver classes) and its tolerances `rtol` (default: from the
-    accuracy, `explicit_rtol`: 1e-9 at the default accuracy 1e-7, 3e-8 at the
-    study's 1e-5), `atol`; the budgets that
-    stop a run that crawls (`max_steps`: per solve on the explicit path, for all
-    DELTA levels together on the stiff path; `max_wall_s` per run). A
-    `linear_core` > 0 fixes DELTA (no continuation) on either path.
+    Parameters
+    ----------
+    gravity, rear_road, grid, rms_t_start, linear_core, road
+        What is simulated: see `firetruck_core.Scenario` (`linear_core` is the
+        regularisation of exponents below 1 described in `equations`). A `linear_core`
+        > 0 fixes DELTA (no continuation) on either path.
+    kinematics : str
+        "small-angle" (the paper's, the default) or "exact".
+    method : str
+        For backend "scipy": one of METHODS (scipy's OdeSolver classes); backend
+        "numba" is "DOP853" only.
+    backend : str
+        The explicit path's integrator: "numba" (compiled DOP853 of `fast`, the
+        default) or "scipy".
+    rtol : float or None
+        The explicit path's relative tolerance; None: from the accuracy,
+        `explicit_rtol` (1e-9 at the default accuracy 1e-7, 3e-8 at the study's 1e-5).
+    atol : float
+        The explicit path's absolute tolerance.
+    max_steps : int
+        Step budget that stops a run that crawls: per solve (pro rata of the simulated
+        time) on the explicit path, for all DELTA levels together on the stiff path.
+    max_wall_s : float
+        Wall-time budget of a run (s).
+    path : str
+        "auto" (the default: `choose_path`), "explicit" or "stiff" (module docstring).
+    accuracy : float
+        The relative RMS error the run aims at, in ACCURACY_RANGE: the stiff path's
+        stopping tolerance, which also sets its integrator tolerances
+        (`stiff_tolerances`), and the explicit rtol when none is given.
+
+    Raises
+    ------
+    ValueError
+        An option outside its range or a combination that cannot run, naming it.
+
+    Examples
+    --------
+    >>> from analytic_model import Settings
+    >>> Settings(accuracy=1e-5).rtol
+    3e-08
+    >>> Settings(gravity=True, kinematics="exact").gravity
+    True
     """
 
     kinematics: str = "small-angle"
-    gravity: bool = False
-    rear_road: str = "as-written"
-    grid: OutputGrid = field(default_factory=OutputGrid)
-    rms_t_start: float = 0.0
-    linear_core: float = 0.0
-    road: RoadSpec = field(default_factory=RoadSpec)
     method: str = "DOP853"
     backend: str = "numba"
     rtol: float | None = None  # None: explicit_rtol(accuracy)
@@ -117,12 +136,10 @@ class Settings:
     accuracy: float = 1e-7
 
     def __post_init__(self):
+        super().__post_init__()
         if self.kinematics not in equations.KINEMATICS:
             raise ValueError(f"kinematics {self.kinematics!r} is not one of "
                              f"{', '.join(equations.KINEMATICS)}")
-        if self.rear_road not in equations.REAR_ROAD:
-            raise ValueError(f"rear_road {self.rear_road!r} is not one of "
-                             f"{', '.join(equations.REAR_ROAD)}")
         if self.method not in METHODS:
             raise ValueError(f"method {self.method!r} is not one of {', '.join(METHODS)}")
         if self.backend not in BACKENDS:
@@ -147,10 +164,6 @@ class Settings:
                 raise ValueError(f"{name} = {value!r} must be in [{low:g}, {high:g}]")
         if not (math.isfinite(self.max_wall_s) and 0 < self.max_wall_s <= 1e7):
             raise ValueError(f"max_wall_s = {self.max_wall_s!r} must be in (0, 1e7] s")
-        if not (0 <= self.rms_t_start < self.grid.t_end):
-            raise ValueError(f"rms_t_start = {self.rms_t_start!r} must be in [0, t_end)")
-        if not (math.isfinite(self.linear_core) and 0 <= self.linear_core <= 1e-2):
-            raise ValueError(f"linear_core = {self.linear_core!r} must be in [0, 0.01] (m, m/s)")
         # the compiled solver counts steps in a 64-bit integer
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
                 or not 1 <= self.max_steps <= 10**12:
@@ -298,18 +311,14 @@ def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Respon
 
 def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad, why: str,
            spent: SolverStats | None = None) -> Response:
-    """Radau at a sequence of rungs (DELTA, rtol), each one a full run; the last one is returned.
+    """Radau at a sequence of rungs (DELTA, rtol, atol, `_rungs`), each one a full run; the
+    last one is returned, with the continuation's error estimate (`_limit`).
 
     Continuation (linear_core = 0): DELTA = DELTAS[0], DELTAS[1], ... until two
     consecutive RMS differ by at most `accuracy` (relative), see `_limit`. Fixed
     DELTA (linear_core > 0): the run at rtol and a check at rtol/10. `spent`: what
     an explicit attempt before it used of the run's budgets.
     """
-    if settings.linear_core > 0:
-        rtol, atol = stiff_tolerances(settings.accuracy, settings.linear_core)
-        rungs = [(settings.linear_core, rtol, atol), (settings.linear_core, rtol / 10, atol / 10)]
-    else:
-        rungs = [(delta, *stiff_tolerances(settings.accuracy, delta)) for delta in DELTAS]
     t_grid = settings.grid.times()
     spent = spent or SolverStats()
     start = time.perf_counter() - spent.wall_s
@@ -317,33 +326,14 @@ def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoa
     levels = []
     stop = ""
     last = None
-    for delta, level_rtol, level_atol in rungs:
+    for delta, level_rtol, level_atol in _rungs(settings):
         q = equations.pack(params, settings.kinematics, settings.gravity, settings.rear_road,
                            delta, road)
         # max_steps and max_wall_s are the run's budgets: each level gets what is left
         wall_left = settings.max_wall_s - (time.perf_counter() - start)
         steps_left = settings.max_steps - total.steps
-        # A level costs more steps than the one before (by the last ratio, measured up
-        # to about 4 on spring cores): one that cannot fit in what is left is not started,
-        # neither in all nor in its first chunk, which the pro-rata budget allows only
-        # its share of (spring cores spend most of their steps in the start-up: one
-        # started regardless was stopped there, after 0.1-0.2 of the budget, for nothing).
-        if len(levels) >= 2:
-            ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
-            expected = levels[-1]["steps"] * ratio
-            expected_first = levels[-1]["first_chunk_steps"] * ratio
-            allowed_first = steps_left * (levels[-1]["chunk_s"] / t_grid[-1] + stiff.STARTUP_GRACE)
-            if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
-                stop = (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
-                        f"{steps_left} of the run's budget left")
-                break
-            if expected_first > allowed_first:
-                stop = (f"DELTA {delta:g} m not tried: its first {levels[-1]['chunk_s']:g} s "
-                        f"would need about {expected_first:.3g} steps, the pro-rata budget "
-                        f"allows {allowed_first:.3g}")
-                break
-        if wall_left <= 0 or steps_left <= 0:
-            stop = f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
+        stop = _not_started(levels, delta, steps_left, wall_left, t_grid[-1])
+        if stop:
             break
         Y, stats, counts, reason = stiff.integrate(stiff.TRUCK, q, t_grid, np.zeros(8), level_rtol,
                                                    level_atol, steps_left, wall_left)
@@ -361,6 +351,49 @@ def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoa
         if settings.linear_core == 0 and _converged(levels, settings.accuracy):
             break
     total.wall_s = time.perf_counter() - start
+    return _stiff_result(params, settings, why, levels, stop, last, total)
+
+
+def _rungs(settings: Settings) -> list[tuple[float, float, float]]:
+    """(DELTA, rtol, atol) of each run of the stiff path: the continuation over DELTAS, or
+    at a fixed `linear_core` the run and its check at a tenth of the tolerances."""
+    if settings.linear_core > 0:
+        rtol, atol = stiff_tolerances(settings.accuracy, settings.linear_core)
+        return [(settings.linear_core, rtol, atol), (settings.linear_core, rtol / 10, atol / 10)]
+    return [(delta, *stiff_tolerances(settings.accuracy, delta)) for delta in DELTAS]
+
+
+def _not_started(levels: list[dict], delta: float, steps_left: int, wall_left: float,
+                 t_end: float) -> str:
+    """Why the level at `delta` is not started, "" to start it.
+
+    A level costs more steps than the one before (by the last ratio, measured up to about
+    4 on spring cores): one that cannot fit in what is left is not started, neither in all
+    nor in its first chunk, which the pro-rata budget allows only its share of (spring
+    cores spend most of their steps in the start-up: one started regardless was stopped
+    there, after 0.1-0.2 of the budget, for nothing).
+    """
+    if len(levels) >= 2:
+        ratio = max(1.0, levels[-1]["steps"] / levels[-2]["steps"])
+        expected = levels[-1]["steps"] * ratio
+        expected_first = levels[-1]["first_chunk_steps"] * ratio
+        allowed_first = steps_left * (levels[-1]["chunk_s"] / t_end + stiff.STARTUP_GRACE)
+        if expected > steps_left or wall_left < levels[-1]["wall_s"] * ratio:
+            return (f"DELTA {delta:g} m not tried: it would need about {expected:.3g} steps, "
+                    f"{steps_left} of the run's budget left")
+        if expected_first > allowed_first:
+            return (f"DELTA {delta:g} m not tried: its first {levels[-1]['chunk_s']:g} s "
+                    f"would need about {expected_first:.3g} steps, the pro-rata budget "
+                    f"allows {allowed_first:.3g}")
+    if wall_left <= 0 or steps_left <= 0:
+        return f"DELTA {delta:g} m not tried: the run's step or wall-time budget is used up"
+    return ""
+
+
+def _stiff_result(params, settings, why, levels, stop, last, total) -> Response:
+    """The stiff path's Response from its solved `levels` (`last`: the last one's Response,
+    `stop`: why the sequence ended early, "" if it did not): ok with the continuation's
+    error estimate, or failed with its verdict."""
     estimate, verdict = _limit(levels, settings.accuracy, fixed=settings.linear_core > 0)
     solver = {**settings.solver_record(), "path": "stiff", "path_reason": why,
               "library": "analytic_model.stiff (numba)", "method": "Radau IIA 5",
