@@ -4,8 +4,7 @@ Bodies (plane x-y, y up; the truck faces -x):
   superstructure  NodeRigidBody2D + ObjectRigidBody2D(m, J); coordinates (x, y = x_m, phi)
   front axle      Node1D + ObjectMass1D(m_f) at x = -a, its coordinate turned vertical (= x_f)
   rear axle       Node1D + ObjectMass1D(m_r) at x = +b (= x_r)
-Connectors (forces are user functions implementing spec section 2 independently of
-analytic_model; only the parameter values are shared):
+Connectors (forces are the user functions of `laws`, spec section 2):
   suspensions     ObjectConnectorCartesianSpringDamper, axle -> body marker at local x = -a / +b.
                   A body-fixed marker at local x = -a is at height x_m - a*sin(phi) for a
                   counterclockwise phi, so D_sf = x_m - x_f - a*sin(phi) (exact kinematics,
@@ -16,21 +15,10 @@ analytic_model; only the parameter values are shared):
                   prescribed-coordinate constraints silently, a force law they cannot drop.
                   The sine road is u = A sin(omega t) in the law; a sampled profile
                   (firetruck_core.ProfileRoad) is its spline at s = v t (front), v t - L
-                  (rear), read from a window of spline pieces (`RoadWindows`).
+                  (rear), read from a window of spline pieces (`road_windows`).
 Gravity (option): LoadCoordinate weights on the three vertical coordinates, with every spring
 evaluated at its static deflection D0 + D (firetruck_core.static_deflections), so
 that the zero state is the static equilibrium, as in the analytic gravity option.
-
-The same force-law code serves both user-function kinds: "symbolic" records it once with
-exudyn.symbolic named Reals (evaluated in C++, values changed with SetValue), "python" calls it
-with plain floats read from a dict at every evaluation.
-
-Linear core (a system built with `cores`, the exponents whose laws have one): inside
-|x| < DELTA each such law with exponent n < 1 is the straight line k * DELTA**(n-1) * x
-through 0 that meets it at |x| = DELTA (the same DELTA for deflections, m, and rates, m/s;
-laws with n >= 1 untouched), as the analytic model's
-`linear_core`. DELTA and the line's slope are named values of the laws (`core_<n>`,
-`slope_<n>`), changed in place by `Truck.set_linear_core` (no rebuild).
 
 Integrators: `Truck.run` (fixed-step explicit RK) and `Truck.run_implicit` (Exudyn's implicit
 trapezoidal rule with Newton, for the stiff cores of dampers with exponents below 1).
@@ -38,8 +26,6 @@ trapezoidal rule with Newton, for the stiff cores of dampers with exponents belo
 
 from __future__ import annotations
 
-import functools
-import math
 import time
 
 import exudyn as exu
@@ -52,8 +38,16 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNode
                                   ObjectMass1D, ObjectRigidBody2D, SensorNode,
                                   SensorObject)
 
-from firetruck_core import G, Drive, ParameterSet, static_deflections
+from firetruck_core import G, ParameterSet
 from firetruck_core.road import ProfileRoad, SineRoad
+
+from .laws import (LAW_NAMES, POWER_LAWS, PythonOps, SymbolicOps, core_values, force_laws,
+                   law_values)
+from .road_windows import PIECE, RoadWindows, window_size  # noqa: F401  (its old place)
+from .runs import Diverged, SolveFailed
+
+# The names tests import from here, from before the laws and road windows had modules.
+_force_laws, _PythonOps = force_laws, PythonOps
 
 esym = exu.symbolic
 exu.config.printToConsole = False  # solver messages would otherwise reach the user's stdout
@@ -63,315 +57,44 @@ METHODS = {"RK44": exu.DynamicSolverType.RK44, "RK67": exu.DynamicSolverType.RK6
 # Node1D coordinate along local x, turned to global y: the axle moves vertically.
 VERTICAL = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 
-# The power laws with an exponent (coefficient, exponent): the ones the linear core can change.
-SPRING_LAWS = (("k_fs", "s_fs"), ("k_rs", "s_rs"), ("k_ft", "s_ft"), ("k_rt", "s_rt"))
-DAMPER_LAWS = (("c_fs", "d_fs"), ("c_rs", "d_rs"))
-POWER_LAWS = SPRING_LAWS + DAMPER_LAWS
-# Values the force laws read; everything else is an item parameter (mass, inertia, positions).
-# core_<n> / slope_<n>: the linear core of the law with exponent n (core 0 = the pure law).
-LAW_NAMES = (("k_fs", "s_fs", "c_fs", "d_fs", "k_rs", "s_rs", "c_rs", "d_rs",
-              "k_ft", "s_ft", "c_ft", "k_rt", "s_rt", "c_rt",
-              "A", "omega", "T_d", "t_rear_on", "D0_sf", "D0_sr", "D0_tf", "D0_tr",
-              "speed", "wheelbase")
-             + tuple(f"{kind}_{n}" for _, n in POWER_LAWS for kind in ("core", "slope")))
-
-
-MAX_LINEAR_CORE = 1e-2  # m, m/s: the analytic model's bound
-
-
-class SolveFailed(Exception):
-    """A run that produced no trustworthy result; the message is the reason."""
-
-
-class Diverged(SolveFailed):
-    """The fixed step was unstable (non-finite result): a smaller step may still succeed."""
-
-
-class _PythonOps:
-    """Float versions of the few functions the force laws use."""
-
-    @staticmethod
-    def sign(x):
-        return (x > 0.0) - (x < 0.0)
-
-    abs = staticmethod(abs)
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-
-    @staticmethod
-    def step(t, t_on):  # 0 before t_on, 1 from t_on on
-        return 0.0 if t < t_on else 1.0
-
-    @staticmethod
-    def if_then_else(condition, if_true, if_false):
-        return if_true if condition else if_false
-
-
-class _SymbolicOps:
-    sign = staticmethod(esym.sign)
-    abs = staticmethod(esym.abs)
-    sin = staticmethod(esym.sin)
-    cos = staticmethod(esym.cos)
-
-    @staticmethod
-    def step(t, t_on):
-        return esym.IfThenElse(t < t_on, esym.Real(0.0), esym.Real(1.0))
-
-    if_then_else = staticmethod(esym.IfThenElse)  # evaluates only the branch it takes
-
-
-def _force_laws(P, ops, gravity: bool, delayed_rear: bool, cores: tuple[str, ...] = (),
-                window: int = 0):
-    """The four connector user functions of spec section 2, reading their values from P.
-
-    window = 0: the sine road, u(t) = A sin(omega t); window > 0: a sampled profile, its
-    spline pieces under each wheel in P["road_front"], P["road_rear"] (`RoadWindows`).
-
-    Terms an option switches off are left out of the law when it is built (not multiplied by
-    zero at every call): each operation costs time in every RK stage (the linear core's test
-    and branch cost 15 % of an RK44 run, measured, so only the laws whose exponent is in
-    `cores` have them: at s_fs = 0.13, DELTA 1e-6, RK44 at 62.5 us, the core on the s_fs law
-    alone took 0.91x the time per step of cores on all six laws, median of 25 interleaved
-    pairs, results bit-identical).
-    """
-
-    def preload(name, D):  # static deflection (gravity option) + deflection from it
-        return P[name] + D if gravity else D
-
-    def power(k, n, D):
-        """k * sgn(D) * |D|**n, or inside its linear core (|D| < core_n, set by
-        `Truck.set_linear_core`) the line slope_n * D that meets it at |D| = core_n."""
-        law = P[k] * ops.sign(D) * ops.abs(D) ** P[n]
-        if n not in cores:
-            return law
-        return ops.if_then_else(ops.abs(D) < P[f"core_{n}"], P[f"slope_{n}"] * D, law)
-
-    def suspension_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        D_sf = preload("D0_sf", displacement[1])
-        return [0.0, power("k_fs", "s_fs", D_sf) + power("c_fs", "d_fs", velocity[1]), 0.0]
-
-    def suspension_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        D_sr = preload("D0_sr", displacement[1])
-        return [0.0, power("k_rs", "s_rs", D_sr) + power("c_rs", "d_rs", velocity[1]), 0.0]
-
-    def front_tire(displacement, velocity, u, du):  # the tire law on road height u, rate du
-        D_tf = preload("D0_tf", displacement) - u
-        dD_tf = velocity - du
-        return power("k_ft", "s_ft", D_tf) + P["c_ft"] * dD_tf
-
-    def rear_tire(t, displacement, velocity, u, du):
-        if delayed_rear:  # "zero-before-delay": no road before T_d
-            on = ops.step(t, P["t_rear_on"])
-            u, du = on * u, on * du
-        D_tr = preload("D0_tr", displacement) - u
-        dD_tr = velocity - du
-        return power("k_rt", "s_rt", D_tr) + P["c_rt"] * dD_tr
-
-    if window:  # a sampled profile: its spline pieces under each wheel (RoadWindows)
-        def road_at(W, s):
-            """(z, dz/ds) at distance s from the window W of pieces: a balanced tree of
-            comparisons with the pieces' ends picks the piece (log2(window) of them)."""
-            def piece(j):
-                x = s - W[j][1]
-                c0, c1, c2, c3 = (W[j][2 + i] for i in range(4))
-                return c0 + x * (c1 + x * (c2 + x * c3)), c1 + x * (2.0 * c2 + 3.0 * x * c3)
-
-            def tree(first, last):
-                if first == last:
-                    return piece(first)
-                mid = (first + last) // 2
-                below = s < W[mid][0]  # inside piece mid or before it
-                (z_low, dz_low), (z_high, dz_high) = tree(first, mid), tree(mid + 1, last)
-                return ops.if_then_else(below, z_low, z_high), ops.if_then_else(below, dz_low, dz_high)
-
-            return tree(0, window - 1)
-
-        def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-            z, dz = road_at(P["road_front"], P["speed"] * t)
-            return front_tire(displacement, velocity, z, P["speed"] * dz)
-
-        def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-            u, dz = road_at(P["road_rear"], P["speed"] * t - P["wheelbase"])
-            return rear_tire(t, displacement, velocity, u, P["speed"] * dz)
-
-        return suspension_front, suspension_rear, tire_front, tire_rear
-
-    def tire_front(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        A, w = P["A"], P["omega"]
-        return front_tire(displacement, velocity, A * ops.sin(w * t), A * w * ops.cos(w * t))
-
-    def tire_rear(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        A, w = P["A"], P["omega"]
-        return rear_tire(t, displacement, velocity, A * ops.sin(w * (t - P["T_d"])),
-                         A * w * ops.cos(w * (t - P["T_d"])))
-
-    return suspension_front, suspension_rear, tire_front, tire_rear
-
-
-def law_values(p: ParameterSet, gravity: bool, rear_road: str, linear_core: float = 0.0,
-               road: SineRoad | ProfileRoad | None = None) -> dict[str, float]:
-    """The values the force laws read, for one parameter set, model options and road
-    (default the spec's sine)."""
-    drive = Drive.of(p, rear_road, road)
-    values = {n: float(p[n]) for n in LAW_NAMES if n in p}
-    values["omega"] = drive.omega if isinstance(drive.road, SineRoad) else 0.0
-    values["speed"], values["wheelbase"] = drive.speed, drive.wheelbase
-    values["T_d"] = drive.delay
-    values["t_rear_on"] = values["T_d"] if rear_road == "zero-before-delay" else -1.0
-    values.update(core_values(p, gravity, linear_core))
-    return values
-
-
-def core_values(p: ParameterSet, gravity: bool, linear_core: float) -> dict[str, float]:
-    """The law values that depend on the linear core DELTA: each law with exponent n < 1 is
-    the line k * DELTA**(n - 1) * D inside |D| < DELTA (laws with n >= 1 keep core 0, so
-    they are never replaced), and the static deflections of the gravity option with it."""
-    if not (math.isfinite(linear_core) and 0.0 <= linear_core <= MAX_LINEAR_CORE):
-        raise ValueError(f"linear_core = {linear_core!r} must be in [0, {MAX_LINEAR_CORE:g}] "
-                         "(m, m/s)")
-    values = {}
-    for k, n in POWER_LAWS:
-        core = linear_core if p[n] < 1.0 else 0.0
-        values[f"core_{n}"] = core
-        values[f"slope_{n}"] = p[k] * core ** (p[n] - 1.0) if core > 0.0 else 0.0
-    D0 = static_deflections(p, linear_core) if gravity else (0.0, 0.0, 0.0, 0.0)
-    values.update(zip(("D0_sf", "D0_sr", "D0_tf", "D0_tr"), map(float, D0)))
-    return values
-
-
-def core_frequency(p: ParameterSet, linear_core: float) -> float:
-    """The highest angular frequency (rad/s) of a spring law's linear core, 0 if none.
-
-    Inside its core a spring with exponent n < 1 is linear with slope S = k * DELTA**(n-1);
-    on the mass it moves, mu, it oscillates at sqrt(S / mu): a tire moves its axle, a
-    suspension the axle against the body's mass at the attachment point, 1 / (1/m + a**2/J)
-    at the front (b at the rear), so mu is their reduced mass."""
-    if linear_core <= 0.0:
-        return 0.0
-
-    def reduced(m1, m2):
-        return m1 * m2 / (m1 + m2)
-
-    body_front = 1.0 / (1.0 / p.m + p.a ** 2 / p.J)
-    body_rear = 1.0 / (1.0 / p.m + p.b ** 2 / p.J)
-    masses = {"s_fs": reduced(p.m_f, body_front), "s_rs": reduced(p.m_r, body_rear),
-              "s_ft": p.m_f, "s_rt": p.m_r}
-    return max((math.sqrt(p[k] * linear_core ** (p[n] - 1.0) / masses[n])
-                for k, n in SPRING_LAWS if p[n] < 1.0), default=0.0)
-
-
-# A sampled road inside the tire laws. Exudyn's symbolic expressions index a vector by an
-# integer constant only, so a law cannot look up the spline piece under its wheel. Instead a
-# Python pre-step function (Exudyn calls it once per step with the step's end time; measured
-# 0.25 us per call) keeps per wheel a window of consecutive spline pieces, from the one
-# under the wheel at the step's start on, each in a named vector, and the law picks its piece
-# by comparing s with the pieces' ends: every RK stage and Newton iteration reads the exact
-# spline (firetruck_core.ProfileRoad.coefficients), and the vectors change only when the
-# wheel runs off its window (every few steps). One vector per piece: in Exudyn 1.13.6 a
-# recorded expression that reads an element of a named vector of more than 6 entries
-# crashes the process (free(): invalid pointer, measured), one of 6 works.
-PIECE = 6  # numbers per piece: end, base, c0, c1, c2, c3 (z = c0 + c1 x + ..., x = s - base)
-MIN_WINDOW = 4  # pieces: one step at 2.5 ms and 60 m/s on a 0.05 m profile touches 4
-
-
-def window_size(road: SineRoad | ProfileRoad, speed: float, h_max: float) -> int:
-    """Pieces per wheel window for steps up to h_max (s) at `speed` (m/s); 0 on the sine road.
-
-    A power of two (a balanced comparison tree), at least the pieces one step can touch."""
-    if isinstance(road, SineRoad):
-        return 0
-    need = math.ceil(speed * h_max / road.spacing) + 1
-    size = MIN_WINDOW
-    while size < need:
-        size *= 2
-    return size
-
-
-@functools.lru_cache(maxsize=4)
-def _pieces(road: ProfileRoad, size: int) -> list[list[float]]:
-    """The extended profile's pieces as rows (end, base, c0, c1, c2, c3), padded by `size`
-    copies of the last so that a window from any piece fits; once per road and window size
-    (~16 MB for a generated road, shared by the systems)."""
-    n = road.z.size
-    table = np.zeros((n + 1 + size, PIECE))
-    knots = road.start + road.spacing * np.arange(n)
-    table[0] = (road.start, road.start, road.z[0], 0.0, 0.0, 0.0)
-    table[1:n, 0], table[1:n, 1], table[1:n, 2:] = knots[1:], knots[:-1], road.coefficients
-    table[n:] = (math.inf, road.end, float(road.elevation(road.end)), 0.0, 0.0, 0.0)
-    return table.tolist()
-
-
-class RoadWindows:
-    """The spline pieces under the two wheels, kept current by Exudyn's pre-step function.
-
-    Pieces of the extended profile: 0 = flat before its start (z of the first sample),
-    1 .. n-1 = the spline's intervals, n = flat after its end (z of the last sample), as
-    firetruck_core.ProfileRoad evaluates it. A window of `size` pieces starts at the piece
-    under the wheel at the earliest time the step can need, min(previous step's end,
-    t - h); it is moved when the wheel reaches the end of its last piece."""
-
-    def __init__(self, size: int, vectors: dict, symbolic: bool):
-        self.size, self.vectors, self.symbolic = size, vectors, symbolic
-        self.h = self.t_prev = self.t_valid = 0.0
-
-    def set_road(self, road: ProfileRoad, speed: float, wheelbase: float) -> None:
-        self.speed, self.offsets = speed, {"road_front": 0.0, "road_rear": wheelbase}
-        self.table = _pieces(road, self.size)
-        self.start, self.spacing, self.n = road.start, road.spacing, road.z.size
-
-    def piece(self, s: float) -> int:
-        if s < self.start:
-            return 0
-        return min(int((s - self.start) / self.spacing) + 1, self.n)
-
-    def begin(self, h: float) -> None:
-        """Before a run with steps up to h from t = 0 (the solver evaluates t = 0 first)."""
-        need = math.ceil(self.speed * h / self.spacing) + 1
-        if need > self.size:
-            raise SolveFailed(f"a step of {h:g} s at {self.speed:g} m/s crosses {need} pieces of "
-                              f"the {self.spacing:g} m road profile; this system's window holds "
-                              f"{self.size} (built for smaller steps)")
-        self.h, self.t_prev = h, 0.0
-        self.cover(0.0, h)
-
-    def pre_step(self, mbs, t: float) -> bool:
-        if t >= self.t_valid:
-            self.cover(min(self.t_prev, t - self.h), t)
-        self.t_prev = t
-        return True
-
-    def cover(self, t_low: float, t_high: float) -> None:
-        """Windows that hold both wheels' pieces over [t_low, t_high]."""
-        valid = math.inf
-        for name, offset in self.offsets.items():
-            first = self.piece(self.speed * t_low - offset)
-            if self.piece(self.speed * t_high - offset) >= first + self.size:
-                raise SolveFailed(f"a step to t = {t_high:g} s crosses more than {self.size} "
-                                  "pieces of the road profile")
-            window = self.table[first: first + self.size]
-            if self.symbolic:
-                for vector, piece in zip(self.vectors[name], window):
-                    vector.SetVector(piece)
-            else:
-                self.vectors[name] = window
-            end = window[-1][0]  # the last piece's end
-            valid = min(valid, (end + offset) / self.speed)
-        self.t_valid = valid
-
 
 class Truck:
-    """One Exudyn system of the truck; `run()` re-parameterises it in place and integrates."""
+    """One Exudyn system of the truck, built once, re-parameterised in place for every run.
+
+    The model options shape the force laws and items, so a system is built per option set
+    (`mbs_model.truck` keeps one per process and option set).
+
+    Parameters
+    ----------
+    user_functions : str
+        "symbolic" (exudyn.symbolic expressions, evaluated in C++) or "python" (the same
+        law code as Python callbacks).
+    gravity : bool
+        With weights on the vertical coordinates and the springs at their static deflection.
+    rear_road : str
+        "as-written" or "zero-before-delay".
+    cores : tuple of str
+        The exponents whose laws have the linear core (`set_linear_core`; the others pay
+        no test for it).
+    window : int
+        0 for the sine road, else the tire laws read a sampled profile through windows of
+        this many spline pieces (`window_size`, `RoadWindows`).
+
+    Examples
+    --------
+    >>> from firetruck_core import nominal
+    >>> system = Truck("symbolic")
+    >>> system.set_parameters(nominal())
+    >>> t, states, acc, steps, evaluations, wall = system.run("RK44", 1e-3, 0.1, 0.01)
+    >>> t.size, states.shape, steps
+    (11, (11, 8), 100)
+    """
 
     def __init__(self, user_functions: str = "symbolic", gravity: bool = False,
                  rear_road: str = "as-written", cores: tuple[str, ...] = (), window: int = 0):
         if user_functions not in USER_FUNCTIONS:
             raise ValueError(f"user_functions {user_functions!r} is not one of "
                              f"{', '.join(USER_FUNCTIONS)}")
-        # The model options shape the force laws and items, so a system is built per option
-        # set; `cores`: the exponents whose laws have the linear core (`set_linear_core`;
-        # the others pay no test for it); `window`: 0 for the
-        # sine road, else the tire laws read a sampled profile through windows of this many
-        # spline pieces (`window_size`, `RoadWindows`).
         self.user_functions, self.gravity, self.rear_road = user_functions, gravity, rear_road
         unknown = set(cores) - {n for _, n in POWER_LAWS}
         if unknown:
@@ -379,19 +102,35 @@ class Truck:
         self.cores, self.window = tuple(cores), window
         self.mass = 1.0  # superstructure mass of the current parameters (x_m'' from forces)
         self.SC = exu.SystemContainer()
-        self.mbs = mbs = self.SC.AddSystem()
-        if user_functions == "symbolic":
+        self.mbs = self.SC.AddSystem()
+        symbolic = user_functions == "symbolic"
+        if symbolic:
             self.P = {n: esym.Real(n, 0.0) for n in LAW_NAMES}
             self.P.update({n: [esym.Vector(f"{n}_{j}", [0.0] * PIECE) for j in range(window)]
                            for n in ("road_front", "road_rear") if window})
-            ops = _SymbolicOps
         else:
             self.P = {n: 0.0 for n in LAW_NAMES}
-            ops = _PythonOps
-        laws = _force_laws(self.P, ops, gravity, rear_road == "zero-before-delay", self.cores,
-                           window)
-        self.roads = RoadWindows(window, self.P, user_functions == "symbolic") if window else None
+        laws = force_laws(self.P, SymbolicOps if symbolic else PythonOps, gravity,
+                          rear_road == "zero-before-delay", self.cores, window)
+        self.roads = RoadWindows(window, self.P, symbolic) if window else None
+        # Items in the order they always had: their numbers are the system's layout.
+        markers = self._add_bodies()
+        self._add_connectors(laws, markers)
+        # Gravity: a weight on each vertical coordinate (no load items without it: each costs
+        # time in every RK stage).
+        self.weights = [self.mbs.AddLoad(LoadCoordinate(markerNumber=markers[m], load=0.0))
+                        for m in ("body_y", "front_q", "rear_q")] if gravity else []
+        self._add_sensors()
+        if window:
+            self.mbs.SetPreStepUserFunction(self.roads.pre_step)
+        self.mbs.Assemble()
+        self._solver_settings()
 
+    def _add_bodies(self) -> dict[str, int]:
+        """The ground, the superstructure and the two axles with their markers; returns the
+        markers the connectors and weights attach to, by name (the body's attachment points
+        are self.m_body_front, self.m_body_rear: `set_parameters` moves them)."""
+        mbs = self.mbs
         mbs.AddObject(ObjectGround())
         n_ground = mbs.AddNode(NodePointGround())
         self.n_body = mbs.AddNode(NodeRigidBody2D())
@@ -411,28 +150,32 @@ class Truck:
         m_front_q = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_front, coordinate=0))
         m_rear_q = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_rear, coordinate=0))
         m_body_y = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=self.n_body, coordinate=1))
+        return {"front": m_front, "rear": m_rear, "ground": m_ground, "front_q": m_front_q,
+                "rear_q": m_rear_q, "body_y": m_body_y}
 
+    def _add_connectors(self, laws, markers: dict[str, int]) -> None:
+        """The two suspensions and two tires with the force laws `laws` (self.connectors)."""
+        m = markers
         # Marker order axle -> body: displacement = body point - axle = D_s (extension > 0).
         items = [
-            (ObjectConnectorCartesianSpringDamper, [m_front, self.m_body_front], laws[0]),
-            (ObjectConnectorCartesianSpringDamper, [m_rear, self.m_body_rear], laws[1]),
-            (ObjectConnectorCoordinateSpringDamper, [m_ground, m_front_q], laws[2]),
-            (ObjectConnectorCoordinateSpringDamper, [m_ground, m_rear_q], laws[3]),
+            (ObjectConnectorCartesianSpringDamper, [m["front"], self.m_body_front], laws[0]),
+            (ObjectConnectorCartesianSpringDamper, [m["rear"], self.m_body_rear], laws[1]),
+            (ObjectConnectorCoordinateSpringDamper, [m["ground"], m["front_q"]], laws[2]),
+            (ObjectConnectorCoordinateSpringDamper, [m["ground"], m["rear_q"]], laws[3]),
         ]
         self._symbolic = []  # the recorded expression trees must outlive the system
         self.connectors = []
         for cls, markers, law in items:
-            if user_functions == "symbolic":
-                law = CreateSymbolicUserFunction(mbs, law, "springForceUserFunction",
+            if self.user_functions == "symbolic":
+                law = CreateSymbolicUserFunction(self.mbs, law, "springForceUserFunction",
                                                  itemTypeName=cls.__name__)
                 self._symbolic.append(law)
-            self.connectors.append(mbs.AddObject(cls(markerNumbers=markers,
-                                                     springForceUserFunction=law)))
+            self.connectors.append(self.mbs.AddObject(cls(markerNumbers=markers,
+                                                          springForceUserFunction=law)))
 
-        # Gravity: a weight on each vertical coordinate (no load items without it: each costs
-        # time in every RK stage).
-        self.weights = [mbs.AddLoad(LoadCoordinate(markerNumber=m, load=0.0))
-                        for m in (m_body_y, m_front_q, m_rear_q)] if gravity else []
+    def _add_sensors(self) -> None:
+        """The sensors a run reads its samples from (`_samples`): self.sensors."""
+        mbs = self.mbs
 
         def sensor(node, kind):
             return mbs.AddSensor(SensorNode(nodeNumber=node, outputVariableType=kind,
@@ -456,10 +199,10 @@ class Truck:
                 objectNumber=self.connectors[1], outputVariableType=V.Force,
                 storeInternal=True, writeToFile=False)),
         }
-        if window:
-            mbs.SetPreStepUserFunction(self.roads.pre_step)
-        mbs.Assemble()
 
+    def _solver_settings(self) -> None:
+        """The explicit solver and its settings (self.solver, self.settings) and the implicit
+        solver's own (self.implicit_settings)."""
         self.settings = ss = exu.SimulationSettings()
         ss.timeIntegration.verboseMode = 0
         ss.timeIntegration.adaptiveStep = False  # fixed-step RK: sensors land on the grid
@@ -484,9 +227,19 @@ class Truck:
                        road: SineRoad | ProfileRoad | None = None) -> None:
         """Re-parameterise the existing system in place (no new items, no rebuild).
 
-        The model options and the road's kind must be the ones the system was built for
-        (`simulate.truck`; road None = the parameter set's sine); the linear core is off
-        (DELTA 0, the spec's laws) until `set_linear_core`."""
+        The linear core is off (DELTA 0, the spec's laws) until `set_linear_core`.
+
+        Parameters
+        ----------
+        p : ParameterSet
+            The truck's parameters.
+        gravity, rear_road : bool, str
+            The model options; they must be the ones the system was built for
+            (`mbs_model.truck`), else ValueError.
+        road : SineRoad, ProfileRoad or None
+            The road, of the kind the system was built for (a profile needs `window` > 0);
+            None: the parameter set's sine.
+        """
         if (gravity, rear_road) != (self.gravity, self.rear_road):
             raise ValueError(f"this system was built for gravity={self.gravity}, "
                              f"rear_road={self.rear_road!r}; got gravity={gravity}, "
@@ -513,7 +266,8 @@ class Truck:
             self.roads.set_road(road, p.v_ms, p.L)
 
     def set_linear_core(self, linear_core: float) -> None:
-        """Change the linear core DELTA of the current parameters in place (no rebuild)."""
+        """Change the linear core DELTA (m, m/s) of the current parameters in place (no
+        rebuild); ValueError if a law with an exponent below 1 has no core in this system."""
         self._check_core(linear_core)
         self._set_values(core_values(self.params, self.gravity, linear_core))
 
@@ -533,14 +287,30 @@ class Truck:
 
     def run(self, method: str, h: float, t_end: float, dt: float,
             end_of_step_accelerations: bool = False):
-        """Integrate from rest with fixed step h; sensors every dt.
+        """Integrate from rest with a fixed step; sensors every dt.
 
         x_m'' at the samples: from the suspension force sensors (default), or from the body
         node's acceleration sensor with Exudyn's end-of-step RHS evaluation (one more per step);
         both are the acceleration at the sample's state and agree to round-off.
 
-        Returns (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s);
-        raises SolveFailed with the reason when Exudyn fails or the result is not finite.
+        Parameters
+        ----------
+        method : str
+            "RK44" or "RK67" (METHODS).
+        h, t_end, dt : float
+            The step, which must divide dt, the record's end and the output step (s).
+        end_of_step_accelerations : bool
+            x_m'' from the acceleration sensor instead of the forces.
+
+        Returns
+        -------
+        tuple
+            (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s).
+
+        Raises
+        ------
+        SolveFailed
+            With the reason (Diverged: a non-finite result, a smaller step may do).
         """
         ss = self.settings
         ss.timeIntegration.solverType = METHODS[method]
@@ -579,17 +349,30 @@ class Truck:
         """Integrate from rest with Exudyn's implicit trapezoidal rule and Newton.
 
         The trapezoidal rule is generalized-alpha with spectral radius 1 (no numerical
-        damping): with 0.6-0.9 its RMS error under step halving was erratic, with 1 it fell
-        steadily (measured at d_rs = 0.11). Modified Newton with the numerical Jacobian of
-        the user-function connectors; its difference quotient must stay inside the linear
-        core (DELTA down to 1e-8 m/s): with Exudyn's default epsilon (1e-7 * max(0.01, |q|))
-        Newton failed step after step at DELTA = 1e-7 (a 5 s record took 400 s), with
-        epsilon <= 1e-3 * DELTA * max(1e-4, |q|) it took 0.25 s. Where Newton fails anyway
-        Exudyn halves the step (adaptiveStep) and recovers; each output interval is solved to
-        its end (SolveSteps up to k*dt), so the samples land on the grid.
+        damping: smaller radii made the step error erratic). Modified Newton with the
+        numerical Jacobian of the user-function connectors; its difference quotient must
+        stay inside the linear core (DELTA down to 1e-8 m/s), so its epsilon is at most
+        1e-3 * DELTA * max(1e-4, |q|) (with Exudyn's default Newton failed step after step
+        there; the figures: docs/mbs.md, the stiff path). Where Newton fails anyway Exudyn
+        halves the step (adaptiveStep) and recovers.
 
-        Returns (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s) as `run`,
-        function_evaluations = Newton iterations; raises SolveFailed with the reason.
+        Parameters
+        ----------
+        h, t_end, dt : float
+            The first step, the record's end and the output step (s).
+        linear_core : float
+            The DELTA the laws are set to (`set_linear_core`), for Newton's epsilon.
+
+        Returns
+        -------
+        tuple
+            (t, states (n, 8), x_m'' (n,), steps, function_evaluations, wall_s) as `run`,
+            function_evaluations = Newton iterations.
+
+        Raises
+        ------
+        SolveFailed
+            With the reason (Diverged for a non-finite result).
         """
         ss = self.implicit_settings
         ti = ss.timeIntegration
@@ -601,9 +384,20 @@ class Truck:
         epsilon.minimumCoordinateSize = 1e-4 if linear_core > 0 else 1e-2
         label = f"Exudyn implicit trapezoidal h={h:g}"
         solver = exu.MainSolverImplicitSecondOrder()  # a fresh one per run: 20 us
-        steps = 0
         if self.window:
             self.roads.begin(h)
+        success, steps, wall = self._solve_intervals(solver, ss, t_end, dt, label)
+        if not success:
+            raise SolveFailed(f"{label} stopped at t = {solver.it.currentTime:.6g} s: "
+                              f"{solver.GetErrorString().strip() or 'no message'}")
+        t, states, acc = self._samples(t_end, dt, label, False)
+        return t, states, acc, steps, int(solver.it.newtonStepsCount), wall
+
+    def _solve_intervals(self, solver, ss, t_end: float, dt: float, label: str):
+        """Solve each output interval to its end (SolveSteps up to k*dt), so the samples land
+        on the grid: (success, steps, wall_s). An interrupt propagates; any other exception
+        is SolveFailed with the reason."""
+        steps = 0
         start = time.perf_counter()
         try:
             self.mbs.Assemble()
@@ -623,12 +417,7 @@ class Truck:
                 raise interrupt from None
             raise SolveFailed(f"{label}: {type(exc).__name__}: "
                               f"{str(exc).strip() or 'no message'}") from None
-        wall = time.perf_counter() - start
-        if not success:
-            raise SolveFailed(f"{label} stopped at t = {solver.it.currentTime:.6g} s: "
-                              f"{solver.GetErrorString().strip() or 'no message'}")
-        t, states, acc = self._samples(t_end, dt, label, False)
-        return t, states, acc, steps, int(solver.it.newtonStepsCount), wall
+        return success, steps, time.perf_counter() - start
 
     def _samples(self, t_end: float, dt: float, label: str, end_of_step_accelerations: bool):
         """(t, states, x_m'') at the output grid from the sensors; SolveFailed if off the grid.
