@@ -36,7 +36,7 @@ def model_list(text: str) -> tuple:
     try:
         return api.model_names(text)
     except (ValueError, TypeError) as exc:
-        raise UsageError(f"--model {exc}") from None
+        raise UsageError(f"--model {str(exc).removeprefix('model ')}") from None
 
 
 def _usage(call, *args, **kwargs):

@@ -39,6 +39,7 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from firetruck_core import Scenario
 from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 
@@ -52,9 +53,10 @@ MODELS = tuple(TRUCKS)
 PACKAGE = {m: pkg for m, (pkg, _, _) in TRUCKS.items()}
 KINEMATICS = {m: kin for m, (_, kin, _) in TRUCKS.items()}
 DISTRIBUTIONS = {m: dists for m, (_, _, dists) in TRUCKS.items()}
-# Options that say what is simulated (not how): in a plan of several models each must
-# take them, or the models would answer different questions.
-MODEL_DEFINING = ("gravity", "rear_road", "road", "rms_t_start", "grid")
+# Options that say what is simulated (not how), the fields of the Scenario both trucks'
+# Settings build on: in a plan of several models each must take them, or the models would
+# answer different questions.
+MODEL_DEFINING = tuple(f.name for f in dataclasses.fields(Scenario))
 
 
 def package(model: str):
