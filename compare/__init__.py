@@ -2,13 +2,15 @@
 agreement and reports.
 
 The Python API (see compare.api): simulate, verification_ladder, OAT, StudyResult; the
-global methods Morris, Sobol and GlobalResult; from compare.models, Truck (a truck with
+global methods Morris, Sobol, FAST, Delta, PAWN and GlobalResult (open_result reads
+either kind of store); from compare.models, Truck (a truck with
 options of its own) and Outcome (for a model that reports its own status). Loaded on first use, so that `python -m compare` can install
 its signal handling before the models (numba, Exudyn) are imported.
 """
 
-__all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "Truck",
-           "parameters", "simulate", "verification_ladder"]
+__all__ = ["OAT", "Delta", "FAST", "GlobalResult", "Morris", "Outcome", "PAWN", "Sobol",
+           "StudyResult", "Truck", "open_result", "parameters", "simulate",
+           "verification_ladder"]
 
 
 def __getattr__(name):

@@ -63,6 +63,9 @@ from compare.store import StoreError, StoreLocked, StoreWriteError
 # What the command line takes from here (it imports nothing else of the engine).
 GSA_METHODS = tuple(designs.METHODS)
 DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = GlobalPlan.DEFAULT_TRAJECTORIES, GlobalPlan.DEFAULT_SAMPLES
+DEFAULT_SIZES = GlobalPlan.DEFAULT_SIZES
+ArgumentError, cli_message = designs.ArgumentError, designs.cli_message
+parse_groups, groups_from_toml = designs.parse_groups, designs.groups_from_toml
 DEFAULT_RANGE = designs.DEFAULT_RANGE
 LADDER_MODELS = tuple(verify.MODELS)
 TRUCKS = models.MODELS
@@ -71,12 +74,14 @@ parse_range, parse_bounds, describe_holder = designs.parse_range, designs.parse_
     store.describe_holder
 executor_factory = executors.executor_factory
 
-__all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METHODS",
+__all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_SIZES", "DEFAULT_TRAJECTORIES",
+           "GLOBAL_STUDIES", "GSA_METHODS", "ArgumentError", "Delta", "FAST", "PAWN",
            "LADDER_MODELS", "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "ExecutorUnavailable",
            "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
            "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
            "T_STUDY", "Truck", "WriteError", "compare_stores", "default_hard_wall_s", "model_names", "describe_holder",
-           "executor_factory", "ladder", "modes", "open_result", "run_models", "parameters", "parse_bounds",
+           "cli_message", "executor_factory", "groups_from_toml", "ladder", "modes", "open_result",
+           "run_models", "parameters", "parse_bounds", "parse_groups",
            "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
            "write_report"]
 
@@ -530,13 +535,57 @@ def _base(models_, base):
     return base
 
 
+class _Problem:
+    """A study's `problem`: what was given as ``problem=`` (`given`: a SALib ProblemSpec, its
+    dict, or None), and, called, the design's problem as a SALib ``ProblemSpec``."""
+
+    def __init__(self, study, given):
+        self.study, self.given = study, given
+
+    def __call__(self):
+        """The design's problem (names, bounds, groups) as a SALib ``ProblemSpec``, to check
+        the design in SALib directly (see the study's `matrix`)."""
+        from SALib import ProblemSpec
+
+        return ProblemSpec(self.study.plan().design.problem.salib())
+
+    def __eq__(self, other):
+        return isinstance(other, _Problem) and self.given == other.given
+
+    def __repr__(self):
+        return repr(self.given)
+
+
+class _ProblemField:
+    """The `problem` field of a global study: set with ``problem=...``, read as a `_Problem`
+    (``study.problem()`` exports the design's ProblemSpec, ``study.problem.given`` is what
+    was given); its default (the class's) is None."""
+
+    def __set_name__(self, owner, name):
+        self.key = f"_{name}_given"
+
+    def __get__(self, study, owner=None):
+        if study is None:
+            return None  # the dataclass's default
+        return _Problem(study, study.__dict__.get(self.key))
+
+    def __set__(self, study, value):
+        study.__dict__[self.key] = value.given if isinstance(value, _Problem) else value
+
+
 @dataclass
 class _Global:
-    """What Morris and Sobol' studies share: models, parameters, ranges, seed, settings.
+    """What every global study shares: models, parameters, ranges, groups, seed, settings.
 
     Each parameter varies uniformly within `range` percent of its base value, or
     within `bounds[name] = (low, high)` where given; `options` and `output` as for OAT
-    (`accuracy` defaults to `STUDY_ACCURACY`).
+    (`accuracy` defaults to `STUDY_ACCURACY`). `groups` (Morris and Sobol'): ``"truck"``
+    (the trucks' natural groups), a mapping group -> parameters (a parameter in none is a
+    group of its own) or SALib's list of a group per parameter. `problem`: a SALib
+    ``ProblemSpec`` or its ``{"names", "bounds", "groups"}`` dict, instead of `params`,
+    `bounds` and `groups` (uniform distributions only); ``study.problem()`` gives the
+    design's problem back as a ``ProblemSpec``, and ``study.matrix()`` its sample matrix,
+    so that the design can be checked in SALib directly.
     """
 
     models: object = "analytic"
@@ -548,6 +597,8 @@ class _Global:
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
     output: str = "rms"
+    groups: object = None
+    problem: Mapping | None = _ProblemField()
 
     def plan(self) -> GlobalPlan:
         """The plan (validated: a bad value is a ValueError naming it).
@@ -556,9 +607,53 @@ class _Global:
         -------
         compare.engine.plan.GlobalPlan
         """
-        return GlobalPlan(method=self.method, range_pct=tuple(self.range),
-                          bounds=dict(self.bounds or {}), seed=self.seed, **self._size(),
-                          **_common(self))
+        params, bounds, groups = self._problem_arguments()
+        common = _common(self)
+        if self.problem.given is not None:
+            common["params"] = params
+        if isinstance(groups, str) and groups != "truck":
+            raise designs.argument_error("{groups} {g!r}: give \"truck\", a mapping group -> "
+                                         "parameters or SALib's list of a group per parameter",
+                                         g=groups)
+        return GlobalPlan(method=self.method, range_pct=tuple(self.range), bounds=bounds,
+                          seed=self.seed, groups=groups, **self._size(), **common)
+
+    def _problem_arguments(self) -> tuple:
+        """(params, bounds, groups) from `problem`, or as given."""
+        problem = self.problem.given
+        if problem is None:
+            if self.bounds is not None and not isinstance(self.bounds, Mapping):
+                raise TypeError("bounds must be a mapping of parameter names to (low, high); "
+                                f"got {type(self.bounds).__name__}")
+            return self.params, dict(self.bounds or {}), self.groups
+        if self.params is not None or self.bounds or self.groups is not None:
+            raise ValueError("problem gives the parameters, their bounds and groups: give "
+                             "problem, or params, bounds and groups, not both")
+        if not isinstance(problem, Mapping):
+            raise TypeError("problem must be a SALib ProblemSpec or a dict with names and "
+                            f"bounds (and groups); got {type(problem).__name__}")
+        names, bounds = problem.get("names"), problem.get("bounds")
+        if names is None or bounds is None:
+            raise ValueError("problem needs 'names' and 'bounds' (SALib's problem keys)")
+        if isinstance(names, str) or len(names) != len(bounds):
+            raise ValueError(f"problem has {len(names)} names and {len(bounds)} bounds")
+        if problem.get("num_vars") not in (None, len(names)):
+            raise ValueError(f"problem: num_vars {problem['num_vars']!r} but {len(names)} "
+                             "names")
+        dists = problem.get("dists")
+        if dists is not None and any(d != "unif" for d in dists):
+            raise ValueError("problem: every parameter varies uniformly within its bounds "
+                             "here (dists 'unif'); got "
+                             + ", ".join(sorted({str(d) for d in dists if d != "unif"})))
+        groups = problem.get("groups")
+        groups = None if not groups or list(groups) == list(names) else list(groups)
+        return tuple(names), {n: tuple(b) for n, b in zip(names, bounds)}, groups
+
+    def matrix(self):
+        """SALib's sample matrix of the design (one row per run of a model, in sample id
+        order; the columns the parameters varied), as ``ProblemSpec.sample_*`` gives it
+        with the same size and seed."""
+        return self.plan().design.matrix.copy()
 
     def n_runs(self) -> int:
         """The number of runs of the whole study (all models)."""
@@ -567,17 +662,25 @@ class _Global:
     def cost(self) -> str:
         """What the study costs in runs, in one line (said before it starts)."""
         plan = self.plan()
-        d, design = len(plan.params), plan.design
-        per_model = (f"r (D + 1) = {design.trajectories} x {d + 1}" if plan.method == "morris"
-                     else f"N (2D + 2) = {design.n} x {2 * d + 2}")
+        design = plan.design
+        g, grouped = len(design.labels), bool(design.problem.groups)
+        f = "G" if grouped else "D"
+        per_model = {"morris": lambda: f"r ({f} + 1) = {design.trajectories} x {g + 1}",
+                     "sobol": lambda: f"N (2{f} + 2) = {design.n} x {2 * g + 2}",
+                     "fast": lambda: f"N D = {design.n} x {len(design.problem.names)}",
+                     }.get(plan.method, lambda: f"N = {design.n}")()
         return (f"{plan.method} on {', '.join(plan.models)}: {per_model} = {design.size()} "
-                f"runs per model, {plan.n_runs()} runs in all (those already in the store "
-                "are not rerun)")
+                f"runs per model" + (f" (G = {g} groups)" if grouped else "")
+                + f", {plan.n_runs()} runs in all (those already in the store are not rerun)")
 
     def run(self, out: str | Path | None = None, *, jobs: int = 1, executor=None,
             progress: bool = False, oat: str | Path | None = None,
             hard_wall_s: float | None = None, make_executor=None) -> "GlobalResult":
         """Run what is not yet in the store `out`.
+
+        A store of the same study at a smaller size (fewer Morris trajectories or Sobol'
+        base samples, the same seed and bounds) grows: its runs are kept, only the new
+        samples run.
 
         Parameters
         ----------
@@ -607,14 +710,15 @@ def _size(name: str, value):
 
 @dataclass
 class Morris(_Global):
-    """Morris' elementary effects (SALib) on `trajectories` trajectories: r (D + 1) runs.
+    """Morris' elementary effects (SALib) on `trajectories` trajectories: r (D + 1) runs
+    (r (G + 1) with G groups).
 
     Parameters
     ----------
-    models, params, bounds, range, seed, base, kinematics, options, output
+    models, params, bounds, range, seed, base, kinematics, options, output, groups, problem
         As for `Sobol` (see `_Global`).
     trajectories : int
-        r, the number of trajectories (>= 1).
+        r, the number of trajectories (>= 2); raised on an existing store, the store grows.
 
     Example
     -------
@@ -638,8 +742,11 @@ class Sobol(_Global):
     ----------
     models, params, bounds, range, seed, base, kinematics, options, output
         As for `OAT`; `bounds` absolute per parameter, else `range` in percent of the base.
+    groups, problem
+        See `_Global`.
     samples : int
-        N, a power of 2: N (2D + 2) runs.
+        N, a power of 2: N (2D + 2) runs (N (2G + 2) with G groups); raised on an existing
+        store, the store grows.
 
     Example
     -------
@@ -653,6 +760,73 @@ class Sobol(_Global):
 
     def _size(self) -> dict:
         return {"n": _size("samples", self.samples)}
+
+
+@dataclass
+class FAST(_Global):
+    """The extended FAST (eFAST, SALib): S1 and ST from one search curve of N = `samples`
+    points per parameter, N D runs. No groups; a new N is a new design.
+
+    Parameters
+    ----------
+    models, params, bounds, range, seed, base, kinematics, options, output, problem
+        See `_Global`.
+    samples : int
+        N per parameter, > 4 M^2 = 64 (M = 4 harmonics).
+    """
+
+    samples: int = GlobalPlan.DEFAULT_SIZES["fast"]
+
+    method = "fast"
+
+    def _size(self) -> dict:
+        return {"n": _size("samples", self.samples)}
+
+
+@dataclass
+class Delta(_Global):
+    """Borgonovo's moment-independent delta and S1 (SALib.analyze.delta) from a Latin
+    hypercube of N = `samples` runs. No groups; a new N is a new design.
+
+    Parameters
+    ----------
+    models, params, bounds, range, seed, base, kinematics, options, output, problem
+        See `_Global`.
+    samples : int
+        N, at least 100.
+    """
+
+    samples: int = GlobalPlan.DEFAULT_SIZES["delta"]
+
+    method = "delta"
+
+    def _size(self) -> dict:
+        return {"n": _size("samples", self.samples)}
+
+
+@dataclass
+class PAWN(_Global):
+    """PAWN (SALib.analyze.pawn): the Kolmogorov-Smirnov distance of the output's
+    distribution conditioned on 10 slices of each parameter (median, mean, ...), from a
+    Latin hypercube of N = `samples` runs. No groups; a new N is a new design.
+
+    Parameters
+    ----------
+    models, params, bounds, range, seed, base, kinematics, options, output, problem
+        See `_Global`.
+    samples : int
+        N, at least 50.
+    """
+
+    samples: int = GlobalPlan.DEFAULT_SIZES["pawn"]
+
+    method = "pawn"
+
+    def _size(self) -> dict:
+        return {"n": _size("samples", self.samples)}
+
+
+GLOBAL_STUDIES = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}
 
 
 class _Result:
@@ -733,6 +907,7 @@ class GlobalResult(_Result):
             if r["indices"] is None:
                 continue
             rank = {p: i + 1 for i, p in enumerate(gsa.ranking(r["indices"], self.method))}
+            # (the parameters, or the groups of a grouped study)
             records += [{"model": m, "param": p, **x, "rank": rank[p]}
                         for p, x in r["indices"].items()]
         return pd.DataFrame(records).set_index(["model", "param"]) if records else pd.DataFrame()
@@ -749,7 +924,7 @@ class GlobalResult(_Result):
         records = []
         for p, r in agr["params"].items():
             row = {"param": p, f"rank_{a}": r["rank"][0], f"rank_{b}": r["rank"][1]}
-            for k in ("mu_star", "S1", "ST"):
+            for k in ("mu_star", "S1", "ST", "delta", "median"):
                 if k in r:
                     row.update({f"{k}_{a}": r[k][0], f"{k}_{b}": r[k][1],
                                 f"{k}_diff": r[f"{k}_diff"],
@@ -777,11 +952,52 @@ class GlobalResult(_Result):
         return pd.DataFrame(records).set_index(["model", "param"])
 
     def figures(self):
-        """(the mu*-sigma plane or the S1/ST bars,) as matplotlib Figures."""
+        """(the method's index figure,) as matplotlib Figures: the mu*-sigma plane (Morris)
+        or the indices' bars; see `plot_indices`, `plot_convergence`, `plot_s2` for one on
+        Axes of yours."""
         return (gsa_report.figure(self.report),)
 
+    def plot_indices(self, ax=None, model: str | None = None):
+        """The method's index figure on `ax` (a new Figure's if None); returns the Axes."""
+        return gsa_report.plot_indices(self.report, ax, model)
+
+    def plot_convergence(self, ax=None, model: str | None = None, index: str | None = None):
+        """`index` (default the main one) of each factor against the number of samples it
+        is recomputed from, with its 95 % interval, on `ax`; returns the Axes."""
+        return gsa_report.plot_convergence(self.report, ax, model, index)
+
+    def plot_s2(self, ax=None, model: str | None = None):
+        """Sobol's second-order indices as a heatmap on `ax`; returns the Axes."""
+        return gsa_report.plot_s2(self.report, ax, model)
+
+    @property
+    def warnings(self) -> list[str]:
+        """What must not be read past in the indices, one line each (empty: nothing)."""
+        return self.report["warnings"]
+
+    def convergence(self):
+        """Per model, factor and subset size: the main indices recomputed on the first runs
+        (no new runs) with their intervals and whether each has settled, as a DataFrame
+        (empty for a method without, eFAST)."""
+        import pandas as pd
+
+        records = []
+        for m, r in self.report["results"].items():
+            conv = r["convergence"]
+            if not conv:
+                continue
+            for f, series in conv["indices"].items():
+                for i, n in enumerate(conv["sizes"]):
+                    records.append({"model": m, "factor": f, "size": n,
+                                    **{k: v[i] for k, v in series.items()},
+                                    **{f"settled_{k}": v for k, v in
+                                       conv["settled"][f].items()}})
+        return (pd.DataFrame(records).set_index(["model", "factor", "size"]) if records
+                else pd.DataFrame())
+
     def summary(self) -> str:
-        """One line: each model's parameters by the main index (the three first)."""
+        """One line: each model's parameters by the main index (the three first), and the
+        warnings."""
         return gsa_report.summary_line(self.report, self.report_command())
 
     def write_report(self) -> Path:
@@ -903,7 +1119,7 @@ def write_report(directory: str | Path, output: str = "rms",
         return {"global": True, "report": rep, "markdown": text,
                 "json": gsa_report.to_json(rep),
                 "files": [report.REPORT_MD, report.REPORT_JSON,
-                          gsa_report.FIGURE[rep["method"]]]}
+                          *gsa_report.figure_names(rep)]}
     rep, text = report.write(directory, output)
     return {"global": False, "report": rep, "markdown": text, "json": report.to_json(rep),
             "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}

@@ -253,3 +253,18 @@ DEFAULT_SET = "hajdu2019"
 def nominal() -> ParameterSet:
     """The paper's Table 1 with the spec's inferred road (A = 0.02 m, lambda = 20 m, v = 50 km/h)."""
     return named_set(DEFAULT_SET)
+
+
+# The trucks' parameters in their natural groups (a grouped global study, `gsa --groups
+# truck`): the two suspensions (spring and damper coefficients), the tires, the masses and
+# inertia, the geometry, the force laws' exponents, the road and speed. Every parameter is
+# in one group.
+GROUPS: dict[str, tuple[str, ...]] = {
+    "front_suspension": ("k_fs", "c_fs"),
+    "rear_suspension": ("k_rs", "c_rs"),
+    "tires": ("k_ft", "k_rt", "c_ft", "c_rt"),
+    "masses": ("m", "m_f", "m_r", "J"),
+    "geometry": ("a", "b"),
+    "exponents": ("s_fs", "s_rs", "d_fs", "d_rs", "s_ft", "s_rt"),
+    "road": ("lambda", "v", "A"),
+}

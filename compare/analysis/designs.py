@@ -1,36 +1,64 @@
 """Designs: what a study runs, as samples, and (for the global ones) its indices.
 
-A design turns a problem (the parameters to vary and their ranges) into
-samples, each with a stable id, a full parameter point (every parameter of the
-model; those the design does not vary stay at their base value) and a
-descriptor (what the design says about the sample: the columns of its table).
+A design turns a problem (the parameters to vary and their ranges, optionally in groups)
+into samples, each with a stable id, a full parameter point (every parameter of the
+model; those the design does not vary stay at their base value) and a descriptor (what
+the design says about the sample: the columns of its table).
 
 - `OAT(params, levels)`: spec section 7's plan, one parameter at one level
   (p_i = i/100 * p0) with the others at base; id "PARAM@LEVEL".
 - `Morris(problem, trajectories, num_levels, seed)`: SALib's Morris
-  trajectories (r (D + 1) runs); `analyze` gives mu, mu_star (with its
-  bootstrap confidence interval) and sigma per parameter.
-- `Sobol(problem, samples, seed)`: Saltelli's extension of the Sobol' sequence
-  (SALib.sample.sobol, scrambled, with second order: N (2D + 2) runs);
+  trajectories (r (G + 1) runs, G the parameters or groups); `analyze` gives mu,
+  mu_star (with its bootstrap confidence interval) and sigma per factor.
+- `Sobol(problem, n, seed)`: Saltelli's extension of the Sobol' sequence
+  (SALib.sample.sobol, scrambled, with second order: N (2G + 2) runs);
   `analyze` gives S1, ST (with bootstrap intervals) and S2.
+- `FAST(problem, n, seed)`: the extended FAST (SALib.sample.fast_sampler, M = 4
+  harmonics): one search curve of N points per parameter, N D runs; `analyze`
+  gives S1 and ST with SALib's bootstrap intervals (which SALib itself calls
+  indicative only).
+- `Delta(problem, n, seed)`: a Latin hypercube of N points (SALib.sample.latin);
+  `analyze` gives Borgonovo's moment-independent delta and S1 from the same runs
+  (SALib.analyze.delta, bootstrap intervals).
+- `PAWN(problem, n, seed)`: the same Latin hypercube; `analyze` gives SALib's PAWN
+  statistics over 10 conditioning slices (minimum, mean, median, maximum, CV) and a
+  bootstrap interval of the median and the mean (SALib's estimator on the runs
+  resampled with replacement, as the SAFE toolbox does; SALib gives none).
 
 The id of a global sample is its row in SALib's matrix, which the seed fixes:
 the same design always gives the same samples, so a store is checked against
-the design and resumed.
+the design and resumed. Morris' trajectories and the Sobol' sequence extend: the
+design of r' > r trajectories (N' > N base samples) of the same seed begins with
+the r (N) of the smaller one (SALib draws trajectories one after the other; the
+scrambled Sobol' sequence of N' points begins with its N first, as SALib's
+`skip_values` continuation gives), so a store grows without rerunning a run
+(`GROWS`, `SIZE_KEY`). An eFAST curve depends on N and a Latin hypercube is
+stratified for its N: those designs do not extend.
+
+Convergence (`convergence`): the indices recomputed on the first N/8, N/4, N/2 and N
+base samples (Morris: r/4, r/2, 3r/4 and r trajectories; delta and PAWN: N/8 .. N
+samples, at least `MIN_SAMPLES`), from the runs already made; an index has settled when
+every estimate from half the size on lies within the interval of the whole.
 
 Sampling and estimators are SALib's; nothing here estimates an index itself.
 An estimator needs complete groups of runs (a Morris trajectory, a Saltelli
-block of one base sample): a group with a failed or missing run is left out and
-counted, and the indices come from the complete groups (fewer of them: wider
-intervals), never from filled-in numbers.
+block of one base sample, an eFAST curve): a group with a failed or missing run is
+left out and counted, and the indices come from the complete groups (fewer of them:
+wider intervals), never from filled-in numbers.
+
+Errors about a study's arguments are `ArgumentError`s: `str()` names the Python
+argument (`bounds`), `.cli` the command line's option (`--bounds`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,6 +68,13 @@ DEFAULT_RANGE = (50.0, 150.0)  # percent of the base value
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MORRIS_LEVELS = 4  # grid levels of Morris' trajectories (SALib's default)
 MAX_RUNS = 10_000_000  # a design larger than this is a typo, not a study
+DELTA_RESAMPLES = 100  # SALib's default: each resample is a kernel density per bin and parameter
+PAWN_RESAMPLES = 100  # bootstrap resamples of PAWN's interval (SALib gives none)
+PAWN_SLICES = 10  # conditioning slices per parameter (SALib's default S)
+FAST_M = 4  # eFAST's interference parameter: harmonics summed (SALib's default)
+# The fewest samples delta and PAWN are estimated from (SALib 1.6's delta bins each
+# parameter in 10 classes of at least 10 runs; PAWN conditions on 10 slices)
+MIN_SAMPLES = {"delta": 100, "pawn": 50}
 
 
 @dataclass(frozen=True)
@@ -78,31 +113,95 @@ class OAT:
         return len(self.params) * len(self.levels)
 
 
+# -- arguments, in the caller's words ----------------------------------------------------
+
+class ArgumentError(ValueError):
+    """A bad argument of a study: `str()` names the Python argument (``bounds``), `cli` the
+    command line's option (``--bounds``) in the same sentence."""
+
+    def __init__(self, python: str, cli: str | None = None):
+        super().__init__(python)
+        self.cli = python if cli is None else cli
+
+
+class Spelled(NamedTuple):
+    """A piece of a message that reads differently in Python and on the command line."""
+
+    python: str
+    cli: str
+
+
+ARGUMENTS = ("params", "bounds", "range", "samples", "trajectories", "seed", "method",
+             "groups", "problem")
+PYTHON_NAMES = {a: a for a in ARGUMENTS}
+CLI_NAMES = {a: f"--{a}" for a in ARGUMENTS}
+
+
+def argument_error(template: str, **values) -> ArgumentError:
+    """An ArgumentError from `template`, whose fields are the arguments' names ({bounds},
+    {samples}, ...: spelled for each side) and `values` (a `Spelled` value per side)."""
+    def fill(names: dict, side: int) -> str:
+        return template.format(**names, **{k: v[side] if isinstance(v, Spelled) else v
+                                           for k, v in values.items()})
+
+    return ArgumentError(fill(PYTHON_NAMES, 0), fill(CLI_NAMES, 1))
+
+
+def cli_message(exc: BaseException) -> str:
+    """The message of `exc` as the command line says it."""
+    return getattr(exc, "cli", None) or str(exc)
+
+
+def _bounds_text(name: str, low: float, high: float) -> Spelled:
+    return Spelled(f"bounds[{name!r}] = ({low:g}, {high:g})", f"--bounds {name}={low:g}:{high:g}")
+
+
 # -- the problem of a global design ------------------------------------------------------
 
 @dataclass(frozen=True)
 class Problem:
-    """The parameters a global design varies, each uniformly between its bounds."""
+    """The parameters a global design varies, each uniformly between its bounds; `groups`
+    (SALib's: the group of each parameter, in parameter order) makes the design's factors
+    the groups, whose members move together."""
 
     names: tuple[str, ...]
     bounds: tuple[tuple[float, float], ...]
+    groups: tuple[str, ...] | None = None
 
     def __post_init__(self):
         if not self.names:
-            raise ValueError("a global design needs at least one parameter")
+            raise argument_error("a global design needs at least one parameter ({params})")
         if len(self.names) != len(self.bounds):
             raise ValueError(f"{len(self.names)} parameters but {len(self.bounds)} bounds")
         for name, (low, high) in zip(self.names, self.bounds):
             if not (math.isfinite(low) and math.isfinite(high) and low < high):
                 raise ValueError(f"parameter {name!r}: bounds {low:g}:{high:g} must be finite "
                                  "with LOW < HIGH")
+        if self.groups is not None:
+            _check_groups(self.names, self.groups)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The design's factors: the groups (in order of their first member), or the
+        parameters."""
+        return tuple(dict.fromkeys(self.groups)) if self.groups else self.names
+
+    @property
+    def members(self) -> dict[str, tuple[str, ...]]:
+        """Each factor's parameters (a parameter alone without groups)."""
+        if not self.groups:
+            return {n: (n,) for n in self.names}
+        return {g: tuple(n for n, h in zip(self.names, self.groups) if h == g)
+                for g in self.labels}
 
     @classmethod
     def from_ranges(cls, names: Sequence[str], base: Mapping[str, float],
                     range_pct: tuple[float, float] = DEFAULT_RANGE,
                     bounds: Mapping[str, tuple[float, float]] | None = None,
-                    validate: Callable[[str, float], float] | None = None) -> "Problem":
-        """Bounds `range_pct` percent of each base value, `bounds` (absolute) where given.
+                    validate: Callable[[str, float], float] | None = None,
+                    groups=None) -> "Problem":
+        """Bounds `range_pct` percent of each base value, `bounds` (absolute) where given;
+        `groups` as for `assign_groups`.
 
         `validate(name, value)` (the model's) checks both ends against the parameter's
         allowed range; the ranges are intervals, so every point between is allowed too.
@@ -110,38 +209,160 @@ class Problem:
         bounds = dict(bounds or {})
         unknown = sorted(set(bounds) - set(names))
         if unknown:
-            raise ValueError(f"--bounds {unknown[0]}: not one of the parameters varied "
-                             f"({', '.join(names)})")
+            raise argument_error("{bounds} {name}: not one of the parameters varied ({varied})",
+                                 name=Spelled(repr(unknown[0]), unknown[0]),
+                                 varied=", ".join(names))
         out = []
         for name in names:
             if name in bounds:
-                low, high = bounds[name]
-                given = f"--bounds {name}={low:g}:{high:g}"
+                low, high = _pair(name, bounds[name])
+                given = _bounds_text(name, low, high)
             else:
                 p0 = base[name]
                 if p0 == 0:
-                    raise ValueError(f"parameter {name!r} has base value 0, so a range in "
-                                     f"percent of it is empty: give --bounds {name}=LOW:HIGH")
+                    raise argument_error(
+                        "parameter {name!r} has base value 0, so a range in percent of it is "
+                        "empty: give {example}", name=name,
+                        example=Spelled(f"bounds={{{name!r}: (LOW, HIGH)}}",
+                                        f"--bounds {name}=LOW:HIGH"))
                 low, high = sorted((range_pct[0] / 100 * p0, range_pct[1] / 100 * p0))
-                given = f"--range {range_pct[0]:g}:{range_pct[1]:g} (base {p0:g})"
+                given = Spelled(f"range ({range_pct[0]:g}, {range_pct[1]:g}) (base {p0:g})",
+                                f"--range {range_pct[0]:g}:{range_pct[1]:g} (base {p0:g})")
             if not low < high:
-                raise ValueError(f"parameter {name!r}: {given} gives LOW {low:g} >= "
-                                 f"HIGH {high:g}; need LOW < HIGH")
+                raise argument_error("parameter {name!r}: {given} gives LOW {low:g} >= "
+                                     "HIGH {high:g}; need LOW < HIGH", name=name, given=given,
+                                     low=low, high=high)
             if validate is not None:
                 for end in (low, high):
                     try:
                         validate(name, end)
                     except ValueError as exc:
-                        raise ValueError(f"{exc}; from {given}") from None
+                        raise argument_error("{exc}; from {given}", exc=str(exc),
+                                             given=given) from None
             out.append((float(low), float(high)))
-        return cls(tuple(names), tuple(out))
+        return cls(tuple(names), tuple(out), assign_groups(tuple(names), groups))
 
     def salib(self) -> dict:
-        return {"num_vars": len(self.names), "names": list(self.names),
-                "bounds": [list(b) for b in self.bounds]}
+        out = {"num_vars": len(self.names), "names": list(self.names),
+               "bounds": [list(b) for b in self.bounds]}
+        if self.groups:
+            out["groups"] = list(self.groups)
+        return out
 
     def record(self) -> dict:
-        return {"params": list(self.names), "bounds": [list(b) for b in self.bounds]}
+        out = {"params": list(self.names), "bounds": [list(b) for b in self.bounds]}
+        if self.groups:
+            out["groups"] = list(self.groups)
+        return out
+
+
+def _pair(name: str, value) -> tuple[float, float]:
+    """A (low, high) pair of `bounds`, or an ArgumentError naming the parameter."""
+    try:
+        low, high = value
+        return float(low), float(high)
+    except (TypeError, ValueError):
+        raise argument_error("{bounds}[{name!r}] = {value!r}: expected a pair (LOW, HIGH)",
+                             name=name, value=value) from None
+
+
+def _check_groups(names: tuple[str, ...], groups: tuple[str, ...]) -> None:
+    if len(groups) != len(names):
+        raise argument_error("{groups}: {n} group names for {d} parameters (SALib's groups "
+                             "give the group of each parameter)", n=len(groups), d=len(names))
+    for g in groups:
+        if not isinstance(g, str) or not g.strip() or g != g.strip() or "," in g:
+            raise argument_error("{groups}: group name {g!r} must be a non-empty name without "
+                                 "blanks at its ends or commas", g=g)
+    if len(set(groups)) < 2:
+        raise argument_error("{groups}: one group of every parameter varied is no grouping "
+                             "(SALib needs two or more groups)")
+    for g in set(groups):
+        if g in names and groups[names.index(g)] != g:
+            raise argument_error("{groups}: group {g!r} has the name of parameter {g!r}, which "
+                                 "is in group {other!r}: rename the group", g=g,
+                                 other=groups[names.index(g)])
+
+
+def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
+    """The group of each parameter from `groups`: None (no groups), SALib's list (a group
+    name per parameter), or a mapping group -> member parameters (a parameter in no group
+    is a group of its own, under its name). None when every group is one parameter under
+    its own name (that is no grouping)."""
+    if groups is None:
+        return None
+    if isinstance(groups, Mapping):
+        of = {}
+        for g, members in groups.items():
+            if isinstance(members, str):
+                raise argument_error("{groups}[{g!r}] is a string; give a list of parameter "
+                                     "names", g=g)
+            members = list(members)
+            if not members:
+                raise argument_error("{groups}: group {g!r} has no parameters", g=g)
+            for p in members:
+                if p not in names:
+                    raise argument_error("{groups}: {p!r} of group {g!r} is not one of the "
+                                         "parameters varied ({varied})", p=p, g=g,
+                                         varied=", ".join(names))
+                if p in of:
+                    raise argument_error("{groups}: parameter {p!r} is in group {a!r} and in "
+                                         "group {b!r}; a parameter is in one group", p=p,
+                                         a=of[p], b=g)
+                of[p] = g
+        out = tuple(of.get(n, n) for n in names)
+    elif isinstance(groups, (str, bytes)) or not isinstance(groups, Sequence):
+        raise argument_error("{groups}: expected a mapping group -> parameters or SALib's "
+                             "list of a group per parameter; got {kind}",
+                             kind=type(groups).__name__)
+    else:
+        out = tuple(groups)
+    if list(out) == list(names):
+        return None
+    _check_groups(names, out)
+    return out
+
+
+def parse_groups(text: str) -> dict[str, tuple[str, ...]]:
+    """'front=k_fs,c_fs;rear=k_rs,c_rs' -> {'front': ('k_fs', 'c_fs'), 'rear': (...)}."""
+    out = {}
+    for part in text.split(";"):
+        if not part.strip():
+            continue
+        name, sep, members = part.partition("=")
+        name = name.strip()
+        listed = tuple(m.strip() for m in members.split(",") if m.strip())
+        if not (sep and name and listed):
+            raise ValueError(f"--groups {text!r}: expected NAME=PARAM,PARAM;NAME=PARAM,..., "
+                             "e.g. front=k_fs,c_fs;rear=k_rs,c_rs (or a FILE.toml with a "
+                             "[groups] table, or truck)")
+        if name in out:
+            raise ValueError(f"--groups: group {name!r} is given twice")
+        out[name] = listed
+    if not out:
+        raise ValueError(f"--groups {text!r}: no group given")
+    return out
+
+
+def groups_from_toml(text: str, where: str) -> dict[str, tuple[str, ...]]:
+    """A [groups] table (NAME = ["PARAM", ...]) of a TOML file's text; ValueError naming
+    `where` otherwise."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{where}: not TOML ({exc})") from None
+    table = data.get("groups")
+    if not isinstance(table, dict) or not table:
+        raise ValueError(f"{where}: expected a [groups] table of NAME = [\"PARAM\", ...]")
+    out = {}
+    for name, members in table.items():
+        if not (isinstance(members, list) and members
+                and all(isinstance(m, str) and m.strip() for m in members)):
+            raise ValueError(f"{where}: groups.{name} must be a list of parameter names")
+        out[name] = tuple(m.strip() for m in members)
+    return out
 
 
 def parse_range(text: str) -> tuple[float, float]:
@@ -182,16 +403,34 @@ def parse_bounds(texts: Sequence[str]) -> dict[str, tuple[float, float]]:
     return out
 
 
+# -- calling SALib -----------------------------------------------------------------------
+
+@contextlib.contextmanager
+def _salib(seed: int | None = None):
+    """Around a SALib estimator: numpy's global generator seeded with `seed` and restored
+    after (FAST, delta and PAWN draw from it, and their own `seed` argument skips 0), their
+    warnings silenced (and the warning format delta replaces restored), BLAS in one thread
+    (delta's many tiny kernel-density solves are several times slower with BLAS threads
+    competing for shared cores)."""
+    formatwarning, state = warnings.formatwarning, np.random.get_state()
+    try:
+        from threadpoolctl import threadpool_limits
+        limits = threadpool_limits(1)
+    except ImportError:  # an optional speed-up
+        limits = contextlib.nullcontext()
+    try:
+        # record=True: shown warnings go to a list (delta sets its own filter inside)
+        with warnings.catch_warnings(record=True), limits:
+            warnings.simplefilter("ignore")
+            if seed is not None:
+                np.random.seed(seed)
+            yield
+    finally:
+        warnings.formatwarning = formatwarning
+        np.random.set_state(state)
+
+
 # -- global designs ----------------------------------------------------------------------
-
-def _samples(design, base: Mapping[str, float]) -> list[Sample]:
-    names = design.problem.names
-    out = []
-    for i, row in enumerate(design.matrix):
-        values = {n: float(x) for n, x in zip(names, row)}
-        out.append(Sample(str(i), {**base, **values}, values))
-    return out
-
 
 def _complete(outputs, group: int) -> np.ndarray:
     """Which groups of `group` consecutive runs have every output (no NaN)."""
@@ -199,14 +438,125 @@ def _complete(outputs, group: int) -> np.ndarray:
     return np.isfinite(y).all(axis=1)
 
 
-def _check_count(what: str, n: int, low: int, high: int) -> int:
+def _check_count(what: str, n, low: int, high: int) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not low <= n <= high:
-        raise ValueError(f"{what} {n!r}: need a whole number from {low} to {high}")
+        raise argument_error(f"{{{what}}} {{n!r}}: need a whole number from {low} to {high}",
+                             n=n)
     return int(n)
 
 
+def _halves(n: int, smallest: int) -> list[int]:
+    """n/8, n/4, n/2, n (whole, at least `smallest`, each once)."""
+    return sorted({k for k in (n // 8, n // 4, n // 2, n) if k >= smallest} | {n})
+
+
+class _Global:
+    """What every global design does with its matrix: samples, record, indices from complete
+    blocks of runs, and their convergence on growing prefixes of the blocks.
+
+    A subclass gives `_sample()` (SALib's matrix), `blocks()` and `block_size()` (a design's
+    runs come in blocks that an estimator needs whole), `_estimate(keep, y)` (SALib's
+    indices from the complete blocks `keep` of the outputs `y`, a prefix of the design's) and
+    its vocabulary: INDICES (per factor), MAIN (the ranking index), INTERVALS (index -> the
+    key of its 95 % interval), SHARES (indices that are shares of 0..1), CONVERGENCE (the
+    indices recomputed on subsets, empty: none), SIZE_KEY (the record's key of the size),
+    GROWS (a larger size of the same seed extends the design), UNIT (what a block is).
+    """
+
+    problem: Problem
+    seed: int
+    INDICES: tuple[str, ...] = ()
+    MAIN = ""
+    INTERVALS: dict = {}
+    SHARES: tuple[str, ...] = ()
+    CONVERGENCE: tuple[str, ...] = ()
+    SIZE_KEY = "samples"
+    GROWS = False
+    UNIT = ("sample", "samples")
+    MIN_BLOCKS = 2  # an interval needs two
+    SUBSET_INTERVALS = True  # the subsets' estimates with their intervals
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return self.problem.labels
+
+    @cached_property
+    def matrix(self) -> np.ndarray:
+        return self._sample()
+
+    def size(self) -> int:
+        return self.blocks() * self.block_size()
+
+    def group_size(self) -> int:
+        """The runs of one block (the name before blocks of other designs)."""
+        return self.block_size()
+
+    def samples(self, base: Mapping[str, float]) -> list[Sample]:
+        names = self.problem.names
+        out = []
+        for i, row in enumerate(self.matrix):
+            values = {n: float(x) for n, x in zip(names, row)}
+            out.append(Sample(str(i), {**base, **values}, values))
+        return out
+
+    def _empty(self) -> dict:
+        return {}
+
+    def analyze(self, outputs) -> dict:
+        """Indices from the outputs in sample order (NaN where failed or missing)."""
+        y = np.asarray(outputs, dtype=float)
+        keep = _complete(y, self.block_size())
+        result = {"groups": int(keep.size), "complete": int(keep.sum()), "indices": None,
+                  **self._empty()}
+        if keep.sum() >= self.MIN_BLOCKS:
+            result.update(self._estimate(keep, y))
+        return result
+
+    def subset_sizes(self) -> list[int]:
+        """The numbers of blocks the convergence recomputes the indices on."""
+        return _halves(self.blocks(), self.MIN_BLOCKS)
+
+    def convergence(self, outputs, whole: dict | None = None) -> dict | None:
+        """The CONVERGENCE indices recomputed on the first `subset_sizes()` blocks (no new
+        runs): {"sizes", "unit", "indices": {factor: {index: [...], conf: [...]}},
+        "settled": {factor: {index: bool or None}}}; None for a design without. `whole`:
+        `analyze(outputs)` if already at hand (the last size's, not computed again)."""
+        if not self.CONVERGENCE:
+            return None
+        y = np.asarray(outputs, dtype=float)
+        sizes = self.subset_sizes()
+        keys = [k for i in self.CONVERGENCE for k in (i, self.INTERVALS[i])]
+        series = {f: {k: [] for k in keys} for f in self.labels}
+        for k in sizes:
+            stop = k * self.block_size()
+            keep = _complete(y[:stop], self.block_size())
+            if stop == len(y) and whole is not None:
+                found = whole["indices"]
+            else:
+                found = (self._estimate(keep, y[:stop], self.SUBSET_INTERVALS).get("indices")
+                         if keep.sum() >= self.MIN_BLOCKS else None)
+            for f in self.labels:
+                for key in keys:
+                    x = found[f][key] if found and f in found else None
+                    series[f][key].append(None if x is None or not math.isfinite(x) else x)
+        half = [i for i, k in enumerate(sizes) if 2 * k >= sizes[-1]]  # from N/2 on
+        settled = {f: {i: _settled([series[f][i][j] for j in half], series[f][i][-1],
+                                   series[f][self.INTERVALS[i]][-1])
+                       for i in self.CONVERGENCE} for f in self.labels}
+        return {"sizes": sizes, "unit": self.UNIT[1], "indices": series, "settled": settled}
+
+
+def _settled(estimates: list, final, conf) -> bool | None:
+    """Whether every estimate lies within the final estimate's interval (None: unknown, with
+    only one size or a missing estimate)."""
+    if len(estimates) < 2 or final is None or conf is None or any(x is None for x in estimates):
+        return None
+    slack = 1e-12 * max(1.0, abs(final))  # exact indices (interval 0) agree to rounding
+    return all(abs(x - final) <= conf + slack for x in estimates)
+
+
 @dataclass(frozen=True)
-class Morris:
+class Morris(_Global):
     """Morris' elementary effects on `trajectories` random trajectories (SALib)."""
 
     problem: Problem
@@ -216,56 +566,65 @@ class Morris:
 
     method = "morris"
     INDICES = ("mu_star", "mu_star_conf", "sigma", "mu")
+    MAIN = "mu_star"
+    INTERVALS = {"mu_star": "mu_star_conf"}
+    CONVERGENCE = ("mu_star",)
+    SIZE_KEY = "trajectories"
+    GROWS = True
+    UNIT = ("trajectory", "trajectories")
 
     def __post_init__(self):
-        d = len(self.problem.names)
-        _check_count("--trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
+        d = len(self.labels)
+        _check_count("trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
         _check_count("Morris levels", self.num_levels, 2, 1000)
-        _check_count("--seed", self.seed, 0, 2**32 - 1)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
 
-    @cached_property
-    def matrix(self) -> np.ndarray:
+    def _sample(self) -> np.ndarray:
         from SALib.sample import morris
 
         return morris.sample(self.problem.salib(), self.trajectories,
                              num_levels=self.num_levels, seed=self.seed)
 
-    def size(self) -> int:
-        return self.trajectories * (len(self.problem.names) + 1)
+    def blocks(self) -> int:
+        return self.trajectories
 
-    def group_size(self) -> int:
-        return len(self.problem.names) + 1  # one trajectory
+    def block_size(self) -> int:
+        return len(self.labels) + 1  # one trajectory
 
-    def samples(self, base: Mapping[str, float]) -> list[Sample]:
-        return _samples(self, base)
+    def subset_sizes(self) -> list[int]:
+        r = self.trajectories
+        return sorted({k for k in (round(r / 4), round(r / 2), round(3 * r / 4)) if k >= 2}
+                      | {r})
 
     def record(self) -> dict:
         return {"method": self.method, **self.problem.record(),
                 "trajectories": self.trajectories, "num_levels": self.num_levels,
                 "seed": self.seed}
 
-    def analyze(self, outputs) -> dict:
-        """Indices from the outputs in sample order (NaN where failed or missing)."""
+    def _estimate(self, keep, y, intervals: bool = True) -> dict:
         from SALib.analyze import morris
 
-        keep = _complete(outputs, self.group_size())
-        result = {"groups": int(keep.size), "complete": int(keep.sum()), "indices": None}
-        if keep.sum() < 2:  # sigma and the interval need two trajectories
-            return result
-        rows = np.repeat(keep, self.group_size())
-        si = morris.analyze(self.problem.salib(), self.matrix[rows],
-                            np.asarray(outputs, dtype=float)[rows],
-                            num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
-                            num_levels=self.num_levels,
-                            # a Generator: SALib's bootstrap is then seeded for any seed
-                            seed=np.random.default_rng(self.seed))
-        result["indices"] = {name: {k: float(si[k][j]) for k in self.INDICES}
-                             for j, name in enumerate(self.problem.names)}
-        return result
+        rows = np.repeat(keep, self.block_size())
+        with _salib():
+            si = morris.analyze(self.problem.salib(), self.matrix[:len(y)][rows], y[rows],
+                                num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
+                                num_levels=self.num_levels,
+                                # a Generator: SALib's bootstrap is then seeded for any seed
+                                seed=np.random.default_rng(self.seed))
+        return {"indices": {name: {k: float(si[k][j]) for k in self.INDICES}
+                            for j, name in enumerate(self.labels)}}
+
+
+def _power_of_2(n: int, what: str = "samples") -> None:
+    if n & (n - 1):
+        below = 1 << (n.bit_length() - 1)
+        raise argument_error(f"{{{what}}} {{n}}: the Sobol' sequence keeps its balance only "
+                             "for a power of 2 (e.g. {below} or {above})", n=n, below=below,
+                             above=2 * below)
 
 
 @dataclass(frozen=True)
-class Sobol:
+class Sobol(_Global):
     """Sobol' indices from Saltelli's scheme on a scrambled Sobol' sequence (SALib)."""
 
     problem: Problem
@@ -274,69 +633,263 @@ class Sobol:
 
     method = "sobol"
     INDICES = ("S1", "S1_conf", "ST", "ST_conf")
+    MAIN = "ST"
+    INTERVALS = {"S1": "S1_conf", "ST": "ST_conf"}
+    SHARES = ("S1", "ST")
+    CONVERGENCE = ("S1", "ST")
+    GROWS = True
+    UNIT = ("base sample", "base samples")
 
     def __post_init__(self):
-        d = len(self.problem.names)
-        n = _check_count("--samples", self.n, 2, MAX_RUNS // (2 * d + 2))
-        if n & (n - 1):
-            below = 1 << (n.bit_length() - 1)
-            raise ValueError(f"--samples {n}: the Sobol' sequence keeps its balance only for "
-                             f"a power of 2 (e.g. {below} or {2 * below})")
-        _check_count("--seed", self.seed, 0, 2**32 - 1)
+        d = len(self.labels)
+        n = _check_count("samples", self.n, 2, MAX_RUNS // (2 * d + 2))
+        _power_of_2(n)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
 
-    @cached_property
-    def matrix(self) -> np.ndarray:
+    def _sample(self) -> np.ndarray:
         from SALib.sample import sobol
 
         return sobol.sample(self.problem.salib(), self.n, calc_second_order=True,
                             scramble=True, seed=self.seed)
 
-    def size(self) -> int:
-        return self.n * self.group_size()
+    def blocks(self) -> int:
+        return self.n
 
-    def group_size(self) -> int:
-        return 2 * len(self.problem.names) + 2  # one base sample's block (A, AB, BA, B)
-
-    def samples(self, base: Mapping[str, float]) -> list[Sample]:
-        return _samples(self, base)
+    def block_size(self) -> int:
+        return 2 * len(self.labels) + 2  # one base sample's block (A, AB, BA, B)
 
     def record(self) -> dict:
         return {"method": self.method, **self.problem.record(), "samples": self.n,
                 "second_order": True, "seed": self.seed}
 
-    def analyze(self, outputs) -> dict:
-        """Indices from the outputs in sample order (NaN where failed or missing)."""
+    def _empty(self) -> dict:
+        return {"S2": None}
+
+    def _estimate(self, keep, y, intervals: bool = True) -> dict:
         from SALib.analyze import sobol
 
-        keep = _complete(outputs, self.group_size())
-        result = {"groups": int(keep.size), "complete": int(keep.sum()), "indices": None,
-                  "S2": None}
-        y = np.asarray(outputs, dtype=float)[np.repeat(keep, self.group_size())]
-        if keep.sum() < 2:
-            return result
+        y = y[np.repeat(keep, self.block_size())]
         if np.ptp(y) == 0:  # a constant output has no variance to apportion
-            result["constant"] = float(y[0])
-            return result
-        si = sobol.analyze(self.problem.salib(), y, calc_second_order=True,
-                           num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
-                           seed=np.random.default_rng(self.seed))  # seeded for any seed
-        names = self.problem.names
-        result["indices"] = {name: {k: float(si[k][j]) for k in self.INDICES}
-                             for j, name in enumerate(names)}
-        result["S2"] = {f"{a},{b}": {"S2": float(si["S2"][i][j]),
-                                     "S2_conf": float(si["S2_conf"][i][j])}
-                        for i, a in enumerate(names) for j, b in enumerate(names) if i < j}
-        return result
+            return {"constant": float(y[0])}
+        with _salib():
+            si = sobol.analyze(self.problem.salib(), y, calc_second_order=True,
+                               num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
+                               seed=np.random.default_rng(self.seed))  # seeded for any seed
+        labels = self.labels
+        return {"indices": {name: {k: float(si[k][j]) for k in self.INDICES}
+                            for j, name in enumerate(labels)},
+                "S2": {f"{a},{b}": {"S2": float(si["S2"][i][j]),
+                                    "S2_conf": float(si["S2_conf"][i][j])}
+                       for i, a in enumerate(labels) for j, b in enumerate(labels) if i < j}}
 
 
-METHODS = {"morris": Morris, "sobol": Sobol}
+def _no_groups(problem: Problem, method: str) -> None:
+    if problem.groups:
+        raise argument_error("{groups}: SALib's {method} takes no groups; Morris and Sobol' "
+                             "do", method=method)
+
+
+@dataclass(frozen=True)
+class FAST(_Global):
+    """The extended FAST (eFAST, SALib): one search curve of N points per parameter."""
+
+    problem: Problem
+    n: int = 129
+    seed: int = 0
+
+    method = "fast"
+    M = FAST_M
+    INDICES = ("S1", "S1_conf", "ST", "ST_conf")
+    MAIN = "ST"
+    INTERVALS = {"S1": "S1_conf", "ST": "ST_conf"}
+    SHARES = ("S1", "ST")
+    UNIT = ("search curve", "search curves (one per parameter, N runs each)")
+    MIN_BLOCKS = 1
+
+    def __post_init__(self):
+        _no_groups(self.problem, "eFAST")
+        d = len(self.labels)
+        low = 4 * self.M**2 + 1
+        n = _check_count("samples", self.n, 2, MAX_RUNS // d)
+        if n < low:
+            raise argument_error("{samples} {n}: eFAST needs N > 4 M^2 = {m} (M = {M} "
+                                 "harmonics), e.g. {low}", n=n, m=low - 1, M=self.M, low=low)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
+
+    def _sample(self) -> np.ndarray:
+        from SALib.sample import fast_sampler
+
+        return fast_sampler.sample(self.problem.salib(), self.n, M=self.M, seed=self.seed)
+
+    def blocks(self) -> int:
+        return len(self.problem.names)  # a curve per parameter
+
+    def block_size(self) -> int:
+        return self.n
+
+    def record(self) -> dict:
+        return {"method": self.method, **self.problem.record(), "samples": self.n,
+                "M": self.M, "seed": self.seed}
+
+    def _estimate(self, keep, y, intervals: bool = True) -> dict:
+        from SALib.analyze import fast
+
+        # Each curve's indices come from its own N runs: the complete curves alone.
+        names = [n for n, k in zip(self.problem.names, keep) if k]
+        bounds = [b for b, k in zip(self.problem.bounds, keep) if k]
+        y = y[np.repeat(keep, self.block_size())]
+        if np.ptp(y) == 0:
+            return {"constant": float(y[0])}
+        with _salib(self.seed):
+            si = fast.analyze({"num_vars": len(names), "names": names, "bounds": bounds}, y,
+                              M=self.M, num_resamples=RESAMPLES, conf_level=CONF_LEVEL)
+        return {"indices": {name: {k: float(si[k][j]) for k in self.INDICES}
+                            for j, name in enumerate(names)}}
+
+
+class _Given(_Global):
+    """A design of N given points (a Latin hypercube): each run its own block, failed runs
+    left out one by one; the estimators take the points and the outputs (SALib: "all
+    samplers")."""
+
+    UNIT = ("sample", "samples")
+
+    def _sample(self) -> np.ndarray:
+        from SALib.sample import latin
+
+        return latin.sample(self.problem.salib(), self.n, seed=self.seed)
+
+    def blocks(self) -> int:
+        return self.n
+
+    def block_size(self) -> int:
+        return 1
+
+    def subset_sizes(self) -> list[int]:
+        return _halves(self.n, self.MIN_BLOCKS)
+
+    def _check(self, what: str) -> None:
+        _no_groups(self.problem, what)
+        _check_count("samples", self.n, self.MIN_BLOCKS, MAX_RUNS)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
+
+    def record(self) -> dict:
+        return {"method": self.method, **self.problem.record(), "samples": self.n,
+                "sampler": "latin", **self._options(), "seed": self.seed}
+
+    def _options(self) -> dict:
+        return {}
+
+    def _points(self, keep, y):
+        y = y[keep]
+        return self.matrix[:len(keep)][keep], y
+
+
+@dataclass(frozen=True)
+class Delta(_Given):
+    """Borgonovo's delta (moment-independent) and S1 from a Latin hypercube (SALib)."""
+
+    problem: Problem
+    n: int = 512
+    seed: int = 0
+
+    method = "delta"
+    INDICES = ("delta", "delta_conf", "S1", "S1_conf")
+    MAIN = "delta"
+    INTERVALS = {"delta": "delta_conf", "S1": "S1_conf"}
+    SHARES = ("delta", "S1")
+    CONVERGENCE = ("delta", "S1")
+    MIN_BLOCKS = MIN_SAMPLES["delta"]
+
+    def __post_init__(self):
+        self._check("delta")
+
+    def _estimate(self, keep, y, intervals: bool = True) -> dict:
+        from SALib.analyze import delta
+
+        x, y = self._points(keep, y)
+        if np.ptp(y) == 0:
+            return {"constant": float(y[0])}
+        with _salib(self.seed):
+            si = delta.analyze(self.problem.salib(), x, y, num_resamples=DELTA_RESAMPLES,
+                               conf_level=CONF_LEVEL)
+        # SALib 1.6 names the classic estimator (bootstrap with replacement) delta_raw
+        key = "delta" if "delta" in si else "delta_raw"
+        return {"indices": {name: {"delta": float(si[key][j]),
+                                   "delta_conf": float(si[f"{key}_conf"][j]),
+                                   "S1": float(si["S1"][j]), "S1_conf": float(si["S1_conf"][j])}
+                            for j, name in enumerate(self.labels)}}
+
+
+@dataclass(frozen=True)
+class PAWN(_Given):
+    """PAWN (SALib): Kolmogorov-Smirnov distances of the output's conditional distributions
+    on `slices` slices of each parameter, from a Latin hypercube."""
+
+    problem: Problem
+    n: int = 512
+    seed: int = 0
+
+    method = "pawn"
+    slices = PAWN_SLICES
+    STATISTICS = ("minimum", "mean", "median", "maximum", "CV")
+    INDICES = ("median", "median_conf", "mean", "mean_conf", "minimum", "maximum", "CV")
+    MAIN = "median"
+    INTERVALS = {"median": "median_conf", "mean": "mean_conf"}
+    SHARES = ("median", "mean")
+    CONVERGENCE = ("median",)
+    MIN_BLOCKS = MIN_SAMPLES["pawn"]
+    SUBSET_INTERVALS = False  # a bootstrap per subset would cost PAWN_RESAMPLES estimates
+
+    def __post_init__(self):
+        self._check("PAWN")
+
+    def _options(self) -> dict:
+        return {"slices": self.slices}
+
+    def _estimate(self, keep, y, intervals: bool = True) -> dict:
+        from scipy.stats import norm
+        from SALib.analyze import pawn
+
+        x, y = self._points(keep, y)
+        if np.ptp(y) == 0:
+            return {"constant": float(y[0])}
+        problem = self.problem.salib()
+        with _salib(self.seed):
+            si = pawn.analyze(problem, x, y, S=self.slices)
+            rng = np.random.default_rng(self.seed)
+            boot = {k: [] for k in self.INTERVALS}
+            for _ in range(PAWN_RESAMPLES if intervals else 0):  # SALib's estimator on the runs resampled
+                i = rng.integers(len(y), size=len(y))
+                b = pawn.analyze(problem, x[i], y[i], S=self.slices)
+                for k in boot:
+                    boot[k].append(b[k])
+        z = norm.ppf(0.5 + CONF_LEVEL / 2)  # as SALib's intervals: z times the spread
+        conf = {k: z * np.nanstd(np.asarray(v, dtype=float), axis=0, ddof=1) if v
+                else np.full(len(self.labels), np.nan) for k, v in boot.items()}
+        return {"indices": {name: {**{k: float(si[k][j]) for k in self.STATISTICS},
+                                   **{self.INTERVALS[k]: float(conf[k][j]) for k in conf}}
+                            for j, name in enumerate(self.labels)}}
+
+
+METHODS = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}
+METHOD_NAMES = {"morris": "Morris", "sobol": "Sobol'", "fast": "eFAST", "delta": "delta",
+                "pawn": "PAWN"}
+
+
+def size_of(record: dict) -> int:
+    """A design record's size (its SIZE_KEY's value)."""
+    return record[METHODS[record["method"]].SIZE_KEY]
 
 
 def from_record(record: dict):
     """The global design a store's provenance describes."""
-    problem = Problem(tuple(record["params"]), tuple(tuple(b) for b in record["bounds"]))
-    if record["method"] == "morris":
+    groups = record.get("groups")
+    problem = Problem(tuple(record["params"]), tuple(tuple(b) for b in record["bounds"]),
+                      None if groups is None else tuple(groups))
+    method = record["method"]
+    if method == "morris":
         return Morris(problem, record["trajectories"], record["num_levels"], record["seed"])
-    if record["method"] == "sobol":
-        return Sobol(problem, record["samples"], record["seed"])
-    raise ValueError(f"unknown design method {record['method']!r}")
+    if method in METHODS:
+        return METHODS[method](problem, record["samples"], record["seed"])
+    raise ValueError(f"unknown design method {method!r}")

@@ -4,11 +4,16 @@ Plain functions on plain data (a store's record and rows, as in compare.store):
 
 - `analyze(record, rows)`: per model, the design's indices (SALib, see
   compare.designs) from the outputs in sample order, failed and missing runs
-  left out with the groups (trajectories, blocks) they belong to, and counted.
-- `ranking(indices, method)`: parameters from most to least influential by the
-  method's main index: ST (Sobol': the share of the variance a parameter takes
-  part in, interactions included) or mu_star (Morris: the mean absolute
-  elementary effect over the range).
+  left out with the groups (trajectories, blocks) they belong to, and counted;
+  and their convergence on growing subsets of the runs.
+- `ranking(indices, method)`: parameters (or groups) from most to least influential
+  by the method's main index: ST (Sobol', eFAST: the share of the variance a
+  parameter takes part in, interactions included), mu_star (Morris: the mean
+  absolute elementary effect over the range), delta (the expected shift of the
+  output's distribution) or the median KS distance (PAWN).
+- `warnings(...)`: one line per thing a practitioner must not read past: an index
+  negative or a share above 1 beyond its interval, ST below S1 beyond the
+  intervals, an interval wider than its index, an index that has not settled.
 - `agreement(a, b, method)`: model b against model a (the reference): index
   differences, whether they lie within the combined intervals, the two rankings
   and their rank correlations (Spearman's rho, Kendall's tau).
@@ -31,8 +36,10 @@ from compare.analysis.sensitivity import analyze as oat_analyze
 from compare.analysis.sensitivity import outputs_by_run
 from compare.analysis.sensitivity import ranking as oat_ranking
 
-MAIN_INDEX = {"morris": "mu_star", "sobol": "ST"}
-CONF = {"mu_star": "mu_star_conf", "S1": "S1_conf", "ST": "ST_conf"}
+MAIN_INDEX = {m: d.MAIN for m, d in designs.METHODS.items()}
+CONF = {i: c for d in designs.METHODS.values() for i, c in d.INTERVALS.items()}
+# The indices two models' agreement compares, per method (each with its interval).
+AGREE = {m: tuple(d.INTERVALS) for m, d in designs.METHODS.items()}
 
 
 def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarray:
@@ -55,6 +62,8 @@ def analyze(record: dict, rows, column: str = "output") -> dict:
     for m in record["plan"]["models"]:
         y = outputs(record, rows, m, column)
         result = design.analyze(y)
+        result["convergence"] = (design.convergence(y, result) if result["indices"]
+                                 else None)
         result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] != "ok")
         result["missing"] = design.size() - sum(1 for r in rows if r["model"] == m)
         out[m] = result
@@ -62,10 +71,17 @@ def analyze(record: dict, rows, column: str = "output") -> dict:
 
 
 def ranking(indices: dict, method: str) -> list[str]:
-    """Parameters by the main index, largest first (ties: the design's parameter order)."""
+    """Parameters by the main index, largest first (ties, and an index that is not a number,
+    last: in the design's parameter order)."""
     key = MAIN_INDEX[method]
     order = list(indices)
-    return sorted(order, key=lambda p: (-indices[p][key], order.index(p)))
+
+    def rank(p):
+        x = indices[p][key]
+        return (x is None or not math.isfinite(x), -(x if x is not None and math.isfinite(x)
+                                                    else 0), order.index(p))
+
+    return sorted(order, key=rank)
 
 
 def _ranks(order: list[str]) -> dict[str, int]:
@@ -91,9 +107,11 @@ def agreement(a: dict, b: dict, method: str, names: tuple[str, str]) -> dict | N
     """Model b's indices against model a's ({param: {...}} each; None if either has none)."""
     if a is None or b is None:
         return None
-    if list(a) != list(b):
-        raise ValueError("the two models have indices of different parameters")
-    keys = ("mu_star",) if method == "morris" else ("S1", "ST")
+    common = [p for p in a if p in b]  # (an eFAST curve with a failed run has no indices)
+    if not common:
+        return None
+    a, b = {p: a[p] for p in common}, {p: b[p] for p in common}
+    keys = AGREE[method]
     order_a, order_b = ranking(a, method), ranking(b, method)
     ra, rb = _ranks(order_a), _ranks(order_b)
     params = {}
@@ -101,7 +119,7 @@ def agreement(a: dict, b: dict, method: str, names: tuple[str, str]) -> dict | N
         entry = {"rank": [ra[p], rb[p]]}
         for k in keys:
             diff = b[p][k] - a[p][k]
-            both = math.hypot(a[p][CONF[k]], b[p][CONF[k]])
+            both = math.hypot(a[p][CONF[k]], b[p][CONF[k]])  # NaN (none): not within
             entry[k] = [a[p][k], b[p][k]]
             entry[f"{k}_diff"] = diff
             entry[f"{k}_within_conf"] = abs(diff) <= both
@@ -157,4 +175,65 @@ def oat_within(oat_provenance: dict, oat_rows, bounds: dict[str, tuple[float, fl
                       if low <= designs.level_value(base[p], L) <= high]
             if len(levels) >= 2:
                 out[m][p] = oat_analyze(levels, [y.get((m, p, L)) for L in levels])
+    return out
+
+
+def _fmt(x) -> str:
+    return "nan" if x is None or not math.isfinite(x) else f"{x:.3g}"
+
+
+def _listed(items: list[str], most: int = 6) -> str:
+    shown = ", ".join(items[:most])
+    return shown + (f" and {len(items) - most} more" if len(items) > most else "")
+
+
+def warnings(method: str, results: dict) -> list[str]:
+    """What must not be read past in a study's indices, one line each (empty: nothing).
+
+    `results`: {model: analyze's result}. Per model and index: an index negative beyond its
+    interval (x + conf < 0: estimator noise that large says the sample is too small), a
+    share of the variance (S1, ST, delta, PAWN's KS) above 1 beyond its interval, ST below
+    S1 beyond the intervals (ST + its conf < S1 - its conf: impossible for the true
+    indices), an interval wider than its index (not distinguishable from 0 at this size),
+    and an index whose estimate from half the runs on lies outside its final interval
+    (not settled).
+    """
+    design = designs.METHODS[method]
+    out = []
+    for m, r in results.items():
+        ind = r["indices"]
+        if not ind:
+            continue
+        for index, conf in design.INTERVALS.items():
+            rows = [(p, v[index], v[conf]) for p, v in ind.items()
+                    if v.get(index) is not None and v.get(conf) is not None
+                    and math.isfinite(v[index]) and math.isfinite(v[conf])]
+            negative = [f"{p} ({_fmt(x)} ± {_fmt(c)})" for p, x, c in rows if x + c < 0]
+            if negative:
+                out.append(f"{m}: {index} negative beyond its interval for {_listed(negative)}"
+                           ": estimator noise that large means too few samples")
+            above = [f"{p} ({_fmt(x)} ± {_fmt(c)})" for p, x, c in rows
+                     if index in design.SHARES and x - c > 1]
+            if above:
+                out.append(f"{m}: {index} above 1 beyond its interval for {_listed(above)}: "
+                           "a share is at most 1, so too few samples")
+            wide = [f"{p} ({_fmt(x)} ± {_fmt(c)})" for p, x, c in rows if c > abs(x)]
+            if wide:
+                out.append(f"{m}: the interval of {index} is wider than the index for "
+                           f"{_listed(wide)}: not distinguishable from 0 at this size")
+        if {"S1", "ST"} <= set(design.INTERVALS):
+            below = [f"{p} (ST {_fmt(v['ST'])} ± {_fmt(v['ST_conf'])}, S1 {_fmt(v['S1'])} ± "
+                     f"{_fmt(v['S1_conf'])})" for p, v in ind.items()
+                     if v["ST"] + v["ST_conf"] < v["S1"] - v["S1_conf"]]
+            if below:
+                out.append(f"{m}: ST below S1 beyond the intervals for {_listed(below)}: "
+                           "impossible for the true indices, so too few samples")
+        conv = r.get("convergence")
+        if conv:
+            for index in design.CONVERGENCE:
+                loose = [p for p, s in conv["settled"].items() if s[index] is False]
+                if loose:
+                    out.append(f"{m}: {index} has not settled for {_listed(loose)} (an "
+                               f"estimate from half the {conv['unit'].split(' (')[0]} on lies "
+                               "outside the final interval): add samples")
     return out

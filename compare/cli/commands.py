@@ -44,7 +44,7 @@ def _usage(call, *args, **kwargs):
     try:
         return call(*args, **kwargs)
     except (ValueError, TypeError) as exc:
-        raise UsageError(str(exc)) from None
+        raise UsageError(api.cli_message(exc)) from None
 
 
 def cmd_simulate(args) -> int:
@@ -116,21 +116,27 @@ def sweep_study(args) -> api.OAT:
     return study
 
 
-def global_study(args) -> api.Morris | api.Sobol:
-    """The global study of `gsa`, validated (UsageError otherwise)."""
+def global_study(args):
+    """The global study of `gsa` (Morris, Sobol', FAST, Delta or PAWN), validated (UsageError
+    otherwise)."""
     common = study_common(args)
+    name = {"morris": "Morris", "sobol": "Sobol'", "fast": "eFAST", "delta": "delta",
+            "pawn": "PAWN"}[args.method]
     if args.method == "morris" and args.samples is not None:
-        raise UsageError("--samples is Sobol's N; Morris takes --trajectories")
-    if args.method == "sobol" and args.trajectories is not None:
-        raise UsageError("--trajectories is Morris'; Sobol' takes --samples")
+        raise UsageError("--samples is the N of sobol, fast, delta and pawn; Morris takes "
+                         "--trajectories")
+    if args.method != "morris" and args.trajectories is not None:
+        raise UsageError(f"--trajectories is Morris'; {name} takes --samples")
     ranges = dict(range=_usage(api.parse_range, args.range),
-                  bounds=_usage(api.parse_bounds, args.bounds), seed=args.seed)
+                  bounds=_usage(api.parse_bounds, args.bounds), seed=args.seed,
+                  groups=opt.groups(args.groups))
+    study_class = api.GLOBAL_STUDIES[args.method]
     if args.method == "morris":
         size = api.DEFAULT_TRAJECTORIES if args.trajectories is None else args.trajectories
-        study = _usage(api.Morris, trajectories=size, **ranges, **common)
+        study = _usage(study_class, trajectories=size, **ranges, **common)
     else:
-        size = api.DEFAULT_SAMPLES if args.samples is None else args.samples
-        study = _usage(api.Sobol, samples=size, **ranges, **common)
+        size = api.DEFAULT_SIZES[args.method] if args.samples is None else args.samples
+        study = _usage(study_class, samples=size, **ranges, **common)
     _usage(lambda: study.plan().record())
     return study
 

@@ -200,3 +200,27 @@ def rear_road(text: str) -> str:
         raise ValueError(f"--rear-road variants are 'as-written' and 'zero-before-delay', "
                          f"got {text!r}")
     return text.strip()
+
+
+MAX_GROUPS_FILE_BYTES = 1 << 20
+
+
+def groups(text: str | None):
+    """--groups: None, "truck", a FILE.toml's [groups] table, or NAME=P,P;NAME=P (a mapping
+    group -> parameters); UsageError naming the option or the file otherwise."""
+    from compare import api  # (lazily, as for levels)
+
+    if text is None:
+        return None
+    if text.strip() == "truck":
+        return "truck"
+    if text.strip().endswith(".toml") and "=" not in text:
+        try:
+            content = read_text(text.strip(), MAX_GROUPS_FILE_BYTES)
+            return api.groups_from_toml(content, text.strip())
+        except ValueError as exc:
+            raise UsageError(f"--groups: {exc}") from None
+    try:
+        return api.parse_groups(text)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None

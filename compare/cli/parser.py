@@ -116,11 +116,13 @@ def _sweep(sub) -> None:
 
 
 def _gsa(sub) -> None:
-    p = sub.add_parser("gsa", help="a global sensitivity study (Morris or Sobol') into a "
-                                   "resumable results store")
+    p = sub.add_parser("gsa", help="a global sensitivity study (Morris, Sobol', eFAST, delta "
+                                   "or PAWN) into a resumable results store")
     p.add_argument("--method", required=True, choices=api.GSA_METHODS,
-                   help="morris (elementary effects: r (D + 1) runs) or sobol (Saltelli: "
-                        "N (2D + 2) runs)")
+                   help="morris (elementary effects: r (D + 1) runs), sobol (Saltelli: "
+                        "N (2D + 2) runs), fast (eFAST: N D runs), delta (moment-independent, "
+                        "on a Latin hypercube: N runs) or pawn (CDF-based, on a Latin "
+                        "hypercube: N runs)")
     p.add_argument("--model", default="analytic", metavar="analytic|mbs|both|MODULE:NAME",
                    help="the trucks, or a model of yours: NAME in the importable MODULE, with "
                         "`parameters` (name -> nominal value), called with a dict of values "
@@ -132,10 +134,21 @@ def _gsa(sub) -> None:
                         "(default 50:150)")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LOW:HIGH",
                    help="absolute bounds for one parameter (overrides --range); repeatable")
+    p.add_argument("--groups", metavar="NAME=P,P;NAME=P|FILE.toml|truck",
+                   help="Morris and Sobol': indices of groups of parameters that move "
+                        "together (SALib's groups): NAME=PARAM,PARAM;..., a FILE.toml with a "
+                        "[groups] table, or truck (the trucks' natural groups: suspensions, "
+                        "tires, masses, geometry, exponents, road); a parameter in no group "
+                        "is a group of its own")
     p.add_argument("--samples", type=int, metavar="N",
-                   help=f"Sobol': N, a power of 2 (default {api.DEFAULT_SAMPLES})")
+                   help="the method's N: Sobol' base samples, a power of 2 (default "
+                        f"{api.DEFAULT_SIZES['sobol']}); eFAST points per parameter, > 64 "
+                        f"(default {api.DEFAULT_SIZES['fast']}); delta and PAWN samples "
+                        f"(default {api.DEFAULT_SIZES['delta']}). Raised on an existing "
+                        "Sobol' store, the store grows, reusing its runs")
     p.add_argument("--trajectories", type=int, metavar="R",
-                   help=f"Morris: trajectories (default {api.DEFAULT_TRAJECTORIES})")
+                   help=f"Morris: trajectories (default {api.DEFAULT_TRAJECTORIES}); raised on "
+                        "an existing store, the store grows, reusing its runs")
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="seed of the sampling and of the bootstrap intervals (default 0)")
     add_execution_options(p)

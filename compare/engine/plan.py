@@ -22,11 +22,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
+from firetruck_core.parameters import GROUPS as TRUCK_GROUPS
 from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
 from compare import store
 from compare.analysis import designs
-from compare.analysis.designs import MAX_LEVEL_PCT
+from compare.analysis.designs import MAX_LEVEL_PCT, argument_error
 from compare.engine import models
 from firetruck_core.jsonio import jsonable
 
@@ -85,14 +86,14 @@ def check_param_names(names, known=NAMES, model: str | None = None) -> tuple[str
     """The names as a tuple, or ValueError naming an unknown or repeated one."""
     names = tuple(names)
     if not names:
-        raise ValueError("--params needs at least one parameter name")
+        raise argument_error("{params} needs at least one parameter name")
     for n in names:
         if n not in known:
             of = f" of model {model!r}" if model else ""
             raise ValueError(f"unknown parameter {n!r}{of}; known parameters: "
                              f"{', '.join(known)}")
         if names.count(n) > 1:
-            raise ValueError(f"parameter {n!r} is listed twice in --params")
+            raise argument_error("parameter {n!r} is listed twice in {params}", n=n)
     return names
 
 
@@ -250,8 +251,9 @@ class _Models:
         if road is not None and not road.uses_sine_parameters:
             for name in SINE_ROAD_PARAMS:
                 if name in self.params:
-                    raise ValueError(f"parameter {name!r} belongs to the sine road and means "
-                                     f"nothing on road {road.text()!r}; leave it out of --params")
+                    raise argument_error("parameter {name!r} belongs to the sine road and "
+                                         "means nothing on road {road!r}; leave it out of "
+                                         "{params}", name=name, road=road.text())
 
     def validate(self, name: str, value) -> float:
         """The value checked against the parameter's allowed range (the models')."""
@@ -345,10 +347,14 @@ class Plan(_Models):
 
 @dataclass(frozen=True)
 class GlobalPlan(_Models):
-    """A global study: `method` "morris" (`trajectories`, default 20) or "sobol"
-    (`n`, Sobol's N, default 64) on the models, varying `params` (default all)
+    """A global study: `method` "morris" (`trajectories`, default 20), "sobol" (`n`, Sobol's
+    N, default 64), "fast" (eFAST's N per parameter, default 129), "delta" or "pawn" (N
+    Latin hypercube samples, default 512) on the models, varying `params` (default all)
     uniformly within `range_pct` percent of their base values, or within `bounds`
-    (absolute, per parameter) where given."""
+    (absolute, per parameter) where given; `groups` (Morris, Sobol'): None, "truck" (the
+    trucks' natural groups, `firetruck_core.parameters.GROUPS`), a mapping group ->
+    parameters (a parameter in none is a group of its own) or SALib's list of a group per
+    parameter."""
 
     method: str = "morris"
     models: tuple = ("analytic",)
@@ -356,35 +362,50 @@ class GlobalPlan(_Models):
     range_pct: tuple[float, float] = designs.DEFAULT_RANGE
     bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     trajectories: int | None = None  # Morris'
-    n: int | None = None  # Sobol's N
+    n: int | None = None  # the N of the others
     seed: int = 0
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
+    groups: object = None
 
     DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = 20, 64
+    DEFAULT_SIZES = {"morris": 20, "sobol": 64, "fast": 129, "delta": 512, "pawn": 512}
 
     def __post_init__(self):
         if self.method not in designs.METHODS:
-            raise ValueError(f"--method {self.method!r}: choose from "
-                             f"{', '.join(designs.METHODS)}")
+            raise argument_error("{method} {method_!r}: choose from {methods}",
+                                 method_=self.method, methods=", ".join(designs.METHODS))
         if self.method == "morris" and self.n is not None:
-            raise ValueError("--samples is Sobol's N; Morris takes --trajectories")
-        if self.method == "sobol" and self.trajectories is not None:
-            raise ValueError("--trajectories is Morris'; Sobol' takes --samples")
+            raise argument_error("{samples} is the N of sobol, fast, delta and pawn; Morris "
+                                 "takes {trajectories}")
+        if self.method != "morris" and self.trajectories is not None:
+            raise argument_error("{trajectories} is Morris'; {name} takes {samples}",
+                                 name=designs.METHOD_NAMES[self.method])
         self._resolve_models()
         self._check_params()
-        self.design  # bad ranges, sizes and seeds fail here
+        self.design  # bad ranges, sizes, groups and seeds fail here
         store.GlobalTable(self.record())  # a parameter named as a column of the table fails
+
+    def _groups(self):
+        """The groups as given, "truck" resolved (to the groups of the parameters varied)."""
+        if not (isinstance(self.groups, str) and self.groups == "truck"):
+            return self.groups
+        if self.models[0] not in models.TRUCKS:
+            raise argument_error("{groups} truck: the trucks' groups; a model of yours gets "
+                                 "its groups as NAME=PARAM,PARAM;...")
+        out = {g: [p for p in members if p in self.params]
+               for g, members in TRUCK_GROUPS.items()}
+        return {g: members for g, members in out.items() if members}
 
     @cached_property
     def design(self) -> designs.Morris | designs.Sobol:
         problem = designs.Problem.from_ranges(self.params, self.base, self.range_pct,
-                                              self.bounds, self.validate)
+                                              self.bounds, self.validate, self._groups())
+        size = self.DEFAULT_SIZES[self.method]
         if self.method == "morris":
-            return designs.Morris(problem, self.trajectories or self.DEFAULT_TRAJECTORIES,
-                                  seed=self.seed)
-        return designs.Sobol(problem, self.n or self.DEFAULT_SAMPLES, self.seed)
+            return designs.Morris(problem, self.trajectories or size, seed=self.seed)
+        return designs.METHODS[self.method](problem, self.n or size, self.seed)
 
     def samples(self) -> list[designs.Sample]:
         return self.design.samples(dict(self.base))

@@ -1,9 +1,17 @@
-"""The report of a global (Morris or Sobol') store: indices, agreement, OAT beside, figures.
+"""The report of a global store (Morris, Sobol', eFAST, delta, PAWN): indices, convergence,
+warnings, agreement, OAT beside, figures.
 
 `build(directory, oat=None)` reads the store and computes everything (a plain
-dict); `to_json`, `markdown` and `figure` present it; `write(directory)` writes
-report.md, report.json and the figure (morris.png: the mu*-sigma plane;
-sobol.png: S1 and ST bars) into the store.
+dict); `to_json`, `markdown` and the figures present it; `write(directory)` writes
+report.md, report.json and the figures into the store: the method's own (morris.png:
+the mu*-sigma plane; sobol.png, fast.png: S1 and ST bars; delta.png: delta and S1
+bars; pawn.png: the median KS distance with its range over the slices),
+convergence.png (the indices against the number of samples they are computed from)
+and, for Sobol', s2.png (the second-order indices as a heatmap).
+
+Every figure function (`plot_indices`, `plot_convergence`, `plot_s2`) draws on the
+caller's matplotlib Axes (`ax=`, a new Figure's when None) and returns it; `figure`,
+`convergence_figure` and `s2_figure` make the Figures that `write` saves.
 
 The OAT fuzzy ranking is set beside the global one when an OAT store of the same
 model is given (`oat`) or sits in the subdirectory `oat` of the global store.
@@ -12,20 +20,23 @@ model is given (`oat`) or sits in the subdirectory `oat` of the global store.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
-from compare.analysis import gsa
+from compare.analysis import designs, gsa
 from compare import store
 from firetruck_core.files import write_text
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports.markdown import number, table as _table
-from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, output_line
+from compare.reports.oat import OUTPUTS, REPORT_JSON, REPORT_MD, _save, declared, output_line
 from compare.reports.oat import build as build_oat
 
-FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
+FIGURE = {m: f"{m}.png" for m in designs.METHODS}
+CONVERGENCE_PNG, S2_PNG = "convergence.png", "s2.png"
 OAT_SUBDIR = "oat"
-MARKERS = ("o", "s")
+MARKERS = ("o", "s", "^", "D")
 TOP_S2 = 5  # the strongest pair interactions listed
+SUMMARY_WARNINGS = 3  # the warnings the one-line summary names
 
 
 def is_global(provenance: dict) -> bool:
@@ -79,11 +90,31 @@ def build(directory, oat=None, output: str = "rms") -> dict:
                                  "within": gsa.versus_oat(results[m]["indices"], within[m],
                                                           method)}
                              for m in models if m in oat_report["results"]}}
-    return {"directory": str(directory), "provenance": provenance, "rows": rows,
-            "output": output, "outputs": table.outputs, "trucks": table.trucks,
-            "method": method, "results": results, "agreement": agreement,
-            "agreements": agreements, "oat": versus,
-            "in_progress": in_progress}
+    design = designs.from_record(provenance["design"])
+    report = {"directory": str(directory), "provenance": provenance, "rows": rows,
+              "output": output, "outputs": table.outputs, "trucks": table.trucks,
+              "method": method, "results": results, "agreement": agreement,
+              "agreements": agreements, "oat": versus,
+              "in_progress": in_progress,
+              "groups": design.problem.members if design.problem.groups else None,
+              "warnings": gsa.warnings(method, results)}
+    report["unit"] = output_unit(report)
+    return report
+
+
+def output_unit(report: dict) -> str | None:
+    """The unit of the output analysed: the spec's for the trucks, the model's declaration
+    otherwise (None: none declared)."""
+    if report["trucks"]:
+        return OUTPUTS[report["output"]][1]
+    return declared(report).get("output_unit")
+
+
+def _convergence_json(conv: dict | None, factor: str) -> dict | None:
+    if conv is None:
+        return None
+    return {"sizes": conv["sizes"], **conv["indices"][factor],
+            "settled": conv["settled"][factor]}
 
 
 def to_json(report: dict) -> dict:
@@ -93,7 +124,10 @@ def to_json(report: dict) -> dict:
         "method": report["method"],
         "output": report["output"],
         "design": report["provenance"]["design"],
-        "models": {m: r["indices"] for m, r in results.items()},
+        "models": {m: None if r["indices"] is None else
+                   {p: {**x, "convergence": _convergence_json(r["convergence"], p)}
+                    for p, x in r["indices"].items()}
+                   for m, r in results.items()},
         "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "missing")}
                  for m, r in results.items()},
         "ranking": {m: gsa.ranking(r["indices"], report["method"]) if r["indices"] else None
@@ -102,10 +136,27 @@ def to_json(report: dict) -> dict:
         "agreements": report["agreements"],
         "oat": report["oat"],
         "in_progress": report["in_progress"],
+        "groups": report["groups"],
+        "convergence": {m: _convergence_summary(r["convergence"])
+                        for m, r in results.items()},
+        "warnings": report["warnings"],
     }
     if report["method"] == "sobol":
         out["S2"] = {m: r["S2"] for m, r in results.items()}
     return jsonable(out, text_infinity)
+
+
+def _convergence_summary(conv: dict | None) -> dict | None:
+    """Per model: the sizes, their unit, and which factors have not settled (per index)."""
+    if conv is None:
+        return None
+    indices = list(next(iter(conv["settled"].values()), {}))
+    not_settled = {i: [f for f, s in conv["settled"].items() if s[i] is False]
+                   for i in indices}
+    unknown = {i: [f for f, s in conv["settled"].items() if s[i] is None] for i in indices}
+    return {"sizes": conv["sizes"], "unit": conv["unit"], "not_settled": not_settled,
+            "settled": all(not v for v in not_settled.values())
+            and all(not v for v in unknown.values())}
 
 
 # --- Markdown ---------------------------------------------------------------------------
@@ -120,21 +171,39 @@ def _pm(x, conf) -> str:
 
 # What a study's runs come in: (one, many); one failed run costs its whole group.
 GROUP = {"morris": ("trajectory", "trajectories"),
-         "sobol": ("block", "base samples (blocks of 2D + 2 runs)")}
+         "sobol": ("block", "base samples (blocks of 2D + 2 runs)"),
+         "fast": ("curve", "search curves (one per parameter, N runs each)"),
+         "delta": ("run", "runs"),
+         "pawn": ("run", "runs")}
+METHOD_NAME = designs.METHOD_NAMES
+
+
+def _factors(record: dict) -> tuple[int, str]:
+    """(G, "G") for a grouped design, (D, "D") otherwise."""
+    groups = record.get("groups")
+    return (len(dict.fromkeys(groups)), "G") if groups else (len(record["params"]), "D")
 
 
 def _design_line(record: dict) -> str:
     d = len(record["params"])
-    if record["method"] == "morris":
+    g, f = _factors(record)
+    grouped = (f" in {g} groups" if record.get("groups") else "")
+    method = record["method"]
+    if method == "morris":
         return (f"Morris (SALib), r = {record['trajectories']} trajectories on a "
                 f"{record['num_levels']}-level grid, seed {record['seed']}: "
-                f"r (D + 1) = {record['trajectories'] * (d + 1)} runs per model")
-    return (f"Sobol' (SALib: Saltelli's scheme on a scrambled Sobol' sequence), "
-            f"N = {record['samples']}, seed {record['seed']}: N (2D + 2) = "
-            f"{record['samples'] * (2 * d + 2)} runs per model")
-
-
-METHOD_NAME = {"morris": "Morris", "sobol": "Sobol'"}
+                f"r ({f} + 1) = {record['trajectories'] * (g + 1)} runs per model{grouped}")
+    if method == "sobol":
+        return (f"Sobol' (SALib: Saltelli's scheme on a scrambled Sobol' sequence), "
+                f"N = {record['samples']}, seed {record['seed']}: N (2{f} + 2) = "
+                f"{record['samples'] * (2 * g + 2)} runs per model{grouped}")
+    if method == "fast":
+        return (f"eFAST (SALib, M = {record['M']} harmonics), N = {record['samples']} points "
+                f"per search curve, seed {record['seed']}: N D = {record['samples'] * d} "
+                "runs per model")
+    return (f"{METHOD_NAME[method]} (SALib) on a Latin hypercube of N = {record['samples']} "
+            f"samples, seed {record['seed']}: N = {record['samples']} runs per model"
+            + (f"; {record['slices']} conditioning slices" if method == "pawn" else ""))
 
 
 def _design_title(record: dict) -> str:
@@ -157,7 +226,39 @@ EXPLAIN = {
               "bootstrap intervals. ST - S1 is what the parameter does only together with "
               "others: invisible to a one-at-a-time study. Parameters with ST near 0 can be "
               "fixed anywhere in their range."),
+    "fast": ("eFAST estimates the same S1 and ST as Sobol' from the spectrum of the output "
+             "along one search curve per parameter (the parameter at a high frequency, the "
+             "others at low ones). ± are SALib's bootstrap intervals, which SALib itself "
+             "calls indicative only: read them as a lower bound on the uncertainty."),
+    "delta": ("delta (Borgonovo's moment-independent index) is half the expected L1 "
+              "distance between the output's density and its density with the parameter "
+              "fixed: 0 when fixing it changes nothing, 1 at most; it sees effects on the "
+              "whole distribution, not only on the variance. S1 is the first-order Sobol' "
+              "index from the same runs. ± are 95 % bootstrap intervals (SALib)."),
+    "pawn": ("PAWN conditions the output's distribution on 10 slices of each parameter and "
+             "takes the Kolmogorov-Smirnov distance of each conditional distribution from "
+             "the unconditional one: the median (the index ranked), mean, minimum, maximum "
+             "and CV over the slices. A parameter without influence still shows a distance "
+             "of sampling noise, about 1.36 / sqrt(N / 10) at most at 95 %; ± are 95 % "
+             "intervals from a bootstrap of SALib's estimator over the runs (SALib gives "
+             "none)."),
 }
+
+# Per method: the columns of the index table, as (title, cell of a factor's indices).
+COLUMNS = {
+    "morris": [("mu* ± 95 %", lambda r: _pm(r["mu_star"], r["mu_star_conf"])),
+               ("sigma", lambda r: _g(r["sigma"])), ("mu", lambda r: _g(r["mu"]))],
+    "sobol": [("S1 ± 95 %", lambda r: _pm(r["S1"], r["S1_conf"])),
+              ("ST ± 95 %", lambda r: _pm(r["ST"], r["ST_conf"])),
+              ("ST - S1", lambda r: _g(r["ST"] - r["S1"], 2))],
+    "delta": [("delta ± 95 %", lambda r: _pm(r["delta"], r["delta_conf"])),
+              ("S1 ± 95 %", lambda r: _pm(r["S1"], r["S1_conf"]))],
+    "pawn": [("median KS ± 95 %", lambda r: _pm(r["median"], r["median_conf"])),
+             ("mean ± 95 %", lambda r: _pm(r["mean"], r["mean_conf"])),
+             ("min", lambda r: _g(r["minimum"])), ("max", lambda r: _g(r["maximum"])),
+             ("CV", lambda r: _g(r["CV"], 2))],
+}
+COLUMNS["fast"] = COLUMNS["sobol"]
 
 
 def _model_section(m: str, result: dict, record: dict, method: str) -> list[str]:
@@ -168,35 +269,61 @@ def _model_section(m: str, result: dict, record: dict, method: str) -> list[str]
              f"{GROUP[method][0]} with one of them is left out)."]
     if result["indices"] is None:
         why = (f"the output is constant ({result['constant']:g})" if "constant" in result
-               else "fewer than two complete groups")
+               else "too few complete groups")
         return lines + ["", f"No indices: {why}."]
     order = gsa.ranking(result["indices"], method)
+    design = designs.from_record(record["design"])
+    members = design.problem.members
     bounds = dict(zip(record["design"]["params"], record["design"]["bounds"]))
+    grouped = bool(design.problem.groups)
     rows = []
     for rank, p in enumerate(order, 1):
-        r, (low, high) = result["indices"][p], bounds[p]
-        if method == "morris":
-            rows.append([rank, f"`{p}`", _g(low, 4), _g(high, 4), _pm(r["mu_star"],
-                         r["mu_star_conf"]), _g(r["sigma"]), _g(r["mu"])])
-        else:
-            rows.append([rank, f"`{p}`", _g(low, 4), _g(high, 4), _pm(r["S1"], r["S1_conf"]),
-                         _pm(r["ST"], r["ST_conf"]), _g(r["ST"] - r["S1"], 2)])
-    header = (["rank", "param", "low", "high", "mu* ± 95 %", "sigma", "mu"] if method == "morris"
-              else ["rank", "param", "low", "high", "S1 ± 95 %", "ST ± 95 %", "ST - S1"])
-    lines += [""] + _table(header, rows)
+        r = result["indices"][p]
+        where = ([", ".join(f"`{x}`" for x in members[p])] if grouped
+                 else [_g(bounds[p][0], 4), _g(bounds[p][1], 4)])
+        rows.append([rank, f"`{p}`", *where, *(cell(r) for _, cell in COLUMNS[method])])
+    header = (["rank", "group", "parameters"] if grouped else ["rank", "param", "low", "high"])
+    lines += [""] + _table(header + [t for t, _ in COLUMNS[method]], rows)
     if method == "sobol" and result["S2"]:
         top = sorted(result["S2"].items(), key=lambda kv: -kv[1]["S2"])[:TOP_S2]
         lines += ["", "Strongest pair interactions (second-order S2):", ""]
         lines += _table(["pair", "S2 ± 95 %"],
                         [[f"`{k.replace(',', '` × `')}`", _pm(v["S2"], v["S2_conf"])]
                          for k, v in top])
+    return lines + _convergence_section(result, design, order)
+
+
+def _convergence_section(result: dict, design, order: list[str]) -> list[str]:
+    conv = result["convergence"]
+    if conv is None:
+        return ["", "Convergence: not available for eFAST (each index needs its parameter's "
+                "whole search curve of N runs, so no subset of the runs is a design); compare "
+                "with a study at another N."]
+    sizes, unit = conv["sizes"], conv["unit"]
+    lines = ["", f"Convergence: the indices recomputed on the first "
+             f"{', '.join(map(str, sizes))} {unit} of the runs already made (no new runs); "
+             "an index has settled when every estimate from half the size on lies within "
+             "the final 95 % interval."]
+    for index in design.CONVERGENCE:
+        conf = design.INTERVALS[index]
+        loose = [f for f in order if conv["settled"][f][index] is False]
+        lines += ["", f"{index}: settled for {len(order) - len(loose)} of {len(order)}"
+                  + (f"; not settled: {', '.join(f'`{f}`' for f in loose)}" if loose else "")
+                  + ".", ""]
+        rows = []
+        for f in order:
+            s = conv["indices"][f]
+            cells = [_g(x) if c is None else _pm(x, c) for x, c in zip(s[index], s[conf])]
+            settled = conv["settled"][f][index]
+            rows.append([f"`{f}`", *cells, {True: "yes", False: "**no**", None: "–"}[settled]])
+        lines += _table(["", *(f"{n} {unit.split(' (')[0]}" for n in sizes), "settled"], rows)
     return lines
 
 
 def agreement_section(agr: dict, method: str) -> list[str]:
     """The section on one model's indices against the reference's."""
     a, b = agr["models"]
-    keys = ("mu_star",) if method == "morris" else ("S1", "ST")
+    keys = gsa.AGREE[method]
     n = len(agr["params"])
     lines = ["", f"## Agreement: {b} against {a}", "",
              f"Rankings by {agr['index']}: Spearman rho {_g(agr['spearman'])}, Kendall tau "
@@ -248,6 +375,13 @@ def _oat_section(versus: dict, method: str) -> list[str]:
     return lines
 
 
+def figure_names(report: dict) -> list[str]:
+    """The figures `write` saves for this report."""
+    return ([FIGURE[report["method"]]]
+            + ([CONVERGENCE_PNG] if _has_convergence(report) else [])
+            + ([S2_PNG] if _has_s2(report) else []))
+
+
 def markdown(report: dict) -> str:
     prov, method = report["provenance"], report["method"]
     pset = prov["parameter_set"]
@@ -263,80 +397,318 @@ def markdown(report: dict) -> str:
         f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} "
         "failed)",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
-        output_line(report["output"], report["outputs"], report["trucks"]),
+        output_line(report["output"], report["outputs"], report["trucks"], declared(report)),
     ]
+    if report["groups"]:
+        lines.append(f"- Groups ({len(report['groups'])}; each group's members move together, "
+                     "and the indices are the groups'): "
+                     + "; ".join(f"`{g}` = {', '.join(members)}"
+                                 for g, members in report["groups"].items()))
+    for g in prov.get("grown", []):
+        lines.append(f"- Grown at {g['at']}: {g['key']} {g['from']} -> {g['to']}, the runs "
+                     "already made kept")
     if report["in_progress"] is not None:
         lines.append(f"- **In progress**: a study is writing into this store "
                      f"({store.describe_holder(report['in_progress'])}); this report is a "
                      "snapshot of the runs saved so far")
+    lines += ["", "## Warnings", ""]
+    lines += ([f"- {w}" for w in report["warnings"]] if report["warnings"] else
+              ["None: no index negative or above 1 beyond its interval, no ST below S1 beyond "
+               "the intervals, no interval wider than its index, every index settled."])
     lines += ["", EXPLAIN[method]]
     for m, result in report["results"].items():
         lines += _model_section(m, result, prov, method)
     for agr in report["agreements"]:
-        lines += agreement_section(agr, method)
+        if agr is not None:
+            lines += agreement_section(agr, method)
     if report["oat"]:
         lines += _oat_section(report["oat"], method)
-    lines += ["", "## Figure", "", f"![indices]({FIGURE[method]})"]
+    lines += ["", "## Figures", "", f"![indices]({FIGURE[method]})"]
+    if _has_convergence(report):
+        lines += ["", f"![convergence]({CONVERGENCE_PNG})"]
+    if _has_s2(report):
+        lines += ["", f"![second-order indices]({S2_PNG})"]
     return "\n".join(lines) + "\n"
 
 
-# --- Figure -----------------------------------------------------------------------------
+# --- Figures ----------------------------------------------------------------------------
 
-def figure(report: dict):
-    """The mu*-sigma plane (Morris) or S1 and ST bars (Sobol'), models overlaid (a Figure)."""
+def _new_axes(figsize):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    method, results = report["method"], report["results"]
-    params = report["provenance"]["design"]["params"]
-    fig = Figure(figsize=(7.5, 5.0) if method == "morris" else (max(6.0, 0.45 * len(params)
-                                                                     * len(results)), 4.5),
-                 layout="constrained")
+    fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)  # Agg, whatever pyplot's backend is
-    ax = fig.subplots()
-    if method == "morris":
-        top = 0.0
-        for (m, r), marker in zip(results.items(), MARKERS):
-            if r["indices"] is None:
-                continue
-            x = [r["indices"][p]["mu_star"] for p in params]
-            y = [r["indices"][p]["sigma"] for p in params]
-            xerr = [r["indices"][p]["mu_star_conf"] for p in params]
-            ax.errorbar(x, y, xerr=xerr, fmt=marker, ms=5, lw=0.8, capsize=2, label=m,
-                        mfc="none" if marker == "s" else None)
-            for p, xi, yi in zip(params, x, y):
-                ax.annotate(p, (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points")
-            top = max(top, max(x), max(y))
-        for ratio in (0.1, 0.5, 1.0):  # sigma / mu*: linear, monotonic, non-monotonic
-            ax.plot([0, top * 1.05], [0, ratio * top * 1.05], ls=":", color="grey", lw=0.8)
-            ax.annotate(f"σ/μ* = {ratio:g}", (top * 1.05, ratio * top * 1.05), fontsize=7,
-                        color="grey")
-        ax.set_xlabel("μ* (mean |elementary effect|), ± 95 %")
-        ax.set_ylabel("σ (spread of the elementary effects)")
-        ax.set_xlim(left=0)
-        ax.set_ylim(bottom=0)
-    else:
-        import numpy as np
+    return fig.subplots()
 
-        x = np.arange(len(params))
-        width = 0.8 / (2 * max(1, len(results)))
-        k = 0
-        for m, r in results.items():
-            if r["indices"] is None:
-                continue
-            for index, hatch in (("S1", ""), ("ST", "//")):
-                ax.bar(x + (k - len(results) + 0.5) * width,
-                       [r["indices"][p][index] for p in params], width,
-                       yerr=[r["indices"][p][f"{index}_conf"] for p in params], capsize=2,
-                       hatch=hatch, label=f"{m} {index}", alpha=0.8)
-                k += 1
-        ax.set_xticks(x, params, rotation=60, fontsize=8)
-        ax.set_ylabel("Sobol' index (± 95 %)")
-        ax.axhline(0, color="black", lw=0.6)
-    ax.legend(fontsize=8)
+
+def _models(report: dict, model: str | None) -> dict:
+    """The results to draw: all models', or `model`'s (KeyError naming the models)."""
+    results = report["results"]
+    if model is None:
+        return results
+    if model not in results:
+        raise KeyError(f"model {model!r} is not in this study ({', '.join(results)})")
+    return {model: results[model]}
+
+
+def _factor_list(report: dict) -> list[str]:
+    prov = report["provenance"]["design"]
+    return list(report["groups"]) if report["groups"] else list(prov["params"])
+
+
+def _unit_text(report: dict) -> str:
+    unit = report.get("unit")
+    return f" [{unit}]" if unit and unit != "1" else ""
+
+
+def _place_labels(ax, points: list[tuple[float, float, str]], fontsize: float = 7) -> None:
+    """Label each point near it without overlapping another label, a point or the axes'
+    edge: the first free place on rings of growing distance around the point (a leader
+    line from the farther ones); a label that fits nowhere goes beside its point."""
+    fig = ax.figure
+    fig.canvas.draw()  # limits and transforms as drawn
+    to_px = ax.transData.transform
+    frame = ax.get_window_extent()
+    scale = fig.dpi / 72
+    marks = [tuple(to_px((x, y))) for x, y, _ in points]
+    directions = [(1, 0.6), (1, -1.4), (-1, 0.6), (-1, -1.4), (0.2, 1.6), (0.2, -2.4),
+                  (1, 1.6), (-1, 1.6), (1, -2.4), (-1, -2.4)]
+    rings = (4, 10, 18, 28, 40, 55, 75, 100)
+    placed = []
+    for (x, y, text), (px, py) in sorted(zip(points, marks), key=lambda t: (-t[1][1], t[1][0])):
+        w, h = 0.62 * fontsize * len(text) * scale, fontsize * 1.25 * scale
+        choice = None
+        for r in rings:
+            for ux, uy in directions:
+                dx, dy = ux * r, uy * r * 0.7
+                left = px + dx * scale - (w if ux < 0 else 0)
+                bottom = py + dy * scale
+                box = (left, bottom, left + w, bottom + h)
+                inside = (box[0] >= frame.x0 + 2 and box[2] <= frame.x1 - 2
+                          and box[1] >= frame.y0 + 2 and box[3] <= frame.y1 - 2)
+                clash = any(not (box[2] < b[0] or box[0] > b[2] or box[3] < b[1]
+                                 or box[1] > b[3]) for b in placed)
+                covers = any(box[0] - 3 <= mx <= box[2] + 3 and box[1] - 3 <= my <= box[3] + 3
+                             for mx, my in marks)
+                if inside and not clash and not covers:
+                    choice = (dx, dy, box, r)
+                    break
+            if choice:
+                break
+        if choice is None:
+            choice = (4, 3, (px, py, px + w, py + h), 4)
+        dx, dy, box, r = choice
+        placed.append(box)
+        ax.annotate(text, (x, y), fontsize=fontsize, xytext=(dx, dy),
+                    textcoords="offset points", ha="right" if dx < 0 else "left",
+                    va="bottom",
+                    arrowprops=dict(arrowstyle="-", lw=0.4, color="grey",
+                                    shrinkA=0, shrinkB=2) if r > 10 else None)
+
+
+def _plot_morris(report: dict, ax, results: dict) -> None:
+    factors = _factor_list(report)
+    right, top, points = 0.0, 0.0, []
+    for (m, r), marker in zip(results.items(), MARKERS):
+        if r["indices"] is None:
+            continue
+        x = [r["indices"][p]["mu_star"] for p in factors]
+        y = [r["indices"][p]["sigma"] for p in factors]
+        xerr = [r["indices"][p]["mu_star_conf"] for p in factors]
+        ax.errorbar(x, y, xerr=xerr, fmt=marker, ms=5, lw=0.8, capsize=2, label=m,
+                    mfc="none" if marker != "o" else None)
+        points += [(xi, yi, p) for p, xi, yi in zip(factors, x, y)
+                   if math.isfinite(xi) and math.isfinite(yi)]
+        right = max(right, max((a + b for a, b in zip(x, xerr)
+                                if math.isfinite(a) and math.isfinite(b)), default=0.0))
+        top = max(top, max((v for v in y if math.isfinite(v)), default=0.0))
+    right, top = right * 1.08 or 1.0, top * 1.12 or 1.0
+    for ratio, what in ((0.1, "near linear"), (0.5, "monotonic"), (1.0, "nonlinear or "
+                                                                          "interacting")):
+        end = min(right, top / ratio)  # where the line leaves the axes
+        ax.plot([0, end], [0, ratio * end], ls=":", color="grey", lw=0.8)
+        ax.annotate(f"σ/μ* = {ratio:g} ({what})", (end, ratio * end), fontsize=7,
+                    color="grey", ha="right", va="top" if end == top / ratio else "bottom",
+                    xytext=(-2, -2 if end == top / ratio else 2), textcoords="offset points")
+    unit = _unit_text(report)
+    ax.set_xlabel(f"μ*: mean |elementary effect| over the range{unit}, ± 95 %")
+    ax.set_ylabel(f"σ: spread of the elementary effects{unit}")
+    ax.set_xlim(0, right)
+    ax.set_ylim(0, top)
+    ax.legend(fontsize=8, loc="upper left")
+    _place_labels(ax, points)
+
+
+# Per method: the bars (index, hatch) of its index figure, and the axis label.
+BARS = {"sobol": ((("S1", ""), ("ST", "//")), "Sobol' index (share of the variance), ± 95 %"),
+        "fast": ((("S1", ""), ("ST", "//")), "eFAST index (share of the variance), ± 95 %"),
+        "delta": ((("delta", ""), ("S1", "//")), "delta and S1, ± 95 %"),
+        "pawn": ((("median", ""),), "PAWN: median KS distance (bar ± 95 %; line: min to max "
+                                     "over the slices)")}
+
+
+def _plot_bars(report: dict, ax, results: dict) -> None:
+    import numpy as np
+
+    method, factors = report["method"], _factor_list(report)
+    bars, label = BARS[method]
+    x = np.arange(len(factors))
+    n_bars = max(1, sum(r["indices"] is not None for r in results.values())) * len(bars)
+    width = 0.8 / n_bars
+    k = 0
+    for m, r in results.items():
+        if r["indices"] is None:
+            continue
+        ind = r["indices"]
+        for index, hatch in bars:
+            conf = designs.METHODS[method].INTERVALS[index]
+            value = [ind[p][index] if p in ind else float("nan") for p in factors]
+            err = [ind[p][conf] if p in ind else float("nan") for p in factors]
+            pos = x + (k - (n_bars - 1) / 2) * width
+            ax.bar(pos, value, width, yerr=err, capsize=2, hatch=hatch, alpha=0.8,
+                   label=f"{m} {index}" if len(results) > 1 or len(bars) > 1 else m)
+            if method == "pawn":
+                ax.vlines(pos, [ind[p]["minimum"] if p in ind else np.nan for p in factors],
+                          [ind[p]["maximum"] if p in ind else np.nan for p in factors],
+                          color="black", lw=0.8)
+            k += 1
+    ax.set_xticks(x, factors, rotation=60 if len(factors) > 6 else 0, fontsize=8)
+    ax.set_ylabel(label)
+    ax.axhline(0, color="black", lw=0.6)
+
+
+def plot_indices(report: dict, ax=None, model: str | None = None):
+    """The method's index figure on `ax` (a new Figure's if None), returned: the mu*-sigma
+    plane (Morris, in the output's unit, each factor labelled beside its point), or bars of
+    the indices with their 95 % intervals (Sobol', eFAST: S1 and ST; delta: delta and S1;
+    PAWN: the median KS distance, its range over the slices as a line); every model's, or
+    `model`'s."""
+    method = report["method"]
+    if ax is None:
+        n = len(_factor_list(report)) * max(1, len(_models(report, model)))
+        ax = _new_axes((7.5, 5.5) if method == "morris" else (max(6.0, 0.45 * n), 4.5))
+    results = _models(report, model)
+    if method == "morris":
+        _plot_morris(report, ax, results)
+    else:
+        _plot_bars(report, ax, results)
+        ax.legend(fontsize=8)
     ax.set_title(f"{_design_title(report['provenance']['design'])}; output {report['output']}",
                  fontsize=9)
-    return fig
+    return ax
+
+
+def figure(report: dict):
+    """The method's index figure (`plot_indices`, all models) as a matplotlib Figure."""
+    return plot_indices(report).figure
+
+
+def _has_convergence(report: dict) -> bool:
+    return any(r["convergence"] for r in report["results"].values())
+
+
+def _has_s2(report: dict) -> bool:
+    return report["method"] == "sobol" and any(r.get("S2") for r in report["results"].values())
+
+
+def plot_convergence(report: dict, ax=None, model: str | None = None,
+                     index: str | None = None):
+    """Each factor's `index` (default the method's main one) against the number of samples
+    (trajectories, base samples) it was recomputed from, with its 95 % interval, on `ax` (a
+    new Figure's if None), returned; `model` (default the first) whose runs."""
+    method = report["method"]
+    design = designs.METHODS[method]
+    if not design.CONVERGENCE:
+        raise ValueError(f"{METHOD_NAME[method]} has no convergence figure: each index needs "
+                         "its parameter's whole search curve")
+    index = index or (design.MAIN if design.MAIN in design.CONVERGENCE
+                      else design.CONVERGENCE[0])
+    if index not in design.CONVERGENCE:
+        raise ValueError(f"index {index!r}: the convergence of {METHOD_NAME[method]} is of "
+                         f"{', '.join(design.CONVERGENCE)}")
+    model = model or report["provenance"]["plan"]["models"][0]
+    result = _models(report, model)[model]
+    if ax is None:
+        ax = _new_axes((7.0, 4.5))
+    conv = result["convergence"]
+    if conv is None:
+        ax.set_title(f"{model}: no indices", fontsize=9)
+        return ax
+    conf = design.INTERVALS[index]
+    order = gsa.ranking(result["indices"], method)
+    sizes = conv["sizes"]
+    for i, f in enumerate(order):
+        s = conv["indices"][f]
+        shift = 1 + 0.03 * (i - (len(order) - 1) / 2)  # spread the factors' bars apart
+        y = [float("nan") if v is None else v for v in s[index]]
+        err = [0.0 if c is None else c for c in s[conf]]
+        settled = conv["settled"][f][index]
+        ax.errorbar([n * shift for n in sizes], y, yerr=err, marker="o", ms=3, lw=1,
+                    capsize=2, label=f + (" (not settled)" if settled is False else ""),
+                    ls="-" if settled is not False else "--")
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(sizes, [str(n) for n in sizes])
+    ax.set_xlabel(f"{conv['unit'].split(' (')[0]} the index is computed from (the first of "
+                  "the runs made)")
+    ax.set_ylabel(f"{index}{_unit_text(report) if method == 'morris' else ''}, ± 95 %")
+    ax.axhline(0, color="black", lw=0.6)
+    ax.legend(fontsize=7, ncol=2 if len(order) > 8 else 1)
+    ax.set_title(f"Convergence of {index}: {model}; "
+                 f"{_design_title(report['provenance']['design'])}", fontsize=9)
+    return ax
+
+
+def convergence_figure(report: dict):
+    """The convergence of the main index (`plot_convergence`) of the first model, as a
+    Figure."""
+    return plot_convergence(report).figure
+
+
+def plot_s2(report: dict, ax=None, model: str | None = None):
+    """Sobol's second-order indices S2 of every pair as a heatmap on `ax` (a new Figure's if
+    None), returned; each cell gives S2, bold where it is beyond its 95 % interval from 0;
+    the diagonal is empty. `model` (default the first)."""
+    import numpy as np
+
+    if report["method"] != "sobol":
+        raise ValueError(f"second-order indices are Sobol's; this study is "
+                         f"{METHOD_NAME[report['method']]}")
+    model = model or report["provenance"]["plan"]["models"][0]
+    result = _models(report, model)[model]
+    factors = _factor_list(report)
+    n = len(factors)
+    if ax is None:
+        side = max(4.0, 0.5 * n + 2)
+        ax = _new_axes((side + 1, side))
+    s2 = np.full((n, n), np.nan)
+    clear = np.zeros((n, n), dtype=bool)
+    for key, v in (result.get("S2") or {}).items():
+        a, b = key.split(",")
+        i, j = factors.index(a), factors.index(b)
+        s2[i, j] = s2[j, i] = v["S2"]
+        clear[i, j] = clear[j, i] = abs(v["S2"]) > v["S2_conf"]
+    finite = np.abs(s2[np.isfinite(s2)])
+    top = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
+    image = ax.imshow(s2, cmap="RdBu_r", vmin=-top, vmax=top)
+    ax.figure.colorbar(image, ax=ax, label="S2 (share of the variance)", shrink=0.8)
+    ax.set_xticks(range(n), factors, rotation=60 if n > 6 else 0, fontsize=8)
+    ax.set_yticks(range(n), factors, fontsize=8)
+    if n <= 12:
+        for i in range(n):
+            for j in range(n):
+                if np.isfinite(s2[i, j]):
+                    ax.text(j, i, f"{s2[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                            fontweight="bold" if clear[i, j] else "normal",
+                            color="white" if abs(s2[i, j]) > 0.6 * top else "black")
+    ax.set_title(f"Second-order S2 (bold: beyond its 95 % interval from 0): {model}",
+                 fontsize=9)
+    return ax
+
+
+def s2_figure(report: dict):
+    """The S2 heatmap (`plot_s2`) of the first model, as a Figure."""
+    return plot_s2(report).figure
 
 
 def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
@@ -347,20 +719,29 @@ def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
     directory = Path(directory)
     write_text(directory / REPORT_MD, text)
     write_text(directory / REPORT_JSON,
-                       json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
+               json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
     _save(figure(report), directory / FIGURE[report["method"]])
+    if _has_convergence(report):
+        _save(convergence_figure(report), directory / CONVERGENCE_PNG)
+    if _has_s2(report):
+        _save(s2_figure(report), directory / S2_PNG)
     return report, text
-
 
 
 def summary_line(report: dict, command: str) -> str:
     """A global study's summary in one line: each model's parameters by the main index
-    (the three first), and the command for the whole report."""
+    (the three first), the warnings (the first few), and the command for the whole report."""
     method = report["method"]
     index = gsa.MAIN_INDEX[method]
     ranked = {m: gsa.ranking(r["indices"], method) if r["indices"] else None
               for m, r in report["results"].items()}
+    warnings = report["warnings"]
+    said = "; ".join(warnings[:SUMMARY_WARNINGS]) + (
+        f"; and {len(warnings) - SUMMARY_WARNINGS} more" if len(warnings) > SUMMARY_WARNINGS
+        else "")
     return (f"most influential by {index} of {report['output']}: "
             + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
                         for m, order in ranked.items())
-            + f"; indices, agreement and figures: {command}")
+            + (f"; {len(warnings)} warning{'s' * (len(warnings) > 1)}: {said}" if warnings
+               else "; no warnings")
+            + f"; indices, convergence, warnings and figures: {command}")

@@ -47,18 +47,23 @@ identity, `error_estimate` column) and "... 1" (checks over the cells only, or n
 check column in its first version). A store keeps the layout it was created
 with: a format 2 store is read and resumed as it is (rms only), a format 1 store
 is upgraded to format 2 on its next resume. A global study's store is
-"firetruck global sensitivity store 2" (with the metric columns) or "... 1"
-(without); its rows must also match the design's samples, regenerated from the
-seed (a user's model is not imported to read a store).
+"firetruck global sensitivity store 3" (with the metric columns; the size of a design
+that grows is not part of its identity), "... 2" (the metric columns, the size in the
+identity) or "... 1" (without the metric columns); its rows must also match the
+design's samples, regenerated from the seed (a user's model is not imported to read a
+store). A global study asked for at a larger size (more Morris trajectories, Sobol'
+base samples, of the same seed and bounds) grows its store: the provenance records the
+new size (and `grown`, the sizes it had), every run on disk is kept, and only the new
+samples run; a smaller size is refused (it would leave runs out).
 """
 
 from __future__ import annotations
 
 __all__ = ["COLUMNS", "COLUMNS_1", "COLUMNS_2", "DATA_COLUMNS", "DATA_COLUMNS_2", "FORMAT", "FORMAT_1",
-           "FORMAT_2", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "LOCK", "METRIC_COLUMNS",
+           "FORMAT_2", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "GLOBAL_FORMAT_2", "LOCK", "METRIC_COLUMNS",
            "PROVENANCE", "RESULTS", "GlobalTable", "Lock", "OATTable", "StoreError",
-           "StoreLocked", "StoreWriteError", "Study", "acquire", "check", "describe_holder",
-           "difference", "digest", "format_rows", "is_global", "load_rows", "locked",
+           "StoreLocked", "StoreWriteError", "Study", "accepted_digests", "acquire", "check", "describe_holder",
+           "difference", "digest", "format_rows", "growth", "is_global", "load_rows", "locked",
            "log_session", "open_store", "output_column", "read_provenance", "read_rows",
            "sort_rows", "table_of", "validate_provenance", "write_rows", "writer"]
 
@@ -70,12 +75,13 @@ from firetruck_core.files import now
 
 from .errors import StoreError, StoreLocked, StoreWriteError
 from .lock import LOCK, Lock, acquire, describe_holder, locked, make_store_dir, writer
-from .record import (FORMAT, FORMAT_1, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1, PROVENANCE,
+from .record import (FORMAT, FORMAT_1, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
+                     GLOBAL_FORMAT_2, PROVENANCE,
                      Study, is_global, read_provenance, validate_provenance)
 from .rows import load_rows, read_rows, write_rows, write_table
 from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS, RESULTS,
-                     GlobalTable, OATTable,
-                     check, difference, digest, format_rows, sort_rows, table_of)
+                     GlobalTable, OATTable, accepted_digests,
+                     check, difference, digest, format_rows, growth, sort_rows, table_of)
 from .tables import DATA_COLUMNS_2  # noqa: F401 (format 2, for readers of old stores)
 
 
@@ -88,7 +94,7 @@ def output_column(output: str, record: dict, directory: str | Path | None = None
     if directory is not None and (Path(directory) / PROVENANCE).is_file():
         with contextlib.suppress(StoreError):  # a damaged or another store: the sweep says so
             stored = read_provenance(directory)
-            if difference(stored, record) is None:
+            if difference(stored, record, grow=True) is None:
                 layout = stored
     return table_of(layout).column(output)
 
@@ -127,11 +133,16 @@ def open_store(directory: str | Path, record: dict, origin: dict | None = None
             write_rows(directory, [], record)
             return [], []
     stored = read_provenance(directory)
-    diff = difference(stored, record)
+    diff = difference(stored, record, grow=True)
     if diff:
         raise StoreError(f"{directory} holds a different sweep: {diff}; "
                          "use another --out directory")
     rows, rejected = load_rows(directory, stored)
+    grown = growth(stored, record)
+    if grown:  # the provenance first: until the table is rewritten, its rows still verify
+        stored = {**stored, "design": {**stored["design"], grown["key"]: grown["to"]},
+                  "grown": [*stored.get("grown", []), {"at": now(), **grown}]}
+        _write_provenance(directory, stored)
     layout = table_of(stored)  # a format 1 store: format 2's (its rows have no metrics)
     write_table(directory / RESULTS, format_rows(layout.sort(rows), stored))
     if stored["format"] != layout.format:

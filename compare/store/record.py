@@ -25,9 +25,15 @@ PROVENANCE = "provenance.json"
 FORMAT = "firetruck-oat sweep store 3"
 FORMAT_2 = "firetruck-oat sweep store 2"
 FORMAT_1 = "firetruck-oat sweep store 1"
-GLOBAL_FORMAT = "firetruck global sensitivity store 2"
+# A global store of format 3 has the metric columns, and a design that grows (Morris'
+# trajectories, Sobol's base samples) keeps its rows' checks as it grows: its identity
+# leaves the size out. Format 2 (the metric columns; the size in the identity) and 1 (rms
+# only) are read, resumed and grown as they are (see tables.accepted_digests).
+GLOBAL_FORMAT = "firetruck global sensitivity store 3"
+GLOBAL_FORMAT_2 = "firetruck global sensitivity store 2"
 GLOBAL_FORMAT_1 = "firetruck global sensitivity store 1"
-OAT_FORMATS, GLOBAL_FORMATS = (FORMAT, FORMAT_2, FORMAT_1), (GLOBAL_FORMAT, GLOBAL_FORMAT_1)
+OAT_FORMATS = (FORMAT, FORMAT_2, FORMAT_1)
+GLOBAL_FORMATS = (GLOBAL_FORMAT, GLOBAL_FORMAT_2, GLOBAL_FORMAT_1)
 
 
 def is_global(record: dict) -> bool:
@@ -138,7 +144,7 @@ def validate_provenance(data, path: Path) -> dict:
     else:
         _validate_user_values(path, plan, values)
     if is_global:
-        _validate_design(path, data["design"], plan, values)
+        _validate_design(path, data, plan, values)
     elif all(trucks):
         _validate_truck_plan(path, plan, values)
     elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
@@ -200,7 +206,8 @@ def _validate_user_values(path: Path, plan: dict, values: dict) -> None:
         raise StoreError(f"{path}: plan.params has {unknown[0]!r}, which has no base value")
 
 
-def _validate_design(path: Path, design, plan: dict, values: dict) -> None:
+def _validate_design(path: Path, data: dict, plan: dict, values: dict) -> None:
+    design = data["design"]
     _expect(path, "design", design, (dict,), "an object")
     try:
         designs.from_record(design)
@@ -209,6 +216,13 @@ def _validate_design(path: Path, design, plan: dict, values: dict) -> None:
                          f"{exc})") from None
     if design["params"] != plan["params"]:
         raise StoreError(f"{path}: design.params and plan.params differ")
+    grown = _expect(path, "grown", data.get("grown", []), (list,), "a list")
+    for g in grown:
+        _expect(path, "an item of grown", g, (dict,), "an object")
+        for key in ("from", "to"):
+            _expect(path, f"grown.{key}", g.get(key), (int,), "a whole number")
+        if g.get("key") != designs.METHODS[design["method"]].SIZE_KEY:
+            raise StoreError(f"{path}: grown.key is {g.get('key')!r}, not the design's size")
     unknown = [p for p in plan["params"] if p not in values]
     if unknown:
         raise StoreError(f"{path}: design.params has {unknown[0]!r}, which has no base value")

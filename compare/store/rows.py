@@ -10,7 +10,7 @@ from firetruck_core.files import WriteError, read_regular_file, write_text
 
 from .errors import StoreError, StoreWriteError
 from .record import FORMAT_1, PROVENANCE, read_provenance
-from .tables import RESULTS, check, difference, digest, format_rows, table_of
+from .tables import RESULTS, accepted_digests, check, difference, digest, format_rows, table_of
 
 
 def write_table(path: Path, text: str, *, exclusive: bool = False) -> bool:
@@ -68,7 +68,7 @@ def load_rows(directory: str | Path, provenance: dict | None = None
     if not checked and not predates_check(provenance):
         raise StoreError(f"{path}: the check column is missing, but {PROVENANCE} says the "
                          "store was written with it; the table was edited")
-    sweep = digest(provenance) if with_identity else None
+    sweeps = accepted_digests(provenance) if with_identity else [None]
     found, rejected = {}, []  # found: key -> (line number, row)
     twice = set()
     for n, line in enumerate(lines[1:], start=2):
@@ -79,7 +79,7 @@ def load_rows(directory: str | Path, provenance: dict | None = None
             if len(cells) != len(header):
                 raise ValueError(f"{len(cells)} cells, {len(header)} expected")
             cells = dict(zip(header, cells))
-            if checked and cells["check"] != check(cells, sweep, columns):
+            if checked and all(cells["check"] != check(cells, s, columns) for s in sweeps):
                 raise ValueError("its check does not match its cells and this sweep")
             row = table.parse(cells)
             mismatch = table.mismatch(row)

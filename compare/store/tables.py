@@ -223,6 +223,10 @@ class GlobalTable(_Table):
 
     def __init__(self, record: dict):
         super().__init__(record)
+        # Format 2 has the metric columns too (its identity holds the design's size).
+        self.format = record.get("format", self.newest)
+        self.metrics = self.format != self.legacy
+        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
         self.params = tuple(record["design"]["params"])
         clash = sorted(set(self.params) & {"model", "sample", "output", "check",
                                            *OUTCOME_COLUMNS, *self.metric_columns})
@@ -249,8 +253,14 @@ class GlobalTable(_Table):
         return {"sample": sample.id, **sample.descriptor}
 
     def identity(self) -> dict:
+        """The design (in format 3 without the size of a design that grows: a larger one of
+        the same seed is the same study grown), the plan, the parameter values, the
+        settings."""
         plan = self.record["plan"]
-        return {"design": self.record["design"],
+        design = dict(self.record["design"])
+        if self.format == self.newest and designs.METHODS[design["method"]].GROWS:
+            design.pop(designs.METHODS[design["method"]].SIZE_KEY)
+        return {"design": design,
                 "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
                 "parameter_set": self.record["parameter_set"]["values"],
                 "settings": self.record["settings"]}
@@ -295,6 +305,55 @@ def digest(record: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def accepted_digests(record: dict) -> list[str]:
+    """The sweep digests a row of the store may be checked with: its own, and for a global
+    store of format 1 or 2 that grew (whose identity holds the size) those of the sizes it
+    had (a row written before it grew, until the table is next written)."""
+    out = [digest(record)]
+    if is_global(record) and record.get("format") != GLOBAL_FORMAT:
+        for g in record.get("grown", []):
+            out.append(digest({**record, "design": {**record["design"], g["key"]: g["from"]}}))
+    return out
+
+
+def growth(stored: dict, wanted: dict) -> dict | None:
+    """How `wanted` grows the global design `stored` holds ({"key", "from", "to"}: Morris'
+    trajectories, Sobol's base samples), or None (the same size, or not a global study)."""
+    if not (is_global(stored) and is_global(wanted)):
+        return None
+    a, b = stored["design"], wanted["design"]
+    method = designs.METHODS.get(a["method"])
+    if method is None or a["method"] != b["method"] or not method.GROWS:
+        return None
+    key = method.SIZE_KEY
+    return None if a.get(key) == b.get(key) else {"key": key, "from": a[key], "to": b[key]}
+
+
+def _design_difference(a: dict, b: dict, grow: bool) -> str | None:
+    """The first difference of two global designs; with `grow`, a larger size of a design
+    that grows is none (the study grown)."""
+    method = designs.METHODS.get(a.get("method"))
+    size = method.SIZE_KEY if method is not None and a.get("method") == b.get("method") \
+        else None
+    for key in sorted(set(a) | set(b)):
+        if key != size and a.get(key) != b.get(key):
+            return (f"design {key} differs (stored {_short(a.get(key))}, "
+                    f"requested {_short(b.get(key))})")
+    if size is None or a.get(size) == b.get(size):
+        return None
+    old, new = a[size], b[size]
+    what = designs.METHODS[a["method"]].UNIT[1].split(" (")[0]
+    if not method.GROWS:
+        return (f"design {size} differs (stored {old!r}, requested {new!r}): a "
+                f"{designs.METHOD_NAMES[a['method']]} design of another size is another "
+                "design (it does not extend)")
+    if new < old:
+        return (f"design {size} differs (stored {old!r}, requested {new!r}): the store holds "
+                f"{old} {what}, and {new} would leave runs out; give {old} or more (the "
+                "store grows, reusing its runs)")
+    return None if grow else f"design {size} differs (stored {old!r}, requested {new!r})"
+
+
 OPTIONAL_COLUMNS = ("error_estimate", *METRIC_COLUMNS)
 
 
@@ -311,20 +370,21 @@ def format_rows(rows, record: dict) -> str:
     return out.getvalue()
 
 
-def difference(stored: dict, wanted: dict) -> str | None:
+def difference(stored: dict, wanted: dict, grow: bool = False) -> str | None:
     """The first difference between two sweep identities, in words; None if the same sweep.
 
     Settings are compared as they take effect, not as given on the command line: an option
-    given at its default value is the same sweep.
+    given at its default value is the same sweep. With `grow`, a global design that grows
+    (`growth`) asked for at a larger size is the same study (grown); a smaller one never is.
     """
     kinds = [("an OAT sweep", "a global study")[is_global(r)] for r in (stored, wanted)]
     if kinds[0] != kinds[1]:
         return f"it holds {kinds[0]}, and {kinds[1]} is requested"
     a, b = table_of(stored).identity(), table_of(wanted).identity()
-    for key in sorted(set(a.get("design", {})) | set(b.get("design", {}))):
-        if a["design"].get(key) != b["design"].get(key):
-            return (f"design {key} differs (stored {_short(a['design'].get(key))}, "
-                    f"requested {_short(b['design'].get(key))})")
+    if is_global(stored):
+        diff = _design_difference(stored["design"], wanted["design"], grow)
+        if diff:
+            return diff
     for key in a["plan"]:
         if a["plan"][key] != b["plan"][key]:
             return f"plan {key} differ (stored {_short(a['plan'][key])}, " \
