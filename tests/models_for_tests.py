@@ -70,3 +70,37 @@ def named_like_a_column(x: dict) -> float:
 
 
 named_like_a_column.parameters = {"output": 1.0}
+
+
+SOBOL_G_A = {"x1": 0.0, "x2": 1.0, "x3": 9.0}
+
+
+def sobol_g(x: dict) -> float:
+    """Sobol's G function, prod (|4 x_i - 2| + a_i) / (1 + a_i) on [0, 1]^3: V_i =
+    1 / (3 (1 + a_i)^2), so its S1 and ST are known in closed form."""
+    out = 1.0
+    for name, a in SOBOL_G_A.items():
+        out *= (abs(4 * x[name] - 2) + a) / (1 + a)
+    return out
+
+
+sobol_g.parameters = {"x1": 0.5, "x2": 0.5, "x3": 0.5}
+
+
+def sum2(x: dict) -> float:
+    """x1 + x2 on [0, 1]^3 (x3 has no effect): the output is triangular, and given x1 it is
+    uniform on [x1, x1 + 1], so Borgonovo's delta is 1/3 for x1 and x2 and 0 for x3."""
+    return x["x1"] + x["x2"]
+
+
+sum2.parameters = {"x1": 0.5, "x2": 0.5, "x3": 0.5}
+
+
+def only_x1(x: dict) -> float:
+    """x1 alone (x2, x3 have no effect): on 10 equal slices of x1 the output's conditional
+    distribution is uniform on the slice, so PAWN's KS distances are max(a, 0.9 - a) for the
+    slice starting at a: median and mean 0.7, minimum 0.5, maximum 0.9."""
+    return x["x1"]
+
+
+only_x1.parameters = {"x1": 0.5, "x2": 0.5, "x3": 0.5}

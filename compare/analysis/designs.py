@@ -685,8 +685,8 @@ class Sobol(_Global):
 
 def _no_groups(problem: Problem, method: str) -> None:
     if problem.groups:
-        raise argument_error("{groups}: SALib's {method} takes no groups; Morris and Sobol' "
-                             "do", method=method)
+        raise argument_error("{groups}: SALib's {name} takes no groups; Morris and Sobol' "
+                             "do", name=method)
 
 
 @dataclass(frozen=True)

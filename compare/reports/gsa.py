@@ -220,7 +220,8 @@ EXPLAIN = {
                "interval. sigma, the spread of the effects, is large against mu* where the "
                "effect depends on where the other parameters are (nonlinearity or "
                "interaction), which one-at-a-time cannot show; sigma/mu* > 1 is commonly read "
-               "as strongly nonlinear or interacting."),
+               "as strongly nonlinear or interacting. A group's members step together (each "
+               "up or down), and SALib gives sigma for groups of one parameter only."),
     "sobol": ("S1 is the share of the output's variance that the parameter causes alone; "
               "ST (total) the share it takes part in, its interactions included; ± are 95 % "
               "bootstrap intervals. ST - S1 is what the parameter does only together with "
@@ -509,6 +510,12 @@ def _place_labels(ax, points: list[tuple[float, float, str]], fontsize: float = 
 
 def _plot_morris(report: dict, ax, results: dict) -> None:
     factors = _factor_list(report)
+    if any(not math.isfinite(r["indices"][p]["sigma"]) for r in results.values()
+           if r["indices"] for p in factors):
+        # SALib gives sigma of a group of one parameter only: mu* alone, as bars
+        _plot_bars(report, ax, results, "morris")
+        ax.legend(fontsize=8)
+        return
     right, top, points = 0.0, 0.0, []
     for (m, r), marker in zip(results.items(), MARKERS):
         if r["indices"] is None:
@@ -541,18 +548,21 @@ def _plot_morris(report: dict, ax, results: dict) -> None:
 
 
 # Per method: the bars (index, hatch) of its index figure, and the axis label.
-BARS = {"sobol": ((("S1", ""), ("ST", "//")), "Sobol' index (share of the variance), ± 95 %"),
+BARS = {"morris": ((("mu_star", ""),), "μ*: mean |elementary effect| over the range{unit}, ± "
+                                        "95 % (SALib's σ: of single parameters only)"),
+        "sobol": ((("S1", ""), ("ST", "//")), "Sobol' index (share of the variance), ± 95 %"),
         "fast": ((("S1", ""), ("ST", "//")), "eFAST index (share of the variance), ± 95 %"),
         "delta": ((("delta", ""), ("S1", "//")), "delta and S1, ± 95 %"),
         "pawn": ((("median", ""),), "PAWN: median KS distance (bar ± 95 %; line: min to max "
                                      "over the slices)")}
 
 
-def _plot_bars(report: dict, ax, results: dict) -> None:
+def _plot_bars(report: dict, ax, results: dict, method: str | None = None) -> None:
     import numpy as np
 
-    method, factors = report["method"], _factor_list(report)
+    method, factors = method or report["method"], _factor_list(report)
     bars, label = BARS[method]
+    label = label.format(unit=_unit_text(report))
     x = np.arange(len(factors))
     n_bars = max(1, sum(r["indices"] is not None for r in results.values())) * len(bars)
     width = 0.8 / n_bars
