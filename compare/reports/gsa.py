@@ -37,6 +37,7 @@ OAT_SUBDIR = "oat"
 MARKERS = ("o", "s", "^", "D")
 TOP_S2 = 5  # the strongest pair interactions listed
 SUMMARY_WARNINGS = 3  # the warnings the one-line summary names
+PAWN_NOISE = 1.36  # the two-sample KS distance at 95 % is about 1.36 / sqrt(n) for n per slice
 
 
 def is_global(provenance: dict) -> bool:
@@ -553,8 +554,7 @@ BARS = {"morris": ((("mu_star", ""),), "μ*: mean |elementary effect| over the r
         "sobol": ((("S1", ""), ("ST", "//")), "Sobol' index (share of the variance), ± 95 %"),
         "fast": ((("S1", ""), ("ST", "//")), "eFAST index (share of the variance), ± 95 %"),
         "delta": ((("delta", ""), ("S1", "//")), "delta and S1, ± 95 %"),
-        "pawn": ((("median", ""),), "PAWN: median KS distance (bar ± 95 %; line: min to max "
-                                     "over the slices)")}
+        "pawn": ((("median", ""),), "PAWN: median KS distance, ± 95 %")}
 
 
 def _plot_bars(report: dict, ax, results: dict, method: str | None = None) -> None:
@@ -581,8 +581,14 @@ def _plot_bars(report: dict, ax, results: dict, method: str | None = None) -> No
             if method == "pawn":
                 ax.vlines(pos, [ind[p]["minimum"] if p in ind else np.nan for p in factors],
                           [ind[p]["maximum"] if p in ind else np.nan for p in factors],
-                          color="black", lw=0.8)
+                          color="grey", lw=0.8, label="minimum to maximum over the slices"
+                          if k == 0 else None)
             k += 1
+    if method == "pawn":  # the KS distance of a slice against the whole, without effect
+        record = report["provenance"]["design"]
+        noise = PAWN_NOISE * math.sqrt(record["slices"] / record["samples"])
+        ax.axhline(noise, ls="--", color="grey", lw=0.8,
+                   label=f"without effect: up to {noise:.2f} (95 %)")
     ax.set_xticks(x, factors, rotation=60 if len(factors) > 6 else 0, fontsize=8)
     ax.set_ylabel(label)
     ax.axhline(0, color="black", lw=0.6)
