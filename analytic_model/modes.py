@@ -57,16 +57,11 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
     Returns
     -------
     dict
-        "frequencies_hz": undamped natural frequencies, ascending (list of float);
-        "damping_ratios": -Re(l)/|l| of the damped eigenvalue l of each mode (NaN for an
-        overdamped mode); "shapes": one list per mode over "states", largest component
-        +1; "names": "body bounce", "body pitch", "front axle hop" or "rear axle hop",
-        from the shape (firetruck_core.modes.mode_names);
-        "eigenvalues": the damped eigenvalue of each mode (complex, 1/s);
-        "damped_mac": MAC of that pairing; "linearisation": "static equilibrium under
-        gravity" or "linear limit"; "states": ("x_m", "phi", "x_f", "x_r");
-        "equilibrium_residual": max |M y''| at the linearisation point (N, N m);
-        "jacobian": how it was obtained; "M", "K", "C": the 4 x 4 matrices (numpy).
+        "frequencies_hz" (undamped, ascending), "damping_ratios" (-Re(l)/|l| of each
+        mode's damped eigenvalue l; NaN if overdamped), "shapes" (over "states", largest
+        component +1), "names" (firetruck_core.modes.mode_names), "eigenvalues",
+        "damped_mac", "linearisation", "states", "equilibrium_residual" (max |M y''| at
+        rest, N and N m), "jacobian" (how it was obtained), "M", "K", "C" (4 x 4).
 
     Raises
     ------
@@ -87,39 +82,52 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
     label = linearisation(p, gravity)
     masses = np.array([p.m, p.J, p.m_f, p.m_r])
     q = equations.pack(p.replace(A=0.0), kinematics, gravity)
-    rest = np.zeros(8)
-    residual = float(np.max(np.abs(masses * equations.rhs(0.0, rest, q)[4:])))
+    residual = _rest_residual(p, q, masses)
+    jac, M, K, C = _matrices(q, masses)
+    omega2, shapes = _undamped(K, M)
+    eigenvalues, damped = np.linalg.eig(jac)
+    ratios, matched, macs = damping_ratios(shapes, eigenvalues, damped[:4])
+    return {
+        "frequencies_hz": [math.sqrt(w2) / (2.0 * math.pi) for w2 in omega2],
+        "damping_ratios": ratios, "shapes": [s.tolist() for s in shapes],
+        "names": mode_names(shapes, masses, p.a, p.b), "eigenvalues": matched,
+        "damped_mac": macs, "linearisation": label, "states": MODE_STATES,
+        "equilibrium_residual": residual,
+        "jacobian": "analytic (analytic_model.equations.jacobian_into)",
+        "M": M, "K": K, "C": C,
+    }
+
+
+def _rest_residual(p: ParameterSet, q, masses) -> float:
+    """max |M y''| at rest (N, N m): zero where rest is the equilibrium (RuntimeError if
+    not)."""
+    residual = float(np.max(np.abs(masses * equations.rhs(0.0, np.zeros(8), q)[4:])))
     weight = (p.m + p.m_f + p.m_r) * G
     if residual > EQUILIBRIUM_TOLERANCE * max(weight * max(1.0, p.L), 1.0):
         raise RuntimeError(f"the state of rest is not an equilibrium: residual {residual:g}")
+    return residual
 
+
+def _matrices(q, masses):
+    """The Jacobian at rest and the mass, stiffness and damping matrices from it."""
     jac = np.empty((8, 8))
-    equations.jacobian_into(0.0, rest, q, jac)
+    equations.jacobian_into(0.0, np.zeros(8), q, jac)
     M = np.diag(masses)
     K = -M @ jac[4:, :4]
     C = -M @ jac[4:, 4:]
     K = 0.5 * (K + K.T)  # symmetric up to round-off of the divisions by the masses
+    return jac, M, K, C
+
+
+def _undamped(K, M):
+    """omega^2 and the normalised shapes of K v = omega^2 M v (ValueError where K is not
+    positive definite in floating point)."""
     omega2, vectors = eigh(K, M)
     if not np.all(omega2 > 0.0):  # tangent stiffnesses beyond ~1e13 N/m (deflections ~1e-10 m)
         raise ValueError(f"no usable linearisation at this point: the stiffness matrix is "
                          f"not positive definite in floating point (omega^2 = {omega2}; "
                          f"tangent stiffnesses {np.diag(K)})")
-    shapes = [normalised(vectors[:, i]) for i in range(4)]
-    eigenvalues, damped = np.linalg.eig(jac)
-    ratios, matched, macs = damping_ratios(shapes, eigenvalues, damped[:4])
-    return {
-        "frequencies_hz": [math.sqrt(w2) / (2.0 * math.pi) for w2 in omega2],
-        "damping_ratios": ratios,
-        "shapes": [s.tolist() for s in shapes],
-        "names": mode_names(shapes, masses, p.a, p.b),
-        "eigenvalues": matched,
-        "damped_mac": macs,
-        "linearisation": label,
-        "states": MODE_STATES,
-        "equilibrium_residual": residual,
-        "jacobian": "analytic (analytic_model.equations.jacobian_into)",
-        "M": M, "K": K, "C": C,
-    }
+    return omega2, [normalised(vectors[:, i]) for i in range(4)]
 
 
 def _parameter_set(params) -> ParameterSet:

@@ -122,19 +122,8 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
     label = linearisation(p, gravity)
     system = truck(user_functions, gravity=gravity)
     system.set_parameters(p.replace(A=0.0), gravity=gravity)
-    mbs = system.mbs
-    body = mbs.GetNodeODE2Index(system.n_body)  # its coordinates x, y, phi
-    vertical = [body + 1, body + 2, mbs.GetNodeODE2Index(system.n_front),
-                mbs.GetNodeODE2Index(system.n_rear)]  # = x_m, phi, x_f, x_r
     step = difference_step(p, gravity)
-    try:
-        mbs.Assemble()
-        residual, steps = _to_equilibrium(mbs, _settings(step), vertical,
-                                          EQUILIBRIUM_TOLERANCE * (p.m + p.m_f + p.m_r) * G)
-        result = _linearised(mbs, _settings(step), vertical, p)
-        coarse = _linearised(mbs, _settings(2.0 * step), vertical, p)
-    finally:
-        mbs.Assemble()  # the initial state back to the nodes' (rest) for the next run
+    result, coarse, residual, steps = _linearise_twice(system, p, step)
     # forward differences: the error falls as the step, so the change from 2h is its size
     doubling = compare_modes(result, coarse)
     K = result["K"]
@@ -148,6 +137,24 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
         "newton_steps": steps,
     })
     return result
+
+
+def _linearise_twice(system, p: ParameterSet, step: float):
+    """The modes at the equilibrium with difference steps `step` and 2 `step`, the
+    equilibrium residual and the Newton steps taken to it."""
+    mbs = system.mbs
+    body = mbs.GetNodeODE2Index(system.n_body)  # its coordinates x, y, phi
+    vertical = [body + 1, body + 2, mbs.GetNodeODE2Index(system.n_front),
+                mbs.GetNodeODE2Index(system.n_rear)]  # = x_m, phi, x_f, x_r
+    try:
+        mbs.Assemble()
+        residual, steps = _to_equilibrium(mbs, _settings(step), vertical,
+                                          EQUILIBRIUM_TOLERANCE * (p.m + p.m_f + p.m_r) * G)
+        result = _linearised(mbs, _settings(step), vertical, p)
+        coarse = _linearised(mbs, _settings(2.0 * step), vertical, p)
+    finally:
+        mbs.Assemble()  # the initial state back to the nodes' (rest) for the next run
+    return result, coarse, residual, steps
 
 
 def _settings(step: float) -> exu.SimulationSettings:

@@ -166,10 +166,27 @@ class QuarterCarSystem:
         per_sample = round(dt / h)
         if per_sample < 1 or abs(per_sample * h - dt) > 1e-9 * dt:
             raise ValueError(f"h = {h!r} s does not divide the sample interval dt = {dt!r} s")
+        self._set(p, masses, gravity)
+        ti = self.settings.timeIntegration
+        ti.endTime = float(t_grid[-1])
+        ti.numberOfSteps = per_sample * (t_grid.size - 1)
+        self.settings.solution.sensors.writePeriod = dt
+        label = f"Exudyn RK44 h={h:g}"
+        try:
+            self.mbs.Assemble()  # picks up the masses; the state starts from rest at zero
+            success = self.solver.SolveSystem(self.mbs, self.settings)
+        except Exception as exc:  # exudyn.SolverError and friends: a reason, not a traceback
+            raise SolveFailed(f"{label}: {type(exc).__name__}: {exc}") from None
+        if not success:
+            raise SolveFailed(f"{label} stopped at t = {self.solver.it.currentTime:.6g} s: "
+                              f"{self.solver.GetErrorString().strip() or 'no message'}")
+        return t_grid, self._acceleration(t_grid, masses[0], gravity, label)
+
+    def _set(self, p: dict, masses: tuple[float, float], gravity: bool) -> None:
+        """The masses, the weights and the force laws' values, in place (no rebuild)."""
         mbs = self.mbs
-        m_s, m_u = masses
-        mbs.SetObjectParameter(self.o_s, "mass", m_s)
-        mbs.SetObjectParameter(self.o_u, "mass", m_u)
+        mbs.SetObjectParameter(self.o_s, "mass", masses[0])
+        mbs.SetObjectParameter(self.o_u, "mass", masses[1])
         for load, mass in zip(self.weights, masses):
             mbs.SetLoadParameter(load, "load", -mass * G if gravity else 0.0)
         values = {name: p[name] for name in LAW_NAMES if name in p}
@@ -177,20 +194,11 @@ class QuarterCarSystem:
         for name, value in values.items():
             self.P[name].SetValue(value)
 
-        ti = self.settings.timeIntegration
-        ti.endTime = float(t_grid[-1])
-        ti.numberOfSteps = per_sample * (t_grid.size - 1)
-        self.settings.solution.sensors.writePeriod = dt
-        label = f"Exudyn RK44 h={h:g}"
-        try:
-            mbs.Assemble()  # picks up the masses; the state starts from rest at zero
-            success = self.solver.SolveSystem(mbs, self.settings)
-        except Exception as exc:  # exudyn.SolverError and friends: a reason, not a traceback
-            raise SolveFailed(f"{label}: {type(exc).__name__}: {exc}") from None
-        if not success:
-            raise SolveFailed(f"{label} stopped at t = {self.solver.it.currentTime:.6g} s: "
-                              f"{self.solver.GetErrorString().strip() or 'no message'}")
-        data = mbs.GetSensorStoredData(self.sensor)  # columns: t, F_s
+    def _acceleration(self, t_grid: np.ndarray, m_s: float, gravity: bool,
+                      label: str) -> np.ndarray:
+        """z_s'' on the grid from the suspension force sensor (SolveFailed if off the grid
+        or not finite)."""
+        data = self.mbs.GetSensorStoredData(self.sensor)  # columns: t, F_s
         t, F_s = data[:, 0], data[:, 1]
         # The sprung mass's equation of motion, m_s z_s'' = -F_s (- m_s g), with F_s from the
         # suspension's law at each sample's state (Exudyn's explicit solvers compute no
@@ -201,7 +209,7 @@ class QuarterCarSystem:
                               f"{t_grid.size}-sample output grid")
         if not np.all(np.isfinite(a_s)):
             raise SolveFailed(f"{label}: non-finite acceleration (unstable step?)")
-        return t_grid, a_s.copy()
+        return a_s.copy()
 
 
 _SYSTEM: QuarterCarSystem | None = None
