@@ -827,9 +827,21 @@ class StudyResult(_Result):
                               "same_set_fraction": r["same_set_fraction"]}
                              for p, r in agr["params"].items()]).set_index("param")
 
-    def figures(self):
-        """(RMS against parameter value, SI per step) as matplotlib Figures."""
-        return report.rms_figure(self.report), report.si_figure(self.report)
+    def figures(self, *, percent: bool = False):
+        """(the output against parameter value, SI per step) as matplotlib Figures, one
+        panel per parameter (`percent`: x in % of the base value)."""
+        return (report.rms_figure(self.report, percent=percent),
+                report.si_figure(self.report, percent=percent))
+
+    def plot_rms(self, param: str, ax=None, *, percent: bool = False):
+        """The output against one parameter on `ax` (a new figure if None); returns the
+        Axes. Every model overlaid, the base value marked, units on both axes."""
+        return report.rms_panel(self.report, param, ax, percent=percent)
+
+    def plot_si(self, param: str, ax=None, *, percent: bool = False):
+        """SI per step of one parameter on `ax`, the set thresholds drawn; returns the
+        Axes."""
+        return report.si_panel(self.report, param, ax, percent=percent)
 
     def summary(self) -> str:
         """One line: the most sensitive parameter of each model."""
@@ -878,13 +890,15 @@ def open_result(directory: str | Path, output: str = "rms",
 
 
 def write_report(directory: str | Path, output: str = "rms",
-                 oat: str | Path | None = None) -> dict:
+                 oat: str | Path | None = None, *, dpi: float = 150) -> dict:
     """Write the report of a store into it (report.md, report.json, figures).
 
     Parameters
     ----------
     directory, output, oat
         As for `open_result`.
+    dpi : float
+        Resolution of the OAT figures (150 reads on a slide; 300 for print).
 
     Returns
     -------
@@ -904,7 +918,7 @@ def write_report(directory: str | Path, output: str = "rms",
                 "json": gsa_report.to_json(rep),
                 "files": [report.REPORT_MD, report.REPORT_JSON,
                           gsa_report.FIGURE[rep["method"]]]}
-    rep, text = report.write(directory, output)
+    rep, text = report.write(directory, output, dpi=dpi)
     return {"global": False, "report": rep, "markdown": text, "json": report.to_json(rep),
             "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}
 

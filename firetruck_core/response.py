@@ -12,6 +12,7 @@ from .parameters import ParameterSet
 STATE_NAMES = ("x_m", "phi", "x_f", "x_r", "x_m_dot", "phi_dot", "x_f_dot", "x_r_dot")
 STATE_UNITS = ("m", "rad", "m", "m", "m/s", "rad/s", "m/s", "m/s")
 OUTPUT_NAME = "x_m_ddot"  # the body acceleration x_m'', m/s^2: the spec's output
+UNITS = {**dict(zip(STATE_NAMES, STATE_UNITS)), OUTPUT_NAME: "m/s²"}  # for axis labels
 
 
 @dataclass(frozen=True)
@@ -108,8 +109,8 @@ class Response:
             y = self.body_acceleration if name == OUTPUT_NAME else self.state(name)
             ax.plot(self.time, y, label=f"{label}: {name}" if len(names) > 1 else label,
                     **line_options)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(", ".join(names))
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(", ".join(f"{n} [{UNITS[n]}]" for n in names))
         ax.legend()
         return ax
 

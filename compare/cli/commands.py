@@ -295,7 +295,9 @@ def cmd_report(args) -> int:
     if args.against is not None:
         return report_against(args)
     try:
-        written = api.write_report(args.directory, args.output, args.oat)
+        if not (math.isfinite(args.dpi) and 10 <= args.dpi <= 1200):
+            raise UsageError(f"--dpi {args.dpi:g}: need 10 to 1200")
+        written = api.write_report(args.directory, args.output, args.oat, dpi=args.dpi)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE

@@ -219,6 +219,8 @@ def _report(sub) -> None:
     p.add_argument("--oat", metavar="OAT_DIR",
                    help="a global store only: set the OAT fuzzy ranking of this OAT store "
                         "beside the global one (default: DIR/oat if it is a store)")
+    p.add_argument("--dpi", type=float, default=150, metavar="N",
+                   help="resolution of the figures written (default 150; 300 for print)")
     p.add_argument("--against", metavar="OTHER",
                    help="compare the models of the store OTHER with the first model of DIR "
                         "(two stores of the same plan); prints, writes nothing")

@@ -16,10 +16,11 @@ from pathlib import Path
 
 from compare.analysis import gsa
 from compare import store
-from firetruck_core.files import write_text
+from firetruck_core.files import save_figure, write_text
+from compare.reports.figures import DPI
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports.markdown import number, table as _table
-from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, output_line
+from compare.reports.oat import REPORT_JSON, REPORT_MD, output_line
 from compare.reports.oat import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -348,7 +349,7 @@ def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
     write_text(directory / REPORT_MD, text)
     write_text(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    _save(figure(report), directory / FIGURE[report["method"]])
+    save_figure(figure(report), directory / FIGURE[report["method"]], dpi=DPI, close=False)
     return report, text
 
 

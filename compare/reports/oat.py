@@ -11,7 +11,6 @@ the report says so (`in_progress`, the writer's host, pid and start).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from firetruck_core.parameters import SPEC_BY_NAME
@@ -22,6 +21,7 @@ from firetruck_core.files import save_figure, write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.analysis.designs import level_value
+from compare.reports import figures as figures_
 from compare.reports.markdown import fraction as _f, number as _g, table as _table
 from compare.analysis.sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
@@ -246,20 +246,6 @@ def markdown(report: dict) -> str:
 
 # --- Figures ----------------------------------------------------------------------------
 
-def _grid(n: int):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    ncols = min(4, n)
-    nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(3.4 * ncols, 2.6 * nrows), layout="constrained")
-    FigureCanvasAgg(fig)  # Agg, whatever pyplot's backend is
-    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
-    for ax in axes[n:]:
-        ax.set_visible(False)
-    return fig, axes
-
-
 def _values(prov: dict, param: str, levels) -> list[float]:
     p0 = prov["parameter_set"]["values"][param]
     return [level_value(p0, level) for level in levels]
@@ -279,90 +265,175 @@ def unit_of(param: str, report: dict) -> str | None:
     return declared(report).get("units", {}).get(param)
 
 
-def _title(param: str, report: dict) -> str:
-    """A panel's title: the parameter and its unit (where the model declares one)."""
-    unit = unit_of(param, report)
-    return f"{param} [{unit}]" if unit else param
-
-
-def _save(fig, path: Path) -> None:
-    """Save a figure through the one file layer (atomically)."""
-    save_figure(fig, path, dpi=100, close=False)
-
-
-def _panels(report: dict, ylabel: str):
-    """A figure with one panel per parameter (titled, labelled), and for each panel its
-    parameter and, per model, its line style and results."""
-    prov, results = report["provenance"], report["results"]
-    params, models = prov["plan"]["params"], prov["plan"]["models"]
-    fig, axes = _grid(len(params))
-    panels = []
-    for ax, p in zip(axes, params):
-        ax.set_title(_title(p, report), fontsize=9)
-        ax.set_ylabel(ylabel, fontsize=8)
-        ax.tick_params(labelsize=7)
-        panels.append((ax, p, [(m, style, results[m][p]) for m, style in zip(models, STYLES)]))
-    return fig, panels
-
-
-def rms_figure(report: dict):
-    """The output against parameter value, one panel per parameter, models overlaid (a
-    Figure)."""
-    prov, output = report["provenance"], report["output"]
+def output_label(report: dict) -> str:
+    """The output axis' label: the trucks' metric and unit, or what a model declares."""
+    output = report["output"]
+    if report["trucks"]:
+        return figures_.label(symbol(output), OUTPUTS[output][1])
     own = declared(report)
-    fig, panels = _panels(report, f"{symbol(output)} [{OUTPUTS[output][1]}]"
-                          if report["trucks"] else
-                          f"{own.get('output', 'output')}"
-                          + (f" [{own['output_unit']}]" if own.get("output_unit") else ""))
-    for ax, p, lines in panels:
-        for m, style, r in lines:
-            x = _values(prov, p, r["levels"])
-            ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m,
-                    lw=1.2)
-            bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
-            if bad:
-                ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
-                        transform=ax.get_xaxis_transform(), label=f"{m} failed")
-    panels[0][0].legend(fontsize=7)
+    return figures_.label(own.get("output", "output"), own.get("output_unit"))
+
+
+def _axis(ax, report: dict, param: str, percent: bool) -> None:
+    """The parameter axis: its label and unit (or % of the base value), readable ticks, the
+    base value marked."""
+    base = report["provenance"]["parameter_set"]["values"][param]
+    if percent:
+        ax.set_xlabel(f"{param} [% of the base value]", fontsize=8)
+    else:
+        ax.set_xlabel(figures_.label(param, unit_of(param, report)), fontsize=8)
+        figures_.readable_ticks(ax, "x", base)
+    ax.axvline(100.0 if percent else base, color="grey", lw=0.7, ls=":", label="base value")
+    ax.tick_params(labelsize=7)
+
+
+def _lines(report: dict, param: str):
+    """(model, line style, its results for `param`) per model, the reference first."""
+    models = report["provenance"]["plan"]["models"]
+    return [(m, STYLES[i % len(STYLES)], report["results"][m][param])
+            for i, m in enumerate(models)]
+
+
+def rms_panel(report: dict, param: str, ax=None, *, percent: bool = False):
+    """The output against one parameter's value, every model overlaid, failed runs marked.
+
+    Parameters
+    ----------
+    report : dict
+        `build`'s report.
+    param : str
+        A parameter of the study.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (a new figure if None).
+    percent : bool
+        x in percent of the base value instead of the value in its unit.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Example
+    -------
+    >>> ax = rms_panel(build("results/quick"), "k_rs")   # doctest: +SKIP
+    """
+    ax = figures_.new_axes(ax)
+    for m, style, r in _lines(report, param):
+        x = r["levels"] if percent else _values(report["provenance"], param, r["levels"])
+        ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m, lw=1.2)
+        bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
+        if bad:
+            ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
+                    transform=ax.get_xaxis_transform(), label=f"{m} failed")
+    _axis(ax, report, param, percent)
+    ax.set_ylabel(output_label(report), fontsize=8)
+    return ax
+
+
+def si_panel(report: dict, param: str, ax=None, *, percent: bool = False):
+    """SI per step against the step's start value, the set thresholds drawn.
+
+    Parameters
+    ----------
+    report, param, ax, percent
+        As for `rms_panel`.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Example
+    -------
+    >>> ax = si_panel(build("results/quick"), "k_rs")   # doctest: +SKIP
+    """
+    ax = figures_.new_axes(ax)
+    for m, style, r in _lines(report, param):
+        starts = r["levels"][:-1]  # a step drawn at its start p_i
+        x = starts if percent else _values(report["provenance"], param, starts)
+        ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
+                label=m, lw=1.0)
+    for threshold in THRESHOLDS:
+        ax.axhline(threshold, color="grey", lw=0.7, ls="--")
+    ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
+    ax.set_ylim(bottom=0)
+    _axis(ax, report, param, percent)
+    ax.set_ylabel(f"SI [% of {symbol(report['output'])} per 1 % step]", fontsize=8)
+    return ax
+
+
+def _figure(report: dict, panel, *, percent: bool, legend_title: str | None = None):
+    fig, axes = figures_.grid(len(report["provenance"]["plan"]["params"]))
+    for ax, p in zip(axes, report["provenance"]["plan"]["params"]):
+        panel(report, p, ax, percent=percent)
+        ax.set_title(p, fontsize=9)
+    axes[0].legend(fontsize=7, title=legend_title, title_fontsize=7)
     return fig
 
 
-def si_figure(report: dict):
-    """SI per step against the step's start value, the set thresholds drawn (a Figure)."""
-    fig, panels = _panels(report, "SI")
-    for ax, p, lines in panels:
-        for m, style, r in lines:
-            x = _values(report["provenance"], p, r["levels"][:-1])  # a step at its start p_i
-            ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
-                    label=m, lw=1.0)
-        for t in THRESHOLDS:
-            ax.axhline(t, color="grey", lw=0.7, ls="--")
-        ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
-        ax.set_ylim(bottom=0)
-    panels[0][0].legend(fontsize=7,
-                        title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
-                        title_fontsize=7)
-    return fig
+def rms_figure(report: dict, *, percent: bool = False):
+    """`rms_panel` for every parameter of the study, in one Figure.
+
+    Parameters
+    ----------
+    report : dict
+        `build`'s report.
+    percent : bool
+        x in percent of the base value.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Example
+    -------
+    >>> fig = rms_figure(build("results/quick"))   # doctest: +SKIP
+    """
+    return _figure(report, rms_panel, percent=percent)
 
 
-def figures(report: dict, directory) -> list[Path]:
-    """Write rms.png and si.png into `directory` (atomically)."""
+def si_figure(report: dict, *, percent: bool = False):
+    """`si_panel` for every parameter of the study, in one Figure.
+
+    Parameters
+    ----------
+    report : dict
+        `build`'s report.
+    percent : bool
+        x in percent of the base value.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Example
+    -------
+    >>> fig = si_figure(build("results/quick"))   # doctest: +SKIP
+    """
+    return _figure(report, si_panel, percent=percent,
+                   legend_title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}")
+
+
+def figures(report: dict, directory, *, dpi: float = figures_.DPI,
+            style: str | None = None) -> list[Path]:
+    """Write rms.png and si.png into `directory` (atomically), at `dpi`, in `style`."""
     paths = []
-    for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
-        paths.append(Path(directory) / name)
-        _save(make(report), paths[-1])
+    with figures_.styled(style):
+        for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
+            paths.append(Path(directory) / name)
+            save_figure(make(report), paths[-1], dpi=dpi, close=False)
     return paths
 
 
-def write(directory, output: str = "rms") -> tuple[dict, str]:
-    """Build the report of the store at `directory` (of `output`) and write its files there."""
+def write(directory, output: str = "rms", *, dpi: float = figures_.DPI,
+          style: str | None = None) -> tuple[dict, str]:
+    """Build the report of the store at `directory` (of `output`) and write its files there
+    (figures at `dpi`, in matplotlib style `style`)."""
     report = build(directory, output)
     text = markdown(report)
     directory = Path(directory)
     write_text(directory / REPORT_MD, text)
     write_text(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    figures(report, directory)
+    figures(report, directory, dpi=dpi, style=style)
     return report, text
 
 
