@@ -99,12 +99,12 @@ def test_verify_passes_the_worked_pair_and_fails_the_broken_one(capsys):
     result = json.loads(out)
     assert code == cli.EXIT_OK and result["passed"], result
     names = [r["name"] for r in result["rungs"]]
-    assert names == ["agreement", "self-convergence", "determinism", "self-convergence",
-                     "determinism"]
+    assert names == ["agreement", "series", "self-convergence", "determinism",
+                     "self-convergence", "determinism"]
     code, out, _ = run(["verify", "--model", BROKEN, "--points", "0", "--json"], capsys)
     result = json.loads(out)
     assert code == 1 and not result["passed"]
-    assert [r["name"] for r in result["rungs"] if not r["passed"]] == ["agreement"]
+    assert [r["name"] for r in result["rungs"] if not r["passed"]] == ["agreement", "series"]
 
 
 def test_reference_points_in_closed_form(tmp_path, capsys):

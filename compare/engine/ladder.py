@@ -6,6 +6,9 @@ own five rungs, compare.engine.verify). Each rung is a `verify.Rung`:
   agreement         B against A, the reference: at the nominal point and at a seeded Latin
                     hypercube sample across the parameters' ranges (50-150 % of nominal);
                     the worst relative difference and where it is
+  series            where both give a time series (`response(point) -> (t, y)`): the
+                    largest difference of the series at those points, relative to the
+                    reference's peak
   self-convergence  a model that declares `accuracy` and `with_accuracy(a)`: the output
                     moves by no more than its own error estimate (or the ladder's `rtol`)
                     when the accuracy is tightened tenfold
@@ -24,6 +27,8 @@ import os
 import subprocess
 import sys
 import time
+
+import numpy as np
 
 
 from firetruck_core.files import read_text
@@ -116,6 +121,51 @@ def rung_agreement(reference: UserModel, other: UserModel, points: list[dict],
                 f"{other.name} against {reference.name} at {len(points)} points (nominal and "
                 f"a Latin hypercube over 50-150 %); worst at {_describe(where, nominal)}",
                 wall_s=time.perf_counter() - start)
+
+
+# Of the reference's peak |y|. A sample-by-sample difference is far more sensitive than the
+# RMS: the quarter car's RK44 MBS at h = 1 ms is off its ODE by 5.6e-4 of the peak where a
+# damper exponent below 1 has an infinite slope at zero (its RMS by 8e-8); 2 % of the
+# sprung mass moves the series by about 3e-2.
+SERIES_RTOL = 1e-3
+
+
+def _series(model: UserModel, point: dict):
+    """The model's time series at `point` ((t, y) from its `response`), or None."""
+    response = getattr(model.target, "response", None)
+    if response is None:
+        return None
+    try:
+        t, y = response(dict(point))
+        return np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    except Exception:  # a failed run: the agreement rung reports it
+        return None
+
+
+def rung_series(reference: UserModel, other: UserModel, points: list[dict],
+                rtol: float = SERIES_RTOL) -> Rung | None:
+    """Where both models give a time series (`response(point) -> (t, y)`): the largest
+    difference of the two series at any sample, over `points`, relative to the reference's
+    peak |y|; None if either gives none."""
+    if _series(reference, points[0]) is None or _series(other, points[0]) is None:
+        return None
+    start = time.perf_counter()
+    worst, where = -1.0, None
+    for point in points:
+        a, b = _series(reference, point), _series(other, point)
+        if a is None or b is None or a[0].shape != b[0].shape or not np.allclose(a[0], b[0]):
+            return Rung("series", math.nan, rtol, False,
+                        f"at {_describe(point, reference.parameters)}: a run failed or the two "
+                        "series are not on the same time grid",
+                        wall_s=time.perf_counter() - start)
+        peak = float(np.max(np.abs(a[1]))) or 1.0
+        d = float(np.max(np.abs(b[1] - a[1]))) / peak
+        if d > worst:
+            worst, where = d, point
+    return Rung("series", worst, rtol, worst <= rtol,
+                f"{other.name} against {reference.name}: largest |difference| of the series "
+                f"over the reference's peak, at {len(points)} points; worst at "
+                f"{_describe(where, reference.parameters)}", wall_s=time.perf_counter() - start)
 
 
 def rung_self_convergence(model: UserModel, rtol: float = SELF_RTOL) -> Rung | None:
@@ -264,7 +314,11 @@ def run_ladder(models: list[UserModel], *, points: int = 8, seed: int = 0,
     rungs = []
     if len(models) > 1:
         sample = sample_points(models[0], points, seed)
-        rungs += [rung_agreement(models[0], m, sample, agreement_rtol) for m in models[1:]]
+        for m in models[1:]:
+            rungs.append(rung_agreement(models[0], m, sample, agreement_rtol))
+            series = rung_series(models[0], m, sample)
+            if series is not None:
+                rungs.append(series)
     references = {m.name: read_reference(reference, m) for m in models} if reference else {}
     for m in models:
         for rung in (rung_self_convergence(m), rung_determinism(m)):
