@@ -202,34 +202,74 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def _output_directory(text: str, option: str = "--out") -> Path:
+    """An output directory to create (or reuse): UsageError (exit 2) if it is empty, or if
+    it or a directory above it is a file. What cannot be created or written is the study's
+    WriteError (exit 3)."""
+    path = Path(opt.directory(text, option))
+    for p in (path, *path.parents):
+        if p.is_dir():
+            break
+        if p.exists() or p.is_symlink():
+            where = "" if p == path else f" ({p} is a file)"
+            raise UsageError(f"{option} {text}: not a directory{where}")
+    return path
+
+
 def cmd_ride(args) -> int:
-    """The ride-comfort page (compare.studies.ride): options checked before the first run."""
-    out = Path(opt.directory(args.out, "--out"))
+    """The ride-comfort page (compare.studies.ride): every option checked, and the run
+    count said, before the first run; an interrupt keeps the finished runs in the stores."""
+    out = _output_directory(args.out)
     classes = opt.road_classes(args.classes)
     speeds = opt.speeds(args.speeds)
+    if speeds[-1] > ride.MAX_SPEED:
+        raise UsageError(f"--speeds {args.speeds}: at most {ride.MAX_SPEED} km/h")
     if not 1 <= args.seeds <= ride.MAX_SEEDS:
-        raise UsageError(f"--seeds {args.seeds}: need at least 1 and at most {ride.MAX_SEEDS} random profiles "
-                         "per class")
+        raise UsageError(f"--seeds {args.seeds}: need at least 1 and at most {ride.MAX_SEEDS} "
+                         "random profiles per class")
     oat_levels = opt.levels(args.oat_levels, "--oat-levels")
     _usage(api.executor_factory, args.jobs)
     try:
-        path = ride.write_page(out, api.MODEL_CHOICES[args.model], classes, speeds, args.seeds,
-                               None if args.oat_model == "none" else args.oat_model,
-                               oat_levels, args.jobs, not args.quiet, _command_line(args))
+        study = ride.Ride(api.MODEL_CHOICES[args.model], classes, speeds, args.seeds,
+                          None if args.oat_model == "none" else args.oat_model, oat_levels)
+    except ValueError as exc:
+        raise UsageError(f"ride: {exc}") from None
+    if not args.quiet:
+        print(study.cost(), flush=True)
+    try:  # before any run: the directories, and a store that holds another study
+        study.prepare(out)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
+    except api.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    previous = interrupts.install()
+    try:
+        path = ride.write_page(out, jobs=args.jobs, progress=not args.quiet,
+                               command=_command_line(args), study=study)
+    except api.WriteError as exc:  # (a store's too: StoreWriteError)
+        print(f"error: {exc}; finished runs are kept in {out}; rerun the same command to "
+              "resume", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    except (api.StoreError, api.ExecutorUnavailable) as exc:  # another study, locked
+        raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are saved in {out}; rerun the same command to "
               "resume", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenExecutor as exc:
+        print(f"error: the worker pool broke ({exc}); finished runs are saved in {out}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        interrupts.restore(previous)
     if not args.quiet:
         print(f"ride-comfort page written to {path}")
     return EXIT_OK
 
 
 def cmd_calibrate(args) -> int:
-    opt.directory(args.out, "--out")
+    out = _output_directory(args.out)
     try:
         points = calibrate.grid_points(
             calibrate.parse_floats(args.amplitudes, "A"),
@@ -243,17 +283,30 @@ def cmd_calibrate(args) -> int:
             api.parameters({"A": pt.A, "lambda": pt.lambda_, "v": pt.v})
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    try:
-        calibrate.calibrate(Path(args.out), points, args.pairs_every, args.max_steps,
-                            progress=not args.quiet)
-    except KeyboardInterrupt:
-        print(f"interrupted: finished points are kept in {args.out}/points; "
-              "rerun the same command to resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    try:  # before any run: DIR/points, and a file there that is not a point
+        calibrate.prepare(out, points, args.pairs_every)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
-    print((Path(args.out) / "calibration.md").read_text())
+    except calibrate.DamagedPoint as exc:
+        raise UsageError(str(exc)) from None
+    previous = interrupts.install()
+    try:
+        calibrate.calibrate(out, points, args.pairs_every, args.max_steps,
+                            progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished points are kept in {out / calibrate.POINTS}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except api.WriteError as exc:
+        print(f"error: {exc}; finished points are kept in {out / calibrate.POINTS}; rerun "
+              "the same command to resume", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    except calibrate.DamagedPoint as exc:  # damaged since prepare: another process
+        raise UsageError(str(exc)) from None
+    finally:
+        interrupts.restore(previous)
+    print(calibrate.page(out))
     return EXIT_OK
 
 

@@ -163,7 +163,7 @@ def _ride(sub) -> None:
     p.add_argument("--classes", default=ride.CLASSES, metavar="LETTERS",
                    help=f"ISO 8608 road classes (default {ride.CLASSES})")
     p.add_argument("--speeds", default="20:100:10", metavar="START:STOP:STEP",
-                   help="speeds in km/h (default 20:100:10)")
+                   help=f"speeds in whole km/h, at most {ride.MAX_SPEED} (default 20:100:10)")
     p.add_argument("--seeds", type=int, default=ride.SEEDS, metavar="N",
                    help=f"random profiles per class, seeds 0..N-1 (default {ride.SEEDS}, at "
                         f"most {ride.MAX_SEEDS})")
@@ -173,8 +173,10 @@ def _ride(sub) -> None:
     p.add_argument("--oat-levels", default="5:200:5", metavar="START:STOP:STEP",
                    help="levels of the OAT ranking study, percent of the base value "
                         "(default 5:200:5)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes of the OAT study")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes of both studies (default 1: serial, in this "
+                        "process)")
+    p.add_argument("--quiet", action="store_true", help="no run count, no progress bars")
 
 
 def _calibrate(sub) -> None:

@@ -21,6 +21,13 @@ K = 1 is the full study), plus 100 %, so each membership is estimated from
 with K = 1. Results go to DIR/calibration.csv (one row per point and study
 variant), DIR/calibration.md and DIR/landscape.png; finished points are kept
 in DIR/points/ so an interrupted search resumes.
+
+Each run is `compare.api.simulate` (the analytic model at its own defaults, small-angle
+kinematics, with the point's gravity, rear road and step budget). A point is not an OAT
+store: the three RMS windows come from each run's time series, and a store records one
+(rms_t_start) per run, so three stores would run every point three times. The point's
+file, written atomically once the point is done, is its resume record; one that cannot be
+read is rerun if it is a point of this search, and refused (DamagedPoint) otherwise.
 """
 
 from __future__ import annotations
@@ -35,16 +42,23 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from analytic_model import Settings, simulate
-from firetruck_core import NAMES, OutputGrid, nominal
+from firetruck_core import NAMES, OutputGrid
 from firetruck_core import rms_of
+from firetruck_core.files import make_dir, read_text, save_figure, write_text
 
 from compare.analysis import paper_checks
 from compare.analysis.sensitivity import SETS, fuzzy_set, step_si
-from firetruck_core.files import write_text
 
 T_STARTS = (0.0, 5.0, 10.0)  # seconds of start-up left out of the RMS
 SI_BASES = ("previous", "nominal")
+POINTS = "points"  # DIR/points/KEY_KK.json: one finished point each
+PAGE, TABLE, FIGURE = "calibration.md", "calibration.csv", "landscape.png"
+MAX_POINT_BYTES = 1 << 22  # a point's file is a few kB (200/K x 23 runs)
+GRID = OutputGrid()  # the spec's 50 s at 0.01 s (the model's default)
+
+
+class DamagedPoint(ValueError):
+    """A file in DIR/points that is not a point this tool wrote (and not one of the search)."""
 
 
 @dataclass(frozen=True)
@@ -70,15 +84,17 @@ def sampled_levels(pairs_every: int) -> tuple[list[tuple[int, int]], list[int]]:
 
 def run_point(point: Point, pairs_every: int, max_steps: int) -> dict:
     """RMS (for each transient cut) of every sampled level of every parameter at one point."""
-    base = nominal().replace({"A": point.A, "lambda": point.lambda_, "v": point.v})
-    settings = Settings(gravity=point.gravity, rear_road=point.rear_road, max_steps=max_steps)
-    grid = OutputGrid()
-    t = grid.times()
+    from compare.api import parameters, simulate
+
+    base = parameters({"A": point.A, "lambda": point.lambda_, "v": point.v})
+    options = dict(gravity=point.gravity, rear_road=point.rear_road, max_steps=max_steps,
+                   grid=GRID)
+    t = GRID.times()
     _, levels = sampled_levels(pairs_every)
     rms = {}
     for name in NAMES:
         for lvl in levels:
-            r = simulate(base.replace({name: base[name] * lvl / 100}), settings)
+            r = simulate("analytic", base.replace({name: base[name] * lvl / 100}), **options)
             rms[f"{name}:{lvl}"] = ([rms_of(t, r.body_acceleration, t0) for t0 in T_STARTS]
                                     if r.ok else None)
     return {"point": asdict(point), "pairs_every": pairs_every, "max_steps": max_steps,
@@ -112,17 +128,18 @@ def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: i
     The landscape covers all points DIR/points holds for this `pairs_every`, so
     successive searches (another speed, a gravity variant) add to one landscape.
     """
-    (out / "points").mkdir(parents=True, exist_ok=True)
-    for point in tqdm(points, disable=not progress, unit="point", file=sys.stderr):
-        path = out / "points" / f"{point.key}_K{pairs_every}.json"
-        if not path.exists():
+    directory, wanted, finished = prepare(out, points, pairs_every)
+    for path, point in tqdm(wanted.items(), disable=not progress, unit="point",
+                            file=sys.stderr):
+        if path not in finished:  # missing, or unreadable: (re)run it
             start = time.perf_counter()
             data = run_point(point, pairs_every, max_steps)
             data["wall_s"] = time.perf_counter() - start
             write_text(path, json.dumps(data))
+            finished[path] = data
     rows = []
-    for path in sorted((out / "points").glob(f"*_K{pairs_every}.json")):
-        data = json.loads(path.read_text())
+    for path in sorted(finished):
+        data = finished[path]
         point = Point(**data["point"])
         for (t_index, t0), si_base in itertools.product(enumerate(T_STARTS), SI_BASES):
             s = score(data, t_index, si_base)
@@ -133,13 +150,55 @@ def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: i
     return rows
 
 
+def prepare(out, points: list[Point], pairs_every: int) -> tuple[Path, dict, dict]:
+    """Before any run: create DIR/points (WriteError if it cannot be) and read the finished
+    points in it (this `pairs_every`'s); a file there that is not one is rerun if it is a
+    point of `points`, and refused (DamagedPoint) otherwise. Returns the directory, the
+    points' files -> points, and the finished files -> their data."""
+    if not str(out).strip():  # Path("") would be the current directory
+        raise ValueError("out is empty: give a directory")
+    directory = make_dir(Path(out) / POINTS)
+    wanted = {_point_file(directory, point, pairs_every): point for point in points}
+    finished = {}
+    for path in sorted(directory.glob(f"*_K{pairs_every}.json")):
+        data = read_point(path, pairs_every)
+        if data is not None:
+            finished[path] = data
+        elif path not in wanted:
+            raise DamagedPoint(f"{path} is not a point file of this tool (unreadable, or "
+                               "not what it writes); delete it, or use another --out")
+    return directory, wanted, finished
+
+
+def _point_file(directory: Path, point: Point, pairs_every: int) -> Path:
+    return directory / f"{point.key}_K{pairs_every}.json"
+
+
+def read_point(path: Path, pairs_every: int) -> dict | None:
+    """A finished point's data (`run_point`'s), or None if the file is not one: unreadable,
+    not JSON, or without the point, its K or an RMS for every sampled run."""
+    try:
+        data = json.loads(read_text(path, MAX_POINT_BYTES))
+        point = Point(**data["point"])
+        _, levels = sampled_levels(pairs_every)
+        rms = data["rms"]
+        whole = data["pairs_every"] == pairs_every and all(
+            rms[f"{n}:{lvl}"] is None or (len(rms[f"{n}:{lvl}"]) == len(T_STARTS) and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool)
+                for x in rms[f"{n}:{lvl}"]))
+            for n in NAMES for lvl in levels)
+    except (ValueError, TypeError, KeyError, AttributeError):
+        return None
+    return data if whole and path.name == f"{point.key}_K{pairs_every}.json" else None
+
+
 def write_landscape(out: Path, rows: list[dict]) -> None:
     columns = ("A", "lambda_", "v", "gravity", "rear_road", "rms_t_start", "si_base",
                "pairs_every", "distance", "failed_steps")
     csv_lines = [",".join(c.rstrip("_") for c in columns)]
     csv_lines += [",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in columns)
                   for r in rows]
-    write_text(out / "calibration.csv", "\n".join(csv_lines) + "\n")
+    write_text(out / TABLE, "\n".join(csv_lines) + "\n")
     ranked = sorted((r for r in rows if r["distance"] is not None), key=lambda r: r["distance"])
     lines = ["# Road calibration against the paper's Table 2", "",
              "Objective: mean absolute membership difference to Table 2 (0 = perfect).", "",
@@ -171,8 +230,13 @@ def write_landscape(out: Path, rows: list[dict]) -> None:
               "with other values into the same directory adds to this landscape: `python -m "
               "compare calibrate --out DIR --lambda ... --v ... [--A ...] [--gravity off,on] "
               "[--rear-road ...]`."]
-    write_text(out / "calibration.md", "\n".join(lines) + "\n")
-    plot_landscape(out / "landscape.png", rows)
+    write_text(out / PAGE, "\n".join(lines) + "\n")
+    plot_landscape(out / FIGURE, rows)
+
+
+def page(out) -> str:
+    """The text of DIR/calibration.md."""
+    return read_text(Path(out) / PAGE)
 
 
 def plot_landscape(path: Path, rows: list[dict]) -> None:
@@ -212,7 +276,7 @@ def plot_landscape(path: Path, rows: list[dict]) -> None:
     ax.set_title("Road calibration (whole-record RMS, SI to previous step)", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path, dpi=fig.dpi)
 
 
 def parse_floats(text: str, name: str) -> list[float]:
