@@ -30,7 +30,6 @@ refuses one that holds another study, before any run; `write_page` runs them.
 from __future__ import annotations
 
 import json
-import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +38,7 @@ import numpy as np
 
 from firetruck_core import OutputGrid
 from firetruck_core.files import make_dir, save_figure, write_text
-from firetruck_core.metrics import COMFORT_BANDS, METRICS, comfort as bands_of
+from firetruck_core.metrics import METRICS, comfort as bands_of
 from firetruck_core.road import ISO8608_GD0, RoadSpec
 
 from compare.analysis import gsa
@@ -48,12 +47,10 @@ from compare.analysis.designs import MAX_LEVEL_PCT
 from compare.engine import models as engine_models
 from compare.engine.plan import SINE_ROAD_PARAMS, default_params
 from compare.engine.provenance import git_revision, versions
+from compare.studies import ride_page
+from compare.studies.ride_page import (COMFORT_DIR, DATA, OAT_CLASS, PAGE, RANKING_FIGURE,
+                                       RMS_T_START, SPEED_FIGURE)
 
-PAGE = "ride.md"
-DATA = "ride.json"
-SPEED_FIGURE = "ride-speed.png"
-RANKING_FIGURE = "ride-ranking.png"
-COMFORT_DIR = "comfort"  # DIR/comfort/MODEL-CLASS-seedS: the comfort study's stores
 CLASSES = "ABCDE"
 SPEEDS = tuple(range(20, 101, 10))  # km/h
 SEEDS = 3
@@ -62,9 +59,7 @@ MAX_SEEDS = 100  # 100 profiles per class and speed: beyond any use, and bounded
 SPEED_BASE = 1.0  # km/h
 MAX_SPEED = MAX_LEVEL_PCT // 100  # km/h (1000): the largest level an OAT plan takes
 OAT_LEVELS = tuple(range(5, 201, 5))
-OAT_CLASS = "C"
 OAT_OUTPUTS = ("rms", "rms_wk")  # the spec's output and the comfort metric
-RMS_T_START = 5.0  # s: the start (level road, then a 20 m ramp onto the profile) left out
 GRID = OutputGrid()  # the spec's 50 s at 0.01 s
 
 
@@ -323,162 +318,6 @@ def comfort_table(records: list[dict], models) -> dict:
     return {"rms_wk": table, "max_rel_diff": differences}
 
 
-def speed_figure(data: dict):
-    """rms_wk against speed, one colour per class, one line style per model, the bands."""
-    import matplotlib.pyplot as plt
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 5.5))
-    ax = fig.subplots()
-    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(data["classes"])))
-    styles = ("-o", "--s", ":^")
-    for (m, by_class), style in zip(data["comfort"]["rms_wk"].items(), styles):
-        for (c, by_v), colour in zip(by_class.items(), colours):
-            vs = [int(v) for v in by_v]
-            mean = [x["mean"] if x["mean"] is not None else math.nan for x in by_v.values()]
-            ax.plot(vs, mean, style, color=colour, ms=4, label=f"class {c}, {m}")
-            if m == data["models"][0]:
-                low = [x["min"] if x["min"] is not None else math.nan for x in by_v.values()]
-                high = [x["max"] if x["max"] is not None else math.nan for x in by_v.values()]
-                ax.fill_between(vs, low, high, color=colour, alpha=0.15, lw=0)
-    if not any(np.isfinite(line.get_ydata()).any() for line in ax.get_lines()):
-        return fig  # every run failed: the page lists why
-    ax.set_yscale("log")
-    bottom, top = ax.get_ylim()
-    for k, (low, high, name) in enumerate(COMFORT_BANDS):
-        low_shown, high_shown = max(low, bottom), min(high, top)
-        if high_shown <= low_shown:  # the band is outside the plotted range
-            continue
-        ax.axhspan(low_shown, high_shown, color="grey" if k % 2 else "tan", alpha=0.12)
-        middle = math.sqrt(low_shown * high_shown)
-        ax.text(1.01, middle, name, transform=ax.get_yaxis_transform(), fontsize=7,
-                va="center")
-    ax.set_ylim(bottom, top)
-    ax.set_xlabel("speed v (km/h)")
-    ax.set_ylabel("Wk-weighted RMS of x_m'' (m/s²)")
-    ax.set_title(f"Nominal truck on ISO 8608 roads (mean of {data['seeds']} profiles; "
-                 "band: their range)", fontsize=9)
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
-    fig.subplots_adjust(right=0.78)
-    return fig
-
-
-def ranking_figure(oat: dict):
-    """Rank on the sine road against rank on the class-C road, one point per parameter,
-    one panel per output."""
-    from matplotlib.figure import Figure
-
-    sine, rough = oat["roads"]
-    n = len(oat["params"])
-    fig = Figure(figsize=(5.2 * len(oat["outputs"]), 5.2))
-    for ax, (output, x) in zip(fig.subplots(1, len(oat["outputs"]), squeeze=False)[0],
-                               oat["outputs"].items()):
-        ranks = [{p: i + 1 for i, p in enumerate(x["roads"][k]["ranking"])} for k in (sine, rough)]
-        ax.plot([1, n], [1, n], color="grey", lw=0.8)
-        for p in oat["params"]:
-            ax.plot(ranks[0][p], ranks[1][p], "o", color="C0", ms=4)
-            ax.annotate(p, (ranks[0][p], ranks[1][p]), fontsize=7, xytext=(3, 2),
-                        textcoords="offset points")
-        ax.set_xlabel(f"OAT rank on the {sine} road")
-        ax.set_ylabel(f"OAT rank on the {rough} road")
-        ax.invert_xaxis()
-        ax.invert_yaxis()
-        ax.set_title(f"{output}, {oat['model']}: Spearman {x['correlation']['spearman']:.2f}",
-                     fontsize=9)
-    fig.suptitle("Most sensitive at top right", fontsize=9)
-    return fig
-
-
-def _g(x, digits=3) -> str:
-    return "–" if x is None else f"{x:.{digits}g}"
-
-
-def markdown(data: dict) -> str:
-    models, comfort = data["models"], data["comfort"]
-    speeds = data["speeds"]
-    gd0 = ", ".join(f"{c} {ISO8608_GD0[c] * 1e6:g}" for c in data["classes"])
-    lines = ["# Ride comfort on ISO 8608 roads", "",
-             f"Generated by `{data['command']}`; its data are in `{DATA}`.", "",
-             "The truck at its nominal parameters (docs/parameters.md) drives at each speed over "
-             f"{data['seeds']} random profiles of each road class (seeds 0 to "
-             f"{data['seeds'] - 1}): ISO 8608 displacement spectra Gd(n) = Gd(n0) (n/n0)^-2 with "
-             f"n0 = 0.1 cycles/m and Gd(n0) in 1e-6 m³: {gd0}, over 0.01 to 4 cycles/m. The "
-             "output is the ISO 2631-1 Wk-weighted RMS of the body's vertical acceleration "
-             f"x_m'' over t ≥ {RMS_T_START:g} s of the 50 s run (the start, a level road and a "
-             "20 m ramp onto the profile, left out). Each cell is the mean over the profiles; "
-             "the shaded bands of the figure span them. The comfort bands are ISO 2631-1's "
-             "(Annex C), which overlap by design. The runs are in the stores "
-             f"`{COMFORT_DIR}/MODEL-CLASS-seedS` (one OAT store over v per model, class and "
-             "seed): the same command resumes them.", "",
-             f"![rms_wk against speed]({SPEED_FIGURE})", ""]
-    for m in models:
-        lines += [f"## rms_wk (m/s²), {m}", "",
-                  "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
-                  "|---|" + "---:|" * len(speeds)]
-        for c in data["classes"]:
-            cells = comfort["rms_wk"][m][c]
-            lines.append(f"| {c} | " + " | ".join(
-                _g(cells[str(v)]["mean"]) if cells[str(v)]["failed"] == 0
-                else f"{cells[str(v)]['failed']} failed" for v in speeds) + " |")
-        lines.append("")
-    lines += ["## Comfort band of the mean (ISO 2631-1 Annex C), " + models[0], "",
-              "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
-              "|---|" + "---|" * len(speeds)]
-    for c in data["classes"]:
-        cells = comfort["rms_wk"][models[0]][c]
-        lines.append(f"| {c} | " + " | ".join(
-            " / ".join(data["bands"][models[0]][c][str(v)]) or "–" for v in speeds) + " |")
-    if len(models) > 1:
-        worst = max(comfort["max_rel_diff"].values(), default=None)
-        lines += ["", f"## {models[1]} against {models[0]}", "",
-                  f"Largest relative difference of rms_wk over every class, speed and profile: "
-                  f"{_g(worst, 2)}. Each model runs at its own default (the analytic model in "
-                  "the paper's small-angle form, the MBS with exact kinematics), so the "
-                  "difference includes the kinematic one (about phi²/2 of the pitch angle "
-                  "phi, larger on rougher roads), not only the two implementations'.", "",
-                  "| class | " + " | ".join(f"{v} km/h" for v in speeds) + " |",
-                  "|---|" + "---:|" * len(speeds)]
-        for c in data["classes"]:
-            lines.append(f"| {c} | " + " | ".join(
-                _g(comfort["max_rel_diff"].get(f"{c}:{v}"), 2) for v in speeds) + " |")
-    if data["oat"] is not None:
-        lines += _oat_section(data["oat"])
-    failed = [r for r in data["runs"] if r["status"] != "ok"]
-    lines += ["", "## Failed runs", ""]
-    lines += ([f"- {r['model']}, class {r['class']}, seed {r['seed']}, {r['v']} km/h: "
-               f"{r['message']}" for r in failed] or ["None."])
-    return "\n".join(lines) + "\n"
-
-
-def _oat_section(oat: dict) -> list[str]:
-    sine, rough = oat["roads"]
-    corr = ", ".join(f"`{o}` Spearman {x['correlation']['spearman']:.2f}, Kendall "
-                     f"{x['correlation']['kendall']:.2f}" for o, x in oat["outputs"].items())
-    lines = ["", f"## The OAT ranking on a class-{OAT_CLASS} road beside the sine road's", "",
-             f"The one-at-a-time study ({oat['model']} model, levels {oat['levels'][0]} to "
-             f"{oat['levels'][1]} % of the base value, the study accuracy) on the sine road and "
-             f"on the class-{OAT_CLASS} profile of seed 0; each store holds every metric, so the "
-             "rankings of the spec's plain RMS and of the Wk-weighted RMS come from the same "
-             "runs. A and lambda describe the sine only, so every ranking covers the other "
-             f"{len(oat['params'])} parameters. Ranked by the fuzzy memberships from set 4 down, "
-             f"then SI worst. Rank correlation of the two roads' rankings: {corr}.", "",
-             f"![ranks on the two roads]({RANKING_FIGURE})", ""]
-    outputs = list(oat["outputs"])
-    header = [f"{o} on {road}: param (SI worst, set 4)" for o in outputs for road in (sine, rough)]
-    lines += ["| rank | " + " | ".join(header) + " |", "|---:|" + "---|" * len(header)]
-    for i in range(len(oat["params"])):
-        cells = []
-        for o in outputs:
-            for road in (sine, rough):
-                x = oat["outputs"][o]["roads"][road]
-                p = x["ranking"][i]
-                r = x["results"][p]
-                set4 = None if r["membership"] is None else r["membership"][3]
-                cells.append(f"`{p}` ({_g(r['si_worst'])}, {_g(set4, 2)})")
-        lines.append(f"| {i + 1} | " + " | ".join(cells) + " |")
-    return lines
-
-
 def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, seeds=SEEDS,
                oat_model: str | None = "analytic", oat_levels=OAT_LEVELS, jobs: int = 1,
                progress: bool = False, command: str = "python -m compare ride",
@@ -503,10 +342,10 @@ def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, 
         "runs": runs, "comfort": comfort, "bands": bands, "oat": oat,
         "versions": versions(models), "git_revision": git_revision()}))
     write_text(out / DATA, json.dumps(data, indent=1, allow_nan=False) + "\n")
-    save_figure(speed_figure(data), out / SPEED_FIGURE, dpi=110)
+    save_figure(ride_page.speed_figure(data), out / SPEED_FIGURE, dpi=110)
     if oat is not None:
-        save_figure(ranking_figure(data["oat"]), out / RANKING_FIGURE, dpi=110)
-    write_text(out / PAGE, markdown(data))
+        save_figure(ride_page.ranking_figure(data["oat"]), out / RANKING_FIGURE, dpi=110)
+    write_text(out / PAGE, ride_page.markdown(data))
     return out / PAGE
 
 
