@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+
+from firetruck_core.files import WriteError
 from PIL import Image
 
 from compare.studies import animation
@@ -111,6 +113,6 @@ def test_a_write_that_fails_leaves_no_file(tmp_path, monkeypatch):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(os, "replace", full_disk)
-    with pytest.raises(OSError):
+    with pytest.raises(WriteError, match="No space left on device"):
         animation.write_gif([np.zeros((8, 8, 3), dtype=np.uint8)] * 2, tmp_path / "x.gif", 5)
     assert list(tmp_path.iterdir()) == []  # neither the GIF nor a temporary file

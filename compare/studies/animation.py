@@ -17,13 +17,12 @@ and written by Pillow, one shared palette for all frames.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from firetruck_core import OutputGrid, ParameterSet, Response
+from firetruck_core.files import atomic_path, make_dir
 
 from compare.api import parameters, simulate
 
@@ -168,20 +167,10 @@ def write_gif(images, out: Path, fps: int) -> None:
     first = Image.fromarray(next(images)).quantize(colors=48, method=Image.Quantize.MEDIANCUT)
     rest = [Image.fromarray(a).quantize(palette=first, dither=Image.Dither.NONE)
             for a in images]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # Written beside `out`, then renamed: a failed write never leaves half a GIF.
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    make_dir(out.parent)
+    with atomic_path(out) as tmp:  # a failed write never leaves half a GIF
         first.save(tmp, format="GIF", save_all=True, append_images=rest,
                    duration=round(1000 / fps), loop=0, optimize=True)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as open() would make it; mkstemp gives 0600
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def animate(out: str | Path, params: ParameterSet | dict | None = None, *,
