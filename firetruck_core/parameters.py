@@ -192,7 +192,10 @@ class ParameterSet(Mapping):
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | Path) -> None:
-        Path(path).write_text(self.to_toml(), encoding="utf-8")
+        """Write the set as TOML to `path`, atomically (firetruck_core.files)."""
+        from .files import write_text
+
+        write_text(path, self.to_toml())
 
     @classmethod
     def from_toml(cls, text: str, *, base: "ParameterSet | None" = None) -> "ParameterSet":
