@@ -31,33 +31,30 @@ The command line is a thin layer over the same functions: `python -m compare swe
 
 from __future__ import annotations
 
-import functools
 import numbers
 import tempfile
-import time
 from concurrent.futures import Executor
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firetruck_core import ParameterSet, Response, nominal
+from firetruck_core import ParameterSet, Response
+from firetruck_core.parameters import as_parameter_set as parameters
 from firetruck_core.files import WriteError
-from firetruck_core.jsonio import jsonable, null_nonfinite
 
 from compare import store
-from compare.analysis import designs, gsa
-from compare.analysis.sensitivity import SET_NAMES, SETS
+from compare.analysis import designs
 from compare.engine import executors, models, verify
-from compare.engine import ladder as ladder_rungs
+from compare.engine.ladder import Ladder, verify_models as ladder
+from compare.engine.runs import base_point, modes, run_models
 from compare.engine.executors import ExecutorUnavailable
 from compare.engine.models import Outcome, RunFailed, Truck
 from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
                                  parse_levels, with_study_accuracy)
 from compare.engine.provenance import versions
 from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
-from compare.reports import against
-from compare.reports import gsa as gsa_report
-from compare.reports import oat as report
+from compare.reports.results import (GlobalResult, StudyResult, compare_stores, open_result,
+                                     write_report)
 from compare.store import StoreError, StoreLocked, StoreWriteError
 
 # What the command line takes from here (it imports nothing else of the engine).
@@ -79,34 +76,6 @@ __all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METH
            "executor_factory", "ladder", "modes", "open_result", "run_models", "parameters", "parse_bounds",
            "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
            "write_report"]
-
-
-def parameters(params: ParameterSet | Mapping[str, float] | None = None) -> ParameterSet:
-    """The trucks' parameter set from a set, a mapping of changes over nominal, or None.
-
-    Parameters
-    ----------
-    params : ParameterSet, mapping or None
-        A whole set, changes over the nominal set (``{"k_rs": 2e5}``), or None (nominal).
-
-    Returns
-    -------
-    ParameterSet
-        Validated: a value outside its parameter's range is a ValueError naming it.
-
-    Example
-    -------
-    >>> parameters({"m": 7000.0}).m
-    7000.0
-    """
-    if params is None:
-        return nominal()
-    if isinstance(params, ParameterSet):
-        return params
-    if not isinstance(params, Mapping):
-        raise TypeError(f"params must be a ParameterSet, a mapping of parameter names to "
-                        f"values, or None; got {type(params).__name__}")
-    return nominal().replace(dict(params))
 
 
 def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float] | None = None,
@@ -144,168 +113,6 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
     return models.simulate(model, parameters(params), settings)
 
 
-def run_models(model, params=None, *, kinematics: str | None = None, **options) -> dict:
-    """One run of each model named, side by side: the trucks' full record, a model of yours'
-    outcome, and each model's relative difference from the first (the reference).
-
-    Parameters
-    ----------
-    model : str or sequence
-        As for `OAT` (``"both"``, ``"analytic,MODULE:NAME"``, ...).
-    params : mapping, optional
-        The trucks' point (as for `parameters`), or changes to a model of yours' nominal
-        values.
-    kinematics, **options
-        The trucks' (as for `simulate`).
-
-    Returns
-    -------
-    dict
-        ``models`` (names, the reference first), ``runs`` (name -> the record ``simulate
-        --json`` prints: a truck's `Response.summary`, a model of yours' status, output,
-        reason, error estimate) and ``rel_diff`` (name -> relative difference from the
-        reference's output; None where either failed).
-
-    Example
-    -------
-    >>> run_models("quarter_car.ode:model,quarter_car.mbs:model")["rel_diff"]  # doctest: +SKIP
-    """
-    # The plan resolves the models, their base point and options as a study does (its
-    # levels are not used: each model runs once, at the base point).
-    plan = Plan(models=model_names(model), params=None, levels=(99, 100),
-                base=_base(model, params), kinematics=kinematics,
-                options=models.options_from_python(options))
-    runs, values = {}, {}
-    for name in plan.models:
-        obj = plan.model(name)
-        if isinstance(obj, models.Truck):
-            response = obj.simulate()
-            runs[name] = response.summary()
-            values[name] = response.rms if response.ok else None
-            continue
-        outcome = ladder_rungs.value(obj, dict(plan.base))
-        runs[name] = {"model": name, "status": outcome.status, "output": outcome.output,
-                      "reason": outcome.reason, "error_estimate": outcome.error_estimate,
-                      "params": dict(plan.base)}
-        values[name] = outcome.output if outcome.ok else None
-    ref = values[plan.models[0]]
-    rel = {m: (None if ref is None or v is None else abs(v - ref) / abs(ref) if ref else
-               abs(v)) for m, v in values.items()}
-    return jsonable({"models": list(plan.models), "runs": runs, "rel_diff": rel},
-                    null_nonfinite)
-
-
-@dataclass
-class Ladder:
-    """The verification ladder's outcome on one model, or on a reference and others.
-
-    Attributes
-    ----------
-    models : list
-        The models under test (`verify.Model` records for a truck's own ladder, UserModel
-        objects for the general one).
-    params : ParameterSet or None
-        The trucks' point (None for models of yours: their nominal point and a sample).
-    rungs : list of verify.Rung
-        One record per rung (name, measured, tolerance, passed, detail).
-    wall_s : float
-        The ladder's run time.
-    """
-
-    models: list
-    params: ParameterSet | None
-    rungs: list
-    wall_s: float
-
-    @property
-    def model(self):
-        """The (last) model under test."""
-        return self.models[-1]
-
-    @property
-    def passed(self) -> bool:
-        """Whether every rung passed."""
-        return all(r.passed for r in self.rungs)
-
-    def to_json(self) -> dict:
-        """The ladder as one JSON object (as ``verify --json`` prints it)."""
-        if self.params is None:
-            return ladder_rungs.to_json(self.models, self.rungs, self.wall_s)
-        return verify.to_json(self.model, self.params, self.rungs, self.wall_s)
-
-    def to_pandas(self):
-        """One row per rung (pandas DataFrame)."""
-        import pandas as pd
-
-        return pd.DataFrame([{"rung": r.name, "passed": r.passed, "measured": r.measured,
-                              "criterion": r.criterion, "tolerance": r.tolerance,
-                              "detail": r.detail} for r in self.rungs])
-
-
-def ladder(model: str = "mbs", params=None, *, reference: str | None = None,
-           points: int = 8, seed: int = 0,
-           agreement_rtol: float | None = None) -> Ladder:
-    """Run the verification ladder on a truck, or on any model or pair.
-
-    Parameters
-    ----------
-    model : str or sequence
-        ``"analytic"``, ``"mbs"`` (each truck's five rungs against independent truths:
-        closed form, energy, convergence, the other model, small angle), ``"both"`` (the
-        MBS's rungs, its agreement rung against the ODE), or models of yours
-        (``"MODULE:NAME[,MODULE:NAME]"``, objects): agreement with the first at the nominal
-        point and a seeded sample, self-convergence, determinism, reference points.
-    params : ParameterSet, mapping or None
-        The trucks' point (as for `parameters`); it needs a road (A > 0).
-    reference : str, optional
-        A CSV of reference points (parameter columns, `expected`, `tolerance`), models of
-        yours only.
-    points, seed : int
-        The agreement rung's sample: `points` beside the nominal one, from `seed`.
-    agreement_rtol : float, optional
-        The agreement rung's tolerance (relative; default `ladder_rungs.AGREEMENT_RTOL`).
-
-    Returns
-    -------
-    Ladder
-
-    Example
-    -------
-    >>> ladder("quarter_car.ode:model,quarter_car.mbs:model").passed   # doctest: +SKIP
-    True
-    """
-    names = model_names(model)
-    if all(isinstance(m, str) and m in verify.MODELS for m in names) and reference is None:
-        under_test = names[1:] or names[:1]
-        if len(under_test) != 1:
-            raise ValueError(f"model {model!r}: the trucks' ladder runs on one truck (or "
-                             "both: the MBS against the ODE)")
-        params = parameters(params)
-        if params.A == 0:
-            raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
-                             "compare")
-        truck = verify.MODELS[under_test[0]]()
-        start = time.perf_counter()
-        rungs = verify.run_ladder(truck, params)
-        return Ladder([truck], params, rungs, time.perf_counter() - start)
-    if params is not None:
-        raise ValueError("params is the trucks' point; a model of yours is verified at its "
-                         "nominal point and a sample around it")
-    if isinstance(points, bool) or not isinstance(points, int) or points < 0:
-        raise ValueError(f"points must be a whole number >= 0; got {points!r}")
-    objects = [models.as_user_model(models.resolve(m)) for m in names]
-    start = time.perf_counter()
-    rungs = ladder_rungs.run_ladder(
-        objects, points=points, seed=seed, reference=reference,
-        agreement_rtol=ladder_rungs.AGREEMENT_RTOL if agreement_rtol is None
-        else agreement_rtol)
-    if not rungs:
-        raise ValueError(f"model {model!r}: no rung applies (give a second model to agree "
-                         "with, a reference file, or a model with an accuracy setting or a "
-                         "MODULE:NAME)")
-    return Ladder(objects, None, rungs, time.perf_counter() - start)
-
-
 def verification_ladder(model: str = "mbs", params=None):
     """The verification ladder on a truck, as a table.
 
@@ -327,53 +134,6 @@ def verification_ladder(model: str = "mbs", params=None):
     True
     """
     return ladder(model, params).to_pandas()
-
-
-def modes(model: str = "both", params=None, *, gravity: bool = False) -> dict:
-    """Natural frequencies, damping ratios and mode shapes of one truck or both.
-
-    The power laws have no finite tangent stiffness at zero deflection unless their
-    exponent is 1, so a model is linearised about the static equilibrium under gravity
-    (``gravity=True``, any exponents) or about zero deflection in the linear limit (spring
-    exponents 1). The analytic model's Jacobian is compared with Exudyn's own eigenvalue
-    computation of the multibody system.
-
-    Parameters
-    ----------
-    model : {"analytic", "mbs", "both"}
-        The models.
-    params : ParameterSet, mapping or None
-        The point (as for `parameters`).
-    gravity : bool
-        Linearise about the static equilibrium under gravity.
-
-    Returns
-    -------
-    dict
-        ``{MODEL: {"frequencies_hz": [...], "damping_ratios": [...], "shapes": [[...]],
-        "names": [...], "linearisation": str}}`` with the modes in ascending frequency,
-        each shape over the states x_m, phi, x_f, x_r; for both models also
-        ``"comparison"`` (`firetruck_core.modes.compare_modes`, modes paired by MAC).
-
-    Example
-    -------
-    >>> modes("analytic", gravity=True)["analytic"]["frequencies_hz"]   # doctest: +SKIP
-    [0.962, 1.464, 7.844, 8.721]
-    """
-    from firetruck_core.modes import compare_modes
-
-    names = MODEL_CHOICES.get(model) if isinstance(model, str) else None
-    if names is None:
-        raise ValueError(f"model {model!r}: choose from {', '.join(MODEL_CHOICES)}")
-    params = parameters(params)
-    out = {}
-    for m in names:
-        r = models.modes(m, params, gravity)
-        out[m] = {k: r[k] for k in ("frequencies_hz", "damping_ratios", "shapes", "names",
-                                    "linearisation")}
-    if len(names) == 2:
-        out["comparison"] = compare_modes(out[names[0]], out[names[1]])
-    return jsonable(out, null_nonfinite)
 
 
 def _check_jobs(jobs, executor) -> None:
@@ -518,16 +278,8 @@ def _common(study) -> dict:
         raise TypeError(f"options must be a mapping of settings options; got "
                         f"{type(study.options).__name__}")
     return dict(models=names, params=None if study.params is None else tuple(study.params),
-                base=_base(study.models, study.base), kinematics=study.kinematics,
+                base=base_point(study.models, study.base), kinematics=study.kinematics,
                 options=with_study_accuracy(names, models.options_from_python(study.options)))
-
-
-def _base(models_, base):
-    """The trucks' base as a parameter set; a user model's as changes to its parameters."""
-    specs = model_names(models_)
-    if all(isinstance(m, str) and m in models.TRUCKS for m in specs):
-        return parameters(base)
-    return base
 
 
 @dataclass
@@ -655,299 +407,3 @@ class Sobol(_Global):
         return {"n": _size("samples", self.samples)}
 
 
-class _Result:
-    """What a study's result read from its store offers whatever the design: the models,
-    the table, the output analysed, the report (built on first use by `_build`), and
-    `sweep`, what the run that made it did (None when read from a store)."""
-
-    def __init__(self, directory: str | Path, output: str = "rms",
-                 sweep: SweepResult | None = None):
-        self.directory = Path(directory)
-        self._output = output
-        self.sweep = sweep
-        provenance = store.read_provenance(directory)
-        if store.is_global(provenance) != self._global:
-            held = ("an OAT sweep", "a global study")[not self._global]
-            reader = ("compare.StudyResult", "compare.GlobalResult")[not self._global]
-            raise StoreError(f"{directory} holds {held}: read it with {reader} or python -m "
-                             "compare report")
-        store.table_of(provenance).column(output)  # an output it does not hold: said now
-
-    @functools.cached_property
-    def report(self) -> dict:
-        """The report of the store (tables, indices, agreement), as a dict."""
-        return self._build(self._output)
-
-    @property
-    def models(self) -> list[str]:
-        """The study's models, the reference first."""
-        return self.report["provenance"]["plan"]["models"]
-
-    @property
-    def output(self) -> str:
-        """The output analysed (one of `outputs`)."""
-        return self.report["output"]
-
-    @property
-    def outputs(self) -> tuple[str, ...]:
-        """The outputs the store holds (a store of the format before the metrics: rms)."""
-        return self.report["outputs"]
-
-    @property
-    def table(self):
-        """One row per run, as the store holds them (pandas DataFrame)."""
-        import pandas as pd
-
-        return pd.DataFrame(self.report["rows"])
-
-    def report_command(self) -> str:
-        """The command that prints this result's report."""
-        return report.report_command(str(self.directory), self._output)
-
-
-class GlobalResult(_Result):
-    """A finished (or partial) global study read from its store: table, indices, agreement,
-    the OAT ranking beside (with `oat`, an OAT store, or DIR/oat), figures; of `output`."""
-
-    _global = True
-
-    def __init__(self, directory: str | Path, oat: str | Path | None = None,
-                 output: str = "rms", sweep: SweepResult | None = None):
-        self.oat = oat
-        super().__init__(directory, output, sweep)
-
-    def _build(self, output: str) -> dict:
-        return gsa_report.build(self.directory, self.oat, output)
-
-    @property
-    def method(self) -> str:
-        return self.report["method"]
-
-    def indices(self):
-        """Per model and parameter: the indices with their 95 % intervals and the rank by
-        the main index (ST or mu_star), as a DataFrame (empty for a model without indices)."""
-        import pandas as pd
-
-        records = []
-        for m, r in self.report["results"].items():
-            if r["indices"] is None:
-                continue
-            rank = {p: i + 1 for i, p in enumerate(gsa.ranking(r["indices"], self.method))}
-            records += [{"model": m, "param": p, **x, "rank": rank[p]}
-                        for p, x in r["indices"].items()]
-        return pd.DataFrame(records).set_index(["model", "param"]) if records else pd.DataFrame()
-
-    def agreement(self):
-        """Per parameter: the second model's indices and rank against the first's (None with
-        one model); the rank correlations are in `self.report["agreement"]`."""
-        import pandas as pd
-
-        agr = self.report["agreement"]
-        if agr is None:
-            return None
-        a, b = agr["models"]
-        records = []
-        for p, r in agr["params"].items():
-            row = {"param": p, f"rank_{a}": r["rank"][0], f"rank_{b}": r["rank"][1]}
-            for k in ("mu_star", "S1", "ST"):
-                if k in r:
-                    row.update({f"{k}_{a}": r[k][0], f"{k}_{b}": r[k][1],
-                                f"{k}_diff": r[f"{k}_diff"],
-                                f"{k}_within_conf": r[f"{k}_within_conf"]})
-            records.append(row)
-        return pd.DataFrame(records).set_index("param")
-
-    def versus_oat(self):
-        """Per model and parameter: the global rank, the OAT rank over the OAT store's whole
-        range and within this study's bounds, and whether they disagree (None without an
-        OAT store); the rank correlations are in `self.report["oat"]`."""
-        import pandas as pd
-
-        versus = self.report["oat"]
-        if versus is None:
-            return None
-        records = []
-        for m, both in versus["models"].items():
-            for p, x in (both["whole"] or {"params": {}})["params"].items():
-                inside = (both["within"] or {"params": {}})["params"].get(p, {})
-                records.append({"model": m, "param": p, "global_rank": x["global_rank"],
-                                "oat_rank": x["oat_rank"], "disagree": x["disagree"],
-                                "oat_rank_within": inside.get("oat_rank"),
-                                "disagree_within": inside.get("disagree")})
-        return pd.DataFrame(records).set_index(["model", "param"])
-
-    def figures(self):
-        """(the mu*-sigma plane or the S1/ST bars,) as matplotlib Figures."""
-        return (gsa_report.figure(self.report),)
-
-    def summary(self) -> str:
-        """One line: each model's parameters by the main index (the three first)."""
-        return gsa_report.summary_line(self.report, self.report_command())
-
-    def write_report(self) -> Path:
-        """report.md, report.json and the figure into the store; returns report.md's path."""
-        gsa_report.write(self.directory, self.oat, self.output)
-        return self.directory / report.REPORT_MD
-
-
-class StudyResult(_Result):
-    """A finished (or partial) OAT study read from its store: tables, indices, agreement,
-    figures; of `output` (default the spec's rms)."""
-
-    _global = False
-
-    def _build(self, output: str) -> dict:
-        return report.build(self.directory, output)
-
-    def indices(self):
-        """Per model and parameter: SI worst, the four memberships, failed steps (DataFrame)."""
-        import pandas as pd
-
-        records = []
-        for m, by_param in self.report["results"].items():
-            for p, r in by_param.items():
-                membership = r["membership"] or [None] * len(SETS)
-                records.append({"model": m, "param": p, "si_worst": r["si_worst"],
-                                **{SET_NAMES[k]: x for k, x in zip(SETS, membership)},
-                                "failed_steps": r["failed"], "steps": r["steps"]})
-        return pd.DataFrame(records).set_index(["model", "param"])
-
-    def agreement(self):
-        """Per parameter: the second model against the first (None with one model)."""
-        import pandas as pd
-
-        agr = self.report["agreement"]
-        if agr is None:
-            return None
-        return pd.DataFrame([{"param": p, "max_rms_rel_diff": r["max_rms_rel_diff"],
-                              "max_abs_si_diff": r["max_abs_si_diff"],
-                              "max_membership_diff": r["max_membership_diff"],
-                              "dominant_set": tuple(r["dominant"]),
-                              "dominant_agrees": r["dominant_agrees"],
-                              "same_set_fraction": r["same_set_fraction"]}
-                             for p, r in agr["params"].items()]).set_index("param")
-
-    def figures(self, *, percent: bool = False):
-        """(the output against parameter value, SI per step) as matplotlib Figures, one
-        panel per parameter (`percent`: x in % of the base value)."""
-        return (report.rms_figure(self.report, percent=percent),
-                report.si_figure(self.report, percent=percent))
-
-    def plot_rms(self, param: str, ax=None, *, percent: bool = False):
-        """The output against one parameter on `ax` (a new figure if None); returns the
-        Axes. Every model overlaid, the base value marked, units on both axes."""
-        return report.rms_panel(self.report, param, ax, percent=percent)
-
-    def plot_si(self, param: str, ax=None, *, percent: bool = False):
-        """SI per step of one parameter on `ax`, the set thresholds drawn; returns the
-        Axes."""
-        return report.si_panel(self.report, param, ax, percent=percent)
-
-    def summary(self) -> str:
-        """One line: the most sensitive parameter of each model."""
-        return report.summary_line(self.report, self.report_command())
-
-    def write_report(self) -> Path:
-        """report.md, report.json and the figures into the store; returns report.md's path."""
-        report.write(self.directory, self.output)
-        return self.directory / report.REPORT_MD
-
-
-def open_result(directory: str | Path, output: str = "rms",
-                oat: str | Path | None = None) -> StudyResult | GlobalResult:
-    """The result of the store at `directory`, whatever its design.
-
-    Parameters
-    ----------
-    directory : str or Path
-        A store (`OAT.run`, `Morris.run`, `python -m compare sweep|gsa`).
-    output : str
-        The output to analyse.
-    oat : str or Path, optional
-        A global store only: an OAT store whose ranking goes beside.
-
-    Returns
-    -------
-    StudyResult or GlobalResult
-
-    Raises
-    ------
-    StoreError
-        Not a store, or a damaged one (one line naming the file).
-
-    Example
-    -------
-    >>> open_result("results/quick").summary()   # doctest: +SKIP
-    """
-    if not str(directory).strip():
-        raise ValueError("directory is empty: give a store directory")
-    if store.is_global(store.read_provenance(directory)):
-        return GlobalResult(directory, oat, output)
-    if oat is not None:
-        raise ValueError(f"oat sets an OAT store beside a global one; {directory} is an OAT "
-                         "store")
-    return StudyResult(directory, output)
-
-
-def write_report(directory: str | Path, output: str = "rms",
-                 oat: str | Path | None = None, *, dpi: float = 150) -> dict:
-    """Write the report of a store into it (report.md, report.json, figures).
-
-    Parameters
-    ----------
-    directory, output, oat
-        As for `open_result`.
-    dpi : float
-        Resolution of the OAT figures (150 reads on a slide; 300 for print).
-
-    Returns
-    -------
-    dict
-        ``global`` (bool), ``report`` (the report's dict), ``markdown`` (its text),
-        ``json`` (what ``report --json`` prints) and ``files`` (the names written).
-
-    Example
-    -------
-    >>> write_report("results/quick")["files"]   # doctest: +SKIP
-    ['report.md', 'report.json', 'rms.png', 'si.png']
-    """
-    result = open_result(directory, output, oat)
-    if isinstance(result, GlobalResult):
-        rep, text = gsa_report.write(directory, oat, output)
-        return {"global": True, "report": rep, "markdown": text,
-                "json": gsa_report.to_json(rep),
-                "files": [report.REPORT_MD, report.REPORT_JSON,
-                          gsa_report.FIGURE[rep["method"]]]}
-    rep, text = report.write(directory, output, dpi=dpi)
-    return {"global": False, "report": rep, "markdown": text, "json": report.to_json(rep),
-            "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}
-
-
-def compare_stores(directory: str | Path, other: str | Path, output: str = "rms") -> dict:
-    """Two stores of the same plan compared as one: every model of `other` against the
-    first model (the reference) of `directory`.
-
-    Parameters
-    ----------
-    directory, other : str or Path
-        Two stores of the same design, parameters, levels or samples and base point.
-    output : str
-        The output compared.
-
-    Returns
-    -------
-    dict
-        ``report`` (the comparison, `compare.reports.against.build`), ``markdown`` and
-        ``json`` (with the keys of a store's own ``agreement``).
-
-    Raises
-    ------
-    StoreError
-        A store cannot be read, or the plans differ (naming the first difference).
-
-    Example
-    -------
-    >>> compare_stores("results/ode", "results/mbs")["json"]["agreement"]   # doctest: +SKIP
-    """
-    rep = against.build(directory, other, output)
-    return {"report": rep, "markdown": against.markdown(rep), "json": against.to_json(rep)}

@@ -256,3 +256,31 @@ DEFAULT_SET = "hajdu2019"
 def nominal() -> ParameterSet:
     """The paper's Table 1 with the spec's inferred road (A = 0.02 m, lambda = 20 m, v = 50 km/h)."""
     return named_set(DEFAULT_SET)
+
+
+def as_parameter_set(params: "ParameterSet | Mapping[str, float] | None" = None) -> "ParameterSet":
+    """The trucks' parameter set from a set, a mapping of changes over nominal, or None.
+
+    Parameters
+    ----------
+    params : ParameterSet, mapping or None
+        A whole set, changes over the nominal set (``{"k_rs": 2e5}``), or None (nominal).
+
+    Returns
+    -------
+    ParameterSet
+        Validated: a value outside its parameter's range is a ValueError naming it.
+
+    Example
+    -------
+    >>> as_parameter_set({"m": 7000.0}).m
+    7000.0
+    """
+    if params is None:
+        return nominal()
+    if isinstance(params, ParameterSet):
+        return params
+    if not isinstance(params, Mapping):
+        raise TypeError(f"params must be a ParameterSet, a mapping of parameter names to "
+                        f"values, or None; got {type(params).__name__}")
+    return nominal().replace(dict(params))
