@@ -1,21 +1,20 @@
-"""The engine: studies on either truck model, both, or a model of yours; their indices,
+"""The engine: studies on either truck model, both, or models of yours; their indices,
 agreement and reports.
 
-The Python API (see compare.api): simulate, verification_ladder, OAT, StudyResult; the
-global methods Morris, Sobol and GlobalResult; from compare.models, Truck (a truck with
-options of its own) and Outcome (for a model that reports its own status). Loaded on first use, so that `python -m compare` can install
-its signal handling before the models (numba, Exudyn) are imported.
+The Python API is `compare.api` (its names are here): `simulate`, `run_models`, `modes`,
+`ladder` and `verification_ladder`; the studies `OAT`, `Morris`, `Sobol` and their results
+`StudyResult`, `GlobalResult` (`open_result`, `write_report`, `compare_stores`); `Truck` (a
+truck with options of its own) and `Outcome` (for a model that reports its own status).
+Loaded on first use, so that `python -m compare` can install its signal handling before
+the models (numba, Exudyn) are imported.
 """
 
-__all__ = ["OAT", "GlobalResult", "Morris", "Outcome", "Sobol", "StudyResult", "Truck",
-           "parameters", "simulate", "verification_ladder"]
+__all__ = ["OAT", "GlobalResult", "Ladder", "Morris", "Outcome", "Sobol", "StudyResult",
+           "Truck", "compare_stores", "ladder", "modes", "open_result", "parameters",
+           "run_models", "simulate", "verification_ladder", "write_report"]
 
 
 def __getattr__(name):
-    if name in ("Outcome", "Truck"):
-        from compare.engine import models
-
-        return getattr(models, name)
     if name in __all__:
         from compare import api
 

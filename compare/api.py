@@ -218,7 +218,13 @@ class OAT:
         return Plan(levels=_levels(self.levels), **_common(self))
 
     def n_runs(self) -> int:
-        """The number of runs of the whole study (models x parameters x levels)."""
+        """The number of runs of the whole study.
+
+        Returns
+        -------
+        int
+            models x parameters x levels.
+        """
         return self.plan().n_runs()
 
     def run(self, out: str | Path | None = None, *, jobs: int = 1, executor=None,
@@ -313,11 +319,24 @@ class _Global:
                           **_common(self))
 
     def n_runs(self) -> int:
-        """The number of runs of the whole study (all models)."""
+        """The number of runs of the whole study.
+
+        Returns
+        -------
+        int
+            The design's size x the models.
+        """
         return self.plan().n_runs()
 
     def cost(self) -> str:
-        """What the study costs in runs, in one line (said before it starts)."""
+        """What the study costs, in one line (said before it starts).
+
+        Returns
+        -------
+        str
+            The runs per model and in all, e.g. "morris on analytic: r (D + 1) = 20 x 24
+            = 480 runs per model, 480 runs in all ...".
+        """
         plan = self.plan()
         d, design = len(plan.params), plan.design
         per_model = (f"r (D + 1) = {design.trajectories} x {d + 1}" if plan.method == "morris"

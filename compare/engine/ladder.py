@@ -359,6 +359,11 @@ class Ladder:
         One record per rung (name, measured, tolerance, passed, detail).
     wall_s : float
         The ladder's run time.
+
+    Example
+    -------
+    >>> result = verify_models("analytic")   # doctest: +SKIP
+    >>> result.passed, [r.name for r in result.rungs]   # doctest: +SKIP
     """
 
     models: list
@@ -368,22 +373,44 @@ class Ladder:
 
     @property
     def model(self):
-        """The (last) model under test."""
+        """The (last) model under test.
+
+        Returns
+        -------
+        verify.Model or UserModel
+        """
         return self.models[-1]
 
     @property
     def passed(self) -> bool:
-        """Whether every rung passed."""
+        """Whether every rung passed.
+
+        Returns
+        -------
+        bool
+        """
         return all(r.passed for r in self.rungs)
 
     def to_json(self) -> dict:
-        """The ladder as one JSON object (as ``verify --json`` prints it)."""
+        """The ladder as one JSON object.
+
+        Returns
+        -------
+        dict
+            What ``verify --json`` prints.
+        """
         if self.params is None:
             return to_json(self.models, self.rungs, self.wall_s)
         return verify.to_json(self.model, self.params, self.rungs, self.wall_s)
 
     def to_pandas(self):
-        """One row per rung (pandas DataFrame)."""
+        """The rungs as a table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per rung: rung, passed, measured, criterion, tolerance, detail.
+        """
         import pandas as pd
 
         return pd.DataFrame([{"rung": r.name, "passed": r.passed, "measured": r.measured,

@@ -66,13 +66,41 @@ class _Result:
         return pd.DataFrame(self.report["rows"])
 
     def report_command(self) -> str:
-        """The command that prints this result's report."""
+        """The command that prints this result's report.
+
+        Returns
+        -------
+        str
+            ``python -m compare report DIR [--output NAME]``.
+        """
         return report.report_command(str(self.directory), self._output)
 
 
 class GlobalResult(_Result):
-    """A finished (or partial) global study read from its store: table, indices, agreement,
-    the OAT ranking beside (with `oat`, an OAT store, or DIR/oat), figures; of `output`."""
+    """A finished (or partial) global study (Morris, Sobol') read from its store.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The store (`compare.Morris(...).run(DIR)`, `python -m compare gsa ... --out DIR`).
+    oat : str or Path, optional
+        An OAT store whose fuzzy ranking goes beside the global one (default DIR/oat if it
+        is a store).
+    output : str
+        The output analysed (one the store holds; default the spec's rms).
+    sweep : compare.engine.sweep.SweepResult, optional
+        What the run that made the result did (set by `.run`).
+
+    Raises
+    ------
+    StoreError
+        Not a store, a damaged one, an OAT store, or an output it does not hold.
+
+    Example
+    -------
+    >>> result = GlobalResult("results/morris")          # doctest: +SKIP
+    >>> result.indices().loc["analytic"].sort_values("rank").head(3)  # doctest: +SKIP
+    """
 
     _global = True
 
@@ -86,11 +114,18 @@ class GlobalResult(_Result):
 
     @property
     def method(self) -> str:
+        """The design's method ("morris", "sobol")."""
         return self.report["method"]
 
     def indices(self):
-        """Per model and parameter: the indices with their 95 % intervals and the rank by
-        the main index (ST or mu_star), as a DataFrame (empty for a model without indices)."""
+        """The indices of every model and parameter.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by (model, param): the method's indices with their 95 % intervals and
+            the rank by the main index (ST or mu_star); empty for a model without indices.
+        """
         import pandas as pd
 
         records = []
@@ -103,8 +138,14 @@ class GlobalResult(_Result):
         return pd.DataFrame(records).set_index(["model", "param"]) if records else pd.DataFrame()
 
     def agreement(self):
-        """Per parameter: the second model's indices and rank against the first's (None with
-        one model); the rank correlations are in `self.report["agreement"]`."""
+        """The second model's indices and rank against the first's.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+            Indexed by param; None with one model. The rank correlations are in
+            ``self.report["agreement"]``, every model's in ``self.report["agreements"]``.
+        """
         import pandas as pd
 
         agr = self.report["agreement"]
@@ -123,9 +164,15 @@ class GlobalResult(_Result):
         return pd.DataFrame(records).set_index("param")
 
     def versus_oat(self):
-        """Per model and parameter: the global rank, the OAT rank over the OAT store's whole
-        range and within this study's bounds, and whether they disagree (None without an
-        OAT store); the rank correlations are in `self.report["oat"]`."""
+        """The global ranking beside the OAT fuzzy ranking of the OAT store.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+            Indexed by (model, param): the global rank, the OAT rank over the OAT store's
+            whole range and within this study's bounds, whether they disagree; None without
+            an OAT store (the rank correlations are in ``self.report["oat"]``).
+        """
         import pandas as pd
 
         versus = self.report["oat"]
@@ -142,22 +189,61 @@ class GlobalResult(_Result):
         return pd.DataFrame(records).set_index(["model", "param"])
 
     def figures(self):
-        """(the mu*-sigma plane or the S1/ST bars,) as matplotlib Figures."""
+        """The report's figures.
+
+        Returns
+        -------
+        tuple of matplotlib.figure.Figure
+            (the mu*-sigma plane or the S1/ST bars,).
+        """
         return (gsa_report.figure(self.report),)
 
     def summary(self) -> str:
-        """One line: each model's parameters by the main index (the three first)."""
+        """The study in one line.
+
+        Returns
+        -------
+        str
+            Each model's three most influential parameters by the main index, and the
+            command for the whole report.
+        """
         return gsa_report.summary_line(self.report, self.report_command())
 
     def write_report(self) -> Path:
-        """report.md, report.json and the figure into the store; returns report.md's path."""
+        """Write report.md, report.json and the figure into the store.
+
+        Returns
+        -------
+        Path
+            report.md's path.
+        """
         gsa_report.write(self.directory, self.oat, self.output)
         return self.directory / report.REPORT_MD
 
 
 class StudyResult(_Result):
-    """A finished (or partial) OAT study read from its store: tables, indices, agreement,
-    figures; of `output` (default the spec's rms)."""
+    """A finished (or partial) OAT study read from its store.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The store (`compare.OAT(...).run(DIR)`, `python -m compare sweep ... --out DIR`).
+    output : str
+        The output analysed (one the store holds: rms, rms_wk, vdv_wk, crest_wk, peak for
+        the trucks; default the spec's rms).
+    sweep : compare.engine.sweep.SweepResult, optional
+        What the run that made the result did (set by `.run`).
+
+    Raises
+    ------
+    StoreError
+        Not a store, a damaged one, a global store, or an output it does not hold.
+
+    Example
+    -------
+    >>> result = StudyResult("results/quick")            # doctest: +SKIP
+    >>> result.indices().loc["mbs"].sort_values("si_worst").tail(3)  # doctest: +SKIP
+    """
 
     _global = False
 
@@ -165,7 +251,14 @@ class StudyResult(_Result):
         return report.build(self.directory, output)
 
     def indices(self):
-        """Per model and parameter: SI worst, the four memberships, failed steps (DataFrame)."""
+        """The sensitivity of every model and parameter.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by (model, param): SI worst, the four set memberships, failed steps and
+            steps.
+        """
         import pandas as pd
 
         records = []
@@ -178,7 +271,16 @@ class StudyResult(_Result):
         return pd.DataFrame(records).set_index(["model", "param"])
 
     def agreement(self):
-        """Per parameter: the second model against the first (None with one model)."""
+        """The second model against the first, per parameter.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+            Indexed by param: the largest relative output and SI differences, the largest
+            membership difference, the dominant sets and whether they agree, the share of
+            steps in the same set; None with one model (every model's against the first:
+            ``self.report["agreements"]``).
+        """
         import pandas as pd
 
         agr = self.report["agreement"]
@@ -193,27 +295,71 @@ class StudyResult(_Result):
                              for p, r in agr["params"].items()]).set_index("param")
 
     def figures(self, *, percent: bool = False):
-        """(the output against parameter value, SI per step) as matplotlib Figures, one
-        panel per parameter (`percent`: x in % of the base value)."""
+        """The report's figures, one panel per parameter.
+
+        Parameters
+        ----------
+        percent : bool
+            x in percent of the base value instead of the value in its unit.
+
+        Returns
+        -------
+        tuple of matplotlib.figure.Figure
+            (the output against parameter value, SI per step).
+        """
         return (report.rms_figure(self.report, percent=percent),
                 report.si_figure(self.report, percent=percent))
 
     def plot_rms(self, param: str, ax=None, *, percent: bool = False):
-        """The output against one parameter on `ax` (a new figure if None); returns the
-        Axes. Every model overlaid, the base value marked, units on both axes."""
+        """The output against one parameter, every model overlaid, the base value marked.
+
+        Parameters
+        ----------
+        param : str
+            A parameter of the study.
+        ax : matplotlib.axes.Axes, optional
+            Where to draw (a new figure if None).
+        percent : bool
+            x in percent of the base value.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         return report.rms_panel(self.report, param, ax, percent=percent)
 
     def plot_si(self, param: str, ax=None, *, percent: bool = False):
-        """SI per step of one parameter on `ax`, the set thresholds drawn; returns the
-        Axes."""
+        """SI per step of one parameter, the set thresholds drawn.
+
+        Parameters
+        ----------
+        param, ax, percent
+            As for `plot_rms`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         return report.si_panel(self.report, param, ax, percent=percent)
 
     def summary(self) -> str:
-        """One line: the most sensitive parameter of each model."""
+        """The study in one line.
+
+        Returns
+        -------
+        str
+            The most sensitive parameter of each model, and the command for the report.
+        """
         return report.summary_line(self.report, self.report_command())
 
     def write_report(self) -> Path:
-        """report.md, report.json and the figures into the store; returns report.md's path."""
+        """Write report.md, report.json and the figures into the store.
+
+        Returns
+        -------
+        Path
+            report.md's path.
+        """
         report.write(self.directory, self.output)
         return self.directory / report.REPORT_MD
 
