@@ -176,7 +176,7 @@ class Settings(Scenario):
                 "max_steps": self.max_steps, "max_wall_s": self.max_wall_s,
                 "gravity": self.gravity, "rear_road": self.rear_road,
                 "rms_t_start": self.rms_t_start, "linear_core": self.linear_core,
-                "road": self.road.text(), "road_seed": self.road.seed,
+                **self.road.record(),
                 "path": self.path, "accuracy": self.accuracy, "grid": asdict(self.grid)}
 
 

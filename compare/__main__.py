@@ -1,7 +1,12 @@
+import errno
 import os
 import sys
 
 from compare.cli.interrupts import EXIT_INTERRUPTED, install
+
+EXIT_STORE_WRITE = 3
+# Output that cannot be written (stdout on a full disk, a device error): exit 3, one line.
+NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS)
 
 install()  # before the tool's imports: Ctrl-C during start-up is an interrupt, not a traceback
 try:
@@ -15,4 +20,10 @@ except BrokenPipeError:
     # The reader went away (e.g. `| head`): not an error of ours, and no traceback.
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     code = 1
+except OSError as exc:
+    if exc.errno not in NO_ROOM:
+        raise
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more to flush
+    print(f"error: cannot write the output: {exc.strerror}", file=sys.stderr)
+    code = EXIT_STORE_WRITE
 sys.exit(code)

@@ -247,6 +247,23 @@ class RoadSpec:
                              f"{self.digest[:12]}...)")
         return profile
 
+    def record(self) -> dict:
+        """What a result's provenance records of the road: its text and seed, and for a
+        CSV profile the SHA-256 of the file's content (a study is what it ran on).
+
+        Returns
+        -------
+        dict
+            ``{"road", "road_seed"}`` and, for a CSV road, ``"road_digest"``.
+
+        Example
+        -------
+        >>> RoadSpec("iso8608", road_class="C", seed=2).record()
+        {'road': 'iso8608:C', 'road_seed': 2}
+        """
+        return {"road": self.text(), "road_seed": self.seed,
+                **({"road_digest": self.digest} if self.digest else {})}
+
     def text(self) -> str:
         return {"sine": "sine", "iso8608": f"iso8608:{self.road_class}",
                 "csv": f"csv:{self.path}"}[self.kind]

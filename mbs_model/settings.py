@@ -175,7 +175,7 @@ class Settings(Scenario):
                 "solver": "MainSolverExplicit", "method": self.method,
                 "step_size": self.step_size, "user_functions": self.user_functions,
                 "end_of_step_accelerations": self.end_of_step_accelerations,
-                "road": self.road.text(), "road_seed": self.road.seed,
+                **self.road.record(),
                 "road_input": "prescribed u(t), u'(t) inside the tire force laws",
                 "path": self.path, "linear_core": self.linear_core,
                 "accuracy_check": self.accuracy_check, "accuracy": self.accuracy,

@@ -195,7 +195,13 @@ def run_study(study, args, make_executor):
 def _summarised(study, args, make_executor) -> int:
     code, result = run_study(study, args, make_executor)
     if code == EXIT_OK and not args.quiet:
-        print(_usage(result.summary))
+        try:
+            print(_usage(result.summary))
+        except KeyboardInterrupt:  # after the last save: every run is in the store
+            print(f"interrupted after the sweep finished: all {len(result.sweep.rows)} runs "
+                  f"are saved in {args.out}; the summary was not printed (python -m compare "
+                  f"report {args.out})", file=sys.stderr)
+            return EXIT_INTERRUPTED
     return code
 
 

@@ -336,22 +336,13 @@ def difference(stored: dict, wanted: dict) -> str | None:
     for model in sorted(set(a["settings"]) | set(b["settings"])):
         old, new = a["settings"].get(model, {}), b["settings"].get(model, {})
         for key in sorted(set(old) | set(new)):
-            changed = _changed_file(old.get(key), new.get(key))
-            if changed:
-                return (f"the road file {changed} has changed since the store was made (its "
-                        "content is not what the stored runs ran on); restore it, or use "
-                        "another --out")
+            if key == "road_digest" and old.get(key) != new.get(key):
+                return (f"the road file {old.get('road', '').removeprefix('csv:')} has "
+                        "changed since the store was made (its content is not what the "
+                        "stored runs ran on); restore it, or use another --out")
             if old.get(key) != new.get(key):
                 return (f"{model} settings differ: {key} = {old.get(key)!r} stored, "
                         f"{new.get(key)!r} requested")
-    return None
-
-
-def _changed_file(old, new) -> str | None:
-    """The path of an input file (a CSV road) whose recorded content digest differs."""
-    if isinstance(old, dict) and isinstance(new, dict) and old.get("path") \
-            and old.get("path") == new.get("path") and old.get("digest") != new.get("digest"):
-        return old["path"]
     return None
 
 
