@@ -45,12 +45,13 @@ from firetruck_core.files import WriteError
 
 from compare import store
 from compare.analysis import designs, gsa
+from compare.analysis.designs import ArgumentError
 from compare.analysis.sensitivity import SET_NAMES, SETS
 from compare.engine import executors, models, verify
 from compare.engine.executors import ExecutorUnavailable
 from compare.engine.models import Outcome, RunFailed, Truck
-from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
-                                 parse_levels, with_study_accuracy)
+from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, check_levels,
+                                 model_names, parse_levels, with_study_accuracy)
 from compare.engine.provenance import versions
 from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
 from compare.reports import gsa as gsa_report
@@ -68,7 +69,7 @@ parse_range, parse_bounds, describe_holder = designs.parse_range, designs.parse_
     store.describe_holder
 executor_factory = executors.executor_factory
 
-__all__ = ["DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METHODS",
+__all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METHODS",
            "LADDER_MODELS", "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "ExecutorUnavailable",
            "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
            "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
@@ -237,8 +238,11 @@ def verification_ladder(model: str = "mbs", params=None):
 
 
 def _check_jobs(jobs, executor) -> None:
-    if isinstance(jobs, bool) or not isinstance(jobs, int):
+    if isinstance(jobs, bool) or not isinstance(jobs, numbers.Integral):
         raise TypeError(f"jobs must be a whole number of worker processes; got {jobs!r}")
+    if not 1 <= jobs <= executors.MAX_JOBS:
+        raise ArgumentError("jobs", f"need at least 1 and at most {executors.MAX_JOBS} worker "
+                                    "processes (4 x the cores here)", jobs)
     if executor is not None and not isinstance(executor, (str, Executor)):
         raise TypeError("executor must be a Dask address (\"dask-local:N\", "
                         "\"dask://HOST:PORT\") or a concurrent.futures.Executor; got "
@@ -262,7 +266,7 @@ def _run(plan, out, output: str, *, jobs: int, executor, progress: bool,
     store.output_column(output, plan.record(), out)
     given = executor if isinstance(executor, Executor) else None
     if given is None and make_executor is None:
-        make_executor = executors.executor_factory(jobs, executor)
+        make_executor = executors.executor_factory(int(jobs), executor)
     if given is not None:
         return out, run_sweep(plan, out, given, progress=progress, output=output)
     return out, run_sweep(plan, out, make_executor=make_executor, progress=progress,
@@ -355,16 +359,9 @@ class OAT:
 
 
 def _levels(levels) -> tuple[int, ...]:
-    """Levels as whole percents: ints (numpy's too); 50.0, 50.5 or True are refused."""
-    if isinstance(levels, str):
-        return parse_levels(levels)
-    out = []
-    for x in levels:
-        if isinstance(x, bool) or not isinstance(x, numbers.Integral):
-            raise ValueError(f"levels: {x!r} is not a whole percent (give ints, e.g. "
-                             "range(10, 201, 10))")
-        out.append(int(x))
-    return tuple(out)
+    """Levels as whole percents: ints (numpy's too); 50.0, 50.5 or True are refused, before
+    anything is written (`plan.check_levels`)."""
+    return check_levels(levels)
 
 
 def _common(study) -> dict:
@@ -416,7 +413,10 @@ class _Global:
         -------
         compare.engine.plan.GlobalPlan
         """
-        return GlobalPlan(method=self.method, range_pct=tuple(self.range),
+        if self.bounds is not None and not isinstance(self.bounds, Mapping):
+            raise TypeError(f"bounds must be a mapping of parameter names to (low, high); got "
+                            f"{type(self.bounds).__name__}")
+        return GlobalPlan(method=self.method, range_pct=self.range,
                           bounds=dict(self.bounds or {}), seed=self.seed, **self._size(),
                           **_common(self))
 

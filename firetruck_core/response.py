@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -12,6 +13,10 @@ from .parameters import ParameterSet
 STATE_NAMES = ("x_m", "phi", "x_f", "x_r", "x_m_dot", "phi_dot", "x_f_dot", "x_r_dot")
 STATE_UNITS = ("m", "rad", "m", "m", "m/s", "rad/s", "m/s", "m/s")
 OUTPUT_NAME = "x_m_ddot"  # the body acceleration x_m'', m/s^2: the spec's output
+# What a run can end as. "uncertain": it has a result, but its accuracy check did not reach
+# the accuracy asked for (the result carries its error estimate, a wider error bar).
+STATUSES = ("ok", "uncertain", "failed")
+WITH_RESULT = ("ok", "uncertain")  # the statuses of a run that has a result
 
 
 @dataclass(frozen=True)
@@ -49,9 +54,16 @@ class SolverStats:
 class Response:
     """The result of one simulation: what the engine, the report and a notebook read.
 
-    `status` is "ok" or "failed"; when failed, `reason` says why and `rms` is None
-    (never a number that could be mistaken for a result). `error_estimate` is the
-    run's estimated relative error of `rms` (None where the model gives none).
+    `status` is "ok", "uncertain" or "failed". When failed, `reason` says why and `rms`
+    is None (never a number that could be mistaken for a result). "uncertain": the run
+    has its result, but its accuracy check did not reach the accuracy asked for
+    (`accuracy_reached`); its `error_estimate` says by how much. `error_estimate` is the
+    run's estimated relative error of `rms` (None where the model gives none). `ok` is
+    True for a run that has a result (ok or uncertain).
+
+    A model sets "ok" or "failed"; "uncertain" follows from what it records of its
+    accuracy check (`solver`, `error_estimate`), whenever it is read: a model may fill
+    in its solver record after making the response.
     """
 
     model: str
@@ -70,7 +82,20 @@ class Response:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """Whether the run has a result (status "ok" or "uncertain")."""
+        return self.status in WITH_RESULT
+
+    @property
+    def uncertain(self) -> bool:
+        """Whether the run has a result whose accuracy check did not reach the accuracy
+        asked for."""
+        return self.status == "uncertain"
+
+    @property
+    def accuracy_reached(self) -> bool | None:
+        """Whether the run's accuracy check reached the accuracy asked for (None where the
+        run records no check): see `accuracy_reached`."""
+        return accuracy_reached(self.solver, self.error_estimate)
 
     @property
     def wall_s(self) -> float:
@@ -127,6 +152,7 @@ class Response:
             "reason": self.reason,
             "rms": self.rms,
             "error_estimate": self.error_estimate,
+            "accuracy_reached": self.accuracy_reached,
             "metrics": self.metrics,
             "params": self.params.to_dict(),
             "param_set": self.params.name,
@@ -134,6 +160,54 @@ class Response:
             "stats": asdict(self.stats),
             "wall_s": self.stats.wall_s,
         }
+
+
+def _status(self) -> str:
+    said = self.__dict__["_status"]
+    if said == "ok" and accuracy_reached(self.solver, self.error_estimate) is False:
+        return "uncertain"
+    return said
+
+
+def _set_status(self, value: str) -> None:
+    self.__dict__["_status"] = value
+
+
+# The dataclass's `status` field read through the accuracy check: the model's own "ok"
+# becomes "uncertain" when its record says the check did not reach the accuracy asked for.
+Response.status = property(_status, _set_status, doc="ok, uncertain or failed (see Response)")
+
+
+def accuracy_reached(solver, error_estimate) -> bool | None:
+    """Whether a run's accuracy check reached the accuracy asked for, from the run's solver
+    record; None where it records no check.
+
+    How the models record it:
+
+    - the MBS (both paths): ``solver["accuracy"]`` is the check's record with ``passed``
+      (True or False); the stiff path returns its result also when the error it can bound
+      exceeds the accuracy, with ``passed`` False;
+    - the analytic model's stiff path (``solver["path"] == "stiff"``): ``solver["accuracy"]``
+      is the accuracy asked for, and the run's ``error_estimate`` the continuation's bound
+      (or the tolerance check's), which is above it when the continuation stopped before
+      converging.
+
+    The analytic model's explicit path has no check: its estimate is the worst error
+    measured at its tolerance, not a comparison with the accuracy, so it is not judged.
+    """
+    if not isinstance(solver, Mapping):
+        return None
+    check = solver.get("accuracy")
+    if isinstance(check, Mapping):
+        passed = check.get("passed")
+        return passed if isinstance(passed, bool) else None
+    if solver.get("path") == "stiff" and _number(check) and _number(error_estimate):
+        return error_estimate <= check
+    return None
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def failed(model: str, kinematics: str, params: ParameterSet, solver: dict, reason: str,

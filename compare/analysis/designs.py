@@ -42,6 +42,42 @@ MORRIS_LEVELS = 4  # grid levels of Morris' trajectories (SALib's default)
 MAX_RUNS = 10_000_000  # a design larger than this is a typo, not a study
 
 
+_NO_VALUE = object()
+
+
+class ArgumentError(ValueError):
+    """A bad value of one argument of a study, named as Python names it.
+
+    `argument`: the name (params, levels, bounds, range, trajectories, samples, seed,
+    method); `problem`: what is wrong; `value`: the value given, where the message shows
+    it. ``str()`` is ``"ARGUMENT=VALUE: PROBLEM"`` (``"ARGUMENT: PROBLEM"`` without a
+    value), in Python's terms; `cli()` the same in the command line's (``--ARGUMENT
+    VALUE: PROBLEM``).
+
+    Example
+    -------
+    >>> str(ArgumentError("seed", "need a whole number from 0 to 9", -1))
+    'seed=-1: need a whole number from 0 to 9'
+    >>> ArgumentError("seed", "need a whole number from 0 to 9", -1).cli()
+    '--seed -1: need a whole number from 0 to 9'
+    """
+
+    def __init__(self, argument: str, problem: str, value=_NO_VALUE):
+        self.argument, self.problem, self.value = argument, problem, value
+        given = value is not _NO_VALUE
+        super().__init__(f"{argument}={value!r}: {problem}" if given
+                         else f"{argument}: {problem}")
+
+    def cli(self, option: str | None = None) -> str:
+        """The message naming the command line's option (default ``--ARGUMENT``)."""
+        option = option or f"--{self.argument}"
+        value = "" if self.value is _NO_VALUE else f" {self.value}"
+        return f"{option}{value}: {self.problem}"
+
+    def __reduce__(self):
+        return type(self), (self.argument, self.problem, self.value)
+
+
 @dataclass(frozen=True)
 class Sample:
     """One run of a design: a stable id, the full parameter point, the design's columns."""
@@ -89,13 +125,14 @@ class Problem:
 
     def __post_init__(self):
         if not self.names:
-            raise ValueError("a global design needs at least one parameter")
+            raise ArgumentError("params", "a global design needs at least one parameter")
         if len(self.names) != len(self.bounds):
-            raise ValueError(f"{len(self.names)} parameters but {len(self.bounds)} bounds")
+            raise ArgumentError("bounds", f"{len(self.names)} parameters but "
+                                          f"{len(self.bounds)} bounds")
         for name, (low, high) in zip(self.names, self.bounds):
             if not (math.isfinite(low) and math.isfinite(high) and low < high):
-                raise ValueError(f"parameter {name!r}: bounds {low:g}:{high:g} must be finite "
-                                 "with LOW < HIGH")
+                raise ArgumentError("bounds", f"parameter {name!r}: ({low:g}, {high:g}) must "
+                                              "be finite with low < high")
 
     @classmethod
     def from_ranges(cls, names: Sequence[str], base: Mapping[str, float],
@@ -108,31 +145,34 @@ class Problem:
         allowed range; the ranges are intervals, so every point between is allowed too.
         """
         bounds = dict(bounds or {})
-        unknown = sorted(set(bounds) - set(names))
+        unknown = sorted(set(bounds) - set(names), key=str)
         if unknown:
-            raise ValueError(f"--bounds {unknown[0]}: not one of the parameters varied "
-                             f"({', '.join(names)})")
+            raise ArgumentError("bounds", f"{unknown[0]!r} is not one of the parameters varied "
+                                          f"({', '.join(names)})")
+        range_pct = _pair("range", range_pct)
         out = []
         for name in names:
             if name in bounds:
-                low, high = bounds[name]
-                given = f"--bounds {name}={low:g}:{high:g}"
+                low, high = _pair("bounds", bounds[name], name)
+                argument, given = "bounds", f"({low:g}, {high:g})"
             else:
                 p0 = base[name]
                 if p0 == 0:
-                    raise ValueError(f"parameter {name!r} has base value 0, so a range in "
-                                     f"percent of it is empty: give --bounds {name}=LOW:HIGH")
+                    raise ArgumentError("bounds", f"parameter {name!r} has base value 0, so a "
+                                                  "range in percent of it is empty: give its "
+                                                  "bounds")
                 low, high = sorted((range_pct[0] / 100 * p0, range_pct[1] / 100 * p0))
-                given = f"--range {range_pct[0]:g}:{range_pct[1]:g} (base {p0:g})"
+                argument = "range"
+                given = f"({range_pct[0]:g}, {range_pct[1]:g}) % of the base {p0:g}"
             if not low < high:
-                raise ValueError(f"parameter {name!r}: {given} gives LOW {low:g} >= "
-                                 f"HIGH {high:g}; need LOW < HIGH")
+                raise ArgumentError(argument, f"parameter {name!r}: {given} gives low {low:g} "
+                                              f">= high {high:g}; need low < high")
             if validate is not None:
                 for end in (low, high):
                     try:
                         validate(name, end)
                     except ValueError as exc:
-                        raise ValueError(f"{exc}; from {given}") from None
+                        raise ArgumentError(argument, f"{exc} (from {given})") from None
             out.append((float(low), float(high)))
         return cls(tuple(names), tuple(out))
 
@@ -142,6 +182,22 @@ class Problem:
 
     def record(self) -> dict:
         return {"params": list(self.names), "bounds": [list(b) for b in self.bounds]}
+
+
+def _pair(argument: str, value, name: str | None = None) -> tuple[float, float]:
+    """(low, high) from a pair of finite real numbers; ArgumentError naming `argument` (and
+    the parameter) otherwise."""
+    where = f"parameter {name!r}: " if name is not None else ""
+    try:
+        low, high = value
+    except (TypeError, ValueError):
+        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
+                                      "numbers") from None
+    if not all(isinstance(x, (int, float, np.integer, np.floating))
+               and not isinstance(x, bool) and math.isfinite(x) for x in (low, high)):
+        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
+                                      "finite numbers")
+    return float(low), float(high)
 
 
 def parse_range(text: str) -> tuple[float, float]:
@@ -201,7 +257,7 @@ def _complete(outputs, group: int) -> np.ndarray:
 
 def _check_count(what: str, n: int, low: int, high: int) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not low <= n <= high:
-        raise ValueError(f"{what} {n!r}: need a whole number from {low} to {high}")
+        raise ArgumentError(what, f"need a whole number from {low} to {high}", n)
     return int(n)
 
 
@@ -219,9 +275,9 @@ class Morris:
 
     def __post_init__(self):
         d = len(self.problem.names)
-        _check_count("--trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
-        _check_count("Morris levels", self.num_levels, 2, 1000)
-        _check_count("--seed", self.seed, 0, 2**32 - 1)
+        _check_count("trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
+        _check_count("num_levels", self.num_levels, 2, 1000)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
 
     @cached_property
     def matrix(self) -> np.ndarray:
@@ -277,12 +333,12 @@ class Sobol:
 
     def __post_init__(self):
         d = len(self.problem.names)
-        n = _check_count("--samples", self.n, 2, MAX_RUNS // (2 * d + 2))
+        n = _check_count("samples", self.n, 2, MAX_RUNS // (2 * d + 2))
         if n & (n - 1):
             below = 1 << (n.bit_length() - 1)
-            raise ValueError(f"--samples {n}: the Sobol' sequence keeps its balance only for "
-                             f"a power of 2 (e.g. {below} or {2 * below})")
-        _check_count("--seed", self.seed, 0, 2**32 - 1)
+            raise ArgumentError("samples", "the Sobol' sequence keeps its balance only for a "
+                                           f"power of 2 (e.g. {below} or {2 * below})", n)
+        _check_count("seed", self.seed, 0, 2**32 - 1)
 
     @cached_property
     def matrix(self) -> np.ndarray:

@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from firetruck_core.response import WITH_RESULT
+
 from compare.analysis import designs
 from compare.analysis.sensitivity import analyze as oat_analyze
 from compare.analysis.sensitivity import outputs_by_run
@@ -41,7 +43,7 @@ def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarra
     design = designs.from_record(record["design"])
     y = np.full(design.size(), np.nan)
     for r in rows:
-        if r["model"] == model and r["status"] == "ok":
+        if r["model"] == model and r["status"] in WITH_RESULT:
             y[int(r["sample"])] = r[column]
     return y
 
@@ -55,7 +57,9 @@ def analyze(record: dict, rows, column: str = "output") -> dict:
     for m in record["plan"]["models"]:
         y = outputs(record, rows, m, column)
         result = design.analyze(y)
-        result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] != "ok")
+        result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] == "failed")
+        result["uncertain"] = sum(1 for r in rows if r["model"] == m
+                                  and r["status"] == "uncertain")
         result["missing"] = design.size() - sum(1 for r in rows if r["model"] == m)
         out[m] = result
     return out

@@ -47,14 +47,18 @@ def membership_distance(memberships: dict) -> float | None:
     return sum(diffs) / len(diffs) if diffs else None
 
 
-def trivial_baselines() -> dict[str, float]:
-    """The distance of tables that know nothing about the truck."""
+def trivial_baselines(params=None) -> dict[str, float]:
+    """The distance of tables that know nothing about the truck, over `params` (those of
+    Table 2 among them; None: all of Table 2), so that they stand beside a distance over
+    the same parameters. The column median is the paper's over all its parameters: what a
+    table that knows only the paper's overall distribution would say."""
+    names = [p for p in (TABLE2 if params is None else params) if p in TABLE2]
     column_median = [statistics.median(TABLE2[p][1][k] for p in TABLE2) for k in range(4)]
     return {
         "every parameter 'not sensitive' [1, 0, 0, 0]": membership_distance(
-            {p: [1.0, 0.0, 0.0, 0.0] for p in TABLE2}),
+            {p: [1.0, 0.0, 0.0, 0.0] for p in names}),
         f"every parameter the paper's column median {column_median}": membership_distance(
-            {p: column_median for p in TABLE2}),
+            {p: column_median for p in names}),
     }
 
 
@@ -67,23 +71,31 @@ def check_findings(results: dict, base: dict) -> list[dict]:
     """Each headline finding of the paper: what it says, what we find, whether we agree.
 
     `results`: {param: analyze(...)}; `base`: the study's base parameter values
-    (level i of parameter p is i/100 * base[p]).
+    (level i of parameter p is i/100 * base[p]). Only the findings about parameters that
+    were run are checked; a study of some of Table 2's parameters checks the comparisons
+    among those ("among the N parameters run").
     """
     with_membership = {p: r for p, r in results.items() if r["membership"] is not None}
     findings = []
+    among = ("" if all(p in results for p in TABLE2)
+             else f" (among the {len(results)} parameters run)")
 
-    ours = most_sensitive(with_membership)
-    findings.append({
-        "finding": "s_rs is the most sensitive parameter (largest set-4 membership, 0.7)",
-        "ours": f"{ours} (set 4: {with_membership[ours]['membership'][3]:.3g}); "
-                f"s_rs set 4: {_m(with_membership, 's_rs', 3)}" if ours else "no results",
-        "agrees": ours == "s_rs"})
+    if "s_rs" in results:
+        ours = most_sensitive(with_membership)
+        findings.append({
+            "finding": "s_rs is the most sensitive parameter (largest set-4 membership, 0.7)"
+                       + among,
+            "ours": f"{ours} (set 4: {with_membership[ours]['membership'][3]:.3g}); "
+                    f"s_rs set 4: {_m(with_membership, 's_rs', 3)}" if ours else "no results",
+            "agrees": ours == "s_rs"})
 
-    all_four = [p for p, r in with_membership.items() if all(x > 0 for x in r["membership"])]
-    findings.append({
-        "finding": "v is the only parameter with membership in all four sets",
-        "ours": ", ".join(all_four) or "none",
-        "agrees": all_four == ["v"]})
+    if "v" in results:
+        all_four = [p for p, r in with_membership.items()
+                    if all(x > 0 for x in r["membership"])]
+        findings.append({
+            "finding": "v is the only parameter with membership in all four sets" + among,
+            "ours": ", ".join(all_four) or "none",
+            "agrees": all_four == ["v"]})
 
     for p in NOT_SENSITIVE:
         if p not in results:
@@ -93,24 +105,8 @@ def check_findings(results: dict, base: dict) -> list[dict]:
             "ours": f"set 1: {_m(with_membership, p, 0)}, SI worst {_si(results, p)}",
             "agrees": p in with_membership and with_membership[p]["membership"][0] == 1.0})
 
-    for p, k, low, high, text in NAMED_RANGES:
-        if p not in results:
-            continue
-        r = results[p]
-        values = [lvl / 100 * base[p] for lvl in r["levels"]]
-        inside = [s for i, s in enumerate(r["sets"]) if s is not None
-                  and _in_range(values[i], values[i + 1], low, high)]
-        outside = [s for i, s in enumerate(r["sets"]) if s is not None
-                   and not _in_range(values[i], values[i + 1], low, high)]
-        share_in = inside.count(k) / len(inside) if inside else None
-        share_out = outside.count(k) / len(outside) if outside else None
-        findings.append({
-            "finding": text,
-            "ours": (f"{_pct(share_in)} of the {len(inside)} steps in the range are "
-                     f"{SET_NAMES[k]}; {_pct(share_out)} of the steps outside it"),
-            # the claim holds if most of the range is in the set, and more so than elsewhere
-            "agrees": share_in is not None and share_in >= 0.5
-                      and (share_out is None or share_in > share_out)})
+    findings += [_range_finding(results[p], base[p], k, low, high, text)
+                 for p, k, low, high, text in NAMED_RANGES if p in results]
 
     if "lambda" in results:
         findings.append({"finding": "lambda: SI up to 220 (text) or 135 (Table 2)",
@@ -119,13 +115,39 @@ def check_findings(results: dict, base: dict) -> list[dict]:
     return findings
 
 
+def _range_finding(r: dict, p0: float, k: int, low, high, text: str) -> dict:
+    """A range the paper names (`NAMED_RANGES`): the share of the steps in set k inside it,
+    against the share outside."""
+    values = [lvl / 100 * p0 for lvl in r["levels"]]
+    inside = [s for i, s in enumerate(r["sets"]) if s is not None
+              and _in_range(values[i], values[i + 1], low, high)]
+    outside = [s for i, s in enumerate(r["sets"]) if s is not None
+               and not _in_range(values[i], values[i + 1], low, high)]
+    share_in = inside.count(k) / len(inside) if inside else None
+    share_out = outside.count(k) / len(outside) if outside else None
+    return {
+        "finding": text,
+        "ours": ((f"{_pct(share_in)} of the {len(inside)} steps in the range are "
+                  f"{SET_NAMES[k]}" if inside else "no step of the study with an SI lies in "
+                                                     "the range")
+                 + (f"; {_pct(share_out)} of the steps outside it" if outside
+                    else "; none outside it")),
+        # the claim holds if most of the range is in the set, and more so than elsewhere
+        "agrees": share_in is not None and share_in >= 0.5
+                  and (share_out is None or share_in > share_out)}
+
+
+NO_SI = "none (no step with an SI)"
+
+
 def _m(results, p, k) -> str:
-    return f"{results[p]['membership'][k]:.3g}" if p in results else "n/a"
+    """Membership k of p; `results` holds the parameters with memberships."""
+    return f"{results[p]['membership'][k]:.3g}" if p in results else NO_SI
 
 
 def _si(results, p) -> str:
     x = results.get(p, {}).get("si_worst")
-    return "n/a" if x is None else f"{x:.3g}"
+    return NO_SI if x is None else f"{x:.3g}"
 
 
 def _pct(x) -> str:

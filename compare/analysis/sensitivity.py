@@ -36,6 +36,8 @@ from __future__ import annotations
 
 import math
 
+from firetruck_core.response import WITH_RESULT
+
 SETS = (1, 2, 3, 4)
 SET_NAMES = {1: "not sensitive", 2: "moderately sensitive", 3: "sensitive",
              4: "extremely sensitive"}
@@ -91,9 +93,10 @@ def analyze(levels, rms) -> dict:
 
 
 def outputs_by_run(rows, column: str = "rms") -> dict:
-    """{(model, param, level_pct): the output in `column`, None where the run failed}."""
-    return {(r["model"], r["param"], r["level_pct"]): r[column] if r["status"] == "ok" else None
-            for r in rows}
+    """{(model, param, level_pct): the output in `column`, None where the run failed} (an
+    uncertain run's output is a result: its wider error bar is in its error estimate)."""
+    return {(r["model"], r["param"], r["level_pct"]):
+            r[column] if r["status"] in WITH_RESULT else None for r in rows}
 
 
 def analyze_table(rows, models, params, levels, column: str = "rms") -> dict:
@@ -162,7 +165,8 @@ def uncertain_steps(rows, models, params, levels) -> dict:
     "judged": steps with both error estimates, "not_judged": steps with an SI but an
     endpoint without one}.
     """
-    by_key = {(r["model"], r["param"], r["level_pct"]): r for r in rows if r["status"] == "ok"}
+    by_key = {(r["model"], r["param"], r["level_pct"]): r for r in rows
+              if r["status"] in WITH_RESULT}
     found, judged, not_judged = [], 0, 0
     for m in models:
         for p in params:

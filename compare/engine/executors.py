@@ -26,7 +26,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 
 ExecutorFactory = Callable[[], Executor]
 
@@ -236,6 +236,18 @@ def max_in_flight(executor: Executor) -> int:
     if isinstance(executor, DaskExecutor):
         return max(local, 2 * executor.n_threads())
     return local
+
+
+def in_process(executor: Executor) -> bool:
+    """Whether the executor runs its tasks in this process (inline or in threads): nothing
+    it runs has to be sent to another process."""
+    return isinstance(executor, (InlineExecutor, ThreadPoolExecutor))
+
+
+def alone_in_process(fn, *args, **kwargs):
+    """`fn(*args, **kwargs)` with no other such call running in this process at the time
+    (a model that is not thread-safe, run in a pool of threads)."""
+    return _alone_in_process(fn, *args, **kwargs)
 
 
 def can_kill(executor: Executor) -> bool:

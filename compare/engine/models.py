@@ -9,10 +9,11 @@ A model has
   values (the engine always passes every parameter).
 
 A model may also offer `evaluate(point) -> Outcome`, which reports what a bare
-float cannot: a failed run with its reason, an error estimate, solver counts.
-The engine uses it where it exists (`evaluate` below); a model that raises, or
-returns something that is not a finite number, gives a failed run with the
-reason, never a number.
+float cannot: a failed run with its reason, an error estimate, solver counts, a
+result whose accuracy check fell short ("uncertain"). The engine uses it where it
+exists (`evaluate` below); a model that raises, returns something that is not a
+finite number, or an `evaluate` that returns anything but an Outcome with a finite
+output, gives a failed run with the reason, never a number.
 
 The two trucks are `Truck("analytic" | "mbs", ...)`, wrapping the model
 packages (each provides `Settings`, a frozen dataclass, and `simulate(params,
@@ -41,6 +42,10 @@ from dataclasses import dataclass, field
 
 from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
+from firetruck_core.response import STATUSES, WITH_RESULT
+
+from compare.store.record import name_problem
+from compare.store.tables import METRIC_COLUMNS
 
 from firetruck_core.jsonio import jsonable
 
@@ -143,10 +148,15 @@ def _settings(model: str, kinematics: str, options: tuple):
 
 @dataclass(frozen=True)
 class Outcome:
-    """One run's result: the output (None unless ok), and what the model says about it."""
+    """One run's result: the output (None when failed), and what the model says about it.
+
+    `status`: "ok"; "uncertain" (a result whose accuracy check did not reach the accuracy
+    asked for: it needs its `error_estimate`); or "failed" (with its `reason`). `ok` is
+    True for a result (ok or uncertain).
+    """
 
     output: float | None
-    status: str = "ok"  # "ok" or "failed"
+    status: str = "ok"  # "ok", "uncertain" or "failed"
     reason: str = ""
     error_estimate: float | None = None
     steps: int | None = None
@@ -157,7 +167,12 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """Whether the run has a result (status "ok" or "uncertain")."""
+        return self.status in WITH_RESULT
+
+    @property
+    def uncertain(self) -> bool:
+        return self.status == "uncertain"
 
     @classmethod
     def failed(cls, reason: str) -> "Outcome":
@@ -175,10 +190,71 @@ class Outcome:
 
 
 def evaluate(model, point: Mapping[str, float]) -> Outcome:
-    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call)."""
+    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call), checked:
+    whatever is not a valid result is a failed outcome saying why (`checked`)."""
     if hasattr(model, "evaluate"):
-        return model.evaluate(point)
+        return checked(model.evaluate(point), truck=isinstance(model, Truck))
     return Outcome.of_value(model(dict(point)))
+
+
+def _finite(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _count(x) -> int | None:
+    """A solver count as a whole number >= 0 (None if it is none)."""
+    if isinstance(x, numbers.Integral) and not isinstance(x, bool) and x >= 0:
+        return int(x)
+    if _finite(x) and x >= 0 and float(x).is_integer():
+        return int(x)
+    return None
+
+
+def checked(outcome, truck: bool = False) -> Outcome:
+    """What an `evaluate` returned, as an Outcome the store can hold: anything else, a
+    status other than STATUSES, a result whose output is not a finite number (a truck's:
+    >= 0, with every metric finite and >= 0), or an uncertain one without an error
+    estimate becomes a failed outcome whose reason says which."""
+    if not isinstance(outcome, Outcome):
+        return Outcome.failed(f"evaluate() returned {type(outcome).__name__} "
+                              f"{outcome!r:.60}, not an Outcome")
+    status = outcome.status
+    if status not in STATUSES:
+        return Outcome.failed(f"evaluate() returned status {status!r:.40}; expected one of "
+                              f"{', '.join(STATUSES)}")
+    counts = dict(steps=_count(outcome.steps),
+                  function_evaluations=_count(outcome.function_evaluations))
+    if status == "failed":
+        reason = " ".join(str(outcome.reason).split()) or "the model reported a failure " \
+                                                         "without a reason"
+        return Outcome(None, "failed", reason, outcome.error_estimate, **counts)
+    problem = _result_problem(outcome, truck)
+    if problem:
+        return Outcome(None, "failed", problem, None, **counts)
+    metrics = {c: float(outcome.metrics[c]) for c in METRIC_COLUMNS} if truck else {}
+    return Outcome(float(outcome.output), status, str(outcome.reason), outcome.error_estimate,
+                   metrics=metrics, **counts)
+
+
+def _result_problem(outcome: Outcome, truck: bool) -> str | None:
+    """Why an ok or uncertain outcome is not a result the store can hold (None: it is)."""
+    y = outcome.output
+    if not _finite(y):
+        return (f"the model returned status {outcome.status} with the output "
+                f"{y!r:.60}, not a finite number")
+    if truck and y < 0:
+        return f"the model returned a negative RMS {y!r}"
+    if truck:
+        metrics = outcome.metrics if isinstance(outcome.metrics, Mapping) else {}
+        for c in METRIC_COLUMNS:
+            x = metrics.get(c)
+            if not (_finite(x) and x >= 0):
+                return f"the run's metric {c} is {x!r}, not a finite number >= 0"
+    e = outcome.error_estimate
+    if outcome.status == "uncertain" and not (_finite(e) and e >= 0):
+        return (f"the model returned status uncertain without an error estimate (got "
+                f"{e!r:.40})")
+    return None
 
 
 class RunFailed(RuntimeError):
@@ -233,12 +309,25 @@ class Truck:
 
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
         r = self.simulate(point)
-        return Outcome(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
+        reason = r.reason
+        if r.uncertain and not reason:
+            asked = getattr(self.settings(), "accuracy", None)
+            reason = (f"accuracy check not passed: error estimate {r.error_estimate!r}"
+                      + (f", accuracy asked for {asked!r}" if asked is not None else ""))
+        return Outcome(r.rms if r.ok else None, r.status, reason, r.error_estimate,
                        r.stats.steps, r.stats.function_evaluations,
                        dict(r.metrics) if r.ok else {})
 
+    @property
+    def thread_safe(self) -> bool:
+        """Whether two runs may go at once in threads of one process (the MBS re-parameterises
+        one Exudyn system per process: no)."""
+        return self.name != "mbs"
+
     def __call__(self, point: Mapping[str, float]) -> float:
-        """The RMS of the body acceleration; RunFailed (with the reason) if the run failed."""
+        """The RMS of the body acceleration (an uncertain run's too: its value, whose error
+        estimate is above the accuracy asked for); RunFailed (with the reason) if the run
+        failed."""
         outcome = self.evaluate(point)
         if not outcome.ok:
             raise RunFailed(outcome.reason)
@@ -292,6 +381,12 @@ def _ref_of(obj) -> str | None:
     return None
 
 
+def _own_name(obj) -> str | None:
+    """A function's or a class's own name (an instance: none; a lambda: none)."""
+    name = getattr(obj, "__qualname__", None)
+    return name if isinstance(name, str) and "<" not in name else None
+
+
 def _resolves(module, qualname: str, obj) -> bool:
     target = module
     for part in qualname.split("."):
@@ -305,8 +400,9 @@ def _check_parameters(where: str, parameters) -> dict[str, float]:
                          "name -> nominal value")
     out = {}
     for name, value in parameters.items():
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"model {where}: parameter name {name!r} is not a string")
+        problem = name_problem(name)
+        if problem:
+            raise ValueError(f"model {where}: parameter name {name!r} {problem}; rename it")
         if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                 or not math.isfinite(value):
             raise ValueError(f"model {where}: nominal value of {name!r} is {value!r}, "
@@ -339,11 +435,16 @@ class UserModel:
     @classmethod
     def wrap(cls, obj, name: str | None = None) -> "UserModel":
         """`obj` (a callable with `parameters`) as a model; its name: `name`, its own `name`
-        attribute, or the MODULE:NAME it is importable as."""
+        attribute, the MODULE:NAME it is importable as, or (a function or class of the
+        running script or notebook, which runs in this process) its own name."""
+        if not (callable(obj) or hasattr(obj, "evaluate")) or not hasattr(obj, "parameters"):
+            raise ValueError(f"model {obj!r:.60} is not a model: give 'analytic', 'mbs', "
+                             "'MODULE:NAME', or an object with `parameters` (name -> nominal "
+                             "value) that is called with a dict of values")
         ref = _ref_of(obj)
-        name = name or getattr(obj, "name", None) or ref
+        name = name or getattr(obj, "name", None) or ref or _own_name(obj)
         if not name:
-            raise ValueError(f"model {obj!r}: give it a `name` attribute (it is not "
+            raise ValueError(f"model {obj!r:.60}: give it a `name` attribute (it is not "
                              "importable by MODULE:NAME, so it has no name of its own)")
         return cls._of(obj, str(name), ref)
 

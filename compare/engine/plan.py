@@ -18,6 +18,7 @@ is given as a truck name, "MODULE:NAME", or a model object (`compare.models`).
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -26,7 +27,7 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
 from compare import store
 from compare.analysis import designs
-from compare.analysis.designs import MAX_LEVEL_PCT
+from compare.analysis.designs import MAX_LEVEL_PCT, ArgumentError
 from compare.engine import models
 from firetruck_core.jsonio import jsonable
 
@@ -82,18 +83,46 @@ def parse_levels(text: str) -> tuple[int, ...]:
 
 
 def check_param_names(names, known=NAMES, model: str | None = None) -> tuple[str, ...]:
-    """The names as a tuple, or ValueError naming an unknown or repeated one."""
-    names = tuple(names)
+    """The names as a tuple, or ArgumentError (params) naming an unknown or repeated one."""
+    if isinstance(names, str):
+        raise ArgumentError("params", f"a string; give a sequence of names, e.g. [{names!r}]",
+                            names)
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise ArgumentError("params", "not a sequence of parameter names", names) from None
     if not names:
-        raise ValueError("--params needs at least one parameter name")
+        raise ArgumentError("params", "give at least one parameter name")
     for n in names:
         if n not in known:
             of = f" of model {model!r}" if model else ""
-            raise ValueError(f"unknown parameter {n!r}{of}; known parameters: "
-                             f"{', '.join(known)}")
+            raise ArgumentError("params", f"unknown parameter {n!r}{of}; known parameters: "
+                                          f"{', '.join(known)}")
         if names.count(n) > 1:
-            raise ValueError(f"parameter {n!r} is listed twice in --params")
+            raise ArgumentError("params", f"parameter {n!r} is listed twice")
     return names
+
+
+def check_levels(levels) -> tuple[int, ...]:
+    """Levels as a tuple of whole percents (Python's ints and numpy's), two or more,
+    increasing, in 1..MAX_LEVEL_PCT; ArgumentError (levels) otherwise. 50.0, 50.5 and True
+    are not whole percents: a float level would be recorded as one, and refused on reading."""
+    if isinstance(levels, str):
+        return parse_levels(levels)
+    try:
+        given = list(levels)
+    except TypeError:
+        raise ArgumentError("levels", "not a sequence of whole percents (e.g. "
+                                      "range(10, 201, 10))", levels) from None
+    for x in given:
+        if isinstance(x, bool) or not isinstance(x, numbers.Integral):
+            raise ArgumentError("levels", f"{x!r} is not a whole percent (give ints, e.g. "
+                                          "range(10, 201, 10))")
+    out = tuple(int(x) for x in given)
+    if len(out) < 2 or list(out) != sorted(set(out)) or out[0] < 1 or out[-1] > MAX_LEVEL_PCT:
+        raise ArgumentError("levels", "need two or more increasing whole percents in "
+                                      f"1..{MAX_LEVEL_PCT}")
+    return out
 
 
 def parse_param_names(text: str, known=NAMES, model: str | None = None) -> tuple[str, ...]:
@@ -218,8 +247,9 @@ class _Models:
         if road is not None and not road.uses_sine_parameters:
             for name in SINE_ROAD_PARAMS:
                 if name in self.params:
-                    raise ValueError(f"parameter {name!r} belongs to the sine road and means "
-                                     f"nothing on road {road.text()!r}; leave it out of --params")
+                    raise ArgumentError("params", f"parameter {name!r} belongs to the sine road "
+                                                  f"and means nothing on road {road.text()!r}; "
+                                                  "leave it out")
 
     def validate(self, name: str, value) -> float:
         """The value checked against the parameter's allowed range (the models')."""
@@ -274,12 +304,9 @@ class Plan(_Models):
     options: dict = field(default_factory=dict)  # for models.make_settings; None = default
 
     def __post_init__(self):
+        object.__setattr__(self, "levels", check_levels(self.levels))
         self._resolve_models()
         self._check_params()
-        if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
-                or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
-            raise ValueError("levels must be two or more increasing whole percents "
-                             f"in 1..{MAX_LEVEL_PCT}")
         for p in self.params:  # e.g. a huge base value whose top level overflows to inf
             try:
                 self.validate(p, self.value(p, self.levels[-1]))
@@ -334,12 +361,12 @@ class GlobalPlan(_Models):
 
     def __post_init__(self):
         if self.method not in designs.METHODS:
-            raise ValueError(f"--method {self.method!r}: choose from "
-                             f"{', '.join(designs.METHODS)}")
+            raise ArgumentError("method", f"choose from {', '.join(designs.METHODS)}",
+                                self.method)
         if self.method == "morris" and self.n is not None:
-            raise ValueError("--samples is Sobol's N; Morris takes --trajectories")
+            raise ArgumentError("samples", "is Sobol's N; Morris takes trajectories")
         if self.method == "sobol" and self.trajectories is not None:
-            raise ValueError("--trajectories is Morris'; Sobol' takes --samples")
+            raise ArgumentError("trajectories", "is Morris'; Sobol' takes samples")
         self._resolve_models()
         self._check_params()
         self.design  # bad ranges, sizes and seeds fail here

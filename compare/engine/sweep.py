@@ -57,7 +57,8 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
+from concurrent.futures import (FIRST_COMPLETED, BrokenExecutor, Executor, Future,
+                                ThreadPoolExecutor, wait)
 from dataclasses import dataclass, field
 
 from tqdm import tqdm
@@ -117,11 +118,12 @@ def run_task(task: Task) -> dict:
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
-    # A truck's ok run records its metrics beside the RMS (a user's model has its output only).
+    # `evaluate` checked the outcome: a result (ok, or uncertain with its estimate) has a
+    # finite output, a truck's its metrics too (a user's model has its output only).
     metrics = ({c: outcome.metrics[c] for c in store.METRIC_COLUMNS}
                if outcome.ok and isinstance(task.model, models.Truck) else {})
     return _row(task, **{task.output: outcome.output if outcome.ok else None}, **metrics,
-                status="ok" if outcome.ok else "failed", reason=outcome.reason,
+                status=outcome.status, reason=outcome.reason,
                 wall_s=time.perf_counter() - start, steps=outcome.steps,
                 function_evaluations=outcome.function_evaluations,
                 error_estimate=_error_estimate(outcome))
@@ -190,9 +192,9 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     """
     if executor is not None and make_executor is not None:
         raise ValueError("give run_sweep an executor or make_executor, not both")
-    inline = isinstance(executor, InlineExecutor) or (
-        executor is None and make_executor in (None, InlineExecutor))
-    if not inline:
+    here = executors.in_process(executor) if executor is not None else \
+        make_executor in (None, InlineExecutor)
+    if not here:  # the tasks go to other processes: their models must travel
         _check_sendable(plan)
     started, start = now(), time.perf_counter()
     revision = git_revision()  # the code that runs: a commit during the sweep is not it
@@ -224,8 +226,8 @@ def _check_sendable(plan) -> None:
         except Exception as exc:
             raise ValueError(f"model {m!r} cannot be sent to worker processes "
                              f"({type(exc).__name__}: {exc}); define it at module level, so "
-                             "that workers import it as MODULE:NAME, or run it here (jobs 1)"
-                             ) from None
+                             "that workers import it as MODULE:NAME, or run it in this "
+                             "process (jobs=1, or a ThreadPoolExecutor)") from None
 
 
 class _Run:
@@ -297,9 +299,16 @@ class _Run:
         return True
 
     def _submit(self, task: Task, queue: deque) -> bool:
-        """Submit `task`; if the pool is already broken, put it back at the front of `queue`."""
+        """Submit `task`; if the pool is already broken, put it back at the front of `queue`.
+        In a pool of threads, a model that is not thread-safe (the MBS: one Exudyn system
+        per process) runs one task at a time."""
         try:
-            self.pending[self.pool.submit(self.task_fn, task)] = task
+            if isinstance(self.pool, ThreadPoolExecutor) and \
+                    not getattr(task.model, "thread_safe", True):
+                future = self.pool.submit(executors.alone_in_process, self.task_fn, task)
+            else:
+                future = self.pool.submit(self.task_fn, task)
+            self.pending[future] = task
             return True
         except BrokenExecutor:
             queue.appendleft(task)

@@ -17,9 +17,11 @@ from pathlib import Path
 
 from compare.analysis import gsa
 from compare import store
+from compare.reports import mpl
 from firetruck_core.files import write_text
 from firetruck_core.jsonio import jsonable, text_infinity
-from compare.reports.oat import REPORT_JSON, REPORT_MD, _save, _table, output_line
+from compare.reports.oat import (REPORT_JSON, REPORT_MD, _save, _table, output_line, runs_line,
+                                 uncertain_note)
 from compare.reports.oat import build as build_oat
 
 FIGURE = {"morris": "morris.png", "sobol": "sobol.png"}
@@ -94,7 +96,7 @@ def to_json(report: dict) -> dict:
         "output": report["output"],
         "design": report["provenance"]["design"],
         "models": {m: r["indices"] for m, r in results.items()},
-        "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "missing")}
+        "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "uncertain", "missing")}
                  for m, r in results.items()},
         "ranking": {m: gsa.ranking(r["indices"], report["method"]) if r["indices"] else None
                     for m, r in results.items()},
@@ -166,7 +168,10 @@ def _model_section(m: str, result: dict, record: dict, method: str) -> list[str]
     lines = ["", f"## {m}" + (f" ({kin} kinematics)" if kin else ""), "",
              f"Complete {GROUP[method][1]}: {result['complete']} of {result['groups']}"
              f" ({result['failed']} failed runs, {result['missing']} missing; a "
-             f"{GROUP[method][0]} with one of them is left out)."]
+             f"{GROUP[method][0]} with one of them is left out)."
+             + (f" {result['uncertain']} uncertain runs (the accuracy check did not reach the "
+                "accuracy asked for) are used with their values."
+                if result["uncertain"] else "")]
     if result["indices"] is None:
         why = (f"the output is constant ({result['constant']:g})" if "constant" in result
                else "fewer than two complete groups")
@@ -251,7 +256,6 @@ def _oat_section(versus: dict, method: str) -> list[str]:
 def markdown(report: dict) -> str:
     prov, method = report["provenance"], report["method"]
     pset = prov["parameter_set"]
-    n_ok = sum(r["status"] == "ok" for r in report["rows"])
     lines = [
         f"# Global sensitivity report: {report['directory']}", "",
         f"- Design: {_design_line(prov['design'])}",
@@ -260,8 +264,7 @@ def markdown(report: dict) -> str:
                                                else ""),
         f"- Parameters varied: {len(prov['design']['params'])}, each uniformly between its "
         "low and high bound; the others at their base value",
-        f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} "
-        "failed)",
+        f"- Runs: {runs_line(report['rows'])}",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
         output_line(report["output"], report["outputs"], report["trucks"]),
     ]
@@ -284,6 +287,7 @@ def markdown(report: dict) -> str:
 
 def figure(report: dict):
     """The mu*-sigma plane (Morris) or S1 and ST bars (Sobol'), models overlaid (a Figure)."""
+    mpl.configure()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -333,7 +337,7 @@ def figure(report: dict):
         ax.set_xticks(x, params, rotation=60, fontsize=8)
         ax.set_ylabel("Sobol' index (± 95 %)")
         ax.axhline(0, color="black", lw=0.6)
-    ax.legend(fontsize=8)
+    mpl.legend(ax, fontsize=8)
     ax.set_title(f"{_design_title(report['provenance']['design'])}; output {report['output']}",
                  fontsize=9)
     return fig
@@ -363,4 +367,5 @@ def summary_line(report: dict, command: str) -> str:
     return (f"most influential by {index} of {report['output']}: "
             + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
                         for m, order in ranked.items())
+            + uncertain_note(report["results"])
             + f"; indices, agreement and figures: {command}")

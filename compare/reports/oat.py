@@ -15,9 +15,11 @@ import math
 from pathlib import Path
 
 from firetruck_core.parameters import SPEC_BY_NAME
+from firetruck_core.response import STATUSES
 
 from compare.analysis import paper
 from compare import store
+from compare.reports import mpl
 from firetruck_core.files import save_figure, write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
@@ -79,7 +81,30 @@ def build(directory, output: str = "rms") -> dict:
         "agreement": (agreement(results[pair[0]], results[pair[1]], tuple(pair))
                       if len(pair) == 2 else None),
         "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
+        "runs": run_counts(rows, plan["models"], len(plan["params"]) * len(plan["levels"])),
     }
+
+
+def run_counts(rows, models, per_model: int) -> dict:
+    """Per model: its runs by status (ok, uncertain: a result whose accuracy check did not
+    reach the accuracy asked for, failed), the runs missing, and the largest error estimate
+    of an uncertain run (None without one)."""
+    out = {}
+    for m in models:
+        mine = [r for r in rows if r["model"] == m]
+        counts = {status: sum(r["status"] == status for r in mine) for status in STATUSES}
+        estimates = [r["error_estimate"] for r in mine if r["status"] == "uncertain"]
+        out[m] = {**counts, "missing": per_model - len(mine),
+                  "largest_uncertain_estimate": max(estimates, default=None)}
+    return out
+
+
+def runs_line(rows) -> str:
+    """How many runs are on disk, by status."""
+    counts = {status: sum(r["status"] == status for r in rows) for status in STATUSES}
+    return (f"{len(rows)} on disk ({counts['ok']} ok"
+            + (f", {counts['uncertain']} uncertain" if counts["uncertain"] else "")
+            + f", {counts['failed']} failed)")
 
 
 def to_json(report: dict) -> dict:
@@ -98,6 +123,7 @@ def to_json(report: dict) -> dict:
         "in_progress": report["in_progress"],
         "output": report["output"],
         "uncertain_steps": report["uncertain"]["steps"] if report["uncertain"] else None,
+        "runs": report["runs"],
     }, text_infinity)
 
 
@@ -176,12 +202,22 @@ def uncertain_section(uncertain: dict | None, output: str = "rms") -> list[str]:
     return lines
 
 
+def uncertain_runs_lines(runs: dict) -> list[str]:
+    """What a model's section says of its uncertain runs (nothing without one)."""
+    n = runs["uncertain"]
+    if not n:
+        return []
+    return ["", f"{n} uncertain run{'s' if n > 1 else ''}: the accuracy check did not reach "
+                "the accuracy asked for (largest error estimate "
+                f"{_g(runs['largest_uncertain_estimate'], 3)}); their values are used with "
+                "that error bar (below: the steps whose set could change within it)."]
+
+
 def markdown(report: dict) -> str:
     prov, results, agr = report["provenance"], report["results"], report["agreement"]
     plan, pset = prov["plan"], prov["parameter_set"]
     levels, output = plan["levels"], report["output"]
     y = symbol(output)
-    n_ok = sum(r["status"] == "ok" for r in report["rows"])
     lines = [
         f"# OAT sweep report: {report['directory']}", "",
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
@@ -189,7 +225,7 @@ def markdown(report: dict) -> str:
                                   for m in plan["models"]),
         f"- Parameters: {len(plan['params'])}; levels: {len(levels)} from {levels[0]} % to "
         f"{levels[-1]} % of the base value",
-        f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
+        f"- Runs: {runs_line(report['rows'])}"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
         output_line(output, report["outputs"], report["trucks"]),
@@ -221,6 +257,7 @@ def markdown(report: dict) -> str:
             why = f"every {y} is zero" if ok and not any(ok) else "every SI is 0"
             lines += [f"No sensitive parameter: {why} (nothing changes from step to step).", ""]
         lines += model_table(by_param, with_paper=output == "rms")
+        lines += uncertain_runs_lines(report["runs"][m])
     if agr:
         a, b = agr["models"]
         lines += ["", f"## Agreement: {b} against {a}", "",
@@ -239,6 +276,7 @@ def markdown(report: dict) -> str:
 # --- Figures ----------------------------------------------------------------------------
 
 def _grid(n: int):
+    mpl.configure()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -297,7 +335,7 @@ def rms_figure(report: dict):
             if bad:
                 ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
                         transform=ax.get_xaxis_transform(), label=f"{m} failed")
-    panels[0][0].legend(fontsize=7)
+    mpl.legend(panels[0][0], fontsize=7)
     return fig
 
 
@@ -313,9 +351,9 @@ def si_figure(report: dict):
             ax.axhline(t, color="grey", lw=0.7, ls="--")
         ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
         ax.set_ylim(bottom=0)
-    panels[0][0].legend(fontsize=7,
-                        title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
-                        title_fontsize=7)
+    mpl.legend(panels[0][0], fontsize=7,
+               title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
+               title_fontsize=7)
     return fig
 
 
@@ -358,4 +396,13 @@ def summary_line(report: dict, command: str) -> str:
             + "; ".join(f"{m} {top} (set 4 membership "
                         f"{results[m][top]['membership'][3]:.3f})" if top
                         else f"{m} none" for m, top in tops.items())
-            + f"; the report: {command}")
+            + uncertain_note(report["runs"]) + f"; the report: {command}")
+
+
+def uncertain_note(runs: dict) -> str:
+    """"; N uncertain runs (MODEL n, ...)" for a summary line, or "" without any."""
+    counts = {m: r["uncertain"] for m, r in runs.items() if r["uncertain"]}
+    if not counts:
+        return ""
+    return (f"; {sum(counts.values())} uncertain runs ("
+            + ", ".join(f"{m} {n}" for m, n in counts.items()) + ")")

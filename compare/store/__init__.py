@@ -99,6 +99,18 @@ def _write_provenance(directory: Path, provenance: dict, *, exclusive: bool = Fa
                         exclusive=exclusive)
 
 
+def _readable(directory: Path, provenance: dict) -> None:
+    """StoreError unless the provenance of a new store reads back as the tool reads it: a
+    store is never left with a provenance.json that the tool then refuses (nothing is
+    written when this fails)."""
+    try:
+        validate_provenance(json.loads(json.dumps(provenance)), directory / PROVENANCE)
+        table_of(provenance)
+    except (StoreError, ValueError, TypeError) as exc:
+        raise StoreError(f"{directory}: not created, the study's record would not read back "
+                         f"({exc})") from None
+
+
 def open_store(directory: str | Path, record: dict, origin: dict | None = None
                ) -> tuple[list[dict], list[str]]:
     """Create the store for `record`, or reopen it for a resume (the caller holds the lock).
@@ -114,7 +126,6 @@ def open_store(directory: str | Path, record: dict, origin: dict | None = None
     """
     directory = Path(directory)
     if not (directory / PROVENANCE).exists() and not (directory / RESULTS).exists():
-        make_store_dir(directory)
         provenance = {
             "format": table_of(record).format,
             "created": now(),
@@ -123,6 +134,8 @@ def open_store(directory: str | Path, record: dict, origin: dict | None = None
             **(origin or {}),
             "sessions": [],
         }
+        _readable(directory, provenance)
+        make_store_dir(directory)
         if _write_provenance(directory, provenance, exclusive=True):
             write_rows(directory, [], record)
             return [], []

@@ -79,6 +79,29 @@ class Study:
         return all(m in TRUCK_MODELS for m in self.models)
 
 
+def name_problem(name) -> str | None:
+    """Why `name` cannot name a parameter in a store, in words (None: it can).
+
+    A parameter's name is a cell (OAT: `param`) or a column (a global design's), one line of
+    CSV whose cells are written on one line with their blanks collapsed (`tables._cell`), so a line
+    break, a control character or a run of blanks would not read back as written; the
+    command line separates names by commas (`--params`) and a name from its value by `=`
+    (`--set`, `--bounds`).
+    """
+    if not isinstance(name, str):
+        return f"is {type(name).__name__}, not a string"
+    if not name:
+        return "is empty"
+    if not name.isprintable():
+        return "holds a line break, a tab or another control character"
+    if name != " ".join(name.split()):
+        return "has blanks at an end or several in a row"
+    for c, what in ((",", "a comma"), ("=", "an equals sign")):
+        if c in name:
+            return f"holds {what}, which separates names and values on the command line"
+    return None
+
+
 def _read_store_file(path: Path) -> str:
     """A store file's text (exactly as this tool writes it: UTF-8, no byte-order mark)."""
     try:
@@ -108,13 +131,32 @@ def validate_provenance(data, path: Path) -> dict:
     if not isinstance(data, dict) or data.get("format") not in (*OAT_FORMATS, *GLOBAL_FORMATS):
         raise StoreError(f"{path}: not a sweep provenance file (format {FORMAT!r} or "
                          f"{GLOBAL_FORMAT!r} expected)")
-    is_global = data["format"] in GLOBAL_FORMATS
+    global_design = data["format"] in GLOBAL_FORMATS
+    plan = _validate_shape(data, path, global_design)
+    values = _validate_parameter_set(data, path, plan)
+    if global_design:
+        _validate_design(path, data["design"], plan, values)
+    elif all(m in TRUCK_MODELS for m in plan["models"]):
+        _validate_truck_plan(path, plan, values)
+    elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
+        raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
+    _validate_models(data, path, plan)
+    sessions = _expect(path, "sessions", data["sessions"], (list,), "a list")
+    for s in sessions:
+        _expect(path, "a session", s, (dict,), "an object")
+    _expect(path, "created", data["created"], (str,), "a string")
+    _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
+    return data
+
+
+def _validate_shape(data: dict, path: Path, global_design: bool) -> dict:
+    """The keys every record has, and the plan's lists with items of their types; the plan."""
     for key in ("plan", "parameter_set", "settings", "sessions", "created", "git_revision",
-                *(("design",) if is_global else ())):
+                *(("design",) if global_design else ())):
         if key not in data:
             raise StoreError(f"{path}: the key {key!r} is missing")
     plan = _expect(path, "plan", data["plan"], (dict,), "an object")
-    for key in ("models", "params", "kinematics", *(() if is_global else ("levels",))):
+    for key in ("models", "params", "kinematics", *(() if global_design else ("levels",))):
         if key not in plan:
             raise StoreError(f"{path}: the key 'plan.{key}' is missing")
     _expect(path, "plan.options", plan.get("options", {}), (dict,), "an object")
@@ -125,6 +167,12 @@ def validate_provenance(data, path: Path) -> dict:
                     "a string" if kind is str else "a whole number")
     if any(not 1 <= x <= MAX_LEVEL_PCT for x in plan.get("levels", [])):
         raise StoreError(f"{path}: plan.levels must be in 1..{MAX_LEVEL_PCT} %")
+    return plan
+
+
+def _validate_parameter_set(data: dict, path: Path, plan: dict) -> dict:
+    """The parameter set (name, citation, values: the trucks' 23, or a user model's numbers)
+    of one kind of models; its values."""
     pset = _expect(path, "parameter_set", data["parameter_set"], (dict,), "an object")
     values = _expect(path, "parameter_set.values", pset.get("values"), (dict,), "an object")
     for key in ("name", "citation"):
@@ -137,12 +185,11 @@ def validate_provenance(data, path: Path) -> dict:
         _validate_truck_values(path, values)
     else:
         _validate_user_values(path, plan, values)
-    if is_global:
-        _validate_design(path, data["design"], plan, values)
-    elif all(trucks):
-        _validate_truck_plan(path, plan, values)
-    elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
-        raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
+    return values
+
+
+def _validate_models(data: dict, path: Path, plan: dict) -> None:
+    """Each model's kinematics (one it offers) and settings (an object)."""
     kinematics = _expect(path, "plan.kinematics", plan["kinematics"], (dict,), "an object")
     settings = _expect(path, "settings", data["settings"], (dict,), "an object")
     for m in plan["models"]:
@@ -153,12 +200,6 @@ def validate_provenance(data, path: Path) -> dict:
         _expect(path, f"settings.{m}", settings.get(m), (dict,), "an object")
     if set(kinematics) != set(plan["models"]):
         raise StoreError(f"{path}: plan.kinematics names other models than plan.models")
-    sessions = _expect(path, "sessions", data["sessions"], (list,), "a list")
-    for s in sessions:
-        _expect(path, "a session", s, (dict,), "an object")
-    _expect(path, "created", data["created"], (str,), "a string")
-    _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
-    return data
 
 
 def _validate_truck_values(path: Path, values: dict) -> None:
@@ -190,8 +231,13 @@ def _validate_truck_plan(path: Path, plan: dict, values: dict) -> None:
 
 
 def _validate_user_values(path: Path, plan: dict, values: dict) -> None:
-    """A user's model is not imported to read its store: its values are checked as numbers."""
+    """A user's model is not imported to read its store: its values are checked as numbers,
+    its parameters' names as names a store can hold (`name_problem`)."""
     for name, value in values.items():
+        problem = name_problem(name)
+        if problem:
+            raise StoreError(f"{path}: parameter_set.values has a parameter name {name!r} "
+                             f"that {problem}")
         _expect(path, f"parameter_set.values.{name}", value, (int, float), "a number")
         if not math.isfinite(value):
             raise StoreError(f"{path}: parameter_set.values.{name} is not finite")

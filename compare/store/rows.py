@@ -45,50 +45,19 @@ def load_rows(directory: str | Path, provenance: dict | None = None
     path = directory / RESULTS
     if not os.path.lexists(path):  # a dangling link is not "no table": read it and fail
         return [], []
-    try:
-        # errors="replace": a damaged byte fails its row's check instead of the file
-        data = read_regular_file(path)
-    except ValueError as exc:
-        raise StoreError(str(exc)) from None
-    if data.startswith(b"\xef\xbb\xbf"):
-        raise StoreError(f"{path}: begins with a byte-order mark (this tool writes none)")
-    lines = data.decode("utf-8", errors="replace").split("\n")
-    try:
-        header = tuple(next(csv.reader(lines[:1]), []))
-    except csv.Error as exc:  # e.g. a carriage return in it
-        raise StoreError(f"{path}: the header is not a CSV line ({exc})") from None
-    table = table_of(provenance)
-    expected = [*table.columns, "check"]
-    if header not in table.headers:
-        raise StoreError(f"{path}: unexpected header {list(header)}; expected {expected}")
-    columns, checked, with_identity = table.headers[header]
-    if provenance["format"] == table.format and header != tuple(expected):
-        raise StoreError(f"{path}: header {list(header)} is not that of {table.format!r} "
-                         f"(which {PROVENANCE} says this store is): expected {expected}")
-    if not checked and not predates_check(provenance):
-        raise StoreError(f"{path}: the check column is missing, but {PROVENANCE} says the "
-                         "store was written with it; the table was edited")
-    sweep = digest(provenance) if with_identity else None
+    lines = _lines(path)
+    reader = _RowReader(path, provenance, _header(path, lines[0]))
     found, rejected = {}, []  # found: key -> (line number, row)
     twice = set()
     for n, line in enumerate(lines[1:], start=2):
         if not line and n == len(lines):
             continue  # the newline that ends the file
         try:
-            cells = next(csv.reader([line]), [])
-            if len(cells) != len(header):
-                raise ValueError(f"{len(cells)} cells, {len(header)} expected")
-            cells = dict(zip(header, cells))
-            if checked and cells["check"] != check(cells, sweep, columns):
-                raise ValueError("its check does not match its cells and this sweep")
-            row = table.parse(cells)
-            mismatch = table.mismatch(row)
-            if mismatch:
-                raise ValueError(mismatch)
+            row = reader.row(line)
         except (ValueError, KeyError, csv.Error) as exc:
             rejected.append(f"{path}, line {n}: not a valid row ({exc})")
             continue
-        key = table.key(row)
+        key = reader.table.key(row)
         if key in found or key in twice:
             rejected.append(f"{path}, line {n}: row {key} appears twice")
             if key in found:
@@ -98,6 +67,61 @@ def load_rows(directory: str | Path, provenance: dict | None = None
             continue
         found[key] = (n, row)
     return [row for _, row in found.values()], rejected
+
+
+def _lines(path: Path) -> list[str]:
+    """The table's lines (at least one: the header's); StoreError if it cannot be read."""
+    try:
+        data = read_regular_file(path)
+    except ValueError as exc:
+        raise StoreError(str(exc)) from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise StoreError(f"{path}: begins with a byte-order mark (this tool writes none)")
+    # errors="replace": a damaged byte fails its row's check instead of the file
+    return data.decode("utf-8", errors="replace").split("\n")
+
+
+def _header(path: Path, line: str) -> tuple[str, ...]:
+    try:
+        return tuple(next(csv.reader([line]), []))
+    except csv.Error as exc:  # e.g. a carriage return in it
+        raise StoreError(f"{path}: the header is not a CSV line ({exc})") from None
+
+
+class _RowReader:
+    """How the lines of one table are read: its layout, its header's columns, whether they
+    carry a check and whether the check covers the sweep's identity (StoreError, naming
+    the file, for a header the store's format does not have)."""
+
+    def __init__(self, path: Path, provenance: dict, header: tuple[str, ...]):
+        self.table = table = table_of(provenance)
+        expected = [*table.columns, "check"]
+        if header not in table.headers:
+            raise StoreError(f"{path}: unexpected header {list(header)}; expected {expected}")
+        self.header = header
+        self.columns, self.checked, with_identity = table.headers[header]
+        if provenance["format"] == table.format and header != tuple(expected):
+            raise StoreError(f"{path}: header {list(header)} is not that of {table.format!r} "
+                             f"(which {PROVENANCE} says this store is): expected {expected}")
+        if not self.checked and not predates_check(provenance):
+            raise StoreError(f"{path}: the check column is missing, but {PROVENANCE} says "
+                             "the store was written with it; the table was edited")
+        self.sweep = digest(provenance) if with_identity else None
+
+    def row(self, line: str) -> dict:
+        """The row of one line; ValueError (or KeyError, csv.Error) saying why it is not
+        trusted."""
+        cells = next(csv.reader([line]), [])
+        if len(cells) != len(self.header):
+            raise ValueError(f"{len(cells)} cells, {len(self.header)} expected")
+        cells = dict(zip(self.header, cells))
+        if self.checked and cells["check"] != check(cells, self.sweep, self.columns):
+            raise ValueError("its check does not match its cells and this sweep")
+        row = self.table.parse(cells)
+        mismatch = self.table.mismatch(row)
+        if mismatch:
+            raise ValueError(mismatch)
+        return row
 
 
 def read_rows(directory: str | Path, provenance: dict | None = None) -> list[dict]:

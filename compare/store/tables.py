@@ -17,6 +17,7 @@ import zlib
 
 from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.metrics import METRICS
+from firetruck_core.response import STATUSES, WITH_RESULT
 
 from compare.analysis import designs
 from compare.analysis.designs import level_value
@@ -68,17 +69,24 @@ def _optional(text: str, kind):
 
 
 def _check_outcome(row: dict, output: str, nonnegative: bool) -> None:
-    """The rules of a row: ok with a finite output, failed without; a sane error estimate."""
-    if row["status"] not in ("ok", "failed"):
-        raise ValueError(f"status {row['status']!r} is neither ok nor failed")
+    """The rules of a row: ok or uncertain (a result whose accuracy check fell short) with a
+    finite output, failed without; a sane error estimate, which an uncertain row needs.
+    (Stores written before "uncertain" existed hold ok and failed only: they read as
+    before.)"""
+    status = row["status"]
+    if status not in STATUSES:
+        raise ValueError(f"status {status!r} is not one of {', '.join(STATUSES)}")
     y = row[output]
-    if row["status"] == "ok" and (y is None or not math.isfinite(y) or (nonnegative and y < 0)):
-        raise ValueError(f"status ok without a finite {output}" + (" >= 0" if nonnegative else ""))
-    if row["status"] == "failed" and y is not None:
+    if status in WITH_RESULT and (y is None or not math.isfinite(y) or (nonnegative and y < 0)):
+        raise ValueError(f"status {status} without a finite {output}"
+                         + (" >= 0" if nonnegative else ""))
+    if status == "failed" and y is not None:
         raise ValueError(f"status failed with an {output}")
     e = row["error_estimate"]
     if e is not None and not (math.isfinite(e) and e >= 0):
         raise ValueError(f"error_estimate {e!r} is not a finite number >= 0")
+    if status == "uncertain" and e is None:
+        raise ValueError("status uncertain without an error_estimate")
 
 
 OUTCOME_COLUMNS = ("status", "reason", "wall_s", "steps", "function_evaluations",
@@ -141,13 +149,15 @@ class _Table:
 
     def _check(self, row: dict) -> None:
         """The rules of a row. An RMS is never negative; a user model's output, in its place,
-        may be. A truck's ok run has every metric (finite, >= 0); any other run none."""
+        may be. A truck's run with a result (ok, uncertain) has every metric (finite, >= 0);
+        any other run none."""
         truck = row["model"] in TRUCK_MODELS
         _check_outcome(row, self.output, nonnegative=truck)
         for c in self.metric_columns:
             x = row[c]
-            if truck and row["status"] == "ok" and (x is None or not math.isfinite(x) or x < 0):
-                raise ValueError(f"status ok without a finite {c} >= 0")
+            if truck and row["status"] in WITH_RESULT and (x is None or not math.isfinite(x)
+                                                           or x < 0):
+                raise ValueError(f"status {row['status']} without a finite {c} >= 0")
             if (not truck or row["status"] == "failed") and x is not None:
                 raise ValueError(f"a {c} in a row of a failed run or of a model that is no "
                                  "truck")
@@ -314,27 +324,68 @@ def format_rows(rows, record: dict) -> str:
 def difference(stored: dict, wanted: dict) -> str | None:
     """The first difference between two sweep identities, in words; None if the same sweep.
 
-    Settings are compared as they take effect, not as given on the command line: an option
-    given at its default value is the same sweep.
+    Parameters, models and levels added or left out are named; settings are compared as
+    they take effect, not as given on the command line: an option given at its default
+    value is the same sweep.
     """
     kinds = [("an OAT sweep", "a global study")[is_global(r)] for r in (stored, wanted)]
     if kinds[0] != kinds[1]:
         return f"it holds {kinds[0]}, and {kinds[1]} is requested"
     a, b = table_of(stored).identity(), table_of(wanted).identity()
-    for key in sorted(set(a.get("design", {})) | set(b.get("design", {}))):
-        if a["design"].get(key) != b["design"].get(key):
-            return (f"design {key} differs (stored {_short(a['design'].get(key))}, "
-                    f"requested {_short(b['design'].get(key))})")
+    found = _design_difference(a.get("design", {}), b.get("design", {}))
+    if found:
+        return found
     for key in a["plan"]:
         if a["plan"][key] != b["plan"][key]:
-            return f"plan {key} differ (stored {_short(a['plan'][key])}, " \
-                   f"requested {_short(b['plan'][key])})"
+            return _plan_difference(key, a["plan"][key], b["plan"][key])
     for name in sorted(set(a["parameter_set"]) | set(b["parameter_set"])):
         if a["parameter_set"].get(name) != b["parameter_set"].get(name):
             return (f"parameter set differs: {name} = {a['parameter_set'].get(name)!r} stored, "
                     f"{b['parameter_set'].get(name)!r} requested")
-    for model in sorted(set(a["settings"]) | set(b["settings"])):
-        old, new = a["settings"].get(model, {}), b["settings"].get(model, {})
+    return _settings_difference(a["settings"], b["settings"])
+
+
+def _design_difference(a: dict, b: dict) -> str | None:
+    """How two global designs differ: method, parameters (named), each parameter's bounds,
+    then the rest (size, levels, seed)."""
+    if a.get("method") != b.get("method"):
+        return f"design method differs (stored {a.get('method')!r}, requested {b.get('method')!r})"
+    if a.get("params") != b.get("params"):
+        return _plan_difference("params", a.get("params") or [], b.get("params") or [],
+                                "design params differ")
+    if a.get("bounds") != b.get("bounds"):
+        changed = [f"{p} (stored {list(x)}, requested {list(y)})"
+                   for p, x, y in zip(a.get("params") or [], a.get("bounds") or [],
+                                      b.get("bounds") or []) if list(x) != list(y)]
+        return "design bounds differ for " + "; ".join(changed or ["the parameters"])
+    for key in sorted(set(a) | set(b)):
+        if a.get(key) != b.get(key):
+            return (f"design {key} differs (stored {_short(a.get(key))}, "
+                    f"requested {_short(b.get(key))})")
+    return None
+
+
+def _plan_difference(key: str, old, new, what: str | None = None) -> str:
+    """How one entry of two plans differs: for a list (models, params, levels) what the
+    request adds and leaves out, or that its order differs; for kinematics, per model."""
+    what = what or f"plan {key} differ"
+    if isinstance(old, list) and isinstance(new, list):
+        added = [x for x in new if x not in old]
+        removed = [x for x in old if x not in new]
+        parts = ([f"adds {_short(added, bare=True)}"] if added else []) \
+            + ([f"leaves out {_short(removed, bare=True)}"] if removed else [])
+        said = ("the request " + " and ".join(parts)) if parts else "the same, in another order"
+        return f"{what}: {said} (stored {_short(old)}, requested {_short(new)})"
+    if isinstance(old, dict) and isinstance(new, dict):
+        changed = [f"{m}: stored {old.get(m)!r}, requested {new.get(m)!r}"
+                   for m in sorted(set(old) | set(new)) if old.get(m) != new.get(m)]
+        return f"{what} ({'; '.join(changed)})"
+    return f"{what} (stored {_short(old)}, requested {_short(new)})"
+
+
+def _settings_difference(a: dict, b: dict) -> str | None:
+    for model in sorted(set(a) | set(b)):
+        old, new = a.get(model, {}), b.get(model, {})
         for key in sorted(set(old) | set(new)):
             changed = _changed_file(old.get(key), new.get(key))
             if changed:
@@ -355,7 +406,14 @@ def _changed_file(old, new) -> str | None:
     return None
 
 
-def _short(value) -> str:
-    if isinstance(value, list) and len(value) > 6:
-        return f"[{', '.join(map(str, value[:3]))}, ..., {value[-1]}] ({len(value)} items)"
+def _short(value, bare: bool = False) -> str:
+    """A value for a message: a long list shortened; `bare`, a list's items without
+    brackets and quotes."""
+    if isinstance(value, list) and (bare or len(value) > 6):
+        items = list(map(str, value))
+        if len(items) > 6:
+            items = [*items[:3], "...", items[-1]]
+        text = ", ".join(items)
+        return text if bare and len(value) <= 6 else (
+            f"{text} ({len(value)} items)" if bare else f"[{text}] ({len(value)} items)")
     return repr(value)

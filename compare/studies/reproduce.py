@@ -91,75 +91,104 @@ def _fmt(x, digits=3) -> str:
 
 def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
              command: str) -> str:
-    prov, results = rep["provenance"], rep["results"]
-    base = prov["parameter_set"]["values"]
-    lines = ["# Reproduction of the paper's OAT study", "",
-             f"Regenerate: `{command}`", "",
-             f"Paper: {CITATION}.", "",
-             f"Parameter set: {prov['parameter_set']['name']} "
-             f"(A = {base['A']:g} m, lambda = {base['lambda']:g} m, v = {base['v']:g} km/h; "
-             "the road is inferred, the paper does not print it). "
-             f"Levels {prov['plan']['levels'][0]}..{prov['plan']['levels'][-1]} % "
-             f"({len(prov['plan']['levels'])} levels).", ""]
-
-    lines += ["## Distance to Table 2", "",
-              "Mean absolute difference of the four memberships, over the parameters "
-              "(0 = perfect):", "", "| table | distance |", "|---|---|"]
-    for model, by_param in results.items():
-        d = paper_checks.membership_distance({p: r["membership"] for p, r in by_param.items()})
-        lines.append(f"| ours, {model} | {_fmt(d)} |")
-    for name, d in paper_checks.trivial_baselines().items():
-        lines.append(f"| baseline: {name} | {d:.3f} |")
-    lines.append("")
-
-    for model, by_param in results.items():
-        lines += [f"## Table 2, {model} model beside the paper", "",
-                  "| param | SI worst ours | paper | set 1 ours / paper | set 2 | set 3 | set 4 "
-                  "| dominant set ours / paper | agrees | failed steps |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
-        for p, r in by_param.items():
-            si_p, m_p = TABLE2[p]
-            m = r["membership"]
-            cells = [f"{_fmt(m[k], 2) if m else '-'} / {m_p[k]:g}" for k in range(4)]
-            dom, dom_p = dominant_set(m), dominant_set(m_p)
-            lines.append(f"| {p} | {_fmt(r['si_worst'])} | {si_p:g} | " + " | ".join(cells)
-                         + f" | {dom} / {dom_p} | {'yes' if dom == dom_p else 'no'} "
-                           f"| {r['failed']} |")
-        lines.append("")
-
-    for model, by_param in results.items():
-        findings = paper_checks.check_findings(by_param, base)
-        agreed = sum(f["agrees"] for f in findings)
-        lines += [f"## The paper's findings, checked on the {model} model "
-                  f"({agreed} of {len(findings)} agree)", "",
-                  "| finding (paper) | ours | agrees |", "|---|---|---|"]
-        lines += [f"| {f['finding']} | {f['ours']} | {'yes' if f['agrees'] else 'no'} |"
-                  for f in findings]
-        lines.append("")
-
+    """reproduction.md: the study, its distance to Table 2 beside the baselines (over the
+    parameters run), Table 2 per model, the paper's findings, physics or numerics."""
+    lines = _intro(rep["provenance"], command)
+    lines += _distance_section(rep)
+    for model, by_param in rep["results"].items():
+        lines += _table2_section(model, by_param)
+    base = rep["provenance"]["parameter_set"]["values"]
+    for model, by_param in rep["results"].items():
+        lines += _findings_section(model, paper_checks.check_findings(by_param, base))
     if jump_rows:
-        labels = [label for label, _ in JUMP_VARIANTS]
-        lines += ["## Physics or numerics?", "",
-                  "The steps of the analytic study whose SI jumps most above that of their "
-                  "neighbours (SI > 0.6 and largest SI / median SI of the ten steps around), "
-                  "each recomputed at other "
-                  "accuracies (the solver tolerances follow) and simulated times. An SI that stays put at "
-                  "a tighter accuracy is the model's, not the solver's; one that changes with "
-                  "the simulated time comes from a response that has not settled (transient "
-                  "or irregular motion), a property of the RMS over a fixed record.", "",
-                  "| param | step (values) | " + " | ".join(labels) + " |",
-                  "|---|---|" + "---|" * len(labels)]
-        for j in jump_rows:
-            v0, v1 = j["values"]
-            lines.append(f"| {j['param']} | {v0:.4g} -> {v1:.4g} | "
-                         + " | ".join(_fmt(j["si"][label]) for label in labels) + " |")
-        lines.append("")
-
+        lines += _jumps_section(jump_rows)
     if calibration:
         lines += ["## The road the paper omits", "", calibration, ""]
     lines += ["Figures (RMS against parameter value, SI with the set thresholds): "
               "`study/rms.png`, `study/si.png`.", ""]
     return "\n".join(lines)
+
+
+def _intro(prov: dict, command: str) -> list[str]:
+    base, levels = prov["parameter_set"]["values"], prov["plan"]["levels"]
+    params = prov["plan"]["params"]
+    run = "" if all(p in params for p in TABLE2) else (
+        f" Parameters run: {len(params)} of the paper's {len(TABLE2)} "
+        f"({', '.join(params)}); everything below is over these.")
+    return ["# Reproduction of the paper's OAT study", "",
+            f"Regenerate: `{command}`", "",
+            f"Paper: {CITATION}.", "",
+            f"Parameter set: {prov['parameter_set']['name']} "
+            f"(A = {base['A']:g} m, lambda = {base['lambda']:g} m, v = {base['v']:g} km/h; "
+            "the road is inferred, the paper does not print it). "
+            f"Levels {levels[0]}..{levels[-1]} % ({len(levels)} levels)." + run, ""]
+
+
+def distances(rep: dict) -> dict:
+    """Per model its distance to Table 2, and the baselines, over the parameters run."""
+    params = rep["provenance"]["plan"]["params"]
+    return {"distance": {m: paper_checks.membership_distance(
+                {p: r["membership"] for p, r in by_param.items()})
+                for m, by_param in rep["results"].items()},
+            "baselines": paper_checks.trivial_baselines(params),
+            "params": [p for p in params if p in TABLE2]}
+
+
+def _distance_section(rep: dict) -> list[str]:
+    found = distances(rep)
+    n = len(found["params"])
+    over = "the parameters" if n == len(TABLE2) else f"the {n} parameters run"
+    lines = ["## Distance to Table 2", "",
+             f"Mean absolute difference of the four memberships, over {over} (0 = perfect; "
+             "ours over those with memberships):", "", "| table | distance |", "|---|---|"]
+    lines += [f"| ours, {model} | {_fmt(d)} |" for model, d in found["distance"].items()]
+    lines += [f"| baseline: {name} | {_fmt(d)} |" for name, d in found["baselines"].items()]
+    return lines + [""]
+
+
+def _table2_section(model: str, by_param: dict) -> list[str]:
+    lines = [f"## Table 2, {model} model beside the paper", "",
+             "| param | SI worst ours | paper | set 1 ours / paper | set 2 | set 3 | set 4 "
+             "| dominant set ours / paper | agrees | failed steps |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for p, r in by_param.items():
+        si_p, m_p = TABLE2[p]
+        m = r["membership"]
+        cells = [f"{_fmt(m[k], 2) if m else '-'} / {m_p[k]:g}" for k in range(4)]
+        dom, dom_p = dominant_set(m), dominant_set(m_p)
+        lines.append(f"| {p} | {_fmt(r['si_worst'])} | {si_p:g} | " + " | ".join(cells)
+                     + f" | {dom} / {dom_p} | {'yes' if dom == dom_p else 'no'} "
+                       f"| {r['failed']} |")
+    return lines + [""]
+
+
+def _findings_section(model: str, findings: list[dict]) -> list[str]:
+    agreed = sum(f["agrees"] for f in findings)
+    lines = [f"## The paper's findings, checked on the {model} model "
+             f"({agreed} of {len(findings)} agree)", "",
+             "| finding (paper) | ours | agrees |", "|---|---|---|"]
+    lines += [f"| {f['finding']} | {f['ours']} | {'yes' if f['agrees'] else 'no'} |"
+              for f in findings]
+    return lines + [""]
+
+
+def _jumps_section(jump_rows: list[dict]) -> list[str]:
+    labels = [label for label, _ in JUMP_VARIANTS]
+    lines = ["## Physics or numerics?", "",
+             "The steps of the analytic study whose SI jumps most above that of their "
+             "neighbours (SI > 0.6 and largest SI / median SI of the ten steps around), "
+             "each recomputed at other "
+             "accuracies (the solver tolerances follow) and simulated times. An SI that stays put at "
+             "a tighter accuracy is the model's, not the solver's; one that changes with "
+             "the simulated time comes from a response that has not settled (transient "
+             "or irregular motion), a property of the RMS over a fixed record.", "",
+             "| param | step (values) | " + " | ".join(labels) + " |",
+             "|---|---|" + "---|" * len(labels)]
+    for j in jump_rows:
+        v0, v1 = j["values"]
+        lines.append(f"| {j['param']} | {v0:.4g} -> {v1:.4g} | "
+                     + " | ".join(_fmt(j["si"][label]) for label in labels) + " |")
+    return lines + [""]
 
 
 STUDY_DIR = "study"  # the study's store, inside the reproduction's directory
@@ -183,7 +212,5 @@ def write_reproduction(out: Path, plan: Plan, calibration_dir=None, command: str
     write_text(out / "reproduction.json", json.dumps(
         {"findings": {m: paper_checks.check_findings(r, plan.base.to_dict())
                       for m, r in rep["results"].items()},
-         "distance": {m: paper_checks.membership_distance(
-             {p: x["membership"] for p, x in r.items()}) for m, r in rep["results"].items()},
-         "baselines": paper_checks.trivial_baselines()}, indent=1))
+         **distances(rep)}, indent=1))
     return path
