@@ -70,3 +70,39 @@ def named_like_a_column(x: dict) -> float:
 
 
 named_like_a_column.parameters = {"output": 1.0}
+
+
+class Misbehaving:
+    """A model whose `evaluate` returns what `kind` names at x < 1 (an honest ok above):
+    an ok Outcome with a NaN or an infinite output, a string, an unknown status, or an
+    ok Outcome whose output is no number."""
+
+    parameters = {"x": 1.0}
+
+    def __init__(self, kind: str):
+        self.kind, self.name = kind, f"misbehaving_{kind}"
+
+    def __call__(self, x: dict) -> float:
+        return x["x"]
+
+    def evaluate(self, x: dict):
+        from compare.engine.models import Outcome
+
+        if x["x"] >= 1:
+            return Outcome(x["x"])
+        return {"nan": Outcome(float("nan")), "inf": Outcome(float("inf")),
+                "string": "ok", "status": Outcome(x["x"], "fine"),
+                "text": Outcome("0.5")}[self.kind]
+
+
+nan_outcome = Misbehaving("nan")
+inf_outcome = Misbehaving("inf")
+string_outcome = Misbehaving("string")
+
+
+def nan_call(x: dict) -> float:
+    """Returns NaN below x = 1 (as a model whose solver blew up without saying so)."""
+    return float("nan") if x["x"] < 1 else x["x"]
+
+
+nan_call.parameters = {"x": 1.0}

@@ -59,3 +59,57 @@ def test_oat_run_writes_the_store_the_cli_writes(tmp_path):
     rms_fig, si_fig = result.figures()
     assert len(rms_fig.axes) >= 2 and len(si_fig.axes) >= 2
     assert compare.StudyResult(tmp_path / "cli").indices().equals(indices)
+
+
+# -- messages in Python's terms ----------------------------------------------------------
+
+@pytest.mark.parametrize("call, error, message", [
+    (lambda: compare.simulate("foo"), ValueError, "model 'foo': choose from analytic, mbs"),
+    (lambda: compare.OAT(params=["m"], levels=[50, 100]).run(jobs="2"), TypeError,
+     "jobs must be a whole number of worker processes; got '2'"),
+    (lambda: compare.OAT(params=["m"], levels=[50, 100]).run(jobs=0), ValueError,
+     "jobs=0: need at least 1"),
+    (lambda: compare.OAT(params="m", levels=[50, 100]).plan(), TypeError,
+     "params must be a sequence of names, e.g. ['m']; got a string"),
+    (lambda: compare.OAT(params=["m", "m"], levels=[50, 100]).plan(), ValueError,
+     "params: parameter 'm' is listed twice"),
+    (lambda: compare.OAT(params=[], levels=[50, 100]).plan(), ValueError,
+     "params: give at least one parameter name"),
+    (lambda: compare.OAT(params=["A"], levels=[50, 100], options={"road": "iso8608:C"}).plan(),
+     ValueError, "params: parameter 'A' belongs to the sine road"),
+    (lambda: compare.Morris(params=["m"], bounds={"m": (1, 2, 3)}).plan(), ValueError,
+     "bounds: parameter 'm': (1, 2, 3) is not a pair (low, high) of numbers"),
+    (lambda: compare.Morris(params=["m"], bounds={"m": (2e3, 1e3)}).plan(), ValueError,
+     "bounds: parameter 'm': (2000, 1000) gives low 2000 >= high 1000"),
+    (lambda: compare.Morris(params=["m"], bounds={"k": (1, 2)}).plan(), ValueError,
+     "bounds: 'k' is not one of the parameters varied (m)"),
+    (lambda: compare.Morris(params=["m"], bounds="m=1:2").plan(), TypeError,
+     "bounds must be a mapping"),
+    (lambda: compare.Morris(params=["m"], range="50:150").plan(), ValueError,
+     "range: '50:150' is not a pair (low, high) of numbers"),
+    (lambda: compare.Morris(params=["m"], trajectories=1).plan(), ValueError,
+     "trajectories=1: need a whole number from 2 to"),
+    (lambda: compare.Sobol(params=["m"], samples=3).plan(), ValueError,
+     "samples=3: the Sobol' sequence keeps its balance only for a power of 2"),
+    (lambda: compare.Sobol(params=["m"], seed=-1).plan(), ValueError,
+     "seed=-1: need a whole number from 0 to"),
+    (lambda: compare.OAT(models=5).plan(), ValueError,
+     "model 5 is not a model: give 'analytic', 'mbs', 'MODULE:NAME', or an object with "
+     "`parameters`"),
+])
+def test_python_callers_get_python_messages(call, error, message):
+    """Truth: the names of the Python arguments; no command-line option (--params,
+    --bounds, ...) and no internals (unpacking, kinematics None)."""
+    with pytest.raises(error) as info:
+        call()
+    text = str(info.value)
+    assert message in text and "--" not in text, text
+
+
+def test_the_command_line_names_its_option_for_the_same_error():
+    from compare.analysis.designs import ArgumentError
+
+    with pytest.raises(ArgumentError) as info:
+        compare.Morris(params=["m"], trajectories=1).plan()
+    assert info.value.argument == "trajectories"
+    assert info.value.cli().startswith("--trajectories 1: need a whole number from 2 to")

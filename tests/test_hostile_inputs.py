@@ -16,7 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import compare
+import models_for_tests
 from firetruck_core import rms
+from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.reports import oat as report
 from compare import store
@@ -295,3 +298,169 @@ def test_the_temporary_numba_cache_is_private(tmp_path):
     assert not _private_dir(shared)
     (tmp_path / "link").symlink_to(tmp_path / "fresh")
     assert not _private_dir(tmp_path / "link")
+
+
+# -- a user model's parameter names -----------------------------------------------------
+
+def _model_with(name: str):
+    def f(x):
+        return 2.0 * x[name]
+
+    f.parameters, f.name = {name: 1.0}, "f"
+    return f
+
+
+@pytest.mark.parametrize("name, why", [
+    ("a\nb", "holds a line break, a tab or another control character"),
+    ("a\x1fb", "holds a line break, a tab or another control character"),
+    ("a\tb", "holds a line break, a tab or another control character"),
+    ("a,b", "holds a comma, which separates names and values on the command line"),
+    ("a=b", "holds an equals sign, which separates names and values on the command line"),
+    ("", "is empty"),
+    (" a", "has blanks at an end or several in a row"),
+    ("a  b", "has blanks at an end or several in a row"),
+])
+@pytest.mark.parametrize("design", ["oat", "morris"])
+def test_a_parameter_name_a_store_cannot_hold_is_refused_before_anything_is_written(
+        tmp_path, name, why, design):
+    """Truth: the store's cells are one line with their blanks collapsed, and the command
+    line separates by commas and `=`; before, such a store was written and then refused."""
+    study = (compare.OAT(models=_model_with(name), levels=[50, 100]) if design == "oat"
+             else compare.Morris(models=_model_with(name), trajectories=2))
+    with pytest.raises(ValueError) as info:
+        study.run(tmp_path / "s")
+    assert str(info.value) == f"model 'f': parameter name {name!r} {why}; rename it"
+    assert "\n" not in str(info.value) and not (tmp_path / "s").exists()
+
+
+def test_a_parameter_named_as_a_column_of_a_global_store_is_refused_before_writing(tmp_path):
+    with pytest.raises(ValueError, match="parameter 'output' has the name of a column"):
+        compare.Morris(models=models_for_tests.named_like_a_column, trajectories=2).run(
+            tmp_path / "s")
+    assert not (tmp_path / "s").exists()
+    # in an OAT table a parameter's name is a cell, not a column: it is no clash there
+    result = compare.OAT(models=models_for_tests.named_like_a_column, levels=[50, 100]).run(
+        tmp_path / "oat")
+    assert list(result.table["status"]) == ["ok", "ok"]
+
+
+def test_a_provenance_with_a_name_a_store_cannot_hold_is_refused(tmp_path):
+    compare.OAT(models=models_for_tests.linear, levels=[50, 100]).run(tmp_path)
+    path = tmp_path / store.PROVENANCE
+    record = json.loads(path.read_text())
+    record["parameter_set"]["values"]["a,b"] = 1.0
+    path.write_text(json.dumps(record))
+    with pytest.raises(store.StoreError, match="parameter name 'a,b' that holds a comma"):
+        store.read_provenance(tmp_path)
+
+
+# -- levels from Python ------------------------------------------------------------------
+
+@pytest.mark.parametrize("levels, message", [
+    ([50.0, 100.0], "levels: 50.0 is not a whole percent"),
+    ([50.5, 100], "levels: 50.5 is not a whole percent"),
+    ([True, 50], "levels: True is not a whole percent"),
+    (np.array([50.0, 100.0]), "is not a whole percent"),
+    (5, "levels=5: not a sequence of whole percents"),
+    ([100, 50], "levels: need two or more increasing whole percents"),
+])
+def test_levels_that_are_no_whole_percents_are_refused_before_writing(tmp_path, levels,
+                                                                      message):
+    """Truth: a store records its levels as whole numbers and refuses others when read; a
+    refused plan writes nothing, and a correct plan into the same directory then works."""
+    out = tmp_path / "s"
+    with pytest.raises(ValueError) as info:
+        compare.OAT(params=["m"], levels=levels, options={"grid": OutputGrid(t_end=2.0)}
+                    ).run(out)
+    assert message in str(info.value)
+    assert not out.exists()
+    with pytest.raises(ValueError, match="whole percent|increasing"):
+        Plan(params=("m",), levels=levels if not isinstance(levels, int) else (levels,))
+    result = compare.OAT(params=["m"], levels=np.arange(50, 101, 25),
+                         options={"grid": OutputGrid(t_end=2.0)}).run(out)
+    assert list(result.table["level_pct"]) == [50, 75, 100]
+    assert compare.StudyResult(out).indices().loc[("analytic", "m"), "steps"] == 2
+
+
+def test_a_record_that_would_not_read_back_is_never_written(tmp_path):
+    """The last line of defence: whatever the plan let through, a new store's provenance is
+    validated as the reader validates it before it is written."""
+    record = Plan(params=("m",), levels=(50, 100)).record()
+    record["plan"]["levels"] = [50.0, 100.0]
+    with pytest.raises(store.StoreError, match="not created, the study's record would not "
+                                               "read back"):
+        store.open_store(tmp_path / "s", record)
+    assert not (tmp_path / "s").exists()
+
+
+# -- a resume with other parameters ------------------------------------------------------
+
+def test_a_resume_with_other_params_names_them(tmp_path, capsys):
+    out = str(tmp_path / "s")
+    base = ["sweep", "--levels", "99:100", "--quiet", "--out", out]
+    assert cli.main([*base, "--params", "m_f,k_rt"]) == cli.EXIT_OK
+    exit_2_one_line(capsys, [*base, "--params", "m_f,k_rt,v"],
+                    "plan params differ: the request adds v (stored ['m_f', 'k_rt'], "
+                    "requested ['m_f', 'k_rt', 'v'])")
+    exit_2_one_line(capsys, [*base, "--params", "k_rt,v"],
+                    "plan params differ: the request adds v and leaves out m_f")
+    exit_2_one_line(capsys, [*base, "--params", "k_rt,m_f"],
+                    "plan params differ: the same, in another order")
+
+
+def test_a_global_resume_with_other_params_or_bounds_names_them(tmp_path):
+    out = tmp_path / "g"
+    compare.Morris(models=models_for_tests.linear, params=["x1", "x2"], trajectories=2).run(out)
+    with pytest.raises(store.StoreError, match=r"design params differ: the request adds x3 "
+                                               r"\(stored \['x1', 'x2'\]"):
+        compare.Morris(models=models_for_tests.linear, trajectories=2).run(out)
+    with pytest.raises(store.StoreError, match=r"design bounds differ for x2 \(stored "
+                                               r"\[0.5, 1.5\], requested \[0.0, 3.0\]\)"):
+        compare.Morris(models=models_for_tests.linear, params=["x1", "x2"], trajectories=2,
+                       bounds={"x2": (0, 3)}).run(out)
+
+
+# -- matplotlib, quietly -------------------------------------------------------------------
+
+def _reports_of_studies_with_no_results(tmp_path):
+    for name, study in (("morris", compare.Morris(models=models_for_tests.linear_failing_above,
+                                                  bounds={"x1": (2, 3)}, trajectories=2)),
+                        ("sobol", compare.Sobol(models=models_for_tests.linear_failing_above,
+                                                bounds={"x1": (2, 3)}, samples=2)),
+                        ("oat", compare.OAT(models=models_for_tests.linear_failing_above,
+                                            params=["x1"], levels=[200, 300]))):
+        study.run(tmp_path / name)
+        yield tmp_path / name
+    empty = tmp_path / "empty"
+    store.open_store(empty, Plan(models=("models_for_tests:linear",), levels=(50, 100)).record())
+    yield empty
+
+
+def test_the_report_of_a_study_without_results_draws_without_warnings(tmp_path, recwarn):
+    """Truth: matplotlib's warnings (a legend without labelled artists, ...) are what an
+    empty figure gave; every figure is drawn and no warning is left."""
+    import warnings
+
+    warnings.simplefilter("always")
+    for directory in _reports_of_studies_with_no_results(tmp_path):
+        written = compare.api.write_report(directory)
+        assert all((directory / f).stat().st_size > 0 for f in written["files"])
+    assert [str(w.message) for w in recwarn.list] == []
+
+
+def test_the_report_with_an_unwritable_home_is_silent(tmp_path):
+    """HOME=/dev/null: matplotlib cannot make its config and cache directories there (it
+    logs a warning and uses a fresh temporary directory each time); the report points it at
+    a private one instead, quietly."""
+    directory = next(_reports_of_studies_with_no_results(tmp_path))
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("MPLCONFIGDIR", "XDG_CONFIG_HOME", "XDG_CACHE_HOME")}
+    env.update(HOME="/dev/null", TMPDIR=str(tmp))
+    done = subprocess.run([sys.executable, "-m", "compare", "report", str(directory),
+                           "--json"], capture_output=True, text=True, env=env,
+                          cwd=Path(__file__).resolve().parent.parent)
+    assert done.returncode == cli.EXIT_OK and done.stderr == "", done.stderr
+    mpl_dir, = tmp.glob("matplotlib-*")
+    assert mpl_dir.stat().st_mode & 0o777 == 0o700

@@ -39,3 +39,14 @@ def test_the_checker_sees_imports_inside_functions(tmp_path):
     source = tmp_path / "m.py"
     source.write_text("def f():\n    from analytic_model.equations import x\n    import compare\n")
     assert {"analytic_model", "compare"} <= imported_packages(source)
+
+
+def test_the_store_is_built_of_short_functions():
+    """load_rows and validate_provenance were 69 and 63 lines: none of the store's functions
+    is longer than 60."""
+    lengths = {f"{path.name}:{node.name}": node.end_lineno - node.lineno + 1
+               for path in sorted((ROOT / "compare" / "store").glob("*.py"))
+               for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+               if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    assert "rows.py:load_rows" in lengths and "record.py:validate_provenance" in lengths
+    assert max(lengths.values()) <= 60, {k: n for k, n in lengths.items() if n > 60}

@@ -103,6 +103,45 @@ def test_reproduce_cli_end_to_end(tmp_path):
     assert data["distance"]["analytic"] == pytest.approx(
         paper_checks.membership_distance(memberships))
     assert (out / "study" / "rms.png").exists()
+    # the baselines and the findings are over the parameters run (m and A), not all 23
+    assert data["params"] == ["m", "A"]
+    assert data["baselines"] == paper_checks.trivial_baselines(["m", "A"])
+    assert data["baselines"] != paper_checks.trivial_baselines()
+    assert "over the 2 parameters run" in text and "Parameters run: 2 of the paper's 23" in text
+    findings = [f["finding"] for f in data["findings"]["analytic"]]
+    assert findings and all(f.startswith(("m ", "A ")) for f in findings), findings
+    assert "n/a" not in text
+
+
+def test_a_study_of_some_parameters_is_checked_over_those():
+    """`reproduce --params m,k_rs,v`: the distance and its baselines over the same three
+    parameters (by hand: Table 2's rows of m, k_rs, v against [1, 0, 0, 0]), and only the
+    findings about them, their comparisons among the three."""
+    levels = list(range(1, 201))
+    results = {p: analyze(levels, [1.0 * 1.001 ** i for i in range(200)])
+               for p in ("m", "k_rs", "v")}
+    baselines = paper_checks.trivial_baselines(["m", "k_rs", "v"])
+    by_hand = sum(2 * (1 - TABLE2[p][1][0]) for p in ("m", "k_rs", "v")) / 12
+    assert baselines["every parameter 'not sensitive' [1, 0, 0, 0]"] == pytest.approx(by_hand)
+    findings = paper_checks.check_findings(results, nominal())
+    texts = [f["finding"] for f in findings]
+    assert not any("s_rs" in t for t in texts)  # s_rs was not run
+    assert "v is the only parameter with membership in all four sets (among the 3 " \
+           "parameters run)" in texts
+    assert all("n/a" not in f["ours"] for f in findings)
+    assert sorted({t.split()[0] for t in texts}) == ["k_rs", "m", "v"]
+
+
+def test_the_reproduction_page_is_built_of_short_functions():
+    import ast
+    import inspect
+
+    from compare.studies import reproduce
+
+    tree = ast.parse(inspect.getsource(reproduce))
+    lengths = {n.name: n.end_lineno - n.lineno + 1 for n in ast.walk(tree)
+               if isinstance(n, ast.FunctionDef)}
+    assert max(lengths.values()) <= 60, lengths
 
 
 def test_calibrate_cli_rejects_bad_input(tmp_path, capsys):

@@ -4,14 +4,18 @@ Engine logic, not physics: the plans are tiny and the record is 2 s (OutputGrid)
 a few milliseconds per run.
 """
 
+import json
 import multiprocessing
 import os
 import subprocess
 import sys
-from concurrent.futures import ProcessPoolExecutor
+import textwrap
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import pytest
 
+import compare
+import models_for_tests
 from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
 from compare import cli
@@ -204,3 +208,101 @@ def test_a_session_records_the_revision_it_started_with(tmp_path, monkeypatch):
     run_sweep(PLAN, tmp_path / "s")
     sessions = store.read_provenance(tmp_path / "s")["sessions"]
     assert [s["git_revision"] for s in sessions] == ["at-start"]
+
+
+@pytest.mark.parametrize("kind, reason", [
+    ("nan", "the model returned status ok with the output nan, not a finite number"),
+    ("inf", "the model returned status ok with the output inf, not a finite number"),
+    ("string", "evaluate() returned str 'ok', not an Outcome"),
+    ("status", "evaluate() returned status 'fine'; expected one of ok, uncertain, failed"),
+    ("text", "the model returned status ok with the output '0.5', not a finite number"),
+])
+def test_an_evaluate_that_returns_no_valid_result_is_a_failed_run(tmp_path, kind, reason):
+    """Truth: the row rules (an ok row has a finite output). Before, a NaN was an ok row
+    that the store then refused on every resume, and a string an AttributeError."""
+    study = compare.OAT(models=models_for_tests.Misbehaving(kind), levels=[50, 100])
+    for _ in range(2):  # the resume reads the store back and runs nothing
+        result = study.run(tmp_path)
+        rows = result.table
+        assert list(rows["status"]) == ["failed", "ok"]
+        assert rows["reason"][0] == reason
+        assert "none" in result.summary()
+    assert result.sweep.new == 0
+
+
+def test_a_model_whose_call_returns_nan_fails_through_the_command_line(tmp_path, capsys):
+    out = str(tmp_path / "s")
+    argv = ["sweep", "--model", "models_for_tests:nan_call", "--levels", "50:100:50", "--out", out]
+    for _ in range(2):
+        assert cli.main(argv) == cli.EXIT_OK
+    rows = store.read_rows(out)
+    assert [r["status"] for r in rows] == ["failed", "ok"]
+    assert rows[0]["reason"] == "the model returned nan, not a finite number"
+    assert cli.main(["report", out, "--json"]) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["models"]
+
+
+def test_a_thread_pool_is_an_executor_that_runs_here(tmp_path):
+    """The guide: any concurrent.futures.Executor. A thread pool sends nothing to another
+    process, so a model that does not pickle runs in it."""
+    class Local:
+        name, parameters = "local", {"x": 1.0}
+
+        def __call__(self, point):
+            return 2 * point["x"]
+
+        def __reduce__(self):
+            raise TypeError("not picklable")
+
+    with ThreadPoolExecutor(2) as pool:
+        result = compare.OAT(models=Local(), levels=[50, 100]).run(tmp_path / "a", executor=pool)
+        assert list(result.table["rms"]) == [1.0, 2.0]
+        trucks = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(
+            tmp_path / "b", executor=pool)
+    serial = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(tmp_path / "c")
+    assert table(trucks.sweep.rows) == table(serial.sweep.rows)
+    with pytest.raises(ValueError, match="ThreadPoolExecutor"):
+        compare.OAT(models=Local(), levels=[50, 100]).run(tmp_path / "d", jobs=2)
+    assert not (tmp_path / "d").exists()
+
+
+def test_the_mbs_runs_one_task_at_a_time_in_a_thread_pool(tmp_path, monkeypatch):
+    """One Exudyn system per process: two MBS runs must never overlap in threads."""
+    import threading
+    import time
+
+    running, overlap = [0], [False]
+    lock = threading.Lock()
+
+    def fake(model, params, settings):
+        with lock:
+            running[0] += 1
+            overlap[0] |= running[0] > 1
+        time.sleep(0.05)
+        with lock:
+            running[0] -= 1
+        from firetruck_core.response import failed
+        return failed(model, "exact", params, {}, "not run")
+
+    monkeypatch.setattr(models, "simulate", fake)
+    with ThreadPoolExecutor(4) as pool:
+        compare.OAT(models="mbs", params=["m"], levels=[50, 75, 100, 125]).run(
+            tmp_path, executor=pool)
+    assert not overlap[0]
+
+
+def test_a_function_of_the_running_script_runs_in_this_process(tmp_path):
+    """The docs: a function in a notebook or script runs here (jobs=1); it needs no name."""
+    script = tmp_path / "study.py"
+    script.write_text(textwrap.dedent(f"""
+        import compare
+        def f(x):
+            return 2.0 * x["a"]
+        f.parameters = {{"a": 1.0}}
+        result = compare.OAT(models=f, levels=[50, 100]).run({str(tmp_path / "s")!r})
+        print(list(result.table["status"]), result.models)
+    """))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          cwd=os.getcwd(), env={**os.environ, "PYTHONPATH": os.getcwd()})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "['ok', 'ok'] ['f']"

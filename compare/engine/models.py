@@ -185,7 +185,7 @@ class Outcome:
             return cls.failed(f"the model returned {type(value).__name__} {value!r:.60}, "
                               "not a number")
         if not math.isfinite(value):
-            return cls.failed(f"the model returned {float(value)!r}")
+            return cls.failed(f"the model returned {float(value)!r}, not a finite number")
         return cls(float(value))
 
 

@@ -1,0 +1,157 @@
+"""A result whose accuracy check did not reach the accuracy asked for is "uncertain", not
+"ok": in the Response, in the sweep's rows, in the store's row rules and in the reports;
+the SI and the agreement still use its value, with its error estimate as the error bar.
+
+Truth: the models' own records of their checks (`solver["accuracy"]["passed"]` of the MBS,
+the analytic stiff path's estimate against the accuracy asked for), and stores written
+before the status existed, which must read as they did (their checks unchanged).
+"""
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+import compare
+from compare import cli, store
+from compare.engine import models
+from compare.engine.plan import Plan
+from compare.engine.sweep import run_sweep
+from compare.reports import oat as report
+from firetruck_core import nominal
+from firetruck_core.response import Response
+
+DOCS_STUDY = Path(__file__).resolve().parent.parent / "docs" / "reproduction" / "study"
+
+
+def response(solver, error_estimate=None, status="ok"):
+    return Response("mbs", "exact", nominal(), solver, status, rms=1.0,
+                    error_estimate=error_estimate)
+
+
+def test_a_failed_accuracy_check_makes_the_response_uncertain():
+    # the MBS records its check; its stiff path returns the result when the check fails
+    r = response({"accuracy": {"passed": False, "error_estimate": 0.18}}, 0.18)
+    assert r.status == "uncertain" and r.ok and r.uncertain and r.accuracy_reached is False
+    assert r.summary()["status"] == "uncertain" and r.summary()["error_estimate"] == 0.18
+    assert response({"accuracy": {"passed": True}}, 1e-6).status == "ok"
+    # the analytic stiff path: the accuracy asked for, and the continuation's estimate
+    assert response({"path": "stiff", "accuracy": 1e-5}, 8.7e-5).status == "uncertain"
+    assert response({"path": "stiff", "accuracy": 1e-5}, 3e-6).status == "ok"
+    # the analytic explicit path has no check (its estimate is a measured worst case)
+    assert response({"path": "explicit", "accuracy": 1e-5}, 1.2e-5).status == "ok"
+    assert response({}, None).status == "ok"
+    assert response({"accuracy": {"passed": False}}, 0.2, status="failed").status == "failed"
+
+
+def test_a_model_that_fills_in_its_solver_record_later_is_judged_then():
+    """The analytic stiff path makes its response first and sets solver and estimate after."""
+    r = response({}, None)
+    assert r.status == "ok"
+    r.solver = {"path": "stiff", "accuracy": 1e-5}
+    r.error_estimate = 1e-3
+    assert r.status == "uncertain"
+
+
+def test_the_analytic_stiff_path_short_of_its_accuracy_is_uncertain():
+    """A point of the committed study (s_ft = 21 %): the continuation stopped at an
+    estimate of 8.7e-5, above the study's accuracy 1e-5."""
+    r = compare.simulate("analytic", {"s_ft": 0.21 * 1.1}, accuracy=1e-5)
+    assert r.solver["path"] == "stiff" and r.error_estimate > 1e-5
+    assert r.status == "uncertain" and r.rms > 0 and r.to_pandas().shape[0] == 5001
+
+
+@pytest.mark.slow
+def test_the_mbs_run_of_the_issue_is_uncertain(capsys):
+    """`simulate --model mbs --set s_rt=0.11`: its own check did not pass (estimate 0.18)."""
+    assert cli.main(["simulate", "--model", "mbs", "--set", "s_rt=0.11", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["solver"]["accuracy"]["passed"] is False
+    assert out["status"] == "uncertain" and out["error_estimate"] > 0.1
+    assert out["accuracy_reached"] is False
+
+
+@pytest.fixture(scope="module")
+def uncertain_store(tmp_path_factory):
+    """A sweep of the analytic model at s_ft 20 and 21 % (both stiff, both short of the
+    study's accuracy: the committed study's estimates are 3.1e-5 and 8.7e-5)."""
+    directory = tmp_path_factory.mktemp("uncertain") / "store"
+    compare.OAT(params=["s_ft"], levels=[20, 21]).run(directory)
+    return directory
+
+
+def test_uncertain_runs_are_rows_the_store_reads_back(uncertain_store):
+    rows = store.read_rows(uncertain_store)
+    assert [r["status"] for r in rows] == ["uncertain", "uncertain"]
+    for r in rows:
+        assert r["rms"] > 0 and r["error_estimate"] > 1e-5 and r["rms_wk"] > 0
+        assert "error estimate" in r["reason"] and "accuracy asked for 1e-05" in r["reason"]
+    result = compare.StudyResult(uncertain_store)
+    assert result.indices().loc[("analytic", "s_ft"), "failed_steps"] == 0  # the SI is kept
+    assert set(result.table["status"]) == {"uncertain"}
+
+
+def test_the_reports_count_uncertain_runs(uncertain_store, capsys):
+    assert cli.main(["report", str(uncertain_store), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    runs = out["runs"]["analytic"]
+    assert (runs["ok"], runs["uncertain"], runs["failed"], runs["missing"]) == (0, 2, 0, 0)
+    assert runs["largest_uncertain_estimate"] > 1e-5
+    assert out["models"]["analytic"]["s_ft"]["si_worst"] is not None
+    md = (uncertain_store / report.REPORT_MD).read_text()
+    assert "2 on disk (0 ok, 2 uncertain, 0 failed)" in md
+    assert "2 uncertain runs: the accuracy check did not reach the accuracy asked for" in md
+    assert "2 uncertain runs (analytic 2)" in compare.StudyResult(uncertain_store).summary()
+
+
+def test_an_uncertain_row_needs_its_error_estimate(tmp_path):
+    table = store.table_of(Plan(models=("analytic",), params=("m",), levels=(50, 100)).record())
+    cells = {"model": "analytic", "kinematics": "small-angle", "param": "m", "level_pct": "50",
+             "value": "3600.0", "rms": "0.5", "status": "uncertain", "reason": "",
+             "wall_s": "1.0", "steps": "10", "function_evaluations": "20",
+             "error_estimate": "0.001", **{c: "0.1" for c in store.METRIC_COLUMNS}}
+    assert table.parse(cells)["status"] == "uncertain"
+    for change, message in ((dict(error_estimate=""), "uncertain without an error_estimate"),
+                            (dict(rms=""), "status uncertain without a finite rms"),
+                            (dict(peak=""), "status uncertain without a finite peak"),
+                            (dict(status="unsure"), "status 'unsure' is not one of")):
+        with pytest.raises(ValueError, match=message):
+            table.parse({**cells, **change})
+
+
+def test_a_user_model_may_say_uncertain_with_an_estimate(tmp_path):
+    class Rough:
+        name, parameters = "rough", {"x": 1.0}
+
+        def __call__(self, point):
+            return point["x"]
+
+        def evaluate(self, point):
+            if point["x"] < 1:
+                return models.Outcome(point["x"], "uncertain", error_estimate=0.1)
+            return models.Outcome(point["x"], "uncertain")  # without its estimate
+
+    rows = compare.OAT(models=Rough(), levels=[50, 100]).run(tmp_path / "s").table
+    assert list(rows["status"]) == ["uncertain", "failed"]
+    assert "uncertain without an error estimate" in rows["reason"][1]
+
+
+def test_stores_written_before_the_status_read_as_before(tmp_path):
+    """The committed MBS study: ok rows whose estimates exceed the accuracy stay ok (their
+    checks are over the status cell as written), and a resume keeps them."""
+    provenance = store.read_provenance(DOCS_STUDY)
+    rows, rejected = store.load_rows(DOCS_STUDY, provenance)
+    assert not rejected and len(rows) == 9200
+    assert {r["status"] for r in rows} == {"ok"}
+    assert sum(r["model"] == "mbs" and r["error_estimate"] > 1e-2 for r in rows) == 75
+    copy = tmp_path / "study"
+    shutil.copytree(DOCS_STUDY, copy, ignore=shutil.ignore_patterns("*.png", "report.*"))
+    plan = compare.OAT(models="both").plan()  # the study's plan: nothing to run
+    assert store.difference(provenance, plan.record()) is None
+    sweep = run_sweep(plan, copy)
+    assert sweep.new == 0 and not sweep.rejected
+    with open(copy / store.RESULTS, newline="") as f, \
+            open(DOCS_STUDY / store.RESULTS, newline="") as g:
+        assert list(csv.reader(f)) == list(csv.reader(g))
