@@ -20,7 +20,7 @@ from compare.engine import models
 from compare.engine.plan import Plan
 from compare.engine.sweep import run_sweep
 from compare.reports import oat as report
-from firetruck_core import nominal
+from firetruck_core import OutputGrid, nominal
 from firetruck_core.response import Response
 
 DOCS_STUDY = Path(__file__).resolve().parent.parent / "docs" / "reproduction" / "study"
@@ -83,6 +83,9 @@ def uncertain_store(tmp_path_factory):
 
 
 def test_uncertain_runs_are_rows_the_store_reads_back(uncertain_store):
+    sweep = compare.OAT(params=["s_ft"], levels=[20, 21]).run(uncertain_store).sweep
+    assert sweep.new == 0 and sweep.counts == {"ok": 0, "uncertain": 2, "failed": 0}
+    assert sweep.results == 2
     rows = store.read_rows(uncertain_store)
     assert [r["status"] for r in rows] == ["uncertain", "uncertain"]
     for r in rows:
@@ -155,3 +158,32 @@ def test_stores_written_before_the_status_read_as_before(tmp_path):
     with open(copy / store.RESULTS, newline="") as f, \
             open(DOCS_STUDY / store.RESULTS, newline="") as g:
         assert list(csv.reader(f)) == list(csv.reader(g))
+
+
+def test_a_truck_result_with_a_non_finite_metric_is_a_failed_run():
+    metrics = {c: 0.1 for c in store.METRIC_COLUMNS}
+    good = models.checked(models.Outcome(0.5, "uncertain", error_estimate=0.01,
+                                         metrics=metrics), truck=True)
+    assert good.status == "uncertain" and good.metrics == metrics
+    bad = models.checked(models.Outcome(0.5, metrics={**metrics, "peak": float("nan")}),
+                         truck=True)
+    assert bad.status == "failed" and bad.reason == "the run's metric peak is nan, not a " \
+                                                    "finite number >= 0"
+    assert models.checked(models.Outcome(-1.0, metrics=metrics), truck=True).status == "failed"
+
+
+def test_an_uncertain_truck_run_is_still_a_number_to_call(monkeypatch):
+    """Called as a bare model (SALib-style), an uncertain run gives its value; a failed one
+    raises."""
+    real = models.simulate
+
+    def short(model, params, settings):
+        r = real(model, params, settings)
+        r.solver = {**r.solver, "accuracy": {"passed": False}}
+        return r
+
+    monkeypatch.setattr(models, "simulate", short)
+    truck = models.Truck("analytic", options={"grid": OutputGrid(t_end=2.0)})
+    outcome = truck.evaluate({})
+    assert outcome.status == "uncertain" and "accuracy check not passed" in outcome.reason
+    assert truck({}) == outcome.output

@@ -71,6 +71,7 @@ from compare.engine.executors import InlineExecutor  # (also compare.sweep.Inlin
 from compare.engine.plan import GlobalPlan, Plan
 from compare.engine.provenance import git_revision, origin, study_versions
 from firetruck_core.files import now
+from firetruck_core.response import STATUSES, WITH_RESULT
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,17 @@ class SweepResult:
     worker_deaths: int = 0  # pools replaced because a worker died or was killed
     lock_problem: str | None = None  # why the store could not be locked (ran unlocked)
     stale_lock: dict | None = None  # holder info left by a writer that died
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """The table's runs by status: ok, uncertain (a result short of the accuracy asked
+        for), failed."""
+        return {status: sum(r["status"] == status for r in self.rows) for status in STATUSES}
+
+    @property
+    def results(self) -> int:
+        """The runs with a result (ok or uncertain): a sweep with none has failed."""
+        return sum(r["status"] in WITH_RESULT for r in self.rows)
 
 
 def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
