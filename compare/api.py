@@ -69,9 +69,9 @@ parse_range, parse_bounds, describe_holder = designs.parse_range, designs.parse_
     store.describe_holder
 executor_factory = executors.executor_factory
 
-__all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES", "GSA_METHODS",
-           "LADDER_MODELS", "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "ExecutorUnavailable",
-           "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
+__all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_TRAJECTORIES",
+           "GSA_METHODS", "LADDER_MODELS", "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS",
+           "ExecutorUnavailable", "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "RunFailed", "Sobol",
            "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
            "T_STUDY", "Truck", "WriteError", "default_hard_wall_s", "model_names", "describe_holder",
            "executor_factory", "ladder", "open_result", "parameters", "parse_bounds",

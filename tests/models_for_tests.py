@@ -106,3 +106,11 @@ def nan_call(x: dict) -> float:
 
 
 nan_call.parameters = {"x": 1.0}
+
+
+def badly_named(x: dict) -> float:
+    """A model whose parameter's name holds a line break (no store can hold it as written)."""
+    return x["a\nb"]
+
+
+badly_named.parameters = {"a\nb": 1.0}

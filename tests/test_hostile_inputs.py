@@ -464,3 +464,12 @@ def test_the_report_with_an_unwritable_home_is_silent(tmp_path):
     assert done.returncode == cli.EXIT_OK and done.stderr == "", done.stderr
     mpl_dir, = tmp.glob("matplotlib-*")
     assert mpl_dir.stat().st_mode & 0o777 == 0o700
+
+
+@pytest.mark.parametrize("command", [["sweep", "--levels", "50:100:50"],
+                                     ["gsa", "--method", "morris"]])
+def test_the_command_line_refuses_such_a_name_in_one_line(tmp_path, capsys, command):
+    out = tmp_path / "s"
+    exit_2_one_line(capsys, [*command, "--model", "models_for_tests:badly_named", "--quiet",
+                             "--out", str(out)], "parameter name 'a\\nb' holds a line break")
+    assert not out.exists()
