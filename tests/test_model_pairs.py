@@ -166,3 +166,14 @@ def test_a_declared_unit_is_recorded_and_a_bare_function_declares_nothing():
     assert declared["units"]["k_s"] == "N/m^s" and declared["output_unit"] == "m/s^2"
     assert models.UserModel.load("models_for_tests:linear").record() == {
         "model": "models_for_tests:linear"}
+
+
+def test_a_model_may_return_a_response(tmp_path):
+    """The truck's own Response through a model of yours: the same RMS as the truck's."""
+    import compare
+
+    result = compare.OAT(models="models_for_tests:truck_response", params=["v"],
+                         levels=[80, 100]).run(tmp_path / "s")
+    rows = {r["level_pct"]: r for r in result.report["rows"]}
+    assert rows[100]["status"] == "ok"
+    assert rows[100]["rms"] == compare.simulate("analytic").rms

@@ -9,10 +9,11 @@ A model has
   values (the engine always passes every parameter).
 
 A model may also offer `evaluate(point) -> Outcome`, which reports what a bare
-float cannot: a failed run with its reason, an error estimate, solver counts.
-The engine uses it where it exists (`evaluate` below); a model that raises, or
-returns something that is not a finite number, gives a failed run with the
-reason, never a number.
+float cannot: a failed run with its reason, an error estimate, solver counts, a
+result whose accuracy check fell short ("uncertain"). The engine uses it where it
+exists (`evaluate` below); a model that raises, returns something that is not a
+finite number, or an `evaluate` that returns anything but an Outcome with a finite
+output, gives a failed run with the reason, never a number.
 
 The two trucks are `Truck("analytic" | "mbs", ...)`, wrapping the model
 packages (each provides `Settings`, a frozen dataclass, and `simulate(params,
@@ -42,6 +43,10 @@ from dataclasses import dataclass, field
 from firetruck_core import Scenario
 from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
+from firetruck_core.response import STATUSES, WITH_RESULT, Response
+
+from compare.store.record import name_problem
+from compare.store.tables import METRIC_COLUMNS
 
 from firetruck_core.jsonio import jsonable
 
@@ -174,10 +179,35 @@ def _settings(model: str, kinematics: str, options: tuple):
 
 @dataclass(frozen=True)
 class Outcome:
-    """One run's result: the output (None unless ok), and what the model says about it."""
+    """One run's result: the output (None when failed), and what the model says about it.
+
+    A model of yours may return one from `evaluate(point)` (or from its call) to report
+    what a bare float cannot: a failure with its reason, an error estimate, solver counts.
+
+    Parameters
+    ----------
+    output : float or None
+        The model's output (None when failed).
+    status : {"ok", "uncertain", "failed"}
+        "uncertain": a result whose accuracy check did not reach the accuracy asked for
+        (it needs its `error_estimate`); "failed": no result (with its `reason`).
+    reason : str
+        Why it failed, or why it is uncertain.
+    error_estimate : float, optional
+        The output's estimated relative error.
+    steps, function_evaluations : int, optional
+        Solver counts.
+    metrics : mapping
+        A truck's metrics beside its RMS.
+
+    Example
+    -------
+    >>> Outcome(0.42, error_estimate=1e-7).ok, Outcome.failed("no convergence").ok
+    (True, False)
+    """
 
     output: float | None
-    status: str = "ok"  # "ok" or "failed"
+    status: str = "ok"  # "ok", "uncertain" or "failed"
     reason: str = ""
     error_estimate: float | None = None
     steps: int | None = None
@@ -188,28 +218,138 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """Whether the run has a result (status "ok" or "uncertain")."""
+        return self.status in WITH_RESULT
+
+    @property
+    def uncertain(self) -> bool:
+        """Whether the result is uncertain (its accuracy check short of the accuracy)."""
+        return self.status == "uncertain"
 
     @classmethod
     def failed(cls, reason: str) -> "Outcome":
+        """A failed run with its reason.
+
+        Parameters
+        ----------
+        reason : str
+
+        Returns
+        -------
+        Outcome
+        """
         return cls(None, "failed", reason)
 
     @classmethod
+    def of_response(cls, r) -> "Outcome":
+        """A `firetruck_core.Response` (a model's labelled time series) as an outcome: its
+        RMS, status, reason, error estimate, counts and metrics.
+
+        Parameters
+        ----------
+        r : firetruck_core.Response
+
+        Returns
+        -------
+        Outcome
+        """
+        return cls(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
+                   r.stats.steps, r.stats.function_evaluations, dict(r.metrics) if r.ok else {})
+
+    @classmethod
     def of_value(cls, value) -> "Outcome":
-        """A bare model's return value: ok if it is a finite real number."""
+        """A bare model's return value: ok if it is a finite real number (a Response or an
+        Outcome is taken as it is).
+
+        Parameters
+        ----------
+        value : object
+            What the model's call returned.
+
+        Returns
+        -------
+        Outcome
+        """
+        if isinstance(value, Outcome):
+            return value
+        if isinstance(value, Response):
+            return cls.of_response(value)
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             return cls.failed(f"the model returned {type(value).__name__} {value!r:.60}, "
                               "not a number")
         if not math.isfinite(value):
-            return cls.failed(f"the model returned {float(value)!r}")
+            return cls.failed(f"the model returned {float(value)!r}, not a finite number")
         return cls(float(value))
 
 
 def evaluate(model, point: Mapping[str, float]) -> Outcome:
-    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call)."""
+    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call), checked:
+    whatever is not a valid result is a failed outcome saying why (`checked`)."""
     if hasattr(model, "evaluate"):
-        return model.evaluate(point)
+        return checked(model.evaluate(point), truck=isinstance(model, Truck))
     return Outcome.of_value(model(dict(point)))
+
+
+def _finite(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _count(x) -> int | None:
+    """A solver count as a whole number >= 0 (None if it is none)."""
+    if isinstance(x, numbers.Integral) and not isinstance(x, bool) and x >= 0:
+        return int(x)
+    if _finite(x) and x >= 0 and float(x).is_integer():
+        return int(x)
+    return None
+
+
+def checked(outcome, truck: bool = False) -> Outcome:
+    """What an `evaluate` returned, as an Outcome the store can hold: anything else, a
+    status other than STATUSES, a result whose output is not a finite number (a truck's:
+    >= 0, with every metric finite and >= 0), or an uncertain one without an error
+    estimate becomes a failed outcome whose reason says which."""
+    if isinstance(outcome, Response):  # a model's labelled time series: its RMS and status
+        outcome = Outcome.of_response(outcome)
+    if not isinstance(outcome, Outcome):
+        return Outcome.failed(f"evaluate() returned {type(outcome).__name__} "
+                              f"{outcome!r:.60}, not an Outcome")
+    status = outcome.status
+    if status not in STATUSES:
+        return Outcome.failed(f"evaluate() returned status {status!r:.40}; expected one of "
+                              f"{', '.join(STATUSES)}")
+    counts = dict(steps=_count(outcome.steps),
+                  function_evaluations=_count(outcome.function_evaluations))
+    if status == "failed":
+        reason = " ".join(str(outcome.reason).split()) or "the model reported a failure " \
+                                                         "without a reason"
+        return Outcome(None, "failed", reason, outcome.error_estimate, **counts)
+    problem = _result_problem(outcome, truck)
+    if problem:
+        return Outcome(None, "failed", problem, None, **counts)
+    metrics = {c: float(outcome.metrics[c]) for c in METRIC_COLUMNS} if truck else {}
+    return Outcome(float(outcome.output), status, str(outcome.reason), outcome.error_estimate,
+                   metrics=metrics, **counts)
+
+
+def _result_problem(outcome: Outcome, truck: bool) -> str | None:
+    """Why an ok or uncertain outcome is not a result the store can hold (None: it is)."""
+    y = outcome.output
+    if not _finite(y):
+        return (f"the model returned status {outcome.status} with the output "
+                f"{y!r:.60}, not a finite number")
+    if truck and y < 0:
+        return f"the model returned a negative RMS {y!r}"
+    if truck:
+        metrics = outcome.metrics if isinstance(outcome.metrics, Mapping) else {}
+        for c in METRIC_COLUMNS:
+            x = metrics.get(c)
+            if not (_finite(x) and x >= 0):
+                return f"the run's metric {c} is {x!r}, not a finite number >= 0"
+    e = outcome.error_estimate
+    if outcome.status == "uncertain" and not (_finite(e) and e >= 0):
+        return (f"the model returned status uncertain without an error estimate (got "
+                f"{e!r:.40})")
+    return None
 
 
 class RunFailed(RuntimeError):
@@ -222,8 +362,24 @@ class RunFailed(RuntimeError):
 class Truck:
     """One of the two truck models with its base parameter set, kinematics and options.
 
-    Small and picklable (a task carries it to the workers); the Settings are
-    built once per process. `parameters` is the base set (nominal unless given).
+    Small and picklable (a task carries it to the workers); the Settings are built once
+    per process.
+
+    Parameters
+    ----------
+    name : {"analytic", "mbs"}
+        The truck.
+    base : ParameterSet or mapping, optional
+        Its base parameter set (nominal unless given): `parameters`.
+    kinematics : str, optional
+        "small-angle" or "exact" (the analytic model's); the model's default if None.
+    options : mapping
+        Fields of the model's Settings (``{"gravity": True}``).
+
+    Example
+    -------
+    >>> truck = Truck("analytic", kinematics="exact", options={"gravity": True})
+    >>> round(truck({"v": 40.0}), 3)   # doctest: +SKIP
     """
 
     name: str
@@ -248,35 +404,76 @@ class Truck:
 
     @property
     def parameters(self) -> dict[str, float]:
+        """The base parameter set, name -> value."""
         return dict(self.base)
 
     def settings(self):
+        """The model's Settings with this truck's kinematics and options.
+
+        Returns
+        -------
+        analytic_model.Settings or mbs_model.Settings
+        """
         return _settings(self.name, self.kinematics, self.options)
 
     def validate(self, name: str, value) -> float:
-        """`value` as a float, or ValueError naming the parameter and its allowed range."""
+        """A parameter's value checked against its allowed range.
+
+        Returns
+        -------
+        float
+            `value`; ValueError naming the parameter and its range otherwise.
+        """
         return validate_value(name, value)
 
     def simulate(self, point: Mapping[str, float] | None = None):
-        """The full Response at `point` (parameters not in it stay at the base value)."""
+        """The full run at `point` (parameters not in it stay at the base value).
+
+        Returns
+        -------
+        firetruck_core.Response
+        """
         params = ParameterSet({**dict(self.base), **dict(point or {})})
         return simulate(self.name, params, self.settings())
 
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
+        """The run at `point` as an outcome (an uncertain run says why).
+
+        Returns
+        -------
+        Outcome
+        """
         r = self.simulate(point)
-        return Outcome(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
-                       r.stats.steps, r.stats.function_evaluations,
-                       dict(r.metrics) if r.ok else {})
+        outcome = Outcome.of_response(r)
+        if r.uncertain and not r.reason:
+            asked = getattr(self.settings(), "accuracy", None)
+            outcome = dataclasses.replace(outcome, reason=(
+                f"accuracy check not passed: error estimate {r.error_estimate!r}"
+                + (f", accuracy asked for {asked!r}" if asked is not None else "")))
+        return outcome
+
+    @property
+    def thread_safe(self) -> bool:
+        """Whether two runs may go at once in threads of one process (the MBS re-parameterises
+        one Exudyn system per process: no)."""
+        return self.name != "mbs"
 
     def __call__(self, point: Mapping[str, float]) -> float:
-        """The RMS of the body acceleration; RunFailed (with the reason) if the run failed."""
+        """The RMS of the body acceleration (an uncertain run's too: its value, whose error
+        estimate is above the accuracy asked for); RunFailed (with the reason) if the run
+        failed."""
         outcome = self.evaluate(point)
         if not outcome.ok:
             raise RunFailed(outcome.reason)
         return outcome.output
 
     def record(self) -> dict:
-        """The settings in the provenance (what makes two runs the same run)."""
+        """The settings in the provenance (what makes two runs the same run).
+
+        Returns
+        -------
+        dict
+        """
         s = self.settings()
         solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
         return jsonable({"kinematics": self.kinematics, **solver})
@@ -323,6 +520,12 @@ def _ref_of(obj) -> str | None:
     return None
 
 
+def _own_name(obj) -> str | None:
+    """A function's or a class's own name (an instance: none; a lambda: none)."""
+    name = getattr(obj, "__qualname__", None)
+    return name if isinstance(name, str) and "<" not in name else None
+
+
 def _resolves(module, qualname: str, obj) -> bool:
     target = module
     for part in qualname.split("."):
@@ -336,8 +539,9 @@ def _check_parameters(where: str, parameters) -> dict[str, float]:
                          "name -> nominal value")
     out = {}
     for name, value in parameters.items():
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"model {where}: parameter name {name!r} is not a string")
+        problem = name_problem(name)
+        if problem:
+            raise ValueError(f"model {where}: parameter name {name!r} {problem}; rename it")
         if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                 or not math.isfinite(value):
             raise ValueError(f"model {where}: nominal value of {name!r} is {value!r}, "
@@ -375,11 +579,16 @@ class UserModel:
     @classmethod
     def wrap(cls, obj, name: str | None = None) -> "UserModel":
         """`obj` (a callable with `parameters`) as a model; its name: `name`, its own `name`
-        attribute, or the MODULE:NAME it is importable as."""
+        attribute, the MODULE:NAME it is importable as, or (a function or class of the
+        running script or notebook, which runs in this process) its own name."""
+        if not (callable(obj) or hasattr(obj, "evaluate")) or not hasattr(obj, "parameters"):
+            raise ValueError(f"model {obj!r:.60} is not a model: give 'analytic', 'mbs', "
+                             "'MODULE:NAME', or an object with `parameters` (name -> nominal "
+                             "value) that is called with a dict of values")
         ref = _ref_of(obj)
-        name = name or getattr(obj, "name", None) or ref
+        name = name or getattr(obj, "name", None) or ref or _own_name(obj)
         if not name:
-            raise ValueError(f"model {obj!r}: give it a `name` attribute (it is not "
+            raise ValueError(f"model {obj!r:.60}: give it a `name` attribute (it is not "
                              "importable by MODULE:NAME, so it has no name of its own)")
         return cls._of(obj, str(name), ref)
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from firetruck_core import OutputGrid
+from firetruck_core.response import WITH_RESULT
 from firetruck_core.files import make_dir, save_figure, write_text
 from firetruck_core.metrics import METRICS, comfort as bands_of
 from firetruck_core.road import ISO8608_GD0, RoadSpec
@@ -224,10 +225,11 @@ class Ride:
                 for v in self.speeds:
                     for m in self.models:
                         row = by_key[(m, c, s, v)]
-                        ok = row["status"] == "ok"
+                        ok = row["status"] in WITH_RESULT  # uncertain: with its estimate
                         records.append({"model": m, "class": c, "seed": s, "v": v,
                                         "status": row["status"],
-                                        "message": None if ok else row["reason"],
+                                        "message": None if row["status"] == "ok"
+                                        else row["reason"],
                                         **({k: row[k] for k in METRICS} if ok else {})})
         return records
 
@@ -295,7 +297,7 @@ def comfort_table(records: list[dict], models) -> dict:
         for c in sorted({r["class"] for r in records}):
             for v in sorted({r["v"] for r in records}):
                 runs = [r for r in records if (r["model"], r["class"], r["v"]) == (m, c, v)]
-                values = [r["rms_wk"] for r in runs if r["status"] == "ok"]
+                values = [r["rms_wk"] for r in runs if r["status"] in WITH_RESULT]
                 whole = len(values) == len(runs)
                 table.setdefault(m, {}).setdefault(c, {})[v] = {
                     "mean": float(np.mean(values)) if whole else None,
@@ -310,7 +312,7 @@ def comfort_table(records: list[dict], models) -> dict:
             if m == first:
                 continue
             ref = by_key[(first, c, s, v)]
-            if r["status"] != "ok" or ref["status"] != "ok":
+            if r["status"] not in WITH_RESULT or ref["status"] not in WITH_RESULT:
                 continue
             d = abs(r["rms_wk"] - ref["rms_wk"]) / ref["rms_wk"]
             key = f"{c}:{v}"
