@@ -11,7 +11,7 @@ import json
 import pytest
 
 from compare import cli
-from compare.engine import models
+from compare.engine import user_models
 from compare.engine.plan import model_names
 
 PAIR = "quarter_car.ode:model,quarter_car.mbs:model"
@@ -55,9 +55,10 @@ def test_a_user_model_report_uses_only_what_the_model_declares(pair_store, capsy
     assert "paper" not in out and "kinematics" not in out and "Table 2" not in out
     assert "rms_a_s, m/s^2" in out
     from compare.reports import oat
+    from compare.reports.outputs import unit_of
 
     rep = oat.build(pair_store)
-    assert oat.unit_of("m_s", rep) == "kg" and oat.unit_of("s", rep) == "-"
+    assert unit_of("m_s", rep) == "kg" and unit_of("s", rep) == "-"
     assert json.loads(json.dumps(oat.to_json(rep)))["paper"] is None
 
 
@@ -162,9 +163,9 @@ def test_a_model_that_raises_is_a_failed_run_with_its_reason(tmp_path):
 
 
 def test_a_declared_unit_is_recorded_and_a_bare_function_declares_nothing():
-    declared = models.UserModel.load("quarter_car.mbs:model").record()
+    declared = user_models.UserModel.load("quarter_car.mbs:model").record()
     assert declared["units"]["k_s"] == "N/m^s" and declared["output_unit"] == "m/s^2"
-    assert models.UserModel.load("models_for_tests:linear").record() == {
+    assert user_models.UserModel.load("models_for_tests:linear").record() == {
         "model": "models_for_tests:linear"}
 
 

@@ -36,8 +36,9 @@ from firetruck_core.files import read_text
 
 from firetruck_core.parameters import ParameterSet, as_parameter_set
 
-from compare.engine import models, verify
-from compare.engine.models import Outcome, UserModel, evaluate
+from compare.engine import verify
+from compare.engine.models import Outcome, evaluate
+from compare.engine.user_models import UserModel, as_user_model, resolve
 from compare.engine.plan import model_names
 from compare.engine.verify import Rung
 
@@ -193,7 +194,8 @@ def rung_self_convergence(model: UserModel, rtol: float = SELF_RTOL) -> Rung | N
 
 DETERMINISM = """
 import json, sys
-from compare.engine.models import UserModel, evaluate
+from compare.engine.models import evaluate
+from compare.engine.user_models import UserModel
 model = UserModel.load(sys.argv[1])
 outcome = evaluate(model, json.loads(sys.argv[2]))
 print(json.dumps({"ok": outcome.ok, "output": repr(outcome.output), "reason": outcome.reason}))
@@ -446,24 +448,13 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
     """
     names = model_names(model)
     if all(isinstance(m, str) and m in verify.MODELS for m in names) and reference is None:
-        under_test = names[1:] or names[:1]
-        if len(under_test) != 1:
-            raise ValueError(f"model {model!r}: the trucks' ladder runs on one truck (or "
-                             "both: the MBS against the ODE)")
-        params = as_parameter_set(params)
-        if params.A == 0:
-            raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
-                             "compare")
-        truck = verify.MODELS[under_test[0]]()
-        start = time.perf_counter()
-        rungs = verify.run_ladder(truck, params)
-        return Ladder([truck], params, rungs, time.perf_counter() - start)
+        return _trucks_ladder(model, names, params)
     if params is not None:
         raise ValueError("params is the trucks' point; a model of yours is verified at its "
                          "nominal point and a sample around it")
     if isinstance(points, bool) or not isinstance(points, int) or points < 0:
         raise ValueError(f"points must be a whole number >= 0; got {points!r}")
-    objects = [models.as_user_model(models.resolve(m)) for m in names]
+    objects = [as_user_model(resolve(m)) for m in names]
     start = time.perf_counter()
     rungs = run_ladder(
         objects, points=points, seed=seed, reference=reference,
@@ -474,3 +465,20 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
                          "with, a reference file, or a model with an accuracy setting or a "
                          "MODULE:NAME)")
     return Ladder(objects, None, rungs, time.perf_counter() - start)
+
+
+def _trucks_ladder(model, names: tuple, params) -> Ladder:
+    """A truck's five rungs (`verify.run_ladder`): on the one truck named, or on the MBS of
+    "both" (its agreement rung against the ODE)."""
+    under_test = names[1:] or names[:1]
+    if len(under_test) != 1:
+        raise ValueError(f"model {model!r}: the trucks' ladder runs on one truck (or "
+                         "both: the MBS against the ODE)")
+    params = as_parameter_set(params)
+    if params.A == 0:
+        raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
+                         "compare")
+    truck = verify.MODELS[under_test[0]]()
+    start = time.perf_counter()
+    rungs = verify.run_ladder(truck, params)
+    return Ladder([truck], params, rungs, time.perf_counter() - start)

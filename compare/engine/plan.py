@@ -28,7 +28,7 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal
 from compare import store
 from compare.analysis import designs
 from compare.analysis.designs import MAX_LEVEL_PCT, ArgumentError
-from compare.engine import models
+from compare.engine import models, user_models
 from firetruck_core.jsonio import jsonable
 
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
@@ -187,7 +187,7 @@ class _Models:
         names, objects = [], {}
         for spec in specs:
             truck = isinstance(spec, str) and spec in models.TRUCKS
-            obj = None if truck else models.resolve(spec)  # trucks: built in model()
+            obj = None if truck else user_models.resolve(spec)  # trucks: built in model()
             name = spec if truck else obj.name
             if name in names:
                 raise ValueError(f"model {name!r} is given twice; need distinct models")
@@ -197,7 +197,7 @@ class _Models:
         object.__setattr__(self, "_objects", objects)
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
-        users = [o for o in objects.values() if isinstance(o, models.UserModel)]
+        users = [o for o in objects.values() if isinstance(o, user_models.UserModel)]
         if users:
             self._user_base(users)
             return

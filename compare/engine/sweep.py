@@ -78,7 +78,7 @@ from firetruck_core.response import STATUSES, WITH_RESULT
 class Task:
     """One run: a model at one sample, with the row's cells that come from the design."""
 
-    model: object  # a compare.models model (Truck, UserModel)
+    model: object  # a Truck or a user_models.UserModel
     sample: Sample
     columns: tuple[tuple[str, object], ...]  # the design's cells (store.table_of(...))
     output: str  # the name of the output column

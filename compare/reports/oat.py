@@ -13,28 +13,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from firetruck_core.parameters import SPEC_BY_NAME
 from firetruck_core.response import STATUSES
 
 from compare.analysis import paper
 from compare import store
-from firetruck_core.files import save_figure, write_text
+from firetruck_core.files import write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
-from compare.analysis.designs import level_value
 from compare.reports import figures as figures_
+from compare.reports.oat_figures import RMS_PNG, SI_PNG, figures
+from compare.reports.outputs import OUTPUTS, declared, symbol
 from compare.reports.markdown import fraction as _f, number as _g, table as _table
-from compare.analysis.sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
+from compare.analysis.sensitivity import (analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
 
-REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
-STYLES = ("-", "--", ":", "-.")  # the reference solid, then dashed...: visible where they coincide
-# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
-OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
-           "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
-           "vdv_wk": ("the Wk-weighted vibration dose value of x_m''", "m/s^1.75"),
-           "crest_wk": ("the crest factor of the Wk-weighted x_m'' (peak over RMS)", "1"),
-           "peak": ("the largest |x_m''|", "m/s²")}
+REPORT_MD, REPORT_JSON = "report.md", "report.json"
+
 
 
 def model_label(model: str, plan: dict) -> str:
@@ -54,11 +48,6 @@ def output_line(output: str, outputs, trucks: bool, own: dict | None = None) -> 
     return (f"- Output analysed: `{output}` ({what})"
             + (f"; the store also holds {', '.join(f'`{o}`' for o in others)} "
                "(`report --output NAME`)" if others else ""))
-
-
-def symbol(output: str) -> str:
-    """The output's name in the report's formulas: RMS (the spec's) or the metric's name."""
-    return "RMS" if output == "rms" else output
 
 
 def build(directory, output: str = "rms") -> dict:
@@ -278,185 +267,6 @@ def markdown(report: dict) -> str:
     if report["trucks"]:
         lines += ["", f"The paper's numbers: {paper.CITATION}."]
     return "\n".join(lines) + "\n"
-
-
-# --- Figures ----------------------------------------------------------------------------
-
-def _values(prov: dict, param: str, levels) -> list[float]:
-    p0 = prov["parameter_set"]["values"][param]
-    return [level_value(p0, level) for level in levels]
-
-
-def declared(report: dict) -> dict:
-    """What the reference model declares of itself in the store (a user's model: `units`,
-    `output`, `output_unit`; empty for the trucks, whose units are the spec's)."""
-    prov = report["provenance"]
-    return {} if report["trucks"] else prov["settings"][prov["plan"]["models"][0]]
-
-
-def unit_of(param: str, report: dict) -> str | None:
-    """A parameter's unit: the spec's for the trucks, the model's own declaration otherwise."""
-    if report["trucks"]:
-        return SPEC_BY_NAME[param].unit if param in SPEC_BY_NAME else None
-    return declared(report).get("units", {}).get(param)
-
-
-def output_label(report: dict) -> str:
-    """The output axis' label: the trucks' metric and unit, or what a model declares."""
-    output = report["output"]
-    if report["trucks"]:
-        return figures_.label(symbol(output), OUTPUTS[output][1])
-    own = declared(report)
-    return figures_.label(own.get("output", "output"), own.get("output_unit"))
-
-
-def _axis(ax, report: dict, param: str, percent: bool) -> None:
-    """The parameter axis: its label and unit (or % of the base value), readable ticks, the
-    base value marked."""
-    base = report["provenance"]["parameter_set"]["values"][param]
-    if percent:
-        ax.set_xlabel(f"{param} [% of the base value]", fontsize=8)
-    else:
-        ax.set_xlabel(figures_.label(param, unit_of(param, report)), fontsize=8)
-        figures_.readable_ticks(ax, "x", base)
-    ax.axvline(100.0 if percent else base, color="grey", lw=0.7, ls=":", label="base value")
-    ax.tick_params(labelsize=7)
-
-
-def _lines(report: dict, param: str):
-    """(model, line style, its results for `param`) per model, the reference first."""
-    models = report["provenance"]["plan"]["models"]
-    return [(m, STYLES[i % len(STYLES)], report["results"][m][param])
-            for i, m in enumerate(models)]
-
-
-def rms_panel(report: dict, param: str, ax=None, *, percent: bool = False):
-    """The output against one parameter's value, every model overlaid, failed runs marked.
-
-    Parameters
-    ----------
-    report : dict
-        `build`'s report.
-    param : str
-        A parameter of the study.
-    ax : matplotlib.axes.Axes, optional
-        Where to draw (a new figure if None).
-    percent : bool
-        x in percent of the base value instead of the value in its unit.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-
-    Example
-    -------
-    >>> ax = rms_panel(build("results/quick"), "k_rs")   # doctest: +SKIP
-    """
-    ax = figures_.new_axes(ax)
-    for m, style, r in _lines(report, param):
-        x = r["levels"] if percent else _values(report["provenance"], param, r["levels"])
-        ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m, lw=1.2)
-        bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
-        if bad:
-            ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
-                    transform=ax.get_xaxis_transform(), label=f"{m} failed")
-    _axis(ax, report, param, percent)
-    ax.set_ylabel(output_label(report), fontsize=8)
-    return ax
-
-
-def si_panel(report: dict, param: str, ax=None, *, percent: bool = False):
-    """SI per step against the step's start value, the set thresholds drawn.
-
-    Parameters
-    ----------
-    report, param, ax, percent
-        As for `rms_panel`.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-
-    Example
-    -------
-    >>> ax = si_panel(build("results/quick"), "k_rs")   # doctest: +SKIP
-    """
-    ax = figures_.new_axes(ax)
-    for m, style, r in _lines(report, param):
-        starts = r["levels"][:-1]  # a step drawn at its start p_i
-        x = starts if percent else _values(report["provenance"], param, starts)
-        ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
-                label=m, lw=1.0)
-    for threshold in THRESHOLDS:
-        ax.axhline(threshold, color="grey", lw=0.7, ls="--")
-    ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
-    ax.set_ylim(bottom=0)
-    _axis(ax, report, param, percent)
-    ax.set_ylabel(f"SI [% of {symbol(report['output'])} per 1 % step]", fontsize=8)
-    return ax
-
-
-def _figure(report: dict, panel, *, percent: bool, legend_title: str | None = None):
-    fig, axes = figures_.grid(len(report["provenance"]["plan"]["params"]))
-    for ax, p in zip(axes, report["provenance"]["plan"]["params"]):
-        panel(report, p, ax, percent=percent)
-        ax.set_title(p, fontsize=9)
-    figures_.legend(axes[0], fontsize=7, title=legend_title, title_fontsize=7)
-    return fig
-
-
-def rms_figure(report: dict, *, percent: bool = False):
-    """`rms_panel` for every parameter of the study, in one Figure.
-
-    Parameters
-    ----------
-    report : dict
-        `build`'s report.
-    percent : bool
-        x in percent of the base value.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-
-    Example
-    -------
-    >>> fig = rms_figure(build("results/quick"))   # doctest: +SKIP
-    """
-    return _figure(report, rms_panel, percent=percent)
-
-
-def si_figure(report: dict, *, percent: bool = False):
-    """`si_panel` for every parameter of the study, in one Figure.
-
-    Parameters
-    ----------
-    report : dict
-        `build`'s report.
-    percent : bool
-        x in percent of the base value.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-
-    Example
-    -------
-    >>> fig = si_figure(build("results/quick"))   # doctest: +SKIP
-    """
-    return _figure(report, si_panel, percent=percent,
-                   legend_title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}")
-
-
-def figures(report: dict, directory, *, dpi: float = figures_.DPI,
-            style: str | None = None) -> list[Path]:
-    """Write rms.png and si.png into `directory` (atomically), at `dpi`, in `style`."""
-    paths = []
-    with figures_.styled(style):
-        for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
-            paths.append(Path(directory) / name)
-            save_figure(make(report), paths[-1], dpi=dpi, close=False)
-    return paths
 
 
 def write(directory, output: str = "rms", *, dpi: float = figures_.DPI,

@@ -17,6 +17,7 @@ from compare.analysis.sensitivity import SET_NAMES, SETS
 from compare.reports import against
 from compare.reports import gsa as gsa_report
 from compare.reports import oat as report
+from compare.reports import oat_figures
 from compare.store import StoreError
 
 
@@ -307,8 +308,8 @@ class StudyResult(_Result):
         tuple of matplotlib.figure.Figure
             (the output against parameter value, SI per step).
         """
-        return (report.rms_figure(self.report, percent=percent),
-                report.si_figure(self.report, percent=percent))
+        return (oat_figures.rms_figure(self.report, percent=percent),
+                oat_figures.si_figure(self.report, percent=percent))
 
     def plot_rms(self, param: str, ax=None, *, percent: bool = False):
         """The output against one parameter, every model overlaid, the base value marked.
@@ -326,7 +327,7 @@ class StudyResult(_Result):
         -------
         matplotlib.axes.Axes
         """
-        return report.rms_panel(self.report, param, ax, percent=percent)
+        return oat_figures.rms_panel(self.report, param, ax, percent=percent)
 
     def plot_si(self, param: str, ax=None, *, percent: bool = False):
         """SI per step of one parameter, the set thresholds drawn.
@@ -340,7 +341,7 @@ class StudyResult(_Result):
         -------
         matplotlib.axes.Axes
         """
-        return report.si_panel(self.report, param, ax, percent=percent)
+        return oat_figures.si_panel(self.report, param, ax, percent=percent)
 
     def summary(self) -> str:
         """The study in one line.
