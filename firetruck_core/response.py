@@ -93,6 +93,185 @@ class Response:
         frame[OUTPUT_NAME] = self.body_acceleration
         return frame
 
+    # --- what follows from the states and the spec (sections 1-3) -------------------------
+    # Deflections, forces, accelerations and energies are not stored: they follow from the
+    # states, the parameters and the run's options (solver: gravity, rear_road, road,
+    # linear_core) through the spec's kinematics and force laws, written out here once more
+    # (a third implementation, for reading a response; neither model uses it).
+
+    def road_input(self):
+        """The road under both tires at the samples: u_f, u_r (m) and their rates (m/s).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns u_f, u_r, u_f_dot, u_r_dot, indexed by time (s).
+        """
+        import pandas as pd
+
+        from .road import Drive, parse_road
+
+        self._require_series()
+        road = parse_road(self.solver.get("road", "sine"),
+                          int(self.solver.get("road_seed", 0))).road(self.params)
+        drive = Drive.of(self.params, self.solver.get("rear_road", "as-written"), road)
+        (u_f, du_f), (u_r, du_r) = drive.front(self.time), drive.rear(self.time)
+        return pd.DataFrame({"u_f": u_f, "u_r": u_r, "u_f_dot": du_f, "u_r_dot": du_r},
+                            index=pd.Index(self.time, name="time_s"))
+
+    def deflections(self):
+        """Spring deflections (m, + = extension, from the unloaded length) and their rates.
+
+        D_sf = x_m - x_f - a*s, D_sr = x_m - x_r + b*s, D_tf = x_f - u_f, D_tr = x_r - u_r
+        with s = sin(phi) for exact kinematics and s = phi for small-angle (the run's own,
+        `kinematics`); the rates with cos(phi) (exact) or 1 (small-angle) on phi'. With
+        gravity the states are measured from the static equilibrium, so each deflection
+        includes its static part (`firetruck_core.static_deflections`).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns D_sf, D_sr, D_tf, D_tr, D_sf_dot, D_sr_dot, D_tf_dot, D_tr_dot.
+        """
+        import pandas as pd
+
+        from .statics import static_deflections
+
+        self._require_series()
+        p = self.params
+        x_m, phi, x_f, x_r, v_m, w, v_f, v_r = self.states.T
+        s, c = (np.sin(phi), np.cos(phi)) if self.kinematics == "exact" else (phi, 1.0)
+        D0 = (static_deflections(p, float(self.solver.get("linear_core", 0.0)))
+              if self.solver.get("gravity") else (0.0, 0.0, 0.0, 0.0))
+        road = self.road_input()
+        u_f, u_r = road["u_f"].to_numpy(), road["u_r"].to_numpy()
+        du_f, du_r = road["u_f_dot"].to_numpy(), road["u_r_dot"].to_numpy()
+        return pd.DataFrame({
+            "D_sf": D0[0] + x_m - x_f - p.a * s, "D_sr": D0[1] + x_m - x_r + p.b * s,
+            "D_tf": D0[2] + x_f - u_f, "D_tr": D0[3] + x_r - u_r,
+            "D_sf_dot": v_m - v_f - p.a * c * w, "D_sr_dot": v_m - v_r + p.b * c * w,
+            "D_tf_dot": v_f - du_f, "D_tr_dot": v_r - du_r,
+        }, index=pd.Index(self.time, name="time_s"))
+
+    def _law(self, k: float, n: float, x: np.ndarray) -> np.ndarray:
+        """k sgn(x) |x|**n (spec section 2), with the run's linear core for n < 1."""
+        core = float(self.solver.get("linear_core", 0.0))
+        out = k * np.sign(x) * np.abs(x) ** n
+        if n < 1.0 and core > 0.0:
+            out = np.where(np.abs(x) < core, k * core ** (n - 1.0) * x, out)
+        return out
+
+    def _law_energy(self, k: float, n: float, x: np.ndarray) -> np.ndarray:
+        """The energy the spring law `_law` stores at deflection x (J)."""
+        core = float(self.solver.get("linear_core", 0.0))
+        out = k * np.abs(x) ** (n + 1.0) / (n + 1.0)
+        if n < 1.0 and core > 0.0:  # the line inside the core, the law (shifted) outside
+            outside = out + k * core ** (n + 1.0) * (0.5 - 1.0 / (n + 1.0))
+            out = np.where(np.abs(x) < core, 0.5 * k * core ** (n - 1.0) * x * x, outside)
+        return out
+
+    def forces(self):
+        """The connector forces of spec section 2 (N, + = tension) and their parts.
+
+        F_sf = spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, D_sf'), and so on; the columns
+        F_sf, F_sr, F_tf, F_tr, their spring parts (..._spring) and damper parts
+        (..._damper).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        D, p = self.deflections(), self.params
+        out = {}
+        for name, k, n, c, d in (("sf", p.k_fs, p.s_fs, p.c_fs, p.d_fs),
+                                 ("sr", p.k_rs, p.s_rs, p.c_rs, p.d_rs),
+                                 ("tf", p.k_ft, p.s_ft, p.c_ft, 1.0),
+                                 ("tr", p.k_rt, p.s_rt, p.c_rt, 1.0)):
+            spring = self._law(k, n, D[f"D_{name}"].to_numpy())
+            rate = D[f"D_{name}_dot"].to_numpy()
+            damper = c * rate if d == 1.0 else self._law(c, d, rate)
+            out[f"F_{name}"] = spring + damper
+            out[f"F_{name}_spring"], out[f"F_{name}_damper"] = spring, damper
+        import pandas as pd
+
+        order = [f"F_{n}" for n in ("sf", "sr", "tf", "tr")]
+        frame = pd.DataFrame(out, index=D.index)
+        return frame[order + [c for c in frame.columns if c not in order]]
+
+    def accelerations(self):
+        """x_m'', phi'', x_f'', x_r'' from the equations of motion (spec section 3) at the
+        samples, with the run's kinematics (the moment arm cos(phi) when exact) and gravity.
+
+        The x_m'' column is the run's own `body_acceleration` recomputed from its states: the
+        two agree to the models' round-off.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns x_m_ddot (m/s^2), phi_ddot (rad/s^2), x_f_ddot, x_r_ddot (m/s^2).
+        """
+        from .constants import G
+
+        F, p = self.forces(), self.params
+        g = G if self.solver.get("gravity") else 0.0
+        c = np.cos(self.state("phi")) if self.kinematics == "exact" else 1.0
+        F_sf, F_sr, F_tf, F_tr = (F[n].to_numpy() for n in ("F_sf", "F_sr", "F_tf", "F_tr"))
+        frame = F[[]].copy()
+        frame["x_m_ddot"] = (-F_sf - F_sr) / p.m - g
+        frame["phi_ddot"] = c * (p.a * F_sf - p.b * F_sr) / p.J
+        frame["x_f_ddot"] = (F_sf - F_tf) / p.m_f - g
+        frame["x_r_ddot"] = (F_sr - F_tr) / p.m_r - g
+        return frame
+
+    def energy(self):
+        """The energy flow (J): what the road put in, what the dampers took out, what is held.
+
+        kinetic = (m x_m'^2 + J phi'^2 + m_f x_f'^2 + m_r x_r'^2) / 2; stored = the four
+        springs' energy plus the weights' potential (with gravity), both relative to t = 0;
+        dissipated = the integral of the dampers' power (F_damper D'), road_work = the
+        integral of the road's power on the tires (-F_tf u_f' - F_tr u_r'); both integrals
+        by Simpson's rule on the samples. residual = kinetic + stored + dissipated -
+        road_work: zero for a model that keeps the balance, up to the quadrature's error,
+        which is set by the sample interval: at the nominal point about 2e-3 of the road
+        work on the spec's 0.01 s grid, 5e-7 on a 1 ms grid (`grid=OutputGrid(t_end,
+        0.001)`; the axle hop near 9 Hz and the dampers' |D'|**d are what the samples
+        must resolve).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns kinetic, stored, dissipated, road_work, residual, and the power columns
+            dissipation_power, road_power (W).
+        """
+        from scipy.integrate import cumulative_simpson
+
+        from .constants import G
+
+        D, F, p = self.deflections(), self.forces(), self.params
+        road = self.road_input()
+        x_m, phi, x_f, x_r, v_m, w, v_f, v_r = self.states.T
+        kinetic = 0.5 * (p.m * v_m ** 2 + p.J * w ** 2 + p.m_f * v_f ** 2 + p.m_r * v_r ** 2)
+        springs = sum(self._law_energy(k, n, D[f"D_{name}"].to_numpy())
+                      for name, k, n in (("sf", p.k_fs, p.s_fs), ("sr", p.k_rs, p.s_rs),
+                                         ("tf", p.k_ft, p.s_ft), ("tr", p.k_rt, p.s_rt)))
+        g = G if self.solver.get("gravity") else 0.0
+        stored = springs + g * (p.m * x_m + p.m_f * x_f + p.m_r * x_r)
+        stored = stored - stored[0]
+        dissipation = sum(F[f"F_{n}_damper"].to_numpy() * D[f"D_{n}_dot"].to_numpy()
+                          for n in ("sf", "sr", "tf", "tr"))
+        road_power = (-F["F_tf"].to_numpy() * road["u_f_dot"].to_numpy()
+                      - F["F_tr"].to_numpy() * road["u_r_dot"].to_numpy())
+        frame = F[[]].copy()
+        frame["kinetic"] = kinetic - kinetic[0]
+        frame["stored"] = stored
+        frame["dissipated"] = cumulative_simpson(dissipation, x=self.time, initial=0.0)
+        frame["road_work"] = cumulative_simpson(road_power, x=self.time, initial=0.0)
+        frame["residual"] = (frame["kinetic"] + frame["stored"] + frame["dissipated"]
+                             - frame["road_work"])
+        frame["dissipation_power"] = dissipation
+        frame["road_power"] = road_power
+        return frame
+
     def plot(self, names=(OUTPUT_NAME,), ax=None, **line_options):
         """Plot x_m'' (or the given states) against time on `ax` (a new figure if None).
 
