@@ -429,10 +429,27 @@ def cmd_animate(args) -> int:
     return EXIT_OK
 
 
+def cmd_explore(args) -> int:
+    from compare.studies import explore  # Panel and Bokeh only when exploring
+
+    if not 0 < args.port < 65536:
+        raise UsageError(f"--port {args.port}: a port is 1-65535")
+    try:
+        explore.serve(args.port, show=args.show)
+    except RuntimeError as exc:  # Panel is not installed
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as exc:
+        print(f"error: cannot serve on 127.0.0.1:{args.port}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 HANDLERS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "gsa": cmd_gsa,
             "reproduce": cmd_reproduce, "ride": cmd_ride, "calibrate": cmd_calibrate,
             "road": cmd_road, "report": cmd_report, "verify": cmd_verify, "modes": cmd_modes,
-            "animate": cmd_animate}
+            "animate": cmd_animate, "explore": cmd_explore}
 
 
 def build_parser():

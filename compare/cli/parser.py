@@ -268,9 +268,18 @@ def _animate(sub) -> None:
     add_parameter_options(p)
 
 
+def _explore(sub) -> None:
+    p = sub.add_parser("explore", help="a local page with sliders for the parameters, the road "
+                                       "and the speed: both models' response, their "
+                                       "difference and agreement (needs Panel: the extra "
+                                       "`explore`)")
+    p.add_argument("--port", type=int, default=5006, help="port on 127.0.0.1 (default 5006)")
+    p.add_argument("--show", action="store_true", help="open the page in a browser")
+
+
 COMMANDS = {"simulate": _simulate, "sweep": _sweep, "gsa": _gsa, "reproduce": _reproduce,
             "ride": _ride, "calibrate": _calibrate, "road": _road, "report": _report,
-            "verify": _verify, "modes": _modes, "animate": _animate}
+            "verify": _verify, "modes": _modes, "animate": _animate, "explore": _explore}
 
 
 def build_parser(handlers: dict) -> Parser:
