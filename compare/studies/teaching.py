@@ -2,9 +2,17 @@
 
     python -m compare.studies.teaching docs/
 
-writes docs/teaching.md and its figures in docs/teaching/. Every number in the document
-is measured here when it is generated (runs, timings, the verification ladder, the items
-of the built Exudyn system); the prose around them is fixed.
+writes docs/teaching.md and its figures in docs/teaching/, the measured numbers as
+docs/teaching/measurements.json (the notebook docs/teaching.ipynb quotes its costs from it),
+and docs/mbs-step-by-step.md: part 1 of the notebook (the cells tagged "step-by-step", with
+their outputs) as a page. Every number in teaching.md is measured here when it is generated
+(runs, timings, the verification ladder, the items of the built Exudyn system); the prose
+around them is fixed.
+
+    python -m compare.studies.teaching --student OUT.ipynb
+
+writes the students' hand-out of the notebook: each solution cell (tagged "solution")
+replaced by the cell a student fills in (its metadata "student"), every output cleared.
 """
 
 from __future__ import annotations
@@ -20,12 +28,19 @@ from pathlib import Path
 import numpy as np
 
 from firetruck_core import nominal
+from firetruck_core.files import write_bytes, write_text
+from firetruck_core.jsonio import jsonable, null_nonfinite
 
 from compare.engine import models, verify
 from compare.engine.provenance import git_revision, versions
 
 COMMAND = "python -m compare.studies.teaching docs/"
+STUDENT_COMMAND = "python -m compare.studies.teaching --student OUT.ipynb"
 FIGURES = "teaching"  # folder beside teaching.md
+MEASUREMENTS = "measurements.json"  # in FIGURES: what the notebook quotes
+NOTEBOOK = "teaching.ipynb"  # beside teaching.md
+STEP_PAGE = "mbs-step-by-step.md"  # beside teaching.md
+STEP_TAG, VARIES_TAG, SOLUTION_TAG = "step-by-step", "varies", "solution"
 DPI = 90
 ROOT = Path(__file__).resolve().parents[2]  # the repository
 
@@ -45,6 +60,8 @@ t0 = time.perf_counter()
 import analytic_model
 from analytic_model import simulate
 from firetruck_core import nominal
+from firetruck_core.files import write_bytes, write_text
+from firetruck_core.jsonio import jsonable, null_nonfinite
 t1 = time.perf_counter()
 simulate(nominal())  # loads numba's cached machine code (compiles it if there is none)
 t2 = time.perf_counter()
@@ -58,6 +75,8 @@ import json, time
 t0 = time.perf_counter()
 import mbs_model
 from firetruck_core import nominal
+from firetruck_core.files import write_bytes, write_text
+from firetruck_core.jsonio import jsonable, null_nonfinite
 t1 = time.perf_counter()
 mbs_model.truck("symbolic")  # build the bodies, connectors, sensors; Assemble
 t2 = time.perf_counter()
@@ -522,6 +541,131 @@ def _choice(m: dict) -> list[str]:
     ]
 
 
+def _teach() -> list[str]:
+    """Where the lecture material is."""
+    return [
+        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, seven parts, exercises with "
+        "check cells, a summary) that builds the quarter car and then the truck in Exudyn "
+        "item by item beside their equations, runs both against the analytic model, shows "
+        "every state, the deflections, forces and energy flow (`Response.deflections`, "
+        "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
+        "over road frequency, and quotes the costs of section 4 from "
+        f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
+        "(`tests/test_notebook.py`).",
+        f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "
+        "step) as a page, generated with this one.",
+        f"- The hand-out: `{STUDENT_COMMAND}` writes the notebook with each solution "
+        "replaced by the cell a student fills in.",
+        "- `python -m compare explore [--port N]`: a local page with a slider for every "
+        "parameter, the road and the speed; both models' response, their difference and "
+        "agreement after every change (Panel: `pip install -e .[explore]`).",
+    ]
+
+
+def measurements(m: dict) -> dict:
+    """The numbers the notebook quotes (JSON-ready): when, what, the walls, the lines."""
+    c = Comparison.of(m)
+    return {
+        "command": COMMAND,
+        "date": f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC",
+        "revision": git_revision(),
+        "versions": versions("mbs"),
+        "walls": _walls(m),
+        "steps": {k: v["steps"] for k, v in m["runs"].items()},
+        "lines": m["lines"],
+        "cold_analytic": m["cold_analytic"],
+        "cold_mbs": m["cold_mbs"],
+        "ladder_wall_s": {name: wall for name, (_, wall) in m["ladder"].items()},
+        "comparison": {"phi_max": c.phi_max, "kinematics_rel": c.kin_rel,
+                       "numerics_rel": c.num_rel, "kinematics_series": c.kin_series,
+                       "numerics_series": c.num_series},
+    }
+
+
+# --- the notebook's pages: part 1 as a page, the students' hand-out ----------------------
+
+def _tags(cell: dict) -> set[str]:
+    return set(cell.get("metadata", {}).get("tags", []))
+
+
+def _source(cell: dict) -> str:
+    source = cell.get("source", "")
+    return "".join(source) if isinstance(source, list) else source
+
+
+def _text_outputs(cell: dict) -> list[str]:
+    """A code cell's printed text and plain results (no images, no errors)."""
+    out = []
+    for o in cell.get("outputs", []):
+        if o.get("output_type") == "stream" and o.get("name") == "stdout":
+            out.append(_source({"source": o.get("text", "")}))
+        elif o.get("output_type") == "execute_result":
+            data = o.get("data", {})
+            if "text/plain" in data and "image/png" not in data:
+                out.append(_source({"source": data["text/plain"]}) + "\n")
+    return out
+
+
+def _images(cell: dict) -> list[str]:
+    """A code cell's PNG outputs (base64 text)."""
+    return [_source({"source": o["data"]["image/png"]}) for o in cell.get("outputs", [])
+            if "image/png" in o.get("data", {})]
+
+
+def step_by_step(notebook: dict) -> tuple[str, list[bytes]]:
+    """Part 1 of the notebook as a markdown page, and the PNGs it shows (in order).
+
+    The cells tagged STEP_TAG, in order: markdown as it is, code as a python block, its
+    printed text as an indented block (not for a cell tagged VARIES_TAG: timings), its
+    figures as FIGURES/step-by-step-K.png.
+    """
+    import base64
+
+    lines = ["# A multibody model, step by step: the quarter car, then the truck", "",
+             f"*Generated from [{NOTEBOOK}]({NOTEBOOK}) (its part 1, with the outputs of its "
+             f"committed run) by `{COMMAND}`; do not edit by hand. Run the notebook to see "
+             "it live, or read it here.*", ""]
+    pngs: list[bytes] = []
+    for cell in notebook["cells"]:
+        if STEP_TAG not in _tags(cell):
+            continue
+        if cell["cell_type"] == "markdown":
+            lines += [_source(cell).replace("## 1. ", "## "), ""]
+            continue
+        lines += ["```python", _source(cell), "```", ""]
+        if VARIES_TAG in _tags(cell):
+            lines += ["(its output varies from run to run: see the notebook)", ""]
+            continue
+        for text in _text_outputs(cell):
+            lines += ["    " + line for line in text.rstrip("\n").splitlines()]
+            lines.append("")
+        for image in _images(cell):
+            pngs.append(base64.b64decode(image))
+            lines += [f"![output]({FIGURES}/step-by-step-{len(pngs)}.png)", ""]
+    return "\n".join(lines).rstrip("\n") + "\n", pngs
+
+
+def student_version(notebook: dict) -> dict:
+    """The hand-out: solution cells replaced by their `student` cells, all outputs cleared.
+
+    Raises ValueError for a solution cell without a `student` cell (it would be handed out).
+    """
+    import copy
+
+    out = copy.deepcopy(notebook)
+    for i, cell in enumerate(out["cells"]):
+        if SOLUTION_TAG in _tags(cell):
+            student = cell.get("metadata", {}).get("student")
+            if not student:
+                raise ValueError(f"solution cell {i} has no 'student' cell in its metadata")
+            cell["source"] = student
+            cell["metadata"] = {k: v for k, v in cell["metadata"].items() if k != "student"}
+            cell["metadata"]["tags"] = [t for t in _tags(cell) if t != SOLUTION_TAG] + ["exercise"]
+        if cell["cell_type"] == "code":
+            cell["outputs"], cell["execution_count"] = [], None
+    return out
+
+
 def document(m: dict, pngs: list[str]) -> str:
     """The page: the measured numbers `m` (see measure) in fixed prose, section by section
     (each section's function writes its body; the headings are here, the table of
@@ -532,26 +676,49 @@ def document(m: dict, pngs: list[str]) -> str:
                 ("3. Where they differ, and why", _differences(m, c)),
                 ("4. What each costs", _costs(m)),
                 ("5. The verification ladder on both", _ladder(m)),
-                ("6. Which one should a student choose?", _choice(m)))
+                ("6. Which one should a student choose?", _choice(m)),
+                ("7. Teach from it", _teach()))
     lines = [*_header(), ""]
     for title, body in sections:
         lines += [f"## {title}", "", *body, ""]
     return "\n".join(lines)
 
 
+def write_step_by_step(folder: Path) -> Path:
+    """docs/mbs-step-by-step.md and its figures from the notebook beside it."""
+    notebook = json.loads((folder / NOTEBOOK).read_text(encoding="utf-8"))
+    page, pngs = step_by_step(notebook)
+    for old in (folder / FIGURES).glob("step-by-step-*.png"):
+        old.unlink()
+    for k, png in enumerate(pngs, 1):
+        write_bytes(folder / FIGURES / f"step-by-step-{k}.png", png)
+    write_text(folder / STEP_PAGE, page)
+    return folder / STEP_PAGE
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1:
-        print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)",
+    if len(argv) == 2 and argv[0] == "--student":
+        notebook = json.loads((ROOT / "docs" / NOTEBOOK).read_text(encoding="utf-8"))
+        write_text(argv[1], json.dumps(student_version(notebook), indent=1,
+                                       ensure_ascii=False) + "\n")
+        print(f"wrote {argv[1]}: the hand-out of docs/{NOTEBOOK}")
+        return 0
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)\n"
+              f"       {STUDENT_COMMAND}   (the students' hand-out of the notebook)",
               file=sys.stderr)
         return 2
     out = Path(argv[0])
     start = time.perf_counter()
     m = measure()
     pngs = figures(m, out / FIGURES)
-    (out / "teaching.md").write_text(document(m, pngs), encoding="utf-8")
-    print(f"wrote {out / 'teaching.md'} and {', '.join(pngs)} in {out / FIGURES} "
-          f"({time.perf_counter() - start:.0f} s)")
+    write_text(out / "teaching.md", document(m, pngs))
+    write_text(out / FIGURES / MEASUREMENTS,
+               json.dumps(jsonable(measurements(m), null_nonfinite), indent=1) + "\n")
+    page = write_step_by_step(out)
+    print(f"wrote {out / 'teaching.md'}, {page} and {', '.join(pngs)}, {MEASUREMENTS} in "
+          f"{out / FIGURES} ({time.perf_counter() - start:.0f} s)")
     return 0
 
 
