@@ -156,9 +156,10 @@ def test_moving_a_slider_updates_the_plot_and_the_agreement(server, browser):
     handle = browser.execute_script(HANDLE, "slider-v")
     start = time.monotonic()
     ActionChains(browser).drag_and_drop_by_offset(handle, 60, 0).perform()
+    released = time.monotonic()  # the slider reports its value when the mouse is released
     after = _wait(lambda: (a := _agreement(browser)) is not None and a != before and a, 30,
                   "the agreement to change")
-    latency = time.monotonic() - start
+    latency = time.monotonic() - released
     speed = browser.execute_script(SLIDER_VALUE, "slider-v")
     assert speed > 55.0  # the slider moved to the right: a higher speed
     series_after = browser.execute_script(SERIES)
@@ -167,5 +168,7 @@ def test_moving_a_slider_updates_the_plot_and_the_agreement(server, browser):
     _wait(lambda: browser.execute_script(PLOT).screenshot_as_png != plot_before, 10,
           "the plot to be redrawn")
     print(f"explorer: v 50 -> {speed:g} km/h, agreement {before:.2e} -> {after:.2e}, "
-          f"updated {latency:.2f} s after the drag")
+          f"updated {latency:.2f} s after the mouse was released (the drag took "
+          f"{released - start:.2f} s); "
+          f"{browser.execute_script(AGREEMENT, 'details').split('Run times')[-1][:60]}")
     assert latency < 10.0  # about a second here (two shared cores); generous for CI

@@ -83,7 +83,7 @@ def test_only_the_public_api(nb):
     for package, names in used.items():
         assert names <= PUBLIC[package], f"{package}: not public: {names - PUBLIC[package]}"
     assert {"simulate", "verification_ladder", "OAT"} <= used["compare"]
-    assert {"ladder", "modes"} <= used["api"]
+    assert {"ladder", "modes"} <= used["compare"]
 
 
 def test_a_lecture_goals_parts_exercises_summary(nb):

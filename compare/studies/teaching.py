@@ -466,10 +466,12 @@ def _costs(m: dict) -> list[str]:
         "| | analytic ODE | Exudyn MBS |",
         "|---|---|---|",
         f"| lines of code: the model | {lines['analytic model']} (`equations.py`: force laws, "
-        f"EOM, energy) | {lines['mbs model']} (`truck.py`: items, user functions, sensors) |",
+        f"EOM, energy) | {lines['mbs model']} (`truck.py`, `laws.py`, `road_windows.py`: items, "
+        f"force laws as user functions, sensors, road windows) |",
         f"| lines of code: solving and checking | {lines['analytic solver']} (`simulate.py`, "
-        f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`: step-halving "
-        f"check) |",
+        f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`, `settings.py`, "
+        f"`runs.py`, `explicit.py`, `stiff.py`, `error_bars.py`: step-halving check, stiff "
+        f"path) |",
         f"| import (fresh process) | {ca['import']:.2f} s | {cm['import']:.2f} s (exudyn, "
         f"and numba via the shared parameter set) |",
         f"| build | first run {ca['first']:.2f} s (numba loads or compiles its machine code) "
@@ -632,8 +634,10 @@ def step_by_step(notebook: dict) -> tuple[str, list[bytes]]:
     for cell in notebook["cells"]:
         if STEP_TAG not in _tags(cell):
             continue
-        if cell["cell_type"] == "markdown":
-            lines += [_source(cell).replace("## 1. ", "## "), ""]
+        if cell["cell_type"] == "markdown":  # the part's own heading is the page's title
+            text = "\n".join(line for line in _source(cell).splitlines()
+                             if not line.startswith("## 1. "))
+            lines += [text.strip("\n"), ""]
             continue
         lines += ["```python", _source(cell), "```", ""]
         if VARIES_TAG in _tags(cell):
