@@ -170,5 +170,6 @@ def test_moving_a_slider_updates_the_plot_and_the_agreement(server, browser):
     print(f"explorer: v 50 -> {speed:g} km/h, agreement {before:.2e} -> {after:.2e}, "
           f"updated {latency:.2f} s after the mouse was released (the drag took "
           f"{released - start:.2f} s); "
-          f"{browser.execute_script(AGREEMENT, 'details').split('Run times')[-1][:60]}")
+          + re.sub(r"&lt;.*?&gt;|<.*?>", "", browser.execute_script(AGREEMENT, "details")
+                   .split("Run times")[-1]).strip())
     assert latency < 10.0  # about a second here (two shared cores); generous for CI
