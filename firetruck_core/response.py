@@ -107,6 +107,12 @@ class Response:
         -------
         pandas.DataFrame
             Columns u_f, u_r, u_f_dot, u_r_dot, indexed by time (s).
+
+        Example
+        -------
+        >>> r = compare.simulate("analytic")               # doctest: +SKIP
+        >>> round(r.road_input().u_r.iloc[0], 4)           # doctest: +SKIP
+        -0.0179
         """
         import pandas as pd
 
@@ -133,6 +139,12 @@ class Response:
         -------
         pandas.DataFrame
             Columns D_sf, D_sr, D_tf, D_tr, D_sf_dot, D_sr_dot, D_tf_dot, D_tr_dot.
+
+        Example
+        -------
+        >>> r = compare.simulate("mbs")                    # doctest: +SKIP
+        >>> r.deflections().D_sr.abs().max()               # doctest: +SKIP
+        0.0491...
         """
         import pandas as pd
 
@@ -181,6 +193,12 @@ class Response:
         Returns
         -------
         pandas.DataFrame
+
+        Example
+        -------
+        >>> F = compare.simulate("analytic").forces()      # doctest: +SKIP
+        >>> list(F.columns[:4])                            # doctest: +SKIP
+        ['F_sf', 'F_sr', 'F_tf', 'F_tr']
         """
         D, p = self.deflections(), self.params
         out = {}
@@ -210,6 +228,12 @@ class Response:
         -------
         pandas.DataFrame
             Columns x_m_ddot (m/s^2), phi_ddot (rad/s^2), x_f_ddot, x_r_ddot (m/s^2).
+
+        Example
+        -------
+        >>> r = compare.simulate("mbs")                    # doctest: +SKIP
+        >>> bool(abs(r.accelerations().x_m_ddot - r.body_acceleration).max() < 1e-12)  # doctest: +SKIP
+        True
         """
         from .constants import G
 
@@ -243,6 +267,13 @@ class Response:
         pandas.DataFrame
             Columns kinetic, stored, dissipated, road_work, residual, and the power columns
             dissipation_power, road_power (W).
+
+        Example
+        -------
+        >>> fine = OutputGrid(t_end=10.0, dt=0.001)
+        >>> e = compare.simulate("analytic", grid=fine).energy()   # doctest: +SKIP
+        >>> e.residual.abs().max() / e.road_work.abs().max() < 1e-5  # doctest: +SKIP
+        True
         """
         from scipy.integrate import cumulative_simpson
 
