@@ -112,7 +112,7 @@ class Response:
         -------
         >>> r = compare.simulate("analytic")               # doctest: +SKIP
         >>> round(r.road_input().u_r.iloc[0], 4)           # doctest: +SKIP
-        -0.0179
+        -0.0192
         """
         import pandas as pd
 
