@@ -1,11 +1,9 @@
 """Trust every number: a road is its content, files are written whole, sizes are checked,
 empty names are refused (the hostile pass of 2026-12; each test reproduces one finding)."""
 
-import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import compare

@@ -40,9 +40,12 @@ def model_list(text: str) -> tuple:
 
 
 def _usage(call, *args, **kwargs):
-    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line)."""
+    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line); an
+    argument's error names its command-line option."""
     try:
         return call(*args, **kwargs)
+    except api.ArgumentError as exc:
+        raise UsageError(exc.cli()) from None
     except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -60,7 +63,11 @@ def cmd_simulate(args) -> int:
     else:
         print(f"model {response.model} ({response.kinematics} kinematics), "
               f"parameter set {params.name}")
-        if response.ok:
+        if response.uncertain:
+            print(f"RMS of body acceleration: {response.rms:.9g} m/s^2, UNCERTAIN: the "
+                  f"accuracy check did not reach the accuracy asked for (error estimate "
+                  f"{response.error_estimate:.3g})")
+        elif response.ok:
             print(f"RMS of body acceleration: {response.rms:.9g} m/s^2")
         else:
             print(f"FAILED: {response.reason}")
@@ -184,12 +191,14 @@ def run_study(study, args, make_executor):
     if sweep.rejected:
         print(f"warning: {len(sweep.rejected)} row(s) of the store were not trusted and were "
               f"rerun; first: {sweep.rejected[0]}", file=sys.stderr)
-    n_ok = sum(r["status"] == "ok" for r in sweep.rows)
+    counts = sweep.counts
     if not args.quiet:
         print(f"{len(sweep.rows)} of {study.n_runs()} runs in {args.out} "
-              f"({sweep.new} new in {sweep.wall_s:.1f} s): {n_ok} ok, "
-              f"{len(sweep.rows) - n_ok} failed")
-    return (EXIT_OK if n_ok else EXIT_FAILED), result
+              f"({sweep.new} new in {sweep.wall_s:.1f} s): {counts['ok']} ok, "
+              + (f"{counts['uncertain']} uncertain (accuracy check short of the accuracy "
+                 "asked for), " if counts["uncertain"] else "")
+              + f"{counts['failed']} failed")
+    return (EXIT_OK if sweep.results else EXIT_FAILED), result
 
 
 def _summarised(study, args, make_executor) -> int:

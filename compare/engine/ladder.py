@@ -84,17 +84,11 @@ def sample_points(model: UserModel, n: int, seed: int = 0) -> list[dict]:
 
 
 def value(model: UserModel, point: dict) -> Outcome:
-    """The model's outcome; an exception or a value that is no finite number is a failure."""
+    """The model's outcome, checked (`models.evaluate`); an exception is a failure."""
     try:
-        outcome = evaluate(model, point)
+        return evaluate(model, point)
     except Exception as exc:  # the model's own error is the rung's finding, not a crash
         return Outcome.failed(f"{type(exc).__name__}: {exc}")
-    if not isinstance(outcome, Outcome):
-        return Outcome.failed(f"evaluate() returned {type(outcome).__name__}, not an Outcome")
-    if outcome.ok and not (isinstance(outcome.output, (int, float))
-                           and math.isfinite(outcome.output)):
-        return Outcome.failed(f"the output {outcome.output!r} is not a finite number")
-    return outcome
 
 
 def _describe(point: dict, nominal: dict) -> str:

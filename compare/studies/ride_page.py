@@ -145,7 +145,12 @@ def markdown(data: dict) -> str:
                 _g(comfort["max_rel_diff"].get(f"{c}:{v}"), 2) for v in speeds) + " |")
     if data["oat"] is not None:
         lines += _oat_section(data["oat"])
-    failed = [r for r in data["runs"] if r["status"] != "ok"]
+    failed = [r for r in data["runs"] if r["status"] == "failed"]
+    uncertain = [r for r in data["runs"] if r["status"] == "uncertain"]
+    if uncertain:
+        lines += ["", "## Uncertain runs (the accuracy check short of the accuracy asked for)",
+                  ""] + [f"- {r['model']}, class {r['class']}, seed {r['seed']}, {r['v']} km/h: "
+                         f"{r['message']}" for r in uncertain]
     lines += ["", "## Failed runs", ""]
     lines += ([f"- {r['model']}, class {r['class']}, seed {r['seed']}, {r['v']} km/h: "
                f"{r['message']}" for r in failed] or ["None."])
