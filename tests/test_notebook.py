@@ -16,7 +16,7 @@ from nbclient import NotebookClient
 import compare
 import compare.api
 import firetruck_core
-from compare.studies import teaching
+from compare.studies import teaching, teaching_notebook
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -107,7 +107,7 @@ def names_assigned(source: str) -> set[str]:
 
 
 def test_every_exercise_has_a_solution_a_hand_out_cell_and_a_check(nb):
-    solutions = tagged(nb, teaching.SOLUTION_TAG)
+    solutions = tagged(nb, teaching_notebook.SOLUTION_TAG)
     assert len(solutions) == EXERCISES
     for cell in solutions:
         student = cell.metadata.get("student", "")
@@ -118,8 +118,8 @@ def test_every_exercise_has_a_solution_a_hand_out_cell_and_a_check(nb):
         after = nb.cells[nb.cells.index(cell) + 1]
         assert after.cell_type == "code" and "check(" in after.source
         assert "answered(" in after.source  # a hand-out cell not filled in says so
-    hand_out = teaching.student_version(json.loads(NOTEBOOK.read_text(encoding="utf-8")))
-    assert not any("SOLUTION" in teaching._source(c) for c in hand_out["cells"])
+    hand_out = teaching_notebook.student_version(json.loads(NOTEBOOK.read_text(encoding="utf-8")))
+    assert not any("SOLUTION" in teaching_notebook._source(c) for c in hand_out["cells"])
     assert all(c["outputs"] == [] and c["execution_count"] is None
                for c in hand_out["cells"] if c["cell_type"] == "code")
     assert len(hand_out["cells"]) == len(nb.cells)
@@ -135,7 +135,7 @@ def test_hand_out_command_writes_it(tmp_path):
 
 def test_step_by_step_page_is_the_notebooks_part_1():
     notebook = json.loads(NOTEBOOK.read_text(encoding="utf-8"))
-    page, pngs = teaching.step_by_step(notebook)
+    page, pngs = teaching_notebook.step_by_step(notebook)
     assert (DOCS / teaching.STEP_PAGE).read_text(encoding="utf-8") == page, \
         f"docs/{teaching.STEP_PAGE} is stale: run {teaching.COMMAND}"
     for k, png in enumerate(pngs, 1):
