@@ -11,7 +11,7 @@ import json
 import pytest
 
 from compare import cli
-from compare.engine import models
+from compare.engine import user_models
 from compare.engine.plan import model_names
 
 PAIR = "quarter_car.ode:model,quarter_car.mbs:model"
@@ -55,9 +55,10 @@ def test_a_user_model_report_uses_only_what_the_model_declares(pair_store, capsy
     assert "paper" not in out and "kinematics" not in out and "Table 2" not in out
     assert "rms_a_s, m/s^2" in out
     from compare.reports import oat
+    from compare.reports.outputs import unit_of
 
     rep = oat.build(pair_store)
-    assert oat.unit_of("m_s", rep) == "kg" and oat.unit_of("s", rep) == "-"
+    assert unit_of("m_s", rep) == "kg" and unit_of("s", rep) == "-"
     assert json.loads(json.dumps(oat.to_json(rep)))["paper"] is None
 
 
@@ -99,12 +100,12 @@ def test_verify_passes_the_worked_pair_and_fails_the_broken_one(capsys):
     result = json.loads(out)
     assert code == cli.EXIT_OK and result["passed"], result
     names = [r["name"] for r in result["rungs"]]
-    assert names == ["agreement", "self-convergence", "determinism", "self-convergence",
-                     "determinism"]
+    assert names == ["agreement", "series", "self-convergence", "determinism",
+                     "self-convergence", "determinism"]
     code, out, _ = run(["verify", "--model", BROKEN, "--points", "0", "--json"], capsys)
     result = json.loads(out)
     assert code == 1 and not result["passed"]
-    assert [r["name"] for r in result["rungs"] if not r["passed"]] == ["agreement"]
+    assert [r["name"] for r in result["rungs"] if not r["passed"]] == ["agreement", "series"]
 
 
 def test_reference_points_in_closed_form(tmp_path, capsys):
@@ -162,7 +163,18 @@ def test_a_model_that_raises_is_a_failed_run_with_its_reason(tmp_path):
 
 
 def test_a_declared_unit_is_recorded_and_a_bare_function_declares_nothing():
-    declared = models.UserModel.load("quarter_car.mbs:model").record()
+    declared = user_models.UserModel.load("quarter_car.mbs:model").record()
     assert declared["units"]["k_s"] == "N/m^s" and declared["output_unit"] == "m/s^2"
-    assert models.UserModel.load("models_for_tests:linear").record() == {
+    assert user_models.UserModel.load("models_for_tests:linear").record() == {
         "model": "models_for_tests:linear"}
+
+
+def test_a_model_may_return_a_response(tmp_path):
+    """The truck's own Response through a model of yours: the same RMS as the truck's."""
+    import compare
+
+    result = compare.OAT(models="models_for_tests:truck_response", params=["v"],
+                         levels=[80, 100]).run(tmp_path / "s")
+    rows = {r["level_pct"]: r for r in result.report["rows"]}
+    assert rows[100]["status"] == "ok"
+    assert rows[100]["rms"] == compare.simulate("analytic").rms

@@ -9,6 +9,9 @@ from firetruck_core.parameters import ALLOWED_RANGE, NAMES, SPEC_BY_NAME, allowe
 from compare.cli import UsageError, main
 from compare.cli.options import base_parameters
 
+# The sweep examples below (deadline=None) each build and validate a trucks' plan, tens of
+# ms, more on a loaded machine: hypothesis' deadline would time the machine, not the check.
+
 names = st.sampled_from(NAMES)
 # numbers of every kind: NaN, infinities, zero, negative, tiny, huge
 numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
@@ -138,7 +141,7 @@ def expected_levels(text):
     return levels if len(levels) >= 2 else None
 
 
-@settings(max_examples=150)
+@settings(max_examples=150, deadline=None)
 @given(level_texts)
 def test_sweep_levels_are_accepted_exactly_when_valid(text):
     want = expected_levels(text)
@@ -185,7 +188,7 @@ def test_sweep_jobs_out_of_range_exit_2(capsys, jobs):
     assert code == 2 and "--jobs" in err and str(MAX_JOBS) in err and err.count("\n") == 1
 
 
-@settings(max_examples=150, deadline=1000)  # each example builds the trucks' plan twice
+@settings(max_examples=150, deadline=None)
 @given(names, numbers, st.sampled_from([2, 100, 200, 1000, MAX_LEVEL_PCT]))
 def test_sweep_set_is_checked_up_to_the_top_level(name, value, top):
     """--set NAME=VALUE, then NAME swept up to `top` %: every level must be a valid value."""
@@ -204,7 +207,7 @@ toml_values = st.one_of(numbers.map(repr).map(lambda r: {"inf": "inf", "-inf": "
                         st.sampled_from(['"abc"', "true", "[1, 2]", '""', "1979-05-27"]))
 
 
-@settings(max_examples=60)
+@settings(max_examples=60, deadline=None)
 @given(names, toml_values)
 def test_sweep_param_file_values_are_validated(name, literal):
     with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
@@ -219,7 +222,7 @@ def test_sweep_param_file_values_are_validated(name, literal):
         os.unlink(f.name)
 
 
-@settings(max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture], deadline=None)
 @given(st.sampled_from(["--max-steps", "--max-wall-s", "--hard-wall-s", "--rtol",
                         "--rms-t-start"]),
        st.one_of(numbers.map(repr), junk))

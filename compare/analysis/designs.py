@@ -47,7 +47,7 @@ left out and counted, and the indices come from the complete groups (fewer of th
 wider intervals), never from filled-in numbers.
 
 Errors about a study's arguments are `ArgumentError`s: `str()` names the Python
-argument (`bounds`), `.cli` the command line's option (`--bounds`).
+argument (``bounds``), `cli()` the command line's option (``--bounds``).
 """
 
 from __future__ import annotations
@@ -58,7 +58,6 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
 
 import numpy as np
 
@@ -113,47 +112,40 @@ class OAT:
         return len(self.params) * len(self.levels)
 
 
-# -- arguments, in the caller's words ----------------------------------------------------
+_NO_VALUE = object()
+
 
 class ArgumentError(ValueError):
-    """A bad argument of a study: `str()` names the Python argument (``bounds``), `cli` the
-    command line's option (``--bounds``) in the same sentence."""
+    """A bad value of one argument of a study, named as Python names it.
 
-    def __init__(self, python: str, cli: str | None = None):
-        super().__init__(python)
-        self.cli = python if cli is None else cli
+    `argument`: the name (params, levels, bounds, range, trajectories, samples, seed,
+    method); `problem`: what is wrong; `value`: the value given, where the message shows
+    it. ``str()`` is ``"ARGUMENT=VALUE: PROBLEM"`` (``"ARGUMENT: PROBLEM"`` without a
+    value), in Python's terms; `cli()` the same in the command line's (``--ARGUMENT
+    VALUE: PROBLEM``).
 
+    Example
+    -------
+    >>> str(ArgumentError("seed", "need a whole number from 0 to 9", -1))
+    'seed=-1: need a whole number from 0 to 9'
+    >>> ArgumentError("seed", "need a whole number from 0 to 9", -1).cli()
+    '--seed -1: need a whole number from 0 to 9'
+    """
 
-class Spelled(NamedTuple):
-    """A piece of a message that reads differently in Python and on the command line."""
+    def __init__(self, argument: str, problem: str, value=_NO_VALUE):
+        self.argument, self.problem, self.value = argument, problem, value
+        given = value is not _NO_VALUE
+        super().__init__(f"{argument}={value!r}: {problem}" if given
+                         else f"{argument}: {problem}")
 
-    python: str
-    cli: str
+    def cli(self, option: str | None = None) -> str:
+        """The message naming the command line's option (default ``--ARGUMENT``)."""
+        option = option or f"--{self.argument}"
+        value = "" if self.value is _NO_VALUE else f" {self.value}"
+        return f"{option}{value}: {self.problem}"
 
-
-ARGUMENTS = ("params", "bounds", "range", "samples", "trajectories", "seed", "method",
-             "groups", "problem")
-PYTHON_NAMES = {a: a for a in ARGUMENTS}
-CLI_NAMES = {a: f"--{a}" for a in ARGUMENTS}
-
-
-def argument_error(template: str, **values) -> ArgumentError:
-    """An ArgumentError from `template`, whose fields are the arguments' names ({bounds},
-    {samples}, ...: spelled for each side) and `values` (a `Spelled` value per side)."""
-    def fill(names: dict, side: int) -> str:
-        return template.format(**names, **{k: v[side] if isinstance(v, Spelled) else v
-                                           for k, v in values.items()})
-
-    return ArgumentError(fill(PYTHON_NAMES, 0), fill(CLI_NAMES, 1))
-
-
-def cli_message(exc: BaseException) -> str:
-    """The message of `exc` as the command line says it."""
-    return getattr(exc, "cli", None) or str(exc)
-
-
-def _bounds_text(name: str, low: float, high: float) -> Spelled:
-    return Spelled(f"bounds[{name!r}] = ({low:g}, {high:g})", f"--bounds {name}={low:g}:{high:g}")
+    def __reduce__(self):
+        return type(self), (self.argument, self.problem, self.value)
 
 
 # -- the problem of a global design ------------------------------------------------------
@@ -170,13 +162,14 @@ class Problem:
 
     def __post_init__(self):
         if not self.names:
-            raise argument_error("a global design needs at least one parameter ({params})")
+            raise ArgumentError("params", "a global design needs at least one parameter")
         if len(self.names) != len(self.bounds):
-            raise ValueError(f"{len(self.names)} parameters but {len(self.bounds)} bounds")
+            raise ArgumentError("bounds", f"{len(self.names)} parameters but "
+                                          f"{len(self.bounds)} bounds")
         for name, (low, high) in zip(self.names, self.bounds):
             if not (math.isfinite(low) and math.isfinite(high) and low < high):
-                raise ValueError(f"parameter {name!r}: bounds {low:g}:{high:g} must be finite "
-                                 "with LOW < HIGH")
+                raise ArgumentError("bounds", f"parameter {name!r}: ({low:g}, {high:g}) must "
+                                              "be finite with low < high")
         if self.groups is not None:
             _check_groups(self.names, self.groups)
 
@@ -207,38 +200,34 @@ class Problem:
         allowed range; the ranges are intervals, so every point between is allowed too.
         """
         bounds = dict(bounds or {})
-        unknown = sorted(set(bounds) - set(names))
+        unknown = sorted(set(bounds) - set(names), key=str)
         if unknown:
-            raise argument_error("{bounds} {name}: not one of the parameters varied ({varied})",
-                                 name=Spelled(repr(unknown[0]), unknown[0]),
-                                 varied=", ".join(names))
+            raise ArgumentError("bounds", f"{unknown[0]!r} is not one of the parameters varied "
+                                          f"({', '.join(names)})")
+        range_pct = _pair("range", range_pct)
         out = []
         for name in names:
             if name in bounds:
-                low, high = _pair(name, bounds[name])
-                given = _bounds_text(name, low, high)
+                low, high = _pair("bounds", bounds[name], name)
+                argument, given = "bounds", f"({low:g}, {high:g})"
             else:
                 p0 = base[name]
                 if p0 == 0:
-                    raise argument_error(
-                        "parameter {name!r} has base value 0, so a range in percent of it is "
-                        "empty: give {example}", name=name,
-                        example=Spelled(f"bounds={{{name!r}: (LOW, HIGH)}}",
-                                        f"--bounds {name}=LOW:HIGH"))
+                    raise ArgumentError("bounds", f"parameter {name!r} has base value 0, so a "
+                                                  "range in percent of it is empty: give its "
+                                                  "bounds")
                 low, high = sorted((range_pct[0] / 100 * p0, range_pct[1] / 100 * p0))
-                given = Spelled(f"range ({range_pct[0]:g}, {range_pct[1]:g}) (base {p0:g})",
-                                f"--range {range_pct[0]:g}:{range_pct[1]:g} (base {p0:g})")
+                argument = "range"
+                given = f"({range_pct[0]:g}, {range_pct[1]:g}) % of the base {p0:g}"
             if not low < high:
-                raise argument_error("parameter {name!r}: {given} gives LOW {low:g} >= "
-                                     "HIGH {high:g}; need LOW < HIGH", name=name, given=given,
-                                     low=low, high=high)
+                raise ArgumentError(argument, f"parameter {name!r}: {given} gives low {low:g} "
+                                              f">= high {high:g}; need low < high")
             if validate is not None:
                 for end in (low, high):
                     try:
                         validate(name, end)
                     except ValueError as exc:
-                        raise argument_error("{exc}; from {given}", exc=str(exc),
-                                             given=given) from None
+                        raise ArgumentError(argument, f"{exc} (from {given})") from None
             out.append((float(low), float(high)))
         return cls(tuple(names), tuple(out), assign_groups(tuple(names), groups))
 
@@ -256,32 +245,38 @@ class Problem:
         return out
 
 
-def _pair(name: str, value) -> tuple[float, float]:
-    """A (low, high) pair of `bounds`, or an ArgumentError naming the parameter."""
+def _pair(argument: str, value, name: str | None = None) -> tuple[float, float]:
+    """(low, high) from a pair of finite real numbers; ArgumentError naming `argument` (and
+    the parameter) otherwise."""
+    where = f"parameter {name!r}: " if name is not None else ""
     try:
         low, high = value
-        return float(low), float(high)
     except (TypeError, ValueError):
-        raise argument_error("{bounds}[{name!r}] = {value!r}: expected a pair (LOW, HIGH)",
-                             name=name, value=value) from None
+        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
+                                      "numbers") from None
+    if not all(isinstance(x, (int, float, np.integer, np.floating))
+               and not isinstance(x, bool) and math.isfinite(x) for x in (low, high)):
+        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
+                                      "finite numbers")
+    return float(low), float(high)
 
 
 def _check_groups(names: tuple[str, ...], groups: tuple[str, ...]) -> None:
     if len(groups) != len(names):
-        raise argument_error("{groups}: {n} group names for {d} parameters (SALib's groups "
-                             "give the group of each parameter)", n=len(groups), d=len(names))
+        raise ArgumentError("groups", f"{len(groups)} group names for {len(names)} parameters "
+                                      "(SALib's groups give the group of each parameter)")
     for g in groups:
         if not isinstance(g, str) or not g.strip() or g != g.strip() or "," in g:
-            raise argument_error("{groups}: group name {g!r} must be a non-empty name without "
-                                 "blanks at its ends or commas", g=g)
+            raise ArgumentError("groups", f"group name {g!r} must be a non-empty name "
+                                          "without blanks at its ends or commas")
     if len(set(groups)) < 2:
-        raise argument_error("{groups}: one group of every parameter varied is no grouping "
-                             "(SALib needs two or more groups)")
+        raise ArgumentError("groups", "one group of every parameter varied is no grouping "
+                                      "(SALib needs two or more groups)")
     for g in set(groups):
         if g in names and groups[names.index(g)] != g:
-            raise argument_error("{groups}: group {g!r} has the name of parameter {g!r}, which "
-                                 "is in group {other!r}: rename the group", g=g,
-                                 other=groups[names.index(g)])
+            raise ArgumentError("groups", f"group {g!r} has the name of parameter {g!r}, "
+                                          f"which is in group {groups[names.index(g)]!r}: "
+                                          "rename the group")
 
 
 def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
@@ -295,26 +290,24 @@ def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
         of = {}
         for g, members in groups.items():
             if isinstance(members, str):
-                raise argument_error("{groups}[{g!r}] is a string; give a list of parameter "
-                                     "names", g=g)
+                raise ArgumentError("groups", f"group {g!r} is a string; give a list of "
+                                              "parameter names")
             members = list(members)
             if not members:
-                raise argument_error("{groups}: group {g!r} has no parameters", g=g)
+                raise ArgumentError("groups", f"group {g!r} has no parameters")
             for p in members:
                 if p not in names:
-                    raise argument_error("{groups}: {p!r} of group {g!r} is not one of the "
-                                         "parameters varied ({varied})", p=p, g=g,
-                                         varied=", ".join(names))
+                    raise ArgumentError("groups", f"{p!r} of group {g!r} is not one of the "
+                                                  f"parameters varied ({', '.join(names)})")
                 if p in of:
-                    raise argument_error("{groups}: parameter {p!r} is in group {a!r} and in "
-                                         "group {b!r}; a parameter is in one group", p=p,
-                                         a=of[p], b=g)
+                    raise ArgumentError("groups", f"parameter {p!r} is in group {of[p]!r} and "
+                                                  f"in group {g!r}; a parameter is in one group")
                 of[p] = g
         out = tuple(of.get(n, n) for n in names)
     elif isinstance(groups, (str, bytes)) or not isinstance(groups, Sequence):
-        raise argument_error("{groups}: expected a mapping group -> parameters or SALib's "
-                             "list of a group per parameter; got {kind}",
-                             kind=type(groups).__name__)
+        raise ArgumentError("groups", "expected a mapping group -> parameters or SALib's "
+                                      f"list of a group per parameter; got "
+                                      f"{type(groups).__name__}")
     else:
         out = tuple(groups)
     if list(out) == list(names):
@@ -440,8 +433,7 @@ def _complete(outputs, group: int) -> np.ndarray:
 
 def _check_count(what: str, n, low: int, high: int) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not low <= n <= high:
-        raise argument_error(f"{{{what}}} {{n!r}}: need a whole number from {low} to {high}",
-                             n=n)
+        raise ArgumentError(what, f"need a whole number from {low} to {high}", n)
     return int(n)
 
 
@@ -576,7 +568,7 @@ class Morris(_Global):
     def __post_init__(self):
         d = len(self.labels)
         _check_count("trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
-        _check_count("Morris levels", self.num_levels, 2, 1000)
+        _check_count("num_levels", self.num_levels, 2, 1000)
         _check_count("seed", self.seed, 0, 2**32 - 1)
 
     def _sample(self) -> np.ndarray:
@@ -618,9 +610,8 @@ class Morris(_Global):
 def _power_of_2(n: int, what: str = "samples") -> None:
     if n & (n - 1):
         below = 1 << (n.bit_length() - 1)
-        raise argument_error(f"{{{what}}} {{n}}: the Sobol' sequence keeps its balance only "
-                             "for a power of 2 (e.g. {below} or {above})", n=n, below=below,
-                             above=2 * below)
+        raise ArgumentError(what, "the Sobol' sequence keeps its balance only for a power "
+                                  f"of 2 (e.g. {below} or {2 * below})", n)
 
 
 @dataclass(frozen=True)
@@ -685,8 +676,8 @@ class Sobol(_Global):
 
 def _no_groups(problem: Problem, method: str) -> None:
     if problem.groups:
-        raise argument_error("{groups}: SALib's {name} takes no groups; Morris and Sobol' "
-                             "do", name=method)
+        raise ArgumentError("groups", f"SALib's {method} takes no groups; Morris and Sobol' "
+                                      "do")
 
 
 @dataclass(frozen=True)
@@ -712,8 +703,8 @@ class FAST(_Global):
         low = 4 * self.M**2 + 1
         n = _check_count("samples", self.n, 2, MAX_RUNS // d)
         if n < low:
-            raise argument_error("{samples} {n}: eFAST needs N > 4 M^2 = {m} (M = {M} "
-                                 "harmonics), e.g. {low}", n=n, m=low - 1, M=self.M, low=low)
+            raise ArgumentError("samples", f"eFAST needs N > 4 M^2 = {low - 1} (M = {self.M} "
+                                           f"harmonics), e.g. {low}", n)
         _check_count("seed", self.seed, 0, 2**32 - 1)
 
     def _sample(self) -> np.ndarray:

@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from firetruck_core.response import WITH_RESULT
+
 from compare.analysis import designs
 from compare.analysis.sensitivity import analyze as oat_analyze
 from compare.analysis.sensitivity import outputs_by_run
@@ -48,7 +50,7 @@ def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarra
     design = designs.from_record(record["design"])
     y = np.full(design.size(), np.nan)
     for r in rows:
-        if r["model"] == model and r["status"] == "ok":
+        if r["model"] == model and r["status"] in WITH_RESULT:
             y[int(r["sample"])] = r[column]
     return y
 
@@ -64,7 +66,9 @@ def analyze(record: dict, rows, column: str = "output") -> dict:
         result = design.analyze(y)
         result["convergence"] = (design.convergence(y, result) if result["indices"]
                                  else None)
-        result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] != "ok")
+        result["failed"] = sum(1 for r in rows if r["model"] == m and r["status"] == "failed")
+        result["uncertain"] = sum(1 for r in rows if r["model"] == m
+                                  and r["status"] == "uncertain")
         result["missing"] = design.size() - sum(1 for r in rows if r["model"] == m)
         out[m] = result
     return out

@@ -40,11 +40,14 @@ def model_list(text: str) -> tuple:
 
 
 def _usage(call, *args, **kwargs):
-    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line)."""
+    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line); an
+    argument's error names its command-line option."""
     try:
         return call(*args, **kwargs)
+    except api.ArgumentError as exc:
+        raise UsageError(exc.cli()) from None
     except (ValueError, TypeError) as exc:
-        raise UsageError(api.cli_message(exc)) from None
+        raise UsageError(str(exc)) from None
 
 
 def cmd_simulate(args) -> int:
@@ -60,7 +63,11 @@ def cmd_simulate(args) -> int:
     else:
         print(f"model {response.model} ({response.kinematics} kinematics), "
               f"parameter set {params.name}")
-        if response.ok:
+        if response.uncertain:
+            print(f"RMS of body acceleration: {response.rms:.9g} m/s^2, UNCERTAIN: the "
+                  f"accuracy check did not reach the accuracy asked for (error estimate "
+                  f"{response.error_estimate:.3g})")
+        elif response.ok:
             print(f"RMS of body acceleration: {response.rms:.9g} m/s^2")
         else:
             print(f"FAILED: {response.reason}")
@@ -190,18 +197,26 @@ def run_study(study, args, make_executor):
     if sweep.rejected:
         print(f"warning: {len(sweep.rejected)} row(s) of the store were not trusted and were "
               f"rerun; first: {sweep.rejected[0]}", file=sys.stderr)
-    n_ok = sum(r["status"] == "ok" for r in sweep.rows)
+    counts = sweep.counts
     if not args.quiet:
         print(f"{len(sweep.rows)} of {study.n_runs()} runs in {args.out} "
-              f"({sweep.new} new in {sweep.wall_s:.1f} s): {n_ok} ok, "
-              f"{len(sweep.rows) - n_ok} failed")
-    return (EXIT_OK if n_ok else EXIT_FAILED), result
+              f"({sweep.new} new in {sweep.wall_s:.1f} s): {counts['ok']} ok, "
+              + (f"{counts['uncertain']} uncertain (accuracy check short of the accuracy "
+                 "asked for), " if counts["uncertain"] else "")
+              + f"{counts['failed']} failed")
+    return (EXIT_OK if sweep.results else EXIT_FAILED), result
 
 
 def _summarised(study, args, make_executor) -> int:
     code, result = run_study(study, args, make_executor)
     if code == EXIT_OK and not args.quiet:
-        print(_usage(result.summary))
+        try:
+            print(_usage(result.summary))
+        except KeyboardInterrupt:  # after the last save: every run is in the store
+            print(f"interrupted after the sweep finished: all {len(result.sweep.rows)} runs "
+                  f"are saved in {args.out}; the summary was not printed (python -m compare "
+                  f"report {args.out})", file=sys.stderr)
+            return EXIT_INTERRUPTED
     return code
 
 
@@ -241,34 +256,74 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def _output_directory(text: str, option: str = "--out") -> Path:
+    """An output directory to create (or reuse): UsageError (exit 2) if it is empty, or if
+    it or a directory above it is a file. What cannot be created or written is the study's
+    WriteError (exit 3)."""
+    path = Path(opt.directory(text, option))
+    for p in (path, *path.parents):
+        if p.is_dir():
+            break
+        if p.exists() or p.is_symlink():
+            where = "" if p == path else f" ({p} is a file)"
+            raise UsageError(f"{option} {text}: not a directory{where}")
+    return path
+
+
 def cmd_ride(args) -> int:
-    """The ride-comfort page (compare.studies.ride): options checked before the first run."""
-    out = Path(opt.directory(args.out, "--out"))
+    """The ride-comfort page (compare.studies.ride): every option checked, and the run
+    count said, before the first run; an interrupt keeps the finished runs in the stores."""
+    out = _output_directory(args.out)
     classes = opt.road_classes(args.classes)
     speeds = opt.speeds(args.speeds)
+    if speeds[-1] > ride.MAX_SPEED:
+        raise UsageError(f"--speeds {args.speeds}: at most {ride.MAX_SPEED} km/h")
     if not 1 <= args.seeds <= ride.MAX_SEEDS:
-        raise UsageError(f"--seeds {args.seeds}: need at least 1 and at most {ride.MAX_SEEDS} random profiles "
-                         "per class")
+        raise UsageError(f"--seeds {args.seeds}: need at least 1 and at most {ride.MAX_SEEDS} "
+                         "random profiles per class")
     oat_levels = opt.levels(args.oat_levels, "--oat-levels")
     _usage(api.executor_factory, args.jobs)
     try:
-        path = ride.write_page(out, api.MODEL_CHOICES[args.model], classes, speeds, args.seeds,
-                               None if args.oat_model == "none" else args.oat_model,
-                               oat_levels, args.jobs, not args.quiet, _command_line(args))
+        study = ride.Ride(api.MODEL_CHOICES[args.model], classes, speeds, args.seeds,
+                          None if args.oat_model == "none" else args.oat_model, oat_levels)
+    except ValueError as exc:
+        raise UsageError(f"ride: {exc}") from None
+    if not args.quiet:
+        print(study.cost(), flush=True)
+    try:  # before any run: the directories, and a store that holds another study
+        study.prepare(out)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
+    except api.StoreError as exc:
+        raise UsageError(str(exc)) from None
+    previous = interrupts.install()
+    try:
+        path = ride.write_page(out, jobs=args.jobs, progress=not args.quiet,
+                               command=_command_line(args), study=study)
+    except api.WriteError as exc:  # (a store's too: StoreWriteError)
+        print(f"error: {exc}; finished runs are kept in {out}; rerun the same command to "
+              "resume", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    except (api.StoreError, api.ExecutorUnavailable) as exc:  # another study, locked
+        raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are saved in {out}; rerun the same command to "
               "resume", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenExecutor as exc:
+        print(f"error: the worker pool broke ({exc}); finished runs are saved in {out}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        interrupts.restore(previous)
     if not args.quiet:
         print(f"ride-comfort page written to {path}")
     return EXIT_OK
 
 
 def cmd_calibrate(args) -> int:
-    opt.directory(args.out, "--out")
+    out = _output_directory(args.out)
     try:
         points = calibrate.grid_points(
             calibrate.parse_floats(args.amplitudes, "A"),
@@ -282,17 +337,30 @@ def cmd_calibrate(args) -> int:
             api.parameters({"A": pt.A, "lambda": pt.lambda_, "v": pt.v})
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    try:
-        calibrate.calibrate(Path(args.out), points, args.pairs_every, args.max_steps,
-                            progress=not args.quiet)
-    except KeyboardInterrupt:
-        print(f"interrupted: finished points are kept in {args.out}/points; "
-              "rerun the same command to resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    try:  # before any run: DIR/points, and a file there that is not a point
+        calibrate.prepare(out, points, args.pairs_every)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
-    print((Path(args.out) / "calibration.md").read_text())
+    except calibrate.DamagedPoint as exc:
+        raise UsageError(str(exc)) from None
+    previous = interrupts.install()
+    try:
+        calibrate.calibrate(out, points, args.pairs_every, args.max_steps,
+                            progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished points are kept in {out / calibrate.POINTS}; "
+              "rerun the same command to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except api.WriteError as exc:
+        print(f"error: {exc}; finished points are kept in {out / calibrate.POINTS}; rerun "
+              "the same command to resume", file=sys.stderr)
+        return EXIT_STORE_WRITE
+    except calibrate.DamagedPoint as exc:  # damaged since prepare: another process
+        raise UsageError(str(exc)) from None
+    finally:
+        interrupts.restore(previous)
+    print(calibrate.page(out))
     return EXIT_OK
 
 
@@ -301,7 +369,9 @@ def cmd_report(args) -> int:
     if args.against is not None:
         return report_against(args)
     try:
-        written = api.write_report(args.directory, args.output, args.oat)
+        if not (math.isfinite(args.dpi) and 10 <= args.dpi <= 1200):
+            raise UsageError(f"--dpi {args.dpi:g}: need 10 to 1200")
+        written = api.write_report(args.directory, args.output, args.oat, dpi=args.dpi)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE
@@ -435,10 +505,27 @@ def cmd_animate(args) -> int:
     return EXIT_OK
 
 
+def cmd_explore(args) -> int:
+    from compare.studies import explore  # Panel and Bokeh only when exploring
+
+    if not 0 < args.port < 65536:
+        raise UsageError(f"--port {args.port}: a port is 1-65535")
+    try:
+        explore.serve(args.port, show=args.show)
+    except RuntimeError as exc:  # Panel is not installed
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as exc:
+        print(f"error: cannot serve on 127.0.0.1:{args.port}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 HANDLERS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "gsa": cmd_gsa,
             "reproduce": cmd_reproduce, "ride": cmd_ride, "calibrate": cmd_calibrate,
             "road": cmd_road, "report": cmd_report, "verify": cmd_verify, "modes": cmd_modes,
-            "animate": cmd_animate}
+            "animate": cmd_animate, "explore": cmd_explore}
 
 
 def build_parser():

@@ -6,6 +6,9 @@ own five rungs, compare.engine.verify). Each rung is a `verify.Rung`:
   agreement         B against A, the reference: at the nominal point and at a seeded Latin
                     hypercube sample across the parameters' ranges (50-150 % of nominal);
                     the worst relative difference and where it is
+  series            where both give a time series (`response(point) -> (t, y)`): the
+                    largest difference of the series at those points, relative to the
+                    reference's peak
   self-convergence  a model that declares `accuracy` and `with_accuracy(a)`: the output
                     moves by no more than its own error estimate (or the ladder's `rtol`)
                     when the accuracy is tightened tenfold
@@ -24,11 +27,19 @@ import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
+
+import numpy as np
 
 
 from firetruck_core.files import read_text
 
-from compare.engine.models import Outcome, UserModel, evaluate
+from firetruck_core.parameters import ParameterSet, as_parameter_set
+
+from compare.engine import verify
+from compare.engine.models import Outcome, evaluate
+from compare.engine.user_models import UserModel, as_user_model, resolve
+from compare.engine.plan import model_names
 from compare.engine.verify import Rung
 
 AGREEMENT_RTOL = 1e-4  # relative: a pair that is the same system solved well agrees far better
@@ -74,17 +85,11 @@ def sample_points(model: UserModel, n: int, seed: int = 0) -> list[dict]:
 
 
 def value(model: UserModel, point: dict) -> Outcome:
-    """The model's outcome; an exception or a value that is no finite number is a failure."""
+    """The model's outcome, checked (`models.evaluate`); an exception is a failure."""
     try:
-        outcome = evaluate(model, point)
+        return evaluate(model, point)
     except Exception as exc:  # the model's own error is the rung's finding, not a crash
         return Outcome.failed(f"{type(exc).__name__}: {exc}")
-    if not isinstance(outcome, Outcome):
-        return Outcome.failed(f"evaluate() returned {type(outcome).__name__}, not an Outcome")
-    if outcome.ok and not (isinstance(outcome.output, (int, float))
-                           and math.isfinite(outcome.output)):
-        return Outcome.failed(f"the output {outcome.output!r} is not a finite number")
-    return outcome
 
 
 def _describe(point: dict, nominal: dict) -> str:
@@ -118,6 +123,51 @@ def rung_agreement(reference: UserModel, other: UserModel, points: list[dict],
                 wall_s=time.perf_counter() - start)
 
 
+# Of the reference's peak |y|. A sample-by-sample difference is far more sensitive than the
+# RMS: the quarter car's RK44 MBS at h = 1 ms is off its ODE by 5.6e-4 of the peak where a
+# damper exponent below 1 has an infinite slope at zero (its RMS by 8e-8); 2 % of the
+# sprung mass moves the series by about 3e-2.
+SERIES_RTOL = 1e-3
+
+
+def _series(model: UserModel, point: dict):
+    """The model's time series at `point` ((t, y) from its `response`), or None."""
+    response = getattr(model.target, "response", None)
+    if response is None:
+        return None
+    try:
+        t, y = response(dict(point))
+        return np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    except Exception:  # a failed run: the agreement rung reports it
+        return None
+
+
+def rung_series(reference: UserModel, other: UserModel, points: list[dict],
+                rtol: float = SERIES_RTOL) -> Rung | None:
+    """Where both models give a time series (`response(point) -> (t, y)`): the largest
+    difference of the two series at any sample, over `points`, relative to the reference's
+    peak |y|; None if either gives none."""
+    if _series(reference, points[0]) is None or _series(other, points[0]) is None:
+        return None
+    start = time.perf_counter()
+    worst, where = -1.0, None
+    for point in points:
+        a, b = _series(reference, point), _series(other, point)
+        if a is None or b is None or a[0].shape != b[0].shape or not np.allclose(a[0], b[0]):
+            return Rung("series", math.nan, rtol, False,
+                        f"at {_describe(point, reference.parameters)}: a run failed or the two "
+                        "series are not on the same time grid",
+                        wall_s=time.perf_counter() - start)
+        peak = float(np.max(np.abs(a[1]))) or 1.0
+        d = float(np.max(np.abs(b[1] - a[1]))) / peak
+        if d > worst:
+            worst, where = d, point
+    return Rung("series", worst, rtol, worst <= rtol,
+                f"{other.name} against {reference.name}: largest |difference| of the series "
+                f"over the reference's peak, at {len(points)} points; worst at "
+                f"{_describe(where, reference.parameters)}", wall_s=time.perf_counter() - start)
+
+
 def rung_self_convergence(model: UserModel, rtol: float = SELF_RTOL) -> Rung | None:
     """The output at nominal with the accuracy tightened tenfold; None if the model declares
     no accuracy setting."""
@@ -144,7 +194,8 @@ def rung_self_convergence(model: UserModel, rtol: float = SELF_RTOL) -> Rung | N
 
 DETERMINISM = """
 import json, sys
-from compare.engine.models import UserModel, evaluate
+from compare.engine.models import evaluate
+from compare.engine.user_models import UserModel
 model = UserModel.load(sys.argv[1])
 outcome = evaluate(model, json.loads(sys.argv[2]))
 print(json.dumps({"ok": outcome.ok, "output": repr(outcome.output), "reason": outcome.reason}))
@@ -264,7 +315,11 @@ def run_ladder(models: list[UserModel], *, points: int = 8, seed: int = 0,
     rungs = []
     if len(models) > 1:
         sample = sample_points(models[0], points, seed)
-        rungs += [rung_agreement(models[0], m, sample, agreement_rtol) for m in models[1:]]
+        for m in models[1:]:
+            rungs.append(rung_agreement(models[0], m, sample, agreement_rtol))
+            series = rung_series(models[0], m, sample)
+            if series is not None:
+                rungs.append(series)
     references = {m.name: read_reference(reference, m) for m in models} if reference else {}
     for m in models:
         for rung in (rung_self_convergence(m), rung_determinism(m)):
@@ -283,4 +338,147 @@ def to_json(models: list[UserModel], rungs: list[Rung], wall_s: float) -> dict:
             "wall_s": wall_s, "rungs": [jsonable(r, null_nonfinite) for r in rungs]}
 
 
-__all__ = ["AGREEMENT_RTOL", "read_reference", "run_ladder", "sample_points", "to_json"]
+
+
+@dataclass
+class Ladder:
+    """The verification ladder's outcome on one model, or on a reference and others.
+
+    Attributes
+    ----------
+    models : list
+        The models under test (`verify.Model` records for a truck's own ladder, UserModel
+        objects for the general one).
+    params : ParameterSet or None
+        The trucks' point (None for models of yours: their nominal point and a sample).
+    rungs : list of verify.Rung
+        One record per rung (name, measured, tolerance, passed, detail).
+    wall_s : float
+        The ladder's run time.
+
+    Example
+    -------
+    >>> result = verify_models("analytic")   # doctest: +SKIP
+    >>> result.passed, [r.name for r in result.rungs]   # doctest: +SKIP
+    """
+
+    models: list
+    params: ParameterSet | None
+    rungs: list
+    wall_s: float
+
+    @property
+    def model(self):
+        """The (last) model under test.
+
+        Returns
+        -------
+        verify.Model or UserModel
+        """
+        return self.models[-1]
+
+    @property
+    def passed(self) -> bool:
+        """Whether every rung passed.
+
+        Returns
+        -------
+        bool
+        """
+        return all(r.passed for r in self.rungs)
+
+    def to_json(self) -> dict:
+        """The ladder as one JSON object.
+
+        Returns
+        -------
+        dict
+            What ``verify --json`` prints.
+        """
+        if self.params is None:
+            return to_json(self.models, self.rungs, self.wall_s)
+        return verify.to_json(self.model, self.params, self.rungs, self.wall_s)
+
+    def to_pandas(self):
+        """The rungs as a table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per rung: rung, passed, measured, criterion, tolerance, detail.
+        """
+        import pandas as pd
+
+        return pd.DataFrame([{"rung": r.name, "passed": r.passed, "measured": r.measured,
+                              "criterion": r.criterion, "tolerance": r.tolerance,
+                              "detail": r.detail} for r in self.rungs])
+
+
+def verify_models(model: str = "mbs", params=None, *, reference: str | None = None,
+           points: int = 8, seed: int = 0,
+           agreement_rtol: float | None = None) -> Ladder:
+    """Run the verification ladder on a truck, or on any model or pair.
+
+    Parameters
+    ----------
+    model : str or sequence
+        ``"analytic"``, ``"mbs"`` (each truck's five rungs against independent truths:
+        closed form, energy, convergence, the other model, small angle), ``"both"`` (the
+        MBS's rungs, its agreement rung against the ODE), or models of yours
+        (``"MODULE:NAME[,MODULE:NAME]"``, objects): agreement with the first at the nominal
+        point and a seeded sample, self-convergence, determinism, reference points.
+    params : ParameterSet, mapping or None
+        The trucks' point (as for `parameters`); it needs a road (A > 0).
+    reference : str, optional
+        A CSV of reference points (parameter columns, `expected`, `tolerance`), models of
+        yours only.
+    points, seed : int
+        The agreement rung's sample: `points` beside the nominal one, from `seed`.
+    agreement_rtol : float, optional
+        The agreement rung's tolerance (relative; default `AGREEMENT_RTOL`).
+
+    Returns
+    -------
+    Ladder
+
+    Example
+    -------
+    >>> verify_models("quarter_car.ode:model,quarter_car.mbs:model").passed   # doctest: +SKIP
+    True
+    """
+    names = model_names(model)
+    if all(isinstance(m, str) and m in verify.MODELS for m in names) and reference is None:
+        return _trucks_ladder(model, names, params)
+    if params is not None:
+        raise ValueError("params is the trucks' point; a model of yours is verified at its "
+                         "nominal point and a sample around it")
+    if isinstance(points, bool) or not isinstance(points, int) or points < 0:
+        raise ValueError(f"points must be a whole number >= 0; got {points!r}")
+    objects = [as_user_model(resolve(m)) for m in names]
+    start = time.perf_counter()
+    rungs = run_ladder(
+        objects, points=points, seed=seed, reference=reference,
+        agreement_rtol=AGREEMENT_RTOL if agreement_rtol is None
+        else agreement_rtol)
+    if not rungs:
+        raise ValueError(f"model {model!r}: no rung applies (give a second model to agree "
+                         "with, a reference file, or a model with an accuracy setting or a "
+                         "MODULE:NAME)")
+    return Ladder(objects, None, rungs, time.perf_counter() - start)
+
+
+def _trucks_ladder(model, names: tuple, params) -> Ladder:
+    """A truck's five rungs (`verify.run_ladder`): on the one truck named, or on the MBS of
+    "both" (its agreement rung against the ODE)."""
+    under_test = names[1:] or names[:1]
+    if len(under_test) != 1:
+        raise ValueError(f"model {model!r}: the trucks' ladder runs on one truck (or "
+                         "both: the MBS against the ODE)")
+    params = as_parameter_set(params)
+    if params.A == 0:
+        raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
+                         "compare")
+    truck = verify.MODELS[under_test[0]]()
+    start = time.perf_counter()
+    rungs = verify.run_ladder(truck, params)
+    return Ladder([truck], params, rungs, time.perf_counter() - start)

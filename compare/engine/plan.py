@@ -18,6 +18,7 @@ is given as a truck name, "MODULE:NAME", or a model object (`compare.models`).
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -27,8 +28,8 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
 from compare import store
 from compare.analysis import designs
-from compare.analysis.designs import MAX_LEVEL_PCT, argument_error
-from compare.engine import models
+from compare.analysis.designs import MAX_LEVEL_PCT, ArgumentError
+from compare.engine import models, user_models
 from firetruck_core.jsonio import jsonable
 
 SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
@@ -83,18 +84,46 @@ def parse_levels(text: str) -> tuple[int, ...]:
 
 
 def check_param_names(names, known=NAMES, model: str | None = None) -> tuple[str, ...]:
-    """The names as a tuple, or ValueError naming an unknown or repeated one."""
-    names = tuple(names)
+    """The names as a tuple, or ArgumentError (params) naming an unknown or repeated one."""
+    if isinstance(names, str):
+        raise ArgumentError("params", f"a string; give a sequence of names, e.g. [{names!r}]",
+                            names)
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise ArgumentError("params", "not a sequence of parameter names", names) from None
     if not names:
-        raise argument_error("{params} needs at least one parameter name")
+        raise ArgumentError("params", "give at least one parameter name")
     for n in names:
         if n not in known:
             of = f" of model {model!r}" if model else ""
-            raise ValueError(f"unknown parameter {n!r}{of}; known parameters: "
-                             f"{', '.join(known)}")
+            raise ArgumentError("params", f"unknown parameter {n!r}{of}; known parameters: "
+                                          f"{', '.join(known)}")
         if names.count(n) > 1:
-            raise argument_error("parameter {n!r} is listed twice in {params}", n=n)
+            raise ArgumentError("params", f"parameter {n!r} is listed twice")
     return names
+
+
+def check_levels(levels) -> tuple[int, ...]:
+    """Levels as a tuple of whole percents (Python's ints and numpy's), two or more,
+    increasing, in 1..MAX_LEVEL_PCT; ArgumentError (levels) otherwise. 50.0, 50.5 and True
+    are not whole percents: a float level would be recorded as one, and refused on reading."""
+    if isinstance(levels, str):
+        return parse_levels(levels)
+    try:
+        given = list(levels)
+    except TypeError:
+        raise ArgumentError("levels", "not a sequence of whole percents (e.g. "
+                                      "range(10, 201, 10))", levels) from None
+    for x in given:
+        if isinstance(x, bool) or not isinstance(x, numbers.Integral):
+            raise ArgumentError("levels", f"{x!r} is not a whole percent (give ints, e.g. "
+                                          "range(10, 201, 10))")
+    out = tuple(int(x) for x in given)
+    if len(out) < 2 or list(out) != sorted(set(out)) or out[0] < 1 or out[-1] > MAX_LEVEL_PCT:
+        raise ArgumentError("levels", "need two or more increasing whole percents in "
+                                      f"1..{MAX_LEVEL_PCT}")
+    return out
 
 
 def parse_param_names(text: str, known=NAMES, model: str | None = None) -> tuple[str, ...]:
@@ -136,9 +165,6 @@ def model_names(spec) -> tuple:
         return (spec,)
     if isinstance(spec, Sequence):
         return tuple(spec)
-    if isinstance(spec, (int, float)) or spec is None:
-        raise TypeError(f"models must be a name ({', '.join(MODEL_CHOICES)}, MODULE:NAME), a "
-                        f"model object or a sequence of them; got {spec!r}")
     return (spec,)
 
 
@@ -162,7 +188,7 @@ class _Models:
         names, objects = [], {}
         for spec in specs:
             truck = isinstance(spec, str) and spec in models.TRUCKS
-            obj = None if truck else models.resolve(spec)  # trucks: built in model()
+            obj = None if truck else user_models.resolve(spec)  # trucks: built in model()
             name = spec if truck else obj.name
             if name in names:
                 raise ValueError(f"model {name!r} is given twice; need distinct models")
@@ -172,7 +198,7 @@ class _Models:
         object.__setattr__(self, "_objects", objects)
         object.__setattr__(self, "options",
                            {k: v for k, v in self.options.items() if v is not None})
-        users = [o for o in objects.values() if isinstance(o, models.UserModel)]
+        users = [o for o in objects.values() if isinstance(o, user_models.UserModel)]
         if users:
             self._user_base(users)
             return
@@ -251,9 +277,9 @@ class _Models:
         if road is not None and not road.uses_sine_parameters:
             for name in SINE_ROAD_PARAMS:
                 if name in self.params:
-                    raise argument_error("parameter {name!r} belongs to the sine road and "
-                                         "means nothing on road {road!r}; leave it out of "
-                                         "{params}", name=name, road=road.text())
+                    raise ArgumentError("params", f"parameter {name!r} belongs to the sine road "
+                                                  f"and means nothing on road {road.text()!r}; "
+                                                  "leave it out")
 
     def validate(self, name: str, value) -> float:
         """The value checked against the parameter's allowed range (the models')."""
@@ -308,12 +334,9 @@ class Plan(_Models):
     options: dict = field(default_factory=dict)  # for models.make_settings; None = default
 
     def __post_init__(self):
+        object.__setattr__(self, "levels", check_levels(self.levels))
         self._resolve_models()
         self._check_params()
-        if len(self.levels) < 2 or list(self.levels) != sorted(set(self.levels)) \
-                or self.levels[0] < 1 or self.levels[-1] > MAX_LEVEL_PCT:
-            raise ValueError("levels must be two or more increasing whole percents "
-                             f"in 1..{MAX_LEVEL_PCT}")
         for p in self.params:  # e.g. a huge base value whose top level overflows to inf
             try:
                 self.validate(p, self.value(p, self.levels[-1]))
@@ -374,14 +397,15 @@ class GlobalPlan(_Models):
 
     def __post_init__(self):
         if self.method not in designs.METHODS:
-            raise argument_error("{method} {method_!r}: choose from {methods}",
-                                 method_=self.method, methods=", ".join(designs.METHODS))
+            raise ArgumentError("method", f"choose from {', '.join(designs.METHODS)}",
+                                self.method)
         if self.method == "morris" and self.n is not None:
-            raise argument_error("{samples} is the N of sobol, fast, delta and pawn; Morris "
-                                 "takes {trajectories}")
+            raise ArgumentError("samples", "is the N of sobol, fast, delta and pawn; Morris "
+                                           "takes trajectories")
         if self.method != "morris" and self.trajectories is not None:
-            raise argument_error("{trajectories} is Morris'; {name} takes {samples}",
-                                 name=designs.METHOD_NAMES[self.method])
+            raise ArgumentError("trajectories", f"is Morris'; "
+                                                f"{designs.METHOD_NAMES[self.method]} takes "
+                                                "samples")
         self._resolve_models()
         self._check_params()
         self.design  # bad ranges, sizes, groups and seeds fail here
@@ -392,8 +416,8 @@ class GlobalPlan(_Models):
         if not (isinstance(self.groups, str) and self.groups == "truck"):
             return self.groups
         if self.models[0] not in models.TRUCKS:
-            raise argument_error("{groups} truck: the trucks' groups; a model of yours gets "
-                                 "its groups as NAME=PARAM,PARAM;...")
+            raise ArgumentError("groups", "the trucks' groups; a model of yours gets its groups "
+                                          "as a mapping NAME -> parameters", "truck")
         out = {g: [p for p in members if p in self.params]
                for g, members in TRUCK_GROUPS.items()}
         return {g: members for g, members in out.items() if members}

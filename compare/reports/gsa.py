@@ -25,11 +25,14 @@ from pathlib import Path
 
 from compare.analysis import designs, gsa
 from compare import store
-from firetruck_core.files import write_text
+from compare.reports import figures as figures_
+from firetruck_core.files import save_figure, write_text
+from compare.reports.figures import DPI
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports.markdown import number, table as _table
-from compare.reports.oat import OUTPUTS, REPORT_JSON, REPORT_MD, _save, declared, output_line
+from compare.reports.oat import REPORT_JSON, REPORT_MD, output_line, runs_line, uncertain_note
 from compare.reports.oat import build as build_oat
+from compare.reports.outputs import OUTPUTS, declared
 
 FIGURE = {m: f"{m}.png" for m in designs.METHODS}
 CONVERGENCE_PNG, S2_PNG = "convergence.png", "s2.png"
@@ -129,7 +132,7 @@ def to_json(report: dict) -> dict:
                    {p: {**x, "convergence": _convergence_json(r["convergence"], p)}
                     for p, x in r["indices"].items()}
                    for m, r in results.items()},
-        "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "missing")}
+        "runs": {m: {k: r[k] for k in ("groups", "complete", "failed", "uncertain", "missing")}
                  for m, r in results.items()},
         "ranking": {m: gsa.ranking(r["indices"], report["method"]) if r["indices"] else None
                     for m, r in results.items()},
@@ -268,7 +271,10 @@ def _model_section(m: str, result: dict, record: dict, method: str) -> list[str]
     lines = ["", f"## {m}" + (f" ({kin} kinematics)" if kin else ""), "",
              f"Complete {GROUP[method][1]}: {result['complete']} of {result['groups']}"
              f" ({result['failed']} failed runs, {result['missing']} missing; a "
-             f"{GROUP[method][0]} with one of them is left out)."]
+             f"{GROUP[method][0]} with one of them is left out)."
+             + (f" {result['uncertain']} uncertain runs (the accuracy check did not reach the "
+                "accuracy asked for) are used with their values."
+                if result["uncertain"] else "")]
     if result["indices"] is None:
         why = (f"the output is constant ({result['constant']:g})" if "constant" in result
                else "too few complete groups")
@@ -387,7 +393,6 @@ def figure_names(report: dict) -> list[str]:
 def markdown(report: dict) -> str:
     prov, method = report["provenance"], report["method"]
     pset = prov["parameter_set"]
-    n_ok = sum(r["status"] == "ok" for r in report["rows"])
     lines = [
         f"# Global sensitivity report: {report['directory']}", "",
         f"- Design: {_design_line(prov['design'])}",
@@ -396,8 +401,7 @@ def markdown(report: dict) -> str:
                                                else ""),
         f"- Parameters varied: {len(prov['design']['params'])}, each uniformly between its "
         "low and high bound; the others at their base value",
-        f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} "
-        "failed)",
+        f"- Runs: {runs_line(report['rows'])}",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
         output_line(report["output"], report["outputs"], report["trucks"], declared(report)),
     ]
@@ -436,6 +440,7 @@ def markdown(report: dict) -> str:
 # --- Figures ----------------------------------------------------------------------------
 
 def _new_axes(figsize):
+    figures_.configure()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -515,7 +520,7 @@ def _plot_morris(report: dict, ax, results: dict) -> None:
            if r["indices"] for p in factors):
         # SALib gives sigma of a group of one parameter only: mu* alone, as bars
         _plot_bars(report, ax, results, "morris")
-        ax.legend(fontsize=8)
+        figures_.legend(ax, fontsize=8)
         return
     right, top, points = 0.0, 0.0, []
     for (m, r), marker in zip(results.items(), MARKERS):
@@ -544,7 +549,7 @@ def _plot_morris(report: dict, ax, results: dict) -> None:
     ax.set_ylabel(f"σ: spread of the elementary effects{unit}")
     ax.set_xlim(0, right)
     ax.set_ylim(0, top)
-    ax.legend(fontsize=8, loc="upper left")
+    figures_.legend(ax, fontsize=8, loc="upper left")
     _place_labels(ax, points)
 
 
@@ -609,7 +614,7 @@ def plot_indices(report: dict, ax=None, model: str | None = None):
         _plot_morris(report, ax, results)
     else:
         _plot_bars(report, ax, results)
-        ax.legend(fontsize=8)
+        figures_.legend(ax, fontsize=8)
     ax.set_title(f"{_design_title(report['provenance']['design'])}; output {report['output']}",
                  fontsize=9)
     return ax
@@ -669,7 +674,7 @@ def plot_convergence(report: dict, ax=None, model: str | None = None,
                   "the runs made)")
     ax.set_ylabel(f"{index}{_unit_text(report) if method == 'morris' else ''}, ± 95 %")
     ax.axhline(0, color="black", lw=0.6)
-    ax.legend(fontsize=7, ncol=2 if len(order) > 8 else 1)
+    figures_.legend(ax, fontsize=7, ncol=2 if len(order) > 8 else 1)
     ax.set_title(f"Convergence of {index}: {model}; "
                  f"{_design_title(report['provenance']['design'])}", fontsize=9)
     return ax
@@ -736,11 +741,12 @@ def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
     write_text(directory / REPORT_MD, text)
     write_text(directory / REPORT_JSON,
                json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    _save(figure(report), directory / FIGURE[report["method"]])
+    save_figure(figure(report), directory / FIGURE[report["method"]], dpi=DPI, close=False)
     if _has_convergence(report):
-        _save(convergence_figure(report), directory / CONVERGENCE_PNG)
+        save_figure(convergence_figure(report), directory / CONVERGENCE_PNG, dpi=DPI,
+                    close=False)
     if _has_s2(report):
-        _save(s2_figure(report), directory / S2_PNG)
+        save_figure(s2_figure(report), directory / S2_PNG, dpi=DPI, close=False)
     return report, text
 
 
@@ -758,6 +764,7 @@ def summary_line(report: dict, command: str) -> str:
     return (f"most influential by {index} of {report['output']}: "
             + "; ".join(f"{m} {', '.join(order[:3])}" if order else f"{m} no indices"
                         for m, order in ranked.items())
+            + uncertain_note(report["results"])
             + (f"; {len(warnings)} warning{'s' * (len(warnings) > 1)}: {said}" if warnings
                else "; no warnings")
             + f"; indices, convergence, warnings and figures: {command}")

@@ -11,29 +11,24 @@ the report says so (`in_progress`, the writer's host, pid and start).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
-from firetruck_core.parameters import SPEC_BY_NAME
+from firetruck_core.response import STATUSES
 
 from compare.analysis import paper
 from compare import store
-from firetruck_core.files import save_figure, write_text
+from firetruck_core.files import write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
-from compare.analysis.designs import level_value
+from compare.reports import figures as figures_
+from compare.reports.oat_figures import RMS_PNG, SI_PNG, figures
+from compare.reports.outputs import OUTPUTS, declared, symbol
 from compare.reports.markdown import fraction as _f, number as _g, table as _table
-from compare.analysis.sensitivity import (THRESHOLDS, analyze_table, dominant_set, most_sensitive,
+from compare.analysis.sensitivity import (analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
 
-REPORT_MD, REPORT_JSON, RMS_PNG, SI_PNG = "report.md", "report.json", "rms.png", "si.png"
-STYLES = ("-", "--", ":", "-.")  # the reference solid, then dashed...: visible where they coincide
-# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
-OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
-           "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
-           "vdv_wk": ("the Wk-weighted vibration dose value of x_m''", "m/s^1.75"),
-           "crest_wk": ("the crest factor of the Wk-weighted x_m'' (peak over RMS)", "1"),
-           "peak": ("the largest |x_m''|", "m/s²")}
+REPORT_MD, REPORT_JSON = "report.md", "report.json"
+
 
 
 def model_label(model: str, plan: dict) -> str:
@@ -53,11 +48,6 @@ def output_line(output: str, outputs, trucks: bool, own: dict | None = None) -> 
     return (f"- Output analysed: `{output}` ({what})"
             + (f"; the store also holds {', '.join(f'`{o}`' for o in others)} "
                "(`report --output NAME`)" if others else ""))
-
-
-def symbol(output: str) -> str:
-    """The output's name in the report's formulas: RMS (the spec's) or the metric's name."""
-    return "RMS" if output == "rms" else output
 
 
 def build(directory, output: str = "rms") -> dict:
@@ -92,7 +82,30 @@ def build(directory, output: str = "rms") -> dict:
         "agreements": agreements,
         "agreement": agreements[0] if agreements else None,
         "missing": len(plan["models"]) * len(plan["params"]) * len(plan["levels"]) - len(rows),
+        "runs": run_counts(rows, plan["models"], len(plan["params"]) * len(plan["levels"])),
     }
+
+
+def run_counts(rows, models, per_model: int) -> dict:
+    """Per model: its runs by status (ok, uncertain: a result whose accuracy check did not
+    reach the accuracy asked for, failed), the runs missing, and the largest error estimate
+    of an uncertain run (None without one)."""
+    out = {}
+    for m in models:
+        mine = [r for r in rows if r["model"] == m]
+        counts = {status: sum(r["status"] == status for r in mine) for status in STATUSES}
+        estimates = [r["error_estimate"] for r in mine if r["status"] == "uncertain"]
+        out[m] = {**counts, "missing": per_model - len(mine),
+                  "largest_uncertain_estimate": max(estimates, default=None)}
+    return out
+
+
+def runs_line(rows) -> str:
+    """How many runs are on disk, by status."""
+    counts = {status: sum(r["status"] == status for r in rows) for status in STATUSES}
+    return (f"{len(rows)} on disk ({counts['ok']} ok"
+            + (f", {counts['uncertain']} uncertain" if counts["uncertain"] else "")
+            + f", {counts['failed']} failed)")
 
 
 def to_json(report: dict) -> dict:
@@ -112,6 +125,7 @@ def to_json(report: dict) -> dict:
         "in_progress": report["in_progress"],
         "output": report["output"],
         "uncertain_steps": report["uncertain"]["steps"] if report["uncertain"] else None,
+        "runs": report["runs"],
     }, text_infinity)
 
 
@@ -183,12 +197,22 @@ def flag_line(agr: dict) -> str:
             "across a set threshold).")
 
 
+def uncertain_runs_lines(runs: dict) -> list[str]:
+    """What a model's section says of its uncertain runs (nothing without one)."""
+    n = runs["uncertain"]
+    if not n:
+        return []
+    return ["", f"{n} uncertain run{'s' if n > 1 else ''}: the accuracy check did not reach "
+                "the accuracy asked for (largest error estimate "
+                f"{_g(runs['largest_uncertain_estimate'], 3)}); their values are used with "
+                "that error bar (below: the steps whose set could change within it)."]
+
+
 def markdown(report: dict) -> str:
     prov, results = report["provenance"], report["results"]
     plan, pset = prov["plan"], prov["parameter_set"]
     levels, output = plan["levels"], report["output"]
     y = symbol(output)
-    n_ok = sum(r["status"] == "ok" for r in report["rows"])
     lines = [
         f"# OAT sweep report: {report['directory']}", "",
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
@@ -196,7 +220,7 @@ def markdown(report: dict) -> str:
         + " (the first is the reference)" * (len(plan["models"]) > 1),
         f"- Parameters: {len(plan['params'])}; levels: {len(levels)} from {levels[0]} % to "
         f"{levels[-1]} % of the base value",
-        f"- Runs: {len(report['rows'])} on disk ({n_ok} ok, {len(report['rows']) - n_ok} failed)"
+        f"- Runs: {runs_line(report['rows'])}"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
         output_line(output, report["outputs"], report["trucks"], declared(report)),
@@ -228,6 +252,7 @@ def markdown(report: dict) -> str:
             why = f"every {y} is zero" if ok and not any(ok) else "every SI is 0"
             lines += [f"No sensitive parameter: {why} (nothing changes from step to step).", ""]
         lines += model_table(by_param, with_paper=output == "rms" and report["trucks"])
+        lines += uncertain_runs_lines(report["runs"][m])
     for agr in report["agreements"]:
         a, b = agr["models"]
         lines += ["", f"## Agreement: {b} against {a}", "",
@@ -244,125 +269,17 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-# --- Figures ----------------------------------------------------------------------------
-
-def _grid(n: int):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    ncols = min(4, n)
-    nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(3.4 * ncols, 2.6 * nrows), layout="constrained")
-    FigureCanvasAgg(fig)  # Agg, whatever pyplot's backend is
-    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
-    for ax in axes[n:]:
-        ax.set_visible(False)
-    return fig, axes
-
-
-def _values(prov: dict, param: str, levels) -> list[float]:
-    p0 = prov["parameter_set"]["values"][param]
-    return [level_value(p0, level) for level in levels]
-
-
-def declared(report: dict) -> dict:
-    """What the reference model declares of itself in the store (a user's model: `units`,
-    `output`, `output_unit`; empty for the trucks, whose units are the spec's)."""
-    prov = report["provenance"]
-    return {} if report["trucks"] else prov["settings"][prov["plan"]["models"][0]]
-
-
-def unit_of(param: str, report: dict) -> str | None:
-    """A parameter's unit: the spec's for the trucks, the model's own declaration otherwise."""
-    if report["trucks"]:
-        return SPEC_BY_NAME[param].unit if param in SPEC_BY_NAME else None
-    return declared(report).get("units", {}).get(param)
-
-
-def _title(param: str, report: dict) -> str:
-    """A panel's title: the parameter and its unit (where the model declares one)."""
-    unit = unit_of(param, report)
-    return f"{param} [{unit}]" if unit else param
-
-
-def _save(fig, path: Path) -> None:
-    """Save a figure through the one file layer (atomically)."""
-    save_figure(fig, path, dpi=100, close=False)
-
-
-def _panels(report: dict, ylabel: str):
-    """A figure with one panel per parameter (titled, labelled), and for each panel its
-    parameter and, per model, its line style and results."""
-    prov, results = report["provenance"], report["results"]
-    params, models = prov["plan"]["params"], prov["plan"]["models"]
-    fig, axes = _grid(len(params))
-    panels = []
-    for ax, p in zip(axes, params):
-        ax.set_title(_title(p, report), fontsize=9)
-        ax.set_ylabel(ylabel, fontsize=8)
-        ax.tick_params(labelsize=7)
-        panels.append((ax, p, [(m, style, results[m][p]) for m, style in zip(models, STYLES)]))
-    return fig, panels
-
-
-def rms_figure(report: dict):
-    """The output against parameter value, one panel per parameter, models overlaid (a
-    Figure)."""
-    prov, output = report["provenance"], report["output"]
-    own = declared(report)
-    fig, panels = _panels(report, f"{symbol(output)} [{OUTPUTS[output][1]}]"
-                          if report["trucks"] else
-                          f"{own.get('output', 'output')}"
-                          + (f" [{own['output_unit']}]" if own.get("output_unit") else ""))
-    for ax, p, lines in panels:
-        for m, style, r in lines:
-            x = _values(prov, p, r["levels"])
-            ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m,
-                    lw=1.2)
-            bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
-            if bad:
-                ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
-                        transform=ax.get_xaxis_transform(), label=f"{m} failed")
-    panels[0][0].legend(fontsize=7)
-    return fig
-
-
-def si_figure(report: dict):
-    """SI per step against the step's start value, the set thresholds drawn (a Figure)."""
-    fig, panels = _panels(report, "SI")
-    for ax, p, lines in panels:
-        for m, style, r in lines:
-            x = _values(report["provenance"], p, r["levels"][:-1])  # a step at its start p_i
-            ax.plot(x, [float("nan") if s is None else min(s, 1e6) for s in r["si"]], style,
-                    label=m, lw=1.0)
-        for t in THRESHOLDS:
-            ax.axhline(t, color="grey", lw=0.7, ls="--")
-        ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
-        ax.set_ylim(bottom=0)
-    panels[0][0].legend(fontsize=7,
-                        title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}",
-                        title_fontsize=7)
-    return fig
-
-
-def figures(report: dict, directory) -> list[Path]:
-    """Write rms.png and si.png into `directory` (atomically)."""
-    paths = []
-    for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
-        paths.append(Path(directory) / name)
-        _save(make(report), paths[-1])
-    return paths
-
-
-def write(directory, output: str = "rms") -> tuple[dict, str]:
-    """Build the report of the store at `directory` (of `output`) and write its files there."""
+def write(directory, output: str = "rms", *, dpi: float = figures_.DPI,
+          style: str | None = None) -> tuple[dict, str]:
+    """Build the report of the store at `directory` (of `output`) and write its files there
+    (figures at `dpi`, in matplotlib style `style`)."""
     report = build(directory, output)
     text = markdown(report)
     directory = Path(directory)
     write_text(directory / REPORT_MD, text)
     write_text(directory / REPORT_JSON,
                        json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    figures(report, directory)
+    figures(report, directory, dpi=dpi, style=style)
     return report, text
 
 
@@ -384,4 +301,13 @@ def summary_line(report: dict, command: str) -> str:
             + "; ".join(f"{m} {top} (set 4 membership "
                         f"{results[m][top]['membership'][3]:.3f})" if top
                         else f"{m} none" for m, top in tops.items())
-            + f"; the report: {command}")
+            + uncertain_note(report["runs"]) + f"; the report: {command}")
+
+
+def uncertain_note(runs: dict) -> str:
+    """"; N uncertain runs (MODEL n, ...)" for a summary line, or "" without any."""
+    counts = {m: r["uncertain"] for m, r in runs.items() if r["uncertain"]}
+    if not counts:
+        return ""
+    return (f"; {sum(counts.values())} uncertain runs ("
+            + ", ".join(f"{m} {n}" for m, n in counts.items()) + ")")

@@ -2,216 +2,40 @@
 
     python -m compare.studies.teaching docs/
 
-writes docs/teaching.md and its figures in docs/teaching/. Every number in the document
-is measured here when it is generated (runs, timings, the verification ladder, the items
-of the built Exudyn system); the prose around them is fixed.
+writes docs/teaching.md and its figures in docs/teaching/, the measured numbers as
+docs/teaching/measurements.json (the notebook docs/teaching.ipynb quotes its costs from it),
+and docs/mbs-step-by-step.md: part 1 of the notebook (the cells tagged "step-by-step", with
+their outputs) as a page. Every number in teaching.md is measured here when it is generated
+(runs, timings, the verification ladder, the items of the built Exudyn system); the prose
+around them is fixed.
+
+    python -m compare.studies.teaching --student OUT.ipynb
+
+writes the students' hand-out of the notebook: each solution cell (tagged "solution")
+replaced by the cell a student fills in (its metadata "student"), every output cleared.
 """
 
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
-from firetruck_core import nominal
+from firetruck_core.files import write_bytes, write_text
+from firetruck_core.jsonio import jsonable, null_nonfinite
 
 from compare.engine import models, verify
-from compare.engine.provenance import git_revision, versions
+from compare.engine.provenance import versions
+from compare.studies.teaching_figures import figures
+from compare.studies.teaching_measure import ROOT, measure
+from compare.studies.teaching_notebook import (COMMAND, FIGURES, MEASUREMENTS, NOTEBOOK,
+                                              STEP_PAGE, STUDENT_COMMAND,
+                                              step_by_step, student_version)
 
-COMMAND = "python -m compare.studies.teaching docs/"
-FIGURES = "teaching"  # folder beside teaching.md
-DPI = 90
-ROOT = Path(__file__).resolve().parents[2]  # the repository
-
-
-# --- measurements -------------------------------------------------------------------------
-
-def _cold(snippet: str) -> dict:
-    """Run `snippet` in a fresh interpreter (nothing imported or compiled yet); it prints JSON."""
-    proc = subprocess.run([sys.executable, "-c", snippet], cwd=ROOT, capture_output=True,
-                          text=True, timeout=300, check=True)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
-
-
-COLD_ANALYTIC = """
-import json, time
-t0 = time.perf_counter()
-import analytic_model
-from analytic_model import simulate
-from firetruck_core import nominal
-t1 = time.perf_counter()
-simulate(nominal())  # loads numba's cached machine code (compiles it if there is none)
-t2 = time.perf_counter()
-simulate(nominal())
-t3 = time.perf_counter()
-print(json.dumps({"import": t1 - t0, "first": t2 - t1, "second": t3 - t2}))
-"""
-
-COLD_MBS = """
-import json, time
-t0 = time.perf_counter()
-import mbs_model
-from firetruck_core import nominal
-t1 = time.perf_counter()
-mbs_model.truck("symbolic")  # build the bodies, connectors, sensors; Assemble
-t2 = time.perf_counter()
-mbs_model.simulate(nominal())
-t3 = time.perf_counter()
-mbs_model.simulate(nominal())
-t4 = time.perf_counter()
-print(json.dumps({"import": t1 - t0, "build": t2 - t1, "first": t3 - t2, "second": t4 - t3}))
-"""
-
-
-def _median_run(simulate, params, settings, repeats: int = 3):
-    """(median wall time, last response) of `repeats` warm runs."""
-    walls, r = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        r = simulate(params, settings)
-        walls.append(time.perf_counter() - start)
-    return float(np.median(walls)), r
-
-
-def _code_lines(*names: str) -> int:
-    """Lines of code (not blank, not comment-only) of the given files under the repo."""
-    total = 0
-    for name in names:
-        for line in (ROOT / name).read_text(encoding="utf-8").splitlines():
-            stripped = line.strip()
-            total += bool(stripped) and not stripped.startswith("#")
-    return total
-
-
-def _inventory() -> list[tuple[str, str, str]]:
-    """(item, type, what) of the built Exudyn system, read from the system itself."""
-    system = models.package("mbs").truck("symbolic")
-    system.set_parameters(nominal())
-    mbs = system.mbs
-    rows = []
-    for i in range(mbs.systemData.NumberOfNodes()):
-        rows.append((f"node {i}", mbs.GetNode(i)["nodeType"], ""))
-    for i in range(mbs.systemData.NumberOfObjects()):
-        o = mbs.GetObject(i)
-        what = ", ".join(f"{k} = {o[k]:g}" for k in ("mass", "inertia") if k in o)
-        if "referencePosition" in o:
-            what += f", at x = {o['referencePosition'][0]:g} m"
-        if "markerNumbers" in o:
-            what = "markers " + ", ".join(str(m) for m in o["markerNumbers"])
-        rows.append((f"object {i}", o["objectType"], what))
-    for i in range(mbs.systemData.NumberOfMarkers()):
-        m = mbs.GetMarker(i)
-        where = (f"body {m['bodyNumber']}, local x = {m['localPosition'][0]:g} m"
-                 if "localPosition" in m else f"node {m.get('nodeNumber')}, coordinate "
-                 f"{m.get('coordinate')}")
-        rows.append((f"marker {i}", m["markerType"], where))
-    return rows
-
-
-def measure() -> dict:
-    """Everything the document reports, measured now."""
-    analytic_model, mbs_model = models.package("analytic"), models.package("mbs")
-    p = nominal()
-    out: dict = {"cold_analytic": _cold(COLD_ANALYTIC), "cold_mbs": _cold(COLD_MBS)}
-    tight = dict(verify.TIGHT)
-    runs = {
-        "analytic small-angle": (analytic_model.simulate,
-                                 analytic_model.Settings(kinematics="small-angle")),
-        "analytic exact": (analytic_model.simulate, analytic_model.Settings(kinematics="exact")),
-        "analytic exact, tight": (analytic_model.simulate,
-                                  analytic_model.Settings(kinematics="exact", **tight)),
-        "analytic small-angle, tight": (analytic_model.simulate,
-                                        analytic_model.Settings(kinematics="small-angle",
-                                                                **tight)),
-        "mbs (checked: h and 2h)": (mbs_model.simulate, mbs_model.Settings()),
-        "mbs one run at h": (mbs_model.simulate, mbs_model.Settings(accuracy_check=False)),
-        "mbs one run at h, Python user functions": (
-            mbs_model.simulate, mbs_model.Settings(accuracy_check=False,
-                                                   user_functions="python")),
-    }
-    out["runs"] = {}
-    for name, (simulate, settings) in runs.items():
-        wall, r = _median_run(simulate, p, settings, repeats=1 if "Python" in name else 3)
-        assert r.ok, (name, r.reason)
-        out["runs"][name] = {"wall_s": wall, "response": r, "steps": r.stats.steps,
-                             "evaluations": r.stats.function_evaluations}
-    out["mbs_settings"] = mbs_model.Settings()
-    out["analytic_settings"] = analytic_model.Settings()
-    out["lines"] = {"analytic model": _code_lines("analytic_model/equations.py"),
-                    "analytic solver": _code_lines("analytic_model/simulate.py",
-                                                   "analytic_model/fast.py"),
-                    "mbs model": _code_lines("mbs_model/truck.py", "mbs_model/laws.py",
-                                             "mbs_model/road_windows.py"),
-                    "mbs solver": _code_lines("mbs_model/simulate.py", "mbs_model/settings.py",
-                                              "mbs_model/runs.py", "mbs_model/explicit.py",
-                                              "mbs_model/stiff.py",
-                                              "mbs_model/error_bars.py")}
-    out["inventory"] = _inventory()
-    out["ladder"] = {}
-    for name in ("analytic", "mbs"):
-        start = time.perf_counter()
-        rungs = verify.run_ladder(verify.MODELS[name](), p)
-        out["ladder"][name] = (rungs, time.perf_counter() - start)
-    return out
-
-
-# --- figures ------------------------------------------------------------------------------
-
-def _figure(width: float, height: float, rows: int = 1):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(rows, 1, squeeze=False).ravel()
-
-
-def figures(m: dict, folder: Path) -> list[str]:
-    folder.mkdir(parents=True, exist_ok=True)
-    runs = m["runs"]
-    small = runs["analytic small-angle, tight"]["response"]
-    exact = runs["analytic exact, tight"]["response"]
-    mbs = runs["mbs (checked: h and 2h)"]["response"]
-    t = exact.time
-
-    fig, (full, zoom) = _figure(7.5, 4.6, rows=2)
-    for ax, keep in ((full, t <= 50), (zoom, (t >= 20) & (t <= 23))):
-        ax.plot(t[keep], small.body_acceleration[keep], "-", color="tab:blue", lw=1.0,
-                label="analytic ODE, small-angle (the paper's)")
-        ax.plot(t[keep], exact.body_acceleration[keep], "-", color="tab:green", lw=1.0,
-                label="analytic ODE, exact kinematics")
-        ax.plot(t[keep], mbs.body_acceleration[keep], "--", color="tab:red", lw=1.0,
-                label="Exudyn MBS")
-        ax.set_ylabel("x_m'' [m/s²]", fontsize=8)
-        ax.tick_params(labelsize=7)
-    full.set_title("body acceleration at nominal parameters (the curves lie on top of "
-                   "each other)", fontsize=9)
-    zoom.set_title("zoom: 20-23 s", fontsize=9)
-    zoom.set_xlabel("t [s]", fontsize=8)
-    full.legend(fontsize=7, loc="upper right")
-    fig.savefig(folder / "acceleration.png", dpi=DPI)
-
-    fig, (ax,) = _figure(7.5, 3.0)
-    floor = 1e-12  # log axis: exact zeros (t = 0) drawn at the floor
-    ax.semilogy(t, np.maximum(np.abs(small.body_acceleration - exact.body_acceleration),
-                              floor), color="tab:blue", lw=0.6,
-                label="small-angle - exact (modelling: kinematics)")
-    ax.semilogy(t, np.maximum(np.abs(mbs.body_acceleration - exact.body_acceleration), floor),
-                color="tab:red", lw=0.6, label="MBS - analytic exact (numerics: RK44 step)")
-    ax.set_ylim(1e-9, 1e-1)
-    ax.set_xlabel("t [s]", fontsize=8)
-    ax.set_ylabel("|difference of x_m''| [m/s²]", fontsize=8)
-    ax.set_title("where the models differ", fontsize=9)
-    ax.tick_params(labelsize=7)
-    ax.legend(fontsize=7, loc="upper right")
-    fig.savefig(folder / "difference.png", dpi=DPI)
-    return ["acceleration.png", "difference.png"]
 
 
 # --- the document ---------------------------------------------------------------------------
@@ -311,14 +135,14 @@ def _walls(m: dict) -> dict[str, float]:
     return {k: v["wall_s"] for k, v in m["runs"].items()}
 
 
-def _header() -> list[str]:
+def _header(m: dict) -> list[str]:
     v = versions("mbs")
     return [
         "# One truck, two models: the hand-written ODE and the Exudyn multibody system",
         "",
         f"*Generated by `{COMMAND}` (run from the repository root); do not edit by hand. "
         f"Every number below was measured by that command on "
-        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, git {git_revision()}, exudyn "
+        f"{m['date']}, git {m['revision']}, exudyn "
         f"{v.get('exudyn')}, numba {v.get('numba')}, scipy {v.get('scipy')}, on this "
         f"machine (2 shared cores: timings vary by tens of percent).*",
         "",
@@ -444,10 +268,12 @@ def _costs(m: dict) -> list[str]:
         "| | analytic ODE | Exudyn MBS |",
         "|---|---|---|",
         f"| lines of code: the model | {lines['analytic model']} (`equations.py`: force laws, "
-        f"EOM, energy) | {lines['mbs model']} (`truck.py`: items, user functions, sensors) |",
+        f"EOM, energy) | {lines['mbs model']} (`truck.py`, `laws.py`, `road_windows.py`: items, "
+        f"force laws as user functions, sensors, road windows) |",
         f"| lines of code: solving and checking | {lines['analytic solver']} (`simulate.py`, "
-        f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`: step-halving "
-        f"check) |",
+        f"`fast.py`: a compiled DOP853) | {lines['mbs solver']} (`simulate.py`, `settings.py`, "
+        f"`runs.py`, `explicit.py`, `stiff.py`, `error_bars.py`: step-halving check, stiff "
+        f"path) |",
         f"| import (fresh process) | {ca['import']:.2f} s | {cm['import']:.2f} s (exudyn, "
         f"and numba via the shared parameter set) |",
         f"| build | first run {ca['first']:.2f} s (numba loads or compiles its machine code) "
@@ -522,6 +348,47 @@ def _choice(m: dict) -> list[str]:
     ]
 
 
+def _teach() -> list[str]:
+    """Where the lecture material is."""
+    return [
+        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, seven parts, exercises with "
+        "check cells, a summary) that builds the quarter car and then the truck in Exudyn "
+        "item by item beside their equations, runs both against the analytic model, shows "
+        "every state, the deflections, forces and energy flow (`Response.deflections`, "
+        "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
+        "over road frequency, and quotes the costs of section 4 from "
+        f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
+        "(`tests/test_notebook.py`).",
+        f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "
+        "step) as a page, generated with this one.",
+        f"- The hand-out: `{STUDENT_COMMAND}` writes the notebook with each solution "
+        "replaced by the cell a student fills in.",
+        "- `python -m compare explore [--port N]`: a local page with a slider for every "
+        "parameter, the road and the speed; both models' response, their difference and "
+        "agreement after every change (Panel: `pip install -e .[explore]`).",
+    ]
+
+
+def measurements(m: dict) -> dict:
+    """The numbers the notebook quotes (JSON-ready): when, what, the walls, the lines."""
+    c = Comparison.of(m)
+    return {
+        "command": COMMAND,
+        "date": m["date"],
+        "revision": m["revision"],
+        "versions": versions("mbs"),
+        "walls": _walls(m),
+        "steps": {k: v["steps"] for k, v in m["runs"].items()},
+        "lines": m["lines"],
+        "cold_analytic": m["cold_analytic"],
+        "cold_mbs": m["cold_mbs"],
+        "ladder_wall_s": {name: wall for name, (_, wall) in m["ladder"].items()},
+        "comparison": {"phi_max": c.phi_max, "kinematics_rel": c.kin_rel,
+                       "numerics_rel": c.num_rel, "kinematics_series": c.kin_series,
+                       "numerics_series": c.num_series},
+    }
+
+
 def document(m: dict, pngs: list[str]) -> str:
     """The page: the measured numbers `m` (see measure) in fixed prose, section by section
     (each section's function writes its body; the headings are here, the table of
@@ -532,26 +399,49 @@ def document(m: dict, pngs: list[str]) -> str:
                 ("3. Where they differ, and why", _differences(m, c)),
                 ("4. What each costs", _costs(m)),
                 ("5. The verification ladder on both", _ladder(m)),
-                ("6. Which one should a student choose?", _choice(m)))
-    lines = [*_header(), ""]
+                ("6. Which one should a student choose?", _choice(m)),
+                ("7. Teach from it", _teach()))
+    lines = [*_header(m), ""]
     for title, body in sections:
         lines += [f"## {title}", "", *body, ""]
     return "\n".join(lines)
 
 
+def write_step_by_step(folder: Path) -> Path:
+    """docs/mbs-step-by-step.md and its figures from the notebook beside it."""
+    notebook = json.loads((folder / NOTEBOOK).read_text(encoding="utf-8"))
+    page, pngs = step_by_step(notebook)
+    for old in (folder / FIGURES).glob("step-by-step-*.png"):
+        old.unlink()
+    for k, png in enumerate(pngs, 1):
+        write_bytes(folder / FIGURES / f"step-by-step-{k}.png", png)
+    write_text(folder / STEP_PAGE, page)
+    return folder / STEP_PAGE
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1:
-        print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)",
+    if len(argv) == 2 and argv[0] == "--student":
+        notebook = json.loads((ROOT / "docs" / NOTEBOOK).read_text(encoding="utf-8"))
+        write_text(argv[1], json.dumps(student_version(notebook), indent=1,
+                                       ensure_ascii=False) + "\n")
+        print(f"wrote {argv[1]}: the hand-out of docs/{NOTEBOOK}")
+        return 0
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)\n"
+              f"       {STUDENT_COMMAND}   (the students' hand-out of the notebook)",
               file=sys.stderr)
         return 2
     out = Path(argv[0])
     start = time.perf_counter()
     m = measure()
     pngs = figures(m, out / FIGURES)
-    (out / "teaching.md").write_text(document(m, pngs), encoding="utf-8")
-    print(f"wrote {out / 'teaching.md'} and {', '.join(pngs)} in {out / FIGURES} "
-          f"({time.perf_counter() - start:.0f} s)")
+    write_text(out / "teaching.md", document(m, pngs))
+    write_text(out / FIGURES / MEASUREMENTS,
+               json.dumps(jsonable(measurements(m), null_nonfinite), indent=1) + "\n")
+    page = write_step_by_step(out)
+    print(f"wrote {out / 'teaching.md'}, {page} and {', '.join(pngs)}, {MEASUREMENTS} in "
+          f"{out / FIGURES} ({time.perf_counter() - start:.0f} s)")
     return 0
 
 
