@@ -366,9 +366,8 @@ class _Global:
         if self.problem.given is not None:
             common["params"] = params
         if isinstance(groups, str) and groups != "truck":
-            raise designs.argument_error("{groups} {g!r}: give \"truck\", a mapping group -> "
-                                         "parameters or SALib's list of a group per parameter",
-                                         g=groups)
+            raise ArgumentError("groups", "give \"truck\", a mapping group -> parameters or "
+                                          "SALib's list of a group per parameter", groups)
         return GlobalPlan(method=self.method, range_pct=self.range, bounds=bounds,
                           seed=self.seed, groups=groups, **self._size(), **common)
 

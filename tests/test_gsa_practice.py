@@ -439,24 +439,23 @@ def test_bad_problems_are_refused(kwargs, message):
 
 
 @pytest.mark.parametrize("study, python, cli_text", [
-    (lambda: compare.Sobol(models=LINEAR, bounds={"nope": (0, 1)}),
-     "bounds 'nope': not one of the parameters varied", "--bounds nope:"),
-    (lambda: compare.Sobol(models=LINEAR, samples=100), "samples 100: the Sobol'",
-     "--samples 100"),
-    (lambda: compare.Morris(models=LINEAR, trajectories=1), "trajectories 1: need",
-     "--trajectories 1"),
-    (lambda: compare.Morris(models="models_for_tests:ishigami"),
-     "give bounds={'x1': (LOW, HIGH)}", "give --bounds x1=LOW:HIGH"),
-    (lambda: compare.Morris(bounds={"k_rs": (-1, 5e5)}),
-     "from bounds['k_rs'] = (-1, 500000)", "from --bounds k_rs=-1:500000"),
-    (lambda: compare.FAST(models=LINEAR, samples=64), "samples 64: eFAST needs N > 4 M^2",
-     "--samples 64"),
+    (lambda: compare.FAST(models=LINEAR, samples=64),
+     "samples=64: eFAST needs N > 4 M^2 = 64", "--samples 64: eFAST needs"),
+    (lambda: compare.Sobol(models=LINEAR, groups={"a": ["x1", "nope"]}),
+     "groups: 'nope' of group 'a' is not one of the parameters varied",
+     "--groups: 'nope' of group 'a'"),
+    (lambda: compare.Delta(models=LINEAR, groups={"a": ["x1", "x2"]}),
+     "groups: SALib's delta takes no groups", "--groups: SALib's delta"),
+    (lambda: compare.Sobol(models=LINEAR, groups="front=x1"),
+     "groups='front=x1': give \"truck\"", "--groups front=x1: give"),
+    (lambda: compare.Sobol(models="models_for_tests:ishigami", groups="truck"),
+     "groups='truck': the trucks' groups", "--groups truck: the trucks' groups"),
 ])
 def test_python_errors_name_python_arguments(study, python, cli_text):
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(compare.api.ArgumentError) as info:
         study().plan()
     assert python in str(info.value) and "--" not in str(info.value)
-    assert cli_text in compare.api.cli_message(info.value)
+    assert info.value.cli().startswith(cli_text)
 
 
 def test_every_figure_draws_on_the_callers_axes(tmp_path):
