@@ -43,7 +43,7 @@ def cases(model: str) -> dict:
 def per_run(directory) -> dict:
     rows = store.read_rows(directory)
     walls = [r["wall_s"] for r in rows]
-    return {"runs": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
+    return {"runs": len(rows), "failed": sum(r["status"] == "failed" for r in rows),
             "mean_s": statistics.fmean(walls), "median_s": statistics.median(walls),
             "max_s": max(walls), "sum_s": sum(walls)}
 
