@@ -6,7 +6,7 @@ import json
 import pytest
 
 from compare import cli
-from compare.cli.commands import sweep_study
+from compare.cli.study_commands import sweep_study
 
 
 def simulate_json(capsys, *argv):

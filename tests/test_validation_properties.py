@@ -108,7 +108,7 @@ import tempfile
 import pytest
 
 from compare.cli import build_parser
-from compare.cli.commands import sweep_study
+from compare.cli.study_commands import sweep_study
 from compare.engine.executors import MAX_JOBS, executor_factory
 from compare.engine.plan import MAX_LEVEL_PCT
 

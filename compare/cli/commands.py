@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import shlex
 import sys
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
@@ -26,28 +25,10 @@ from compare import api
 from compare.cli import interrupts
 from compare.cli import options as opt
 from compare.cli.options import (EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK,
-                                 EXIT_STORE_WRITE, UsageError)
+                                 EXIT_STORE_WRITE, UsageError, model_list, usage)
+from compare.cli.study_commands import base_of, cmd_gsa, cmd_reproduce, cmd_sweep, command_line
 from compare.cli.parser import build_parser as _build_parser
-from compare.studies import calibrate, reproduce, ride
-
-
-def model_list(text: str) -> tuple:
-    """--model as a tuple of models (a comma-separated list), or a UsageError naming it."""
-    try:
-        return api.model_names(text)
-    except (ValueError, TypeError) as exc:
-        raise UsageError(f"--model {str(exc).removeprefix('model ')}") from None
-
-
-def _usage(call, *args, **kwargs):
-    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line); an
-    argument's error names its command-line option."""
-    try:
-        return call(*args, **kwargs)
-    except api.ArgumentError as exc:
-        raise UsageError(exc.cli()) from None
-    except (ValueError, TypeError) as exc:
-        raise UsageError(str(exc)) from None
+from compare.studies import calibrate, ride
 
 
 def cmd_simulate(args) -> int:
@@ -56,7 +37,7 @@ def cmd_simulate(args) -> int:
         return simulate_models(args, specs)
     params = opt.base_parameters(args.params_file, args.assignments)
     options = opt.model_options(args)
-    response = _usage(api.simulate, args.model, params, kinematics=args.kinematics, **options)
+    response = usage(api.simulate, args.model, params, kinematics=args.kinematics, **options)
     if args.json:
         text = json.dumps({**response.summary(), "versions": api.versions(args.model)})
         print(text, flush=True)
@@ -80,7 +61,7 @@ def cmd_simulate(args) -> int:
 def simulate_models(args, specs) -> int:
     """`simulate` of several models, or of a model of yours: one run each, side by side."""
     options = {k: v for k, v in opt.model_options(args).items() if v is not None}
-    result = _usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
+    result = usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
                     **options)
     if args.json:
         print(json.dumps(result, allow_nan=False), flush=True)
@@ -94,160 +75,6 @@ def simulate_models(args, specs) -> int:
                      else f" (relative difference from {result['models'][0]}: {d:.3g})"))
     return EXIT_OK if all(r["status"] != "failed" for r in result["runs"].values()) \
         else EXIT_FAILED
-
-
-def base_of(args, specs) -> object:
-    """The base point of the command's models: the trucks' parameter set (nominal, FILE.toml,
-    --set), or --set changes over a model of yours' nominal values."""
-    if all(isinstance(m, str) and m in api.TRUCKS for m in specs):
-        return opt.base_parameters(args.params_file, args.assignments)
-    if args.params_file:
-        raise UsageError("--param-file is a truck parameter set; change a user model's "
-                         "parameters with --set NAME=VALUE")
-    return opt.user_changes(args.assignments)
-
-
-def study_common(args) -> dict:
-    """What every study of the command line takes: models, parameters, base, kinematics and
-    the trucks' options."""
-    specs = model_list(args.model)
-    return dict(models=specs, params=opt.names(args.params), base=base_of(args, specs),
-                kinematics=args.kinematics, options=opt.model_options(args),
-                output=args.output)
-
-
-def sweep_study(args) -> api.OAT:
-    """The OAT study of `sweep` (and `reproduce`), validated (UsageError otherwise)."""
-    study = api.OAT(levels=opt.levels(args.levels), **study_common(args))
-    _usage(lambda: study.plan().record())
-    return study
-
-
-def global_study(args) -> api.Morris | api.Sobol:
-    """The global study of `gsa`, validated (UsageError otherwise)."""
-    common = study_common(args)
-    if args.method == "morris" and args.samples is not None:
-        raise UsageError("--samples is Sobol's N; Morris takes --trajectories")
-    if args.method == "sobol" and args.trajectories is not None:
-        raise UsageError("--trajectories is Morris'; Sobol' takes --samples")
-    ranges = dict(range=_usage(api.parse_range, args.range),
-                  bounds=_usage(api.parse_bounds, args.bounds), seed=args.seed)
-    if args.method == "morris":
-        size = api.DEFAULT_TRAJECTORIES if args.trajectories is None else args.trajectories
-        study = _usage(api.Morris, trajectories=size, **ranges, **common)
-    else:
-        size = api.DEFAULT_SAMPLES if args.samples is None else args.samples
-        study = _usage(api.Sobol, samples=size, **ranges, **common)
-    _usage(lambda: study.plan().record())
-    return study
-
-
-def execution(args):
-    """The executor factory of --jobs / --executor (checked before any plan is built)."""
-    opt.directory(args.out, "--out")
-    make_executor = _usage(api.executor_factory, args.jobs, args.executor)
-    opt.hard_wall(args)
-    return make_executor
-
-
-def _run(study, args, make_executor):
-    """Run a study into --out; (exit code, result or None)."""
-    # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does; a second
-    # signal exits at once (compare.cli.interrupts).
-    previous = interrupts.install()
-    try:
-        return EXIT_OK, study.run(args.out, make_executor=make_executor,
-                                  hard_wall_s=args.hard_wall_s, progress=not args.quiet)
-    except api.WriteError as exc:
-        print(f"error: {exc}; the store keeps its last complete table, nothing after it "
-              "is claimed; rerun the same command to resume", file=sys.stderr)
-        return EXIT_STORE_WRITE, None
-    except (api.StoreError, api.ExecutorUnavailable) as exc:
-        raise UsageError(str(exc)) from None
-    except KeyboardInterrupt:
-        print(f"interrupted: finished runs are saved in {args.out}; "
-              "rerun the same command to resume", file=sys.stderr)
-        return EXIT_INTERRUPTED, None
-    except BrokenExecutor as exc:
-        print(f"error: the worker pool broke ({exc}); finished runs are saved in "
-              f"{args.out}; rerun the same command to resume", file=sys.stderr)
-        return EXIT_FAILED, None
-    finally:
-        interrupts.restore(previous)
-
-
-def run_study(study, args, make_executor):
-    """Run a study (OAT or global) into --out and say what happened: (exit code, result)."""
-    code, result = _run(study, args, make_executor)
-    if result is None:
-        return code, None
-    sweep = result.sweep
-    if sweep.stale_lock:
-        print(f"note: took over the lock of a sweep that ended without releasing it "
-              f"({api.describe_holder(sweep.stale_lock)}; killed?)", file=sys.stderr)
-    if sweep.lock_problem:
-        print(f"warning: the store was not locked ({sweep.lock_problem}): a second sweep "
-              "into it at the same time would not have been refused", file=sys.stderr)
-    if sweep.rejected:
-        print(f"warning: {len(sweep.rejected)} row(s) of the store were not trusted and were "
-              f"rerun; first: {sweep.rejected[0]}", file=sys.stderr)
-    counts = sweep.counts
-    if not args.quiet:
-        print(f"{len(sweep.rows)} of {study.n_runs()} runs in {args.out} "
-              f"({sweep.new} new in {sweep.wall_s:.1f} s): {counts['ok']} ok, "
-              + (f"{counts['uncertain']} uncertain (accuracy check short of the accuracy "
-                 "asked for), " if counts["uncertain"] else "")
-              + f"{counts['failed']} failed")
-    return (EXIT_OK if sweep.results else EXIT_FAILED), result
-
-
-def _summarised(study, args, make_executor) -> int:
-    code, result = run_study(study, args, make_executor)
-    if code == EXIT_OK and not args.quiet:
-        try:
-            print(_usage(result.summary))
-        except KeyboardInterrupt:  # after the last save: every run is in the store
-            print(f"interrupted after the sweep finished: all {len(result.sweep.rows)} runs "
-                  f"are saved in {args.out}; the summary was not printed (python -m compare "
-                  f"report {args.out})", file=sys.stderr)
-            return EXIT_INTERRUPTED
-    return code
-
-
-def cmd_sweep(args) -> int:
-    make_executor = execution(args)
-    return _summarised(sweep_study(args), args, make_executor)
-
-
-def cmd_gsa(args) -> int:
-    make_executor = execution(args)
-    study = global_study(args)
-    if not args.quiet:
-        print(study.cost(), flush=True)
-    return _summarised(study, args, make_executor)
-
-
-def _command_line(args) -> str:
-    return "python -m compare " + " ".join(shlex.quote(a) for a in args.argv)
-
-
-def cmd_reproduce(args) -> int:
-    out = Path(opt.directory(args.out, "--out"))
-    make_executor = execution(args)
-    study = sweep_study(args)
-    args.out = str(out / reproduce.STUDY_DIR)
-    code, _ = run_study(study, args, make_executor)
-    if code != EXIT_OK:
-        return code
-    try:
-        path = reproduce.write_reproduction(out, study.plan(), args.calibration,
-                                            _command_line(args))
-    except api.WriteError as exc:
-        print(f"error: cannot write the reproduction into {out}: {exc}", file=sys.stderr)
-        return EXIT_STORE_WRITE
-    if not args.quiet:
-        print(f"reproduction written to {path}")
-    return EXIT_OK
 
 
 def _output_directory(text: str, option: str = "--out") -> Path:
@@ -276,7 +103,7 @@ def cmd_ride(args) -> int:
         raise UsageError(f"--seeds {args.seeds}: need at least 1 and at most {ride.MAX_SEEDS} "
                          "random profiles per class")
     oat_levels = opt.levels(args.oat_levels, "--oat-levels")
-    _usage(api.executor_factory, args.jobs)
+    usage(api.executor_factory, args.jobs)
     try:
         study = ride.Ride(api.MODEL_CHOICES[args.model], classes, speeds, args.seeds,
                           None if args.oat_model == "none" else args.oat_model, oat_levels)
@@ -294,7 +121,7 @@ def cmd_ride(args) -> int:
     previous = interrupts.install()
     try:
         path = ride.write_page(out, jobs=args.jobs, progress=not args.quiet,
-                               command=_command_line(args), study=study)
+                               command=command_line(args), study=study)
     except api.WriteError as exc:  # (a store's too: StoreWriteError)
         print(f"error: {exc}; finished runs are kept in {out}; rerun the same command to "
               "resume", file=sys.stderr)
@@ -405,12 +232,12 @@ def cmd_verify(args) -> int:
     trucks = all(isinstance(m, str) and m in api.LADDER_MODELS for m in specs)
     if trucks and args.reference is None:
         params = opt.base_parameters(args.params_file, args.assignments)
-        result = _usage(api.ladder, args.model, params)
+        result = usage(api.ladder, args.model, params)
     else:
         if args.assignments or args.params_file:
             raise UsageError("--set and --param-file are the trucks' point; a model of yours "
                              "is verified at its nominal point and a sample around it")
-        result = _usage(api.ladder, args.model, reference=args.reference,
+        result = usage(api.ladder, args.model, reference=args.reference,
                         points=args.points, seed=args.seed)
     if args.json:
         print(json.dumps(result.to_json(), allow_nan=False))
@@ -433,7 +260,7 @@ def cmd_verify(args) -> int:
 
 def cmd_modes(args) -> int:
     params = opt.base_parameters(args.params_file, args.assignments)
-    result = _usage(api.modes, args.model, params, gravity=args.gravity)
+    result = usage(api.modes, args.model, params, gravity=args.gravity)
     if args.json:
         print(json.dumps({m: r for m, r in result.items() if m != "comparison"},
                          allow_nan=False))

@@ -200,3 +200,26 @@ def rear_road(text: str) -> str:
         raise ValueError(f"--rear-road variants are 'as-written' and 'zero-before-delay', "
                          f"got {text!r}")
     return text.strip()
+
+
+def model_list(text: str) -> tuple:
+    """--model as a tuple of models (a comma-separated list), or a UsageError naming it."""
+    from compare import api  # (lazily: `python -m compare` loads the models after its signals)
+
+    try:
+        return api.model_names(text)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"--model {str(exc).removeprefix('model ')}") from None
+
+
+def usage(call, *args, **kwargs):
+    """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line); an
+    argument's error names its command-line option."""
+    from compare import api
+
+    try:
+        return call(*args, **kwargs)
+    except api.ArgumentError as exc:
+        raise UsageError(exc.cli()) from None
+    except (ValueError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
