@@ -136,13 +136,10 @@ def _nan_series(update: Update, which: str) -> np.ndarray:
     return np.full(n, math.nan) if values is None else values
 
 
-def app():
-    """The page: sliders, the two plots, the agreement (a Panel layout, one per session)."""
+def _sliders(p):
+    """A slider per road and vehicle parameter, at its value in `p`."""
     import panel as pn
-    from bokeh.models import ColumnDataSource
-    from bokeh.plotting import figure
 
-    p = nominal()
     sliders = {}
     for name in ROAD + VEHICLE_NAMES:
         spec = SPEC_BY_NAME[name]
@@ -151,12 +148,14 @@ def app():
             name=f"{name} [{spec.unit}]", start=start, end=end, step=step, value=p[name],
             format="0[.][000]", sizing_mode="stretch_width",
             css_classes=[f"slider-{name}"])
-    kinematics = pn.widgets.RadioButtonGroup(name="kinematics of the ODE",
-                                             options=["exact", "small-angle"], value="exact")
-    gravity = pn.widgets.Checkbox(name="gravity (static pre-load)", value=False)
-    reset = pn.widgets.Button(name="nominal", button_type="default")
+    return sliders
 
-    t = RECORD.times()
+
+def _plots(t):
+    """The series' data source, the response figure (both models) and their difference."""
+    from bokeh.models import ColumnDataSource
+    from bokeh.plotting import figure
+
     source = ColumnDataSource(data={"t": t, "analytic": np.zeros_like(t),
                                     "mbs": np.zeros_like(t), "difference": np.zeros_like(t)},
                               name="series")
@@ -173,6 +172,21 @@ def app():
                         title="their difference, x_m''(MBS) - x_m''(ODE)", name="difference",
                         x_range=response.x_range)
     difference.line("t", "difference", source=source, color="#2ca02c", line_width=1)
+    return source, response, difference
+
+
+def app():
+    """The page: sliders, the two plots, the agreement (a Panel layout, one per session)."""
+    import panel as pn
+
+    p = nominal()
+    sliders = _sliders(p)
+    kinematics = pn.widgets.RadioButtonGroup(name="kinematics of the ODE",
+                                             options=["exact", "small-angle"], value="exact")
+    gravity = pn.widgets.Checkbox(name="gravity (static pre-load)", value=False)
+    reset = pn.widgets.Button(name="nominal", button_type="default")
+    t = RECORD.times()
+    source, response, difference = _plots(t)
     agreement = pn.pane.Markdown("", css_classes=["agreement"], name="agreement")
     details = pn.pane.Markdown("", css_classes=["details"])
 
