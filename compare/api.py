@@ -31,9 +31,6 @@ The command line is a thin layer over the same functions: `python -m compare swe
 
 from __future__ import annotations
 
-import numbers
-import tempfile
-from concurrent.futures import Executor
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,31 +40,33 @@ from firetruck_core.parameters import as_parameter_set as parameters
 from firetruck_core.files import WriteError
 
 from compare import store
-from compare.analysis import designs
-from compare.analysis.designs import ArgumentError
+from compare.analysis import problem
+from compare.analysis import methods
+from compare.analysis.problem import ArgumentError
 from compare.engine import executors, models, verify
-from compare.engine.ladder import Ladder, verify_models as ladder
-from compare.engine.runs import base_point, modes, run_models
+from compare.engine.verification import Ladder, verification_ladder, verify_models as ladder
+from compare.engine.runs import modes, run_models
+from compare.engine.studies import ProblemField, common, design_size, levels_of, run_into
 from compare.engine.executors import ExecutorUnavailable
 from compare.engine.models import Outcome, RunFailed, Truck
-from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, check_levels,
-                                 model_names, parse_levels, with_study_accuracy)
+from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
+                                 parse_levels)
 from compare.engine.provenance import versions
-from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
+from compare.engine.sweep import SweepResult, default_hard_wall_s
 from compare.reports.results import (GlobalResult, StudyResult, compare_stores, open_result,
                                      write_report)
 from compare.store import StoreError, StoreLocked, StoreWriteError
 
 # What the command line takes from here (it imports nothing else of the engine).
-GSA_METHODS = tuple(designs.METHODS)
+GSA_METHODS = tuple(methods.METHODS)
 DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = GlobalPlan.DEFAULT_TRAJECTORIES, GlobalPlan.DEFAULT_SAMPLES
 DEFAULT_SIZES = GlobalPlan.DEFAULT_SIZES
-parse_groups, groups_from_toml = designs.parse_groups, designs.groups_from_toml
-DEFAULT_RANGE = designs.DEFAULT_RANGE
+parse_groups, groups_from_toml = problem.parse_groups, problem.groups_from_toml
+DEFAULT_RANGE = problem.DEFAULT_RANGE
 LADDER_MODELS = tuple(verify.MODELS)
 TRUCKS = models.MODELS
 T_STUDY = verify.T_STUDY
-parse_range, parse_bounds, describe_holder = designs.parse_range, designs.parse_bounds, \
+parse_range, parse_bounds, describe_holder = problem.parse_range, problem.parse_bounds, \
     store.describe_holder
 executor_factory = executors.executor_factory
 
@@ -118,66 +117,6 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
     return models.simulate(model, parameters(params), settings)
 
 
-def verification_ladder(model: str = "mbs", params=None):
-    """The verification ladder on a truck, as a table.
-
-    Parameters
-    ----------
-    model : {"analytic", "mbs"}
-        The model under test.
-    params : ParameterSet, mapping or None
-        The point.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per rung: rung, passed, measured, criterion, tolerance, detail.
-
-    Example
-    -------
-    >>> verification_ladder("mbs")["passed"].all()   # doctest: +SKIP
-    True
-    """
-    return ladder(model, params).to_pandas()
-
-
-def _check_jobs(jobs, executor) -> None:
-    if isinstance(jobs, bool) or not isinstance(jobs, numbers.Integral):
-        raise TypeError(f"jobs must be a whole number of worker processes; got {jobs!r}")
-    if not 1 <= jobs <= executors.MAX_JOBS:
-        raise ArgumentError("jobs", f"need at least 1 and at most {executors.MAX_JOBS} worker "
-                                    "processes (4 x the cores here)", jobs)
-    if executor is not None and not isinstance(executor, (str, Executor)):
-        raise TypeError("executor must be a Dask address (\"dask-local:N\", "
-                        "\"dask://HOST:PORT\") or a concurrent.futures.Executor; got "
-                        f"{type(executor).__name__}")
-
-
-def _store_dir(out) -> Path:
-    """The store directory of a run (a new temporary one if None); "" is refused."""
-    if out is None:
-        return Path(tempfile.mkdtemp(prefix="firetruck-oat-"))
-    if not str(out).strip():
-        raise ValueError("out is empty: give a directory (or None for a temporary one)")
-    return Path(out)
-
-
-def _run(plan, out, output: str, *, jobs: int, executor, progress: bool,
-         hard_wall_s: float | None, make_executor) -> tuple[Path, SweepResult]:
-    """Run a plan into the store `out`, after checking that it will hold `output`."""
-    _check_jobs(jobs, executor)
-    out = _store_dir(out)
-    store.output_column(output, plan.record(), out)
-    given = executor if isinstance(executor, Executor) else None
-    if given is None and make_executor is None:
-        make_executor = executors.executor_factory(int(jobs), executor)
-    if given is not None:
-        return out, run_sweep(plan, out, given, progress=progress, output=output)
-    return out, run_sweep(plan, out, make_executor=make_executor, progress=progress,
-                          output=output,
-                          hard_wall_s=hard_wall_s or default_hard_wall_s(plan))
-
-
 @dataclass
 class OAT:
     """The one-at-a-time study of the paper (spec section 7) on one or more models.
@@ -223,7 +162,7 @@ class OAT:
         -------
         compare.engine.plan.Plan
         """
-        return Plan(levels=_levels(self.levels), **_common(self))
+        return Plan(levels=levels_of(self.levels), **common(self))
 
     def n_runs(self) -> int:
         """The number of runs of the whole study.
@@ -262,69 +201,10 @@ class OAT:
             The store read back; ``result.sweep`` says what this call ran.
         """
         plan = self.plan()
-        out, sweep = _run(plan, out, self.output, jobs=jobs, executor=executor,
+        out, sweep = run_into(plan, out, self.output, jobs=jobs, executor=executor,
                           progress=progress, hard_wall_s=hard_wall_s,
                           make_executor=make_executor)
         return StudyResult(out, output=self.output, sweep=sweep)
-
-
-def _levels(levels) -> tuple[int, ...]:
-    """Levels as whole percents: ints (numpy's too); 50.0, 50.5 or True are refused, before
-    anything is written (`plan.check_levels`)."""
-    return check_levels(levels)
-
-
-def _common(study) -> dict:
-    """What the plan of every study (OAT, Morris, Sobol') takes from it: models, parameters,
-    base, kinematics, options (`accuracy` defaulting to the study accuracy)."""
-    names = model_names(study.models)
-    if isinstance(study.params, str):
-        raise TypeError(f"params must be a sequence of names, e.g. [{study.params!r}]; got "
-                        "a string")
-    if not isinstance(study.options, Mapping):
-        raise TypeError(f"options must be a mapping of settings options; got "
-                        f"{type(study.options).__name__}")
-    return dict(models=names, params=None if study.params is None else tuple(study.params),
-                base=base_point(study.models, study.base), kinematics=study.kinematics,
-                options=with_study_accuracy(names, models.options_from_python(study.options)))
-
-
-class _Problem:
-    """A study's `problem`: what was given as ``problem=`` (`given`: a SALib ProblemSpec, its
-    dict, or None), and, called, the design's problem as a SALib ``ProblemSpec``."""
-
-    def __init__(self, study, given):
-        self.study, self.given = study, given
-
-    def __call__(self):
-        """The design's problem (names, bounds, groups) as a SALib ``ProblemSpec``, to check
-        the design in SALib directly (see the study's `matrix`)."""
-        from SALib import ProblemSpec
-
-        return ProblemSpec(self.study.plan().design.problem.salib())
-
-    def __eq__(self, other):
-        return isinstance(other, _Problem) and self.given == other.given
-
-    def __repr__(self):
-        return repr(self.given)
-
-
-class _ProblemField:
-    """The `problem` field of a global study: set with ``problem=...``, read as a `_Problem`
-    (``study.problem()`` exports the design's ProblemSpec, ``study.problem.given`` is what
-    was given); its default (the class's) is None."""
-
-    def __set_name__(self, owner, name):
-        self.key = f"_{name}_given"
-
-    def __get__(self, study, owner=None):
-        if study is None:
-            return None  # the dataclass's default
-        return _Problem(study, study.__dict__.get(self.key))
-
-    def __set__(self, study, value):
-        study.__dict__[self.key] = value.given if isinstance(value, _Problem) else value
 
 
 @dataclass
@@ -345,14 +225,14 @@ class _Global:
     models: object = "analytic"
     params: Sequence[str] | None = None
     bounds: Mapping[str, tuple[float, float]] | None = None
-    range: tuple[float, float] = designs.DEFAULT_RANGE
+    range: tuple[float, float] = problem.DEFAULT_RANGE
     seed: int = 0
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
     output: str = "rms"
     groups: object = None
-    problem: Mapping | None = _ProblemField()
+    problem: Mapping | None = ProblemField()
 
     def plan(self) -> GlobalPlan:
         """The plan (validated: a bad value is a ValueError naming it).
@@ -362,14 +242,14 @@ class _Global:
         compare.engine.plan.GlobalPlan
         """
         params, bounds, groups = self._problem_arguments()
-        common = _common(self)
+        shared = common(self)
         if self.problem.given is not None:
-            common["params"] = params
+            shared["params"] = params
         if isinstance(groups, str) and groups != "truck":
             raise ArgumentError("groups", "give \"truck\", a mapping group -> parameters or "
                                           "SALib's list of a group per parameter", groups)
         return GlobalPlan(method=self.method, range_pct=self.range, bounds=bounds,
-                          seed=self.seed, groups=groups, **self._size(), **common)
+                          seed=self.seed, groups=groups, **self._size(), **shared)
 
     def _problem_arguments(self) -> tuple:
         """(params, bounds, groups) from `problem`, or as given."""
@@ -473,17 +353,10 @@ class _Global:
             The store read back; ``result.sweep`` says what this call ran.
         """
         plan = self.plan()
-        out, sweep = _run(plan, out, self.output, jobs=jobs, executor=executor,
+        out, sweep = run_into(plan, out, self.output, jobs=jobs, executor=executor,
                           progress=progress, hard_wall_s=hard_wall_s,
                           make_executor=make_executor)
         return GlobalResult(out, oat, output=self.output, sweep=sweep)
-
-
-def _size(name: str, value):
-    """A design size given in Python: a whole number >= 1 (0 and None are not a default)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name} must be a whole number >= 1; got {value!r}")
-    return int(value)
 
 
 @dataclass
@@ -509,7 +382,7 @@ class Morris(_Global):
     method = "morris"
 
     def _size(self) -> dict:
-        return {"trajectories": _size("trajectories", self.trajectories)}
+        return {"trajectories": design_size("trajectories", self.trajectories)}
 
 
 @dataclass
@@ -537,7 +410,7 @@ class Sobol(_Global):
     method = "sobol"
 
     def _size(self) -> dict:
-        return {"n": _size("samples", self.samples)}
+        return {"n": design_size("samples", self.samples)}
 
 
 @dataclass
@@ -563,7 +436,7 @@ class FAST(_Global):
     method = "fast"
 
     def _size(self) -> dict:
-        return {"n": _size("samples", self.samples)}
+        return {"n": design_size("samples", self.samples)}
 
 
 @dataclass
@@ -589,7 +462,7 @@ class Delta(_Global):
     method = "delta"
 
     def _size(self) -> dict:
-        return {"n": _size("samples", self.samples)}
+        return {"n": design_size("samples", self.samples)}
 
 
 @dataclass
@@ -616,7 +489,7 @@ class PAWN(_Global):
     method = "pawn"
 
     def _size(self) -> dict:
-        return {"n": _size("samples", self.samples)}
+        return {"n": design_size("samples", self.samples)}
 
 
 GLOBAL_STUDIES = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}

@@ -26,7 +26,8 @@ import models_for_tests
 from compare import cli
 from compare.analysis import gsa
 from compare import store
-from compare.analysis.designs import Morris, Problem, Sobol
+from compare.analysis.designs import Morris, Sobol
+from compare.analysis.problem import Problem
 from compare.engine.plan import GlobalPlan
 from helpers import one_line_error, results, wait_for_first_flush, without_timing
 

@@ -17,6 +17,7 @@ import pytest
 import compare
 from compare import cli
 from compare.analysis import designs
+from compare.analysis import methods
 from compare import store
 from compare.analysis.sensitivity import THRESHOLDS
 from firetruck_core.metrics import METRICS, metrics_of
@@ -176,7 +177,7 @@ def test_a_global_study_of_a_metric(tmp_path, capsys):
     result = compare.GlobalResult(directory, output="vdv_wk")
     prov = store.read_provenance(directory)
     assert prov["format"] == store.GLOBAL_FORMAT
-    design = designs.from_record(prov["design"])
+    design = methods.from_record(prov["design"])
     y = [math.nan] * design.size()
     for r in result.report["rows"]:
         y[int(r["sample"])] = r["vdv_wk"]

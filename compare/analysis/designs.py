@@ -55,15 +55,16 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
+from compare.analysis.problem import ArgumentError, Problem
+
 CONF_LEVEL = 0.95  # of every interval reported
 RESAMPLES = 1000  # bootstrap resamples for the intervals (SALib's default is 100)
-DEFAULT_RANGE = (50.0, 150.0)  # percent of the base value
 MAX_LEVEL_PCT = 100_000  # 1000 x the base value: beyond any study, and keeps plans finite
 MORRIS_LEVELS = 4  # grid levels of Morris' trajectories (SALib's default)
 MAX_RUNS = 10_000_000  # a design larger than this is a typo, not a study
@@ -112,294 +113,10 @@ class OAT:
         return len(self.params) * len(self.levels)
 
 
-_NO_VALUE = object()
-
-
-class ArgumentError(ValueError):
-    """A bad value of one argument of a study, named as Python names it.
-
-    `argument`: the name (params, levels, bounds, range, trajectories, samples, seed,
-    method); `problem`: what is wrong; `value`: the value given, where the message shows
-    it. ``str()`` is ``"ARGUMENT=VALUE: PROBLEM"`` (``"ARGUMENT: PROBLEM"`` without a
-    value), in Python's terms; `cli()` the same in the command line's (``--ARGUMENT
-    VALUE: PROBLEM``).
-
-    Example
-    -------
-    >>> str(ArgumentError("seed", "need a whole number from 0 to 9", -1))
-    'seed=-1: need a whole number from 0 to 9'
-    >>> ArgumentError("seed", "need a whole number from 0 to 9", -1).cli()
-    '--seed -1: need a whole number from 0 to 9'
-    """
-
-    def __init__(self, argument: str, problem: str, value=_NO_VALUE):
-        self.argument, self.problem, self.value = argument, problem, value
-        given = value is not _NO_VALUE
-        super().__init__(f"{argument}={value!r}: {problem}" if given
-                         else f"{argument}: {problem}")
-
-    def cli(self, option: str | None = None) -> str:
-        """The message naming the command line's option (default ``--ARGUMENT``)."""
-        option = option or f"--{self.argument}"
-        value = "" if self.value is _NO_VALUE else f" {self.value}"
-        return f"{option}{value}: {self.problem}"
-
-    def __reduce__(self):
-        return type(self), (self.argument, self.problem, self.value)
-
-
-# -- the problem of a global design ------------------------------------------------------
-
-@dataclass(frozen=True)
-class Problem:
-    """The parameters a global design varies, each uniformly between its bounds; `groups`
-    (SALib's: the group of each parameter, in parameter order) makes the design's factors
-    the groups, whose members move together."""
-
-    names: tuple[str, ...]
-    bounds: tuple[tuple[float, float], ...]
-    groups: tuple[str, ...] | None = None
-
-    def __post_init__(self):
-        if not self.names:
-            raise ArgumentError("params", "a global design needs at least one parameter")
-        if len(self.names) != len(self.bounds):
-            raise ArgumentError("bounds", f"{len(self.names)} parameters but "
-                                          f"{len(self.bounds)} bounds")
-        for name, (low, high) in zip(self.names, self.bounds):
-            if not (math.isfinite(low) and math.isfinite(high) and low < high):
-                raise ArgumentError("bounds", f"parameter {name!r}: ({low:g}, {high:g}) must "
-                                              "be finite with low < high")
-        if self.groups is not None:
-            _check_groups(self.names, self.groups)
-
-    @property
-    def labels(self) -> tuple[str, ...]:
-        """The design's factors: the groups (in order of their first member), or the
-        parameters."""
-        return tuple(dict.fromkeys(self.groups)) if self.groups else self.names
-
-    @property
-    def members(self) -> dict[str, tuple[str, ...]]:
-        """Each factor's parameters (a parameter alone without groups)."""
-        if not self.groups:
-            return {n: (n,) for n in self.names}
-        return {g: tuple(n for n, h in zip(self.names, self.groups) if h == g)
-                for g in self.labels}
-
-    @classmethod
-    def from_ranges(cls, names: Sequence[str], base: Mapping[str, float],
-                    range_pct: tuple[float, float] = DEFAULT_RANGE,
-                    bounds: Mapping[str, tuple[float, float]] | None = None,
-                    validate: Callable[[str, float], float] | None = None,
-                    groups=None) -> "Problem":
-        """Bounds `range_pct` percent of each base value, `bounds` (absolute) where given;
-        `groups` as for `assign_groups`.
-
-        `validate(name, value)` (the model's) checks both ends against the parameter's
-        allowed range; the ranges are intervals, so every point between is allowed too.
-        """
-        bounds = dict(bounds or {})
-        unknown = sorted(set(bounds) - set(names), key=str)
-        if unknown:
-            raise ArgumentError("bounds", f"{unknown[0]!r} is not one of the parameters varied "
-                                          f"({', '.join(names)})")
-        range_pct = _pair("range", range_pct)
-        out = []
-        for name in names:
-            if name in bounds:
-                low, high = _pair("bounds", bounds[name], name)
-                argument, given = "bounds", f"({low:g}, {high:g})"
-            else:
-                p0 = base[name]
-                if p0 == 0:
-                    raise ArgumentError("bounds", f"parameter {name!r} has base value 0, so a "
-                                                  "range in percent of it is empty: give its "
-                                                  "bounds")
-                low, high = sorted((range_pct[0] / 100 * p0, range_pct[1] / 100 * p0))
-                argument = "range"
-                given = f"({range_pct[0]:g}, {range_pct[1]:g}) % of the base {p0:g}"
-            if not low < high:
-                raise ArgumentError(argument, f"parameter {name!r}: {given} gives low {low:g} "
-                                              f">= high {high:g}; need low < high")
-            if validate is not None:
-                for end in (low, high):
-                    try:
-                        validate(name, end)
-                    except ValueError as exc:
-                        raise ArgumentError(argument, f"{exc} (from {given})") from None
-            out.append((float(low), float(high)))
-        return cls(tuple(names), tuple(out), assign_groups(tuple(names), groups))
-
-    def salib(self) -> dict:
-        out = {"num_vars": len(self.names), "names": list(self.names),
-               "bounds": [list(b) for b in self.bounds]}
-        if self.groups:
-            out["groups"] = list(self.groups)
-        return out
-
-    def record(self) -> dict:
-        out = {"params": list(self.names), "bounds": [list(b) for b in self.bounds]}
-        if self.groups:
-            out["groups"] = list(self.groups)
-        return out
-
-
-def _pair(argument: str, value, name: str | None = None) -> tuple[float, float]:
-    """(low, high) from a pair of finite real numbers; ArgumentError naming `argument` (and
-    the parameter) otherwise."""
-    where = f"parameter {name!r}: " if name is not None else ""
-    try:
-        low, high = value
-    except (TypeError, ValueError):
-        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
-                                      "numbers") from None
-    if not all(isinstance(x, (int, float, np.integer, np.floating))
-               and not isinstance(x, bool) and math.isfinite(x) for x in (low, high)):
-        raise ArgumentError(argument, f"{where}{value!r:.60} is not a pair (low, high) of "
-                                      "finite numbers")
-    return float(low), float(high)
-
-
-def _check_groups(names: tuple[str, ...], groups: tuple[str, ...]) -> None:
-    if len(groups) != len(names):
-        raise ArgumentError("groups", f"{len(groups)} group names for {len(names)} parameters "
-                                      "(SALib's groups give the group of each parameter)")
-    for g in groups:
-        if not isinstance(g, str) or not g.strip() or g != g.strip() or "," in g:
-            raise ArgumentError("groups", f"group name {g!r} must be a non-empty name "
-                                          "without blanks at its ends or commas")
-    if len(set(groups)) < 2:
-        raise ArgumentError("groups", "one group of every parameter varied is no grouping "
-                                      "(SALib needs two or more groups)")
-    for g in set(groups):
-        if g in names and groups[names.index(g)] != g:
-            raise ArgumentError("groups", f"group {g!r} has the name of parameter {g!r}, "
-                                          f"which is in group {groups[names.index(g)]!r}: "
-                                          "rename the group")
-
-
-def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
-    """The group of each parameter from `groups`: None (no groups), SALib's list (a group
-    name per parameter), or a mapping group -> member parameters (a parameter in no group
-    is a group of its own, under its name). None when every group is one parameter under
-    its own name (that is no grouping)."""
-    if groups is None:
-        return None
-    if isinstance(groups, Mapping):
-        of = {}
-        for g, members in groups.items():
-            if isinstance(members, str):
-                raise ArgumentError("groups", f"group {g!r} is a string; give a list of "
-                                              "parameter names")
-            members = list(members)
-            if not members:
-                raise ArgumentError("groups", f"group {g!r} has no parameters")
-            for p in members:
-                if p not in names:
-                    raise ArgumentError("groups", f"{p!r} of group {g!r} is not one of the "
-                                                  f"parameters varied ({', '.join(names)})")
-                if p in of:
-                    raise ArgumentError("groups", f"parameter {p!r} is in group {of[p]!r} and "
-                                                  f"in group {g!r}; a parameter is in one group")
-                of[p] = g
-        out = tuple(of.get(n, n) for n in names)
-    elif isinstance(groups, (str, bytes)) or not isinstance(groups, Sequence):
-        raise ArgumentError("groups", "expected a mapping group -> parameters or SALib's "
-                                      f"list of a group per parameter; got "
-                                      f"{type(groups).__name__}")
-    else:
-        out = tuple(groups)
-    if list(out) == list(names):
-        return None
-    _check_groups(names, out)
-    return out
-
-
-def parse_groups(text: str) -> dict[str, tuple[str, ...]]:
-    """'front=k_fs,c_fs;rear=k_rs,c_rs' -> {'front': ('k_fs', 'c_fs'), 'rear': (...)}."""
-    out = {}
-    for part in text.split(";"):
-        if not part.strip():
-            continue
-        name, sep, members = part.partition("=")
-        name = name.strip()
-        listed = tuple(m.strip() for m in members.split(",") if m.strip())
-        if not (sep and name and listed):
-            raise ValueError(f"--groups {text!r}: expected NAME=PARAM,PARAM;NAME=PARAM,..., "
-                             "e.g. front=k_fs,c_fs;rear=k_rs,c_rs (or a FILE.toml with a "
-                             "[groups] table, or truck)")
-        if name in out:
-            raise ValueError(f"--groups: group {name!r} is given twice")
-        out[name] = listed
-    if not out:
-        raise ValueError(f"--groups {text!r}: no group given")
-    return out
-
-
-def groups_from_toml(text: str, where: str) -> dict[str, tuple[str, ...]]:
-    """A [groups] table (NAME = ["PARAM", ...]) of a TOML file's text; ValueError naming
-    `where` otherwise."""
-    import tomllib
-
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{where}: not TOML ({exc})") from None
-    table = data.get("groups")
-    if not isinstance(table, dict) or not table:
-        raise ValueError(f"{where}: expected a [groups] table of NAME = [\"PARAM\", ...]")
-    out = {}
-    for name, members in table.items():
-        if not (isinstance(members, list) and members
-                and all(isinstance(m, str) and m.strip() for m in members)):
-            raise ValueError(f"{where}: groups.{name} must be a list of parameter names")
-        out[name] = tuple(m.strip() for m in members)
-    return out
-
-
-def parse_range(text: str) -> tuple[float, float]:
-    """'50:150' (percent of the base value) -> (50.0, 150.0)."""
-    low, sep, high = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        low_f, high_f = float(low), float(high)
-    except ValueError:
-        raise ValueError(f"--range {text!r}: expected LOW:HIGH in percent of the base value, "
-                         "e.g. 50:150") from None
-    if not (math.isfinite(low_f) and math.isfinite(high_f) and 0 <= low_f < high_f):
-        raise ValueError(f"--range {text!r}: need 0 <= LOW < HIGH (percent of the base value)")
-    return low_f, high_f
-
-
-def parse_bounds(texts: Sequence[str]) -> dict[str, tuple[float, float]]:
-    """['k_rs=2e5:6e5', ...] -> {'k_rs': (2e5, 6e5), ...}."""
-    out = {}
-    for text in texts:
-        name, sep, rest = text.partition("=")
-        low, sep2, high = rest.partition(":")
-        name = name.strip()
-        try:
-            if not (sep and sep2 and name):
-                raise ValueError
-            pair = (float(low), float(high))
-        except ValueError:
-            raise ValueError(f"--bounds {text!r}: expected NAME=LOW:HIGH, e.g. "
-                             "k_rs=2e5:6e5") from None
-        if name in out:
-            raise ValueError(f"--bounds {name}: given twice")
-        if not (math.isfinite(pair[0]) and math.isfinite(pair[1]) and pair[0] < pair[1]):
-            raise ValueError(f"--bounds {text!r}: parameter {name!r} needs finite "
-                             "LOW < HIGH")
-        out[name] = pair
-    return out
-
-
 # -- calling SALib -----------------------------------------------------------------------
 
 @contextlib.contextmanager
-def _salib(seed: int | None = None):
+def salib_quietly(seed: int | None = None):
     """Around a SALib estimator: numpy's global generator seeded with `seed` and restored
     after (FAST, delta and PAWN draw from it, and their own `seed` argument skips 0), their
     warnings silenced (and the warning format delta replaces restored), BLAS in one thread
@@ -431,18 +148,18 @@ def _complete(outputs, group: int) -> np.ndarray:
     return np.isfinite(y).all(axis=1)
 
 
-def _check_count(what: str, n, low: int, high: int) -> int:
+def check_count(what: str, n, low: int, high: int) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not low <= n <= high:
         raise ArgumentError(what, f"need a whole number from {low} to {high}", n)
     return int(n)
 
 
-def _halves(n: int, smallest: int) -> list[int]:
+def halves(n: int, smallest: int) -> list[int]:
     """n/8, n/4, n/2, n (whole, at least `smallest`, each once)."""
     return sorted({k for k in (n // 8, n // 4, n // 2, n) if k >= smallest} | {n})
 
 
-class _Global:
+class GlobalDesign:
     """What every global design does with its matrix: samples, record, indices from complete
     blocks of runs, and their convergence on growing prefixes of the blocks.
 
@@ -506,7 +223,7 @@ class _Global:
 
     def subset_sizes(self) -> list[int]:
         """The numbers of blocks the convergence recomputes the indices on."""
-        return _halves(self.blocks(), self.MIN_BLOCKS)
+        return halves(self.blocks(), self.MIN_BLOCKS)
 
     def convergence(self, outputs, whole: dict | None = None) -> dict | None:
         """The CONVERGENCE indices recomputed on the first `subset_sizes()` blocks (no new
@@ -548,7 +265,7 @@ def _settled(estimates: list, final, conf) -> bool | None:
 
 
 @dataclass(frozen=True)
-class Morris(_Global):
+class Morris(GlobalDesign):
     """Morris' elementary effects on `trajectories` random trajectories (SALib)."""
 
     problem: Problem
@@ -567,9 +284,9 @@ class Morris(_Global):
 
     def __post_init__(self):
         d = len(self.labels)
-        _check_count("trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
-        _check_count("num_levels", self.num_levels, 2, 1000)
-        _check_count("seed", self.seed, 0, 2**32 - 1)
+        check_count("trajectories", self.trajectories, 2, MAX_RUNS // (d + 1))
+        check_count("num_levels", self.num_levels, 2, 1000)
+        check_count("seed", self.seed, 0, 2**32 - 1)
 
     def _sample(self) -> np.ndarray:
         from SALib.sample import morris
@@ -597,7 +314,7 @@ class Morris(_Global):
         from SALib.analyze import morris
 
         rows = np.repeat(keep, self.block_size())
-        with _salib():
+        with salib_quietly():
             si = morris.analyze(self.problem.salib(), self.matrix[:len(y)][rows], y[rows],
                                 num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
                                 num_levels=self.num_levels,
@@ -615,7 +332,7 @@ def _power_of_2(n: int, what: str = "samples") -> None:
 
 
 @dataclass(frozen=True)
-class Sobol(_Global):
+class Sobol(GlobalDesign):
     """Sobol' indices from Saltelli's scheme on a scrambled Sobol' sequence (SALib)."""
 
     problem: Problem
@@ -633,9 +350,9 @@ class Sobol(_Global):
 
     def __post_init__(self):
         d = len(self.labels)
-        n = _check_count("samples", self.n, 2, MAX_RUNS // (2 * d + 2))
+        n = check_count("samples", self.n, 2, MAX_RUNS // (2 * d + 2))
         _power_of_2(n)
-        _check_count("seed", self.seed, 0, 2**32 - 1)
+        check_count("seed", self.seed, 0, 2**32 - 1)
 
     def _sample(self) -> np.ndarray:
         from SALib.sample import sobol
@@ -662,7 +379,7 @@ class Sobol(_Global):
         y = y[np.repeat(keep, self.block_size())]
         if np.ptp(y) == 0:  # a constant output has no variance to apportion
             return {"constant": float(y[0])}
-        with _salib():
+        with salib_quietly():
             si = sobol.analyze(self.problem.salib(), y, calc_second_order=True,
                                num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
                                seed=np.random.default_rng(self.seed))  # seeded for any seed
@@ -674,14 +391,14 @@ class Sobol(_Global):
                        for i, a in enumerate(labels) for j, b in enumerate(labels) if i < j}}
 
 
-def _no_groups(problem: Problem, method: str) -> None:
+def no_groups(problem: Problem, method: str) -> None:
     if problem.groups:
         raise ArgumentError("groups", f"SALib's {method} takes no groups; Morris and Sobol' "
                                       "do")
 
 
 @dataclass(frozen=True)
-class FAST(_Global):
+class FAST(GlobalDesign):
     """The extended FAST (eFAST, SALib): one search curve of N points per parameter."""
 
     problem: Problem
@@ -698,14 +415,14 @@ class FAST(_Global):
     MIN_BLOCKS = 1
 
     def __post_init__(self):
-        _no_groups(self.problem, "eFAST")
+        no_groups(self.problem, "eFAST")
         d = len(self.labels)
         low = 4 * self.M**2 + 1
-        n = _check_count("samples", self.n, 2, MAX_RUNS // d)
+        n = check_count("samples", self.n, 2, MAX_RUNS // d)
         if n < low:
             raise ArgumentError("samples", f"eFAST needs N > 4 M^2 = {low - 1} (M = {self.M} "
                                            f"harmonics), e.g. {low}", n)
-        _check_count("seed", self.seed, 0, 2**32 - 1)
+        check_count("seed", self.seed, 0, 2**32 - 1)
 
     def _sample(self) -> np.ndarray:
         from SALib.sample import fast_sampler
@@ -731,156 +448,8 @@ class FAST(_Global):
         y = y[np.repeat(keep, self.block_size())]
         if np.ptp(y) == 0:
             return {"constant": float(y[0])}
-        with _salib(self.seed):
+        with salib_quietly(self.seed):
             si = fast.analyze({"num_vars": len(names), "names": names, "bounds": bounds}, y,
                               M=self.M, num_resamples=RESAMPLES, conf_level=CONF_LEVEL)
         return {"indices": {name: {k: float(si[k][j]) for k in self.INDICES}
                             for j, name in enumerate(names)}}
-
-
-class _Given(_Global):
-    """A design of N given points (a Latin hypercube): each run its own block, failed runs
-    left out one by one; the estimators take the points and the outputs (SALib: "all
-    samplers")."""
-
-    UNIT = ("sample", "samples")
-
-    def _sample(self) -> np.ndarray:
-        from SALib.sample import latin
-
-        return latin.sample(self.problem.salib(), self.n, seed=self.seed)
-
-    def blocks(self) -> int:
-        return self.n
-
-    def block_size(self) -> int:
-        return 1
-
-    def subset_sizes(self) -> list[int]:
-        return _halves(self.n, self.MIN_BLOCKS)
-
-    def _check(self, what: str) -> None:
-        _no_groups(self.problem, what)
-        _check_count("samples", self.n, self.MIN_BLOCKS, MAX_RUNS)
-        _check_count("seed", self.seed, 0, 2**32 - 1)
-
-    def record(self) -> dict:
-        return {"method": self.method, **self.problem.record(), "samples": self.n,
-                "sampler": "latin", **self._options(), "seed": self.seed}
-
-    def _options(self) -> dict:
-        return {}
-
-    def _points(self, keep, y):
-        y = y[keep]
-        return self.matrix[:len(keep)][keep], y
-
-
-@dataclass(frozen=True)
-class Delta(_Given):
-    """Borgonovo's delta (moment-independent) and S1 from a Latin hypercube (SALib)."""
-
-    problem: Problem
-    n: int = 512
-    seed: int = 0
-
-    method = "delta"
-    INDICES = ("delta", "delta_conf", "S1", "S1_conf")
-    MAIN = "delta"
-    INTERVALS = {"delta": "delta_conf", "S1": "S1_conf"}
-    SHARES = ("delta", "S1")
-    CONVERGENCE = ("delta", "S1")
-    MIN_BLOCKS = MIN_SAMPLES["delta"]
-
-    def __post_init__(self):
-        self._check("delta")
-
-    def _estimate(self, keep, y, intervals: bool = True) -> dict:
-        from SALib.analyze import delta
-
-        x, y = self._points(keep, y)
-        if np.ptp(y) == 0:
-            return {"constant": float(y[0])}
-        with _salib(self.seed):
-            si = delta.analyze(self.problem.salib(), x, y, num_resamples=DELTA_RESAMPLES,
-                               conf_level=CONF_LEVEL)
-        # SALib 1.6 names the classic estimator (bootstrap with replacement) delta_raw
-        key = "delta" if "delta" in si else "delta_raw"
-        return {"indices": {name: {"delta": float(si[key][j]),
-                                   "delta_conf": float(si[f"{key}_conf"][j]),
-                                   "S1": float(si["S1"][j]), "S1_conf": float(si["S1_conf"][j])}
-                            for j, name in enumerate(self.labels)}}
-
-
-@dataclass(frozen=True)
-class PAWN(_Given):
-    """PAWN (SALib): Kolmogorov-Smirnov distances of the output's conditional distributions
-    on `slices` slices of each parameter, from a Latin hypercube."""
-
-    problem: Problem
-    n: int = 512
-    seed: int = 0
-
-    method = "pawn"
-    slices = PAWN_SLICES
-    STATISTICS = ("minimum", "mean", "median", "maximum", "CV")
-    INDICES = ("median", "median_conf", "mean", "mean_conf", "minimum", "maximum", "CV")
-    MAIN = "median"
-    INTERVALS = {"median": "median_conf", "mean": "mean_conf"}
-    SHARES = ("median", "mean")
-    CONVERGENCE = ("median",)
-    MIN_BLOCKS = MIN_SAMPLES["pawn"]
-    SUBSET_INTERVALS = False  # a bootstrap per subset would cost PAWN_RESAMPLES estimates
-
-    def __post_init__(self):
-        self._check("PAWN")
-
-    def _options(self) -> dict:
-        return {"slices": self.slices}
-
-    def _estimate(self, keep, y, intervals: bool = True) -> dict:
-        from scipy.stats import norm
-        from SALib.analyze import pawn
-
-        x, y = self._points(keep, y)
-        if np.ptp(y) == 0:
-            return {"constant": float(y[0])}
-        problem = self.problem.salib()
-        with _salib(self.seed):
-            si = pawn.analyze(problem, x, y, S=self.slices)
-            rng = np.random.default_rng(self.seed)
-            boot = {k: [] for k in self.INTERVALS}
-            for _ in range(PAWN_RESAMPLES if intervals else 0):  # SALib's estimator on the runs resampled
-                i = rng.integers(len(y), size=len(y))
-                b = pawn.analyze(problem, x[i], y[i], S=self.slices)
-                for k in boot:
-                    boot[k].append(b[k])
-        z = norm.ppf(0.5 + CONF_LEVEL / 2)  # as SALib's intervals: z times the spread
-        conf = {k: z * np.nanstd(np.asarray(v, dtype=float), axis=0, ddof=1) if v
-                else np.full(len(self.labels), np.nan) for k, v in boot.items()}
-        return {"indices": {name: {**{k: float(si[k][j]) for k in self.STATISTICS},
-                                   **{self.INTERVALS[k]: float(conf[k][j]) for k in conf}}
-                            for j, name in enumerate(self.labels)}}
-
-
-METHODS = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}
-METHOD_NAMES = {"morris": "Morris", "sobol": "Sobol'", "fast": "eFAST", "delta": "delta",
-                "pawn": "PAWN"}
-
-
-def size_of(record: dict) -> int:
-    """A design record's size (its SIZE_KEY's value)."""
-    return record[METHODS[record["method"]].SIZE_KEY]
-
-
-def from_record(record: dict):
-    """The global design a store's provenance describes."""
-    groups = record.get("groups")
-    problem = Problem(tuple(record["params"]), tuple(tuple(b) for b in record["bounds"]),
-                      None if groups is None else tuple(groups))
-    method = record["method"]
-    if method == "morris":
-        return Morris(problem, record["trajectories"], record["num_levels"], record["seed"])
-    if method in METHODS:
-        return METHODS[method](problem, record["samples"], record["seed"])
-    raise ValueError(f"unknown design method {method!r}")

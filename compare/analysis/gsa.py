@@ -34,20 +34,22 @@ import numpy as np
 from firetruck_core.response import WITH_RESULT
 
 from compare.analysis import designs
+
+from compare.analysis import methods
 from compare.analysis.sensitivity import analyze as oat_analyze
 from compare.analysis.sensitivity import outputs_by_run
 from compare.analysis.sensitivity import ranking as oat_ranking
 
-MAIN_INDEX = {m: d.MAIN for m, d in designs.METHODS.items()}
-CONF = {i: c for d in designs.METHODS.values() for i, c in d.INTERVALS.items()}
+MAIN_INDEX = {m: d.MAIN for m, d in methods.METHODS.items()}
+CONF = {i: c for d in methods.METHODS.values() for i, c in d.INTERVALS.items()}
 # The indices two models' agreement compares, per method (each with its interval).
-AGREE = {m: tuple(d.INTERVALS) for m, d in designs.METHODS.items()}
+AGREE = {m: tuple(d.INTERVALS) for m, d in methods.METHODS.items()}
 
 
 def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarray:
     """The model's outputs (in `column`) in sample order; NaN where the run failed or is
     missing."""
-    design = designs.from_record(record["design"])
+    design = methods.from_record(record["design"])
     y = np.full(design.size(), np.nan)
     for r in rows:
         if r["model"] == model and r["status"] in WITH_RESULT:
@@ -58,7 +60,7 @@ def outputs(record: dict, rows, model: str, column: str = "output") -> np.ndarra
 def analyze(record: dict, rows, column: str = "output") -> dict:
     """{model: {"indices": {param: {...}} or None, "groups", "complete", "S2"?, ...}} of the
     output in `column` (the model's own, or another metric the store holds)."""
-    design = designs.from_record(record["design"])
+    design = methods.from_record(record["design"])
     rows = list(rows)
     out = {}
     for m in record["plan"]["models"]:
@@ -202,7 +204,7 @@ def warnings(method: str, results: dict) -> list[str]:
     and an index whose estimate from half the runs on lies outside its final interval
     (not settled).
     """
-    design = designs.METHODS[method]
+    design = methods.METHODS[method]
     out = []
     for m, r in results.items():
         ind = r["indices"]

@@ -28,7 +28,10 @@ from firetruck_core.parameters import NAMES, ParameterSet, nominal
 
 from compare import store
 from compare.analysis import designs
-from compare.analysis.designs import MAX_LEVEL_PCT, ArgumentError
+from compare.analysis import problem
+from compare.analysis import methods
+from compare.analysis.designs import MAX_LEVEL_PCT
+from compare.analysis.problem import ArgumentError
 from compare.engine import models, user_models
 from firetruck_core.jsonio import jsonable
 
@@ -382,7 +385,7 @@ class GlobalPlan(_Models):
     method: str = "morris"
     models: tuple = ("analytic",)
     params: tuple[str, ...] | None = None
-    range_pct: tuple[float, float] = designs.DEFAULT_RANGE
+    range_pct: tuple[float, float] = problem.DEFAULT_RANGE
     bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     trajectories: int | None = None  # Morris'
     n: int | None = None  # the N of the others
@@ -396,15 +399,15 @@ class GlobalPlan(_Models):
     DEFAULT_SIZES = {"morris": 20, "sobol": 64, "fast": 129, "delta": 512, "pawn": 512}
 
     def __post_init__(self):
-        if self.method not in designs.METHODS:
-            raise ArgumentError("method", f"choose from {', '.join(designs.METHODS)}",
+        if self.method not in methods.METHODS:
+            raise ArgumentError("method", f"choose from {', '.join(methods.METHODS)}",
                                 self.method)
         if self.method == "morris" and self.n is not None:
             raise ArgumentError("samples", "is the N of sobol, fast, delta and pawn; Morris "
                                            "takes trajectories")
         if self.method != "morris" and self.trajectories is not None:
             raise ArgumentError("trajectories", f"is Morris'; "
-                                                f"{designs.METHOD_NAMES[self.method]} takes "
+                                                f"{methods.METHOD_NAMES[self.method]} takes "
                                                 "samples")
         self._resolve_models()
         self._check_params()
@@ -424,12 +427,12 @@ class GlobalPlan(_Models):
 
     @cached_property
     def design(self) -> designs.Morris | designs.Sobol:
-        problem = designs.Problem.from_ranges(self.params, self.base, self.range_pct,
-                                              self.bounds, self.validate, self._groups())
+        varied = problem.Problem.from_ranges(self.params, self.base, self.range_pct,
+                                             self.bounds, self.validate, self._groups())
         size = self.DEFAULT_SIZES[self.method]
         if self.method == "morris":
-            return designs.Morris(problem, self.trajectories or size, seed=self.seed)
-        return designs.METHODS[self.method](problem, self.n or size, self.seed)
+            return designs.Morris(varied, self.trajectories or size, seed=self.seed)
+        return methods.METHODS[self.method](varied, self.n or size, self.seed)
 
     def samples(self) -> list[designs.Sample]:
         return self.design.samples(dict(self.base))

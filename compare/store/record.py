@@ -16,7 +16,8 @@ from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.files import read_regular_file, decode_text
 from firetruck_core.parameters import NAMES, ParameterSet, validate_value
 
-from compare.analysis import designs
+
+from compare.analysis import methods
 from compare.analysis.designs import MAX_LEVEL_PCT, level_value
 
 from .errors import StoreError
@@ -256,7 +257,7 @@ def _validate_design(path: Path, data: dict, plan: dict, values: dict) -> None:
     design = data["design"]
     _expect(path, "design", design, (dict,), "an object")
     try:
-        designs.from_record(design)
+        methods.from_record(design)
     except (ValueError, KeyError, TypeError) as exc:
         raise StoreError(f"{path}: the design is not valid ({type(exc).__name__}: "
                          f"{exc})") from None
@@ -270,7 +271,7 @@ def _validate_design(path: Path, data: dict, plan: dict, values: dict) -> None:
         _expect(path, "an item of grown", g, (dict,), "an object")
         for key in ("from", "to"):
             _expect(path, f"grown.{key}", g.get(key), (int,), "a whole number")
-        if g.get("key") != designs.METHODS[design["method"]].SIZE_KEY:
+        if g.get("key") != methods.METHODS[design["method"]].SIZE_KEY:
             raise StoreError(f"{path}: grown.key is {g.get('key')!r}, not the design's size")
 
 

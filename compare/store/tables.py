@@ -19,7 +19,8 @@ from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.metrics import METRICS
 from firetruck_core.response import STATUSES, WITH_RESULT
 
-from compare.analysis import designs
+
+from compare.analysis import methods
 from compare.analysis.designs import level_value
 
 from .errors import StoreError
@@ -250,7 +251,7 @@ class GlobalTable(_Table):
     @functools.cached_property
     def matrix(self):
         """The design's samples (regenerated from its seed: the rows must match them)."""
-        return designs.from_record(self.record["design"]).matrix
+        return methods.from_record(self.record["design"]).matrix
 
     def key(self, row: dict) -> tuple:
         return row["model"], row["sample"]
@@ -268,8 +269,8 @@ class GlobalTable(_Table):
         settings."""
         plan = self.record["plan"]
         design = dict(self.record["design"])
-        if self.format == self.newest and designs.METHODS[design["method"]].GROWS:
-            design.pop(designs.METHODS[design["method"]].SIZE_KEY)
+        if self.format == self.newest and methods.METHODS[design["method"]].GROWS:
+            design.pop(methods.METHODS[design["method"]].SIZE_KEY)
         return {"design": design,
                 "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
                 "parameter_set": self.record["parameter_set"]["values"],
@@ -332,7 +333,7 @@ def growth(stored: dict, wanted: dict) -> dict | None:
     if not (is_global(stored) and is_global(wanted)):
         return None
     a, b = stored["design"], wanted["design"]
-    method = designs.METHODS.get(a["method"])
+    method = methods.METHODS.get(a["method"])
     if method is None or a["method"] != b["method"] or not method.GROWS:
         return None
     key = method.SIZE_KEY
@@ -353,7 +354,7 @@ def _design_difference(a: dict, b: dict, grow: bool = False) -> str | None:
                    for p, x, y in zip(a.get("params") or [], a.get("bounds") or [],
                                       b.get("bounds") or []) if list(x) != list(y)]
         return "design bounds differ for " + "; ".join(changed or ["the parameters"])
-    method = designs.METHODS.get(a.get("method"))
+    method = methods.METHODS.get(a.get("method"))
     size = method.SIZE_KEY if method is not None else None
     for key in sorted(set(a) | set(b)):
         if key != size and a.get(key) != b.get(key):
@@ -362,10 +363,10 @@ def _design_difference(a: dict, b: dict, grow: bool = False) -> str | None:
     if size is None or a.get(size) == b.get(size):
         return None
     old, new = a[size], b[size]
-    what = designs.METHODS[a["method"]].UNIT[1].split(" (")[0]
+    what = methods.METHODS[a["method"]].UNIT[1].split(" (")[0]
     if not method.GROWS:
         return (f"design {size} differs (stored {old!r}, requested {new!r}): a "
-                f"{designs.METHOD_NAMES[a['method']]} design of another size is another "
+                f"{methods.METHOD_NAMES[a['method']]} design of another size is another "
                 "design (it does not extend)")
     if new < old:
         return (f"design {size} differs (stored {old!r}, requested {new!r}): the store holds "
