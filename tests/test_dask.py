@@ -230,17 +230,17 @@ def test_bad_executor_input_exits_2_with_one_line(tmp_path, capsys, argv, messag
     assert not (tmp_path / "x").exists()
 
 
-def test_a_pair_of_user_models_runs_on_dask_workers_by_name(tmp_path, dask_address, results,
-                                                           without_timing):
+def test_a_pair_of_user_models_runs_on_dask_workers_by_name(tmp_path, results, without_timing):
     """The workers import the quarter car's ODE and MBS by MODULE:NAME: the same table as
-    serially."""
+    serially. On a LocalCluster of its own (dask-local:2): the module's shared cluster has
+    had its workers killed by the tests before."""
     from compare.engine.plan import Plan, model_names
 
     plan = Plan(models=model_names("quarter_car.ode:model,quarter_car.mbs:model"),
                 params=("m_s",), levels=(90, 110))
     run_sweep(plan, tmp_path / "serial")
     done = run_sweep(plan, tmp_path / "dask",
-                     make_executor=executor_factory(executor=dask_address))
+                     make_executor=executor_factory(executor="dask-local:2"))
     assert done.new == 4 and all(r["status"] == "ok" for r in done.rows)
     assert without_timing(results(tmp_path / "dask")) == without_timing(
         results(tmp_path / "serial"))
