@@ -17,13 +17,14 @@ import time
 
 import pytest
 
-from compare import api, cli
+from compare import cli
 
 from compare import store
 
 from compare.engine import sweep
 from compare.engine.executors import executor_factory
 from compare.engine.plan import Plan
+from compare.engine import studies as engine_studies
 from compare.engine.sweep import run_sweep
 from helpers import disk_fills_after
 
@@ -283,7 +284,7 @@ def test_an_unusable_out_directory_is_one_line_exit_2(tmp_path, one_line_error):
 def test_a_full_disk_mid_sweep_is_exit_3_and_claims_nothing_partial(tmp_path, monkeypatch,
                                                                     capsys, one_line_error):
     args = ["sweep", "--params", "m_f", "--levels", "1:40", "--quiet", "--out", str(tmp_path)]
-    monkeypatch.setattr(api, "run_sweep", functools.partial(run_sweep, flush_s=0.1))
+    monkeypatch.setattr(engine_studies, "run_sweep", functools.partial(run_sweep, flush_s=0.1))
     disk_fills_after(monkeypatch, 3)  # provenance, empty table, one flush; then full
     assert cli.main(args) == cli.EXIT_STORE_WRITE
     err = capsys.readouterr().err

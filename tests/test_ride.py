@@ -82,6 +82,7 @@ from firetruck_core.road import RoadSpec
 
 from compare import api, cli, store
 from compare.engine import models as engine_models
+from compare.engine import studies as engine_studies
 from compare.engine.sweep import run_sweep
 from helpers import disk_fills_after, one_line_error
 
@@ -252,7 +253,7 @@ def test_an_unwritable_out_is_one_line_exit_3_before_any_run(tmp_path, runs, cap
 def test_a_full_disk_mid_study_is_exit_3_and_the_same_command_resumes(
         tmp_path, short, runs, monkeypatch, capsys):
     out = tmp_path / "ride"
-    monkeypatch.setattr(api, "run_sweep", functools.partial(run_sweep, flush_s=1e9))
+    monkeypatch.setattr(engine_studies, "run_sweep", functools.partial(run_sweep, flush_s=1e9))
     with pytest.MonkeyPatch.context() as disk:
         # the first store's provenance, empty table, table and session; then the disk is full
         disk_fills_after(disk, 4)

@@ -43,10 +43,6 @@ TOP_S2 = 5  # the strongest pair interactions listed
 SUMMARY_WARNINGS = 3  # the warnings the one-line summary names
 
 
-def is_global(provenance: dict) -> bool:
-    return "design" in provenance
-
-
 def find_oat(directory, oat=None) -> Path | None:
     """The OAT store to set beside the global one: `oat`, or DIR/oat if it is a store."""
     if oat is not None:
@@ -61,7 +57,7 @@ def build(directory, oat=None, output: str = "rms") -> dict:
     same output."""
     in_progress = store.writer(directory)  # before reading: a snapshot of a running study
     provenance = store.read_provenance(directory)
-    if not is_global(provenance):
+    if not store.is_global(provenance):
         raise store.StoreError(f"{directory} holds an OAT sweep: read it with "
                                "compare.StudyResult or python -m compare report")
     table = store.table_of(provenance)
@@ -166,7 +162,7 @@ def _convergence_summary(conv: dict | None) -> dict | None:
 # --- Markdown ---------------------------------------------------------------------------
 
 def _g(x, digits=3) -> str:
-    return number(x, digits)
+    return number(x, digits)  # three digits in the global report
 
 
 def _pm(x, conf) -> str:

@@ -55,7 +55,7 @@ def build(directory, output: str = "rms") -> dict:
     store's outputs: the spec's RMS by default)."""
     in_progress = store.writer(directory)  # before reading: a snapshot of a running sweep
     provenance = store.read_provenance(directory)
-    if "design" in provenance:
+    if store.is_global(provenance):
         raise store.StoreError(f"{directory} holds a global study ({provenance['design']['method']}"
                                "): read it with compare.GlobalResult or python -m compare report")
     table = store.table_of(provenance)

@@ -30,6 +30,7 @@ from firetruck_core import OutputGrid
 
 from compare.analysis import paper_checks
 from compare.reports import oat as report
+from compare.reports.markdown import number
 from compare.analysis.paper import CITATION, TABLE2
 from compare.engine import models
 from compare.engine.plan import Plan
@@ -84,9 +85,7 @@ def jump_check(results: dict, base, options: dict, top: int = 5) -> list[dict]:
 
 
 def _fmt(x, digits=3) -> str:
-    if x is None:
-        return "failed"
-    return f"{x:.{digits}g}"
+    return "failed" if x is None else number(x, digits)
 
 
 def markdown(rep: dict, jump_rows: list[dict] | None, calibration: str | None,
