@@ -159,3 +159,15 @@ def only_x1(x: dict) -> float:
 
 
 only_x1.parameters = {"x1": 0.5, "x2": 0.5, "x3": 0.5}
+
+
+def hangs(x: dict) -> float:
+    """A model that never returns where x1 > 1.5 (a solver stuck in a loop); it declares a
+    wall budget of 1 s per run."""
+    while x["x1"] > 1.5:
+        time.sleep(0.01)
+    return linear(x)
+
+
+hangs.parameters = linear.parameters
+hangs.max_wall_s = 1.0

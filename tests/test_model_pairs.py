@@ -178,3 +178,16 @@ def test_a_model_may_return_a_response(tmp_path):
     rows = {r["level_pct"]: r for r in result.report["rows"]}
     assert rows[100]["status"] == "ok"
     assert rows[100]["rms"] == compare.simulate("analytic").rms
+
+
+def test_a_model_that_hangs_is_a_failed_run_with_its_reason(tmp_path, capsys):
+    """Serial, in this process: the run past the model's max_wall_s is stopped and failed."""
+    code = cli.main(["sweep", "--model", "models_for_tests:hangs", "--params", "x1",
+                     "--levels", "100:200:100", "--quiet", "--out", str(tmp_path / "s")])
+    assert code == cli.EXIT_OK
+    import compare
+
+    rows = {r["level_pct"]: r for r in compare.StudyResult(tmp_path / "s").report["rows"]}
+    assert rows[100]["status"] == "ok"
+    assert rows[200]["status"] == "failed"
+    assert "longer than the model's max_wall_s of 1 s" in rows[200]["reason"]

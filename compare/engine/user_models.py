@@ -87,9 +87,11 @@ def _check_parameters(where: str, parameters) -> dict[str, float]:
     return out
 
 
+USER_WALL_S = 600.0  # s per run, for a model of yours that declares no max_wall_s
+
 # What a model of yours may declare of itself (all optional): its parameters' units, the
 # name and unit of its output, and the accuracy it runs at (with `with_accuracy(a)`).
-DECLARED = ("units", "output", "output_unit", "accuracy")
+DECLARED = ("units", "output", "output_unit", "accuracy", "max_wall_s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +109,16 @@ class UserModel:
     parameters: dict = field(default_factory=dict)
 
     kinematics = ""  # no kinematics column of its own (the OAT table has one)
-    max_wall_s = None
+
+    @property
+    def max_wall_s(self) -> float:
+        """The wall budget of one run (s): the model's own `max_wall_s`, else
+        `USER_WALL_S`; a run past it is a failed run (compare.engine.sweep.run_task)."""
+        own = getattr(self.target, "max_wall_s", None)
+        if isinstance(own, numbers.Real) and not isinstance(own, bool) and own > 0 \
+                and math.isfinite(own):
+            return float(own)
+        return USER_WALL_S
 
     @classmethod
     def load(cls, ref: str) -> "UserModel":
@@ -163,7 +174,8 @@ class UserModel:
         (`units` of its parameters, `output` and `output_unit`, `accuracy`), which the
         report shows instead of anything of the trucks'."""
         declared = {key: getattr(self.target, key, None) for key in DECLARED}
-        kinds = {"units": Mapping, "output": str, "output_unit": str, "accuracy": numbers.Real}
+        kinds = {"units": Mapping, "output": str, "output_unit": str, "accuracy": numbers.Real,
+                 "max_wall_s": numbers.Real}
         declared = {k: dict(v) if k == "units" else v for k, v in declared.items()
                     if isinstance(v, kinds[k]) and not isinstance(v, bool)}
         return jsonable({"model": self.ref or self.name, **declared})
