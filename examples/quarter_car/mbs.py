@@ -42,8 +42,7 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D,
                                   NodePointGround, ObjectConnectorCoordinateSpringDamper,
                                   ObjectMass1D, SensorObject)
 
-from .system import DT, G, NOMINAL, OUTPUT, OUTPUT_UNIT, T_END, UNITS, full_point, \
-    output_grid, rms, road_frequency
+from .system import DT, G, T_END, ModelProtocol, full_point, output_grid, road_frequency
 
 esym = exu.symbolic
 exu.config.printToConsole = False  # solver messages would otherwise reach the user's stdout
@@ -235,7 +234,7 @@ def shared_system() -> QuarterCarSystem:
 
 
 @dataclass(frozen=True)
-class QuarterCarMBS:
+class QuarterCarMBS(ModelProtocol):
     """The quarter car's multibody model behind the model protocol.
 
     Plain fields only (the Exudyn system is the process's `shared_system`), so the object
@@ -264,19 +263,6 @@ class QuarterCarMBS:
     dt: float = DT
     rms_t_start: float = 0.0
     gravity: bool = False
-
-    output = OUTPUT
-    output_unit = OUTPUT_UNIT
-
-    @property
-    def parameters(self) -> dict[str, float]:
-        """Parameter name -> nominal value (a fresh copy)."""
-        return dict(NOMINAL)
-
-    @property
-    def units(self) -> dict[str, str]:
-        """Parameter name -> unit (a fresh copy)."""
-        return dict(UNITS)
 
     @property
     def accuracy(self) -> float:
@@ -350,27 +336,6 @@ class QuarterCarMBS:
         p = full_point(point)
         return shared_system().run(p, self.masses(p), self.gravity, self.h, self.t_end,
                                    self.dt)
-
-    def __call__(self, point) -> float:
-        """The RMS of z_s'' (m/s^2) from `rms_t_start` to `t_end`.
-
-        Parameters
-        ----------
-        point : mapping
-            Parameter name -> value (missing ones nominal).
-
-        Returns
-        -------
-        float
-            The RMS.
-
-        Example
-        -------
-        >>> round(model({"v": 30.0}), 6)
-        0.632743
-        """
-        t, a_s = self.response(point)
-        return rms(t, a_s, self.rms_t_start)
 
 
 model = QuarterCarMBS()

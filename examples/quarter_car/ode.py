@@ -21,8 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .system import DT, G, NOMINAL, OUTPUT, OUTPUT_UNIT, T_END, UNITS, full_point, \
-    output_grid, rms, road
+from .system import DT, G, T_END, ModelProtocol, full_point, output_grid, road
 
 
 class SolveFailed(RuntimeError):
@@ -91,7 +90,7 @@ def rhs(t, y, p, g):
 
 
 @dataclass(frozen=True)
-class QuarterCarODE:
+class QuarterCarODE(ModelProtocol):
     """The quarter car's ODE behind the model protocol.
 
     Parameters
@@ -123,19 +122,6 @@ class QuarterCarODE:
     rms_t_start: float = 0.0
     gravity: bool = False
     max_evaluations: int = 1_000_000
-
-    output = OUTPUT
-    output_unit = OUTPUT_UNIT
-
-    @property
-    def parameters(self) -> dict[str, float]:
-        """Parameter name -> nominal value (a fresh copy)."""
-        return dict(NOMINAL)
-
-    @property
-    def units(self) -> dict[str, str]:
-        """Parameter name -> unit (a fresh copy)."""
-        return dict(UNITS)
 
     @property
     def accuracy(self) -> float:
@@ -207,27 +193,6 @@ class QuarterCarODE:
         if not np.all(np.isfinite(a_s)):
             raise SolveFailed(f"DOP853 rtol={self.rtol:g}: non-finite acceleration")
         return sol.t, a_s
-
-    def __call__(self, point) -> float:
-        """The RMS of z_s'' (m/s^2) from `rms_t_start` to `t_end`.
-
-        Parameters
-        ----------
-        point : mapping
-            Parameter name -> value (missing ones nominal).
-
-        Returns
-        -------
-        float
-            The RMS.
-
-        Example
-        -------
-        >>> round(model({"v": 30.0}), 6)
-        0.632743
-        """
-        t, a_s = self.response(point)
-        return rms(t, a_s, self.rms_t_start)
 
 
 model = QuarterCarODE()

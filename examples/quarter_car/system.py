@@ -203,3 +203,46 @@ def rms(t: np.ndarray, a: np.ndarray, t_start: float = 0.0) -> float:
     if not keep.any():
         raise ValueError(f"no samples at or after t_start = {t_start!r} s")
     return float(np.sqrt(np.mean(a[keep] ** 2)))
+
+
+class ModelProtocol:
+    """What both quarter-car models say of themselves, the engine's model protocol: the
+    parameters with their nominal values and units, the output's name and unit, and the
+    call that gives the output (the RMS of `response`). Each model writes its own
+    `response`; the physics is not shared.
+    """
+
+    output = OUTPUT
+    output_unit = OUTPUT_UNIT
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """Parameter name -> nominal value (a fresh copy)."""
+        return dict(NOMINAL)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Parameter name -> unit (a fresh copy)."""
+        return dict(UNITS)
+
+    def __call__(self, point) -> float:
+        """The RMS of z_s'' (m/s^2) from `rms_t_start` to `t_end`.
+
+        Parameters
+        ----------
+        point : mapping
+            Parameter name -> value (missing ones nominal).
+
+        Returns
+        -------
+        float
+            The RMS.
+
+        Example
+        -------
+        >>> from quarter_car.ode import model
+        >>> round(model({"v": 30.0}), 6)
+        0.632743
+        """
+        t, a_s = self.response(point)
+        return rms(t, a_s, self.rms_t_start)
