@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,8 @@ from compare.cli import interrupts
 from compare.cli import options as opt
 from compare.cli.options import (EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK,
                                  EXIT_STORE_WRITE, UsageError, model_list, usage)
-from compare.cli.study_commands import base_of, cmd_gsa, cmd_reproduce, cmd_sweep, command_line
+from compare.cli.study_commands import (base_of, cmd_gsa, cmd_reproduce, cmd_sweep,
+                                         command_line, guarded)
 from compare.cli.parser import build_parser as _build_parser
 from compare.studies import calibrate, ride
 
@@ -118,26 +118,12 @@ def cmd_ride(args) -> int:
         return EXIT_STORE_WRITE
     except api.StoreError as exc:
         raise UsageError(str(exc)) from None
-    previous = interrupts.install()
-    try:
-        path = ride.write_page(out, jobs=args.jobs, progress=not args.quiet,
-                               command=command_line(args), study=study)
-    except api.WriteError as exc:  # (a store's too: StoreWriteError)
-        print(f"error: {exc}; finished runs are kept in {out}; rerun the same command to "
-              "resume", file=sys.stderr)
-        return EXIT_STORE_WRITE
-    except (api.StoreError, api.ExecutorUnavailable) as exc:  # another study, locked
-        raise UsageError(str(exc)) from None
-    except KeyboardInterrupt:
-        print(f"interrupted: finished runs are saved in {out}; rerun the same command to "
-              "resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except BrokenExecutor as exc:
-        print(f"error: the worker pool broke ({exc}); finished runs are saved in {out}; "
-              "rerun the same command to resume", file=sys.stderr)
-        return EXIT_FAILED
-    finally:
-        interrupts.restore(previous)
+    code, path = guarded(lambda: ride.write_page(out, jobs=args.jobs, progress=not args.quiet,
+                                                 command=command_line(args), study=study),
+                         out, f"finished runs are kept in {out}; rerun the same command to "
+                              "resume")
+    if code != EXIT_OK:
+        return code
     if not args.quiet:
         print(f"ride-comfort page written to {path}")
     return EXIT_OK

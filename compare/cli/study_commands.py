@@ -77,30 +77,36 @@ def execution(args):
     return make_executor
 
 
-def _run(study, args, make_executor):
-    """Run a study into --out; (exit code, result or None)."""
-    # SIGTERM (a batch scheduler, `kill`) saves what finished, as Ctrl-C does; a second
-    # signal exits at once (compare.cli.interrupts).
+def guarded(call, out, kept: str):
+    """`call()` with Ctrl-C and SIGTERM saving what finished (a second signal exits at once,
+    compare.cli.interrupts), and its failures as exit codes: (exit code, its value or None).
+    `kept`: what the message of a failed write says is kept."""
     previous = interrupts.install()
     try:
-        return EXIT_OK, study.run(args.out, make_executor=make_executor,
-                                  hard_wall_s=args.hard_wall_s, progress=not args.quiet)
-    except api.WriteError as exc:
-        print(f"error: {exc}; the store keeps its last complete table, nothing after it "
-              "is claimed; rerun the same command to resume", file=sys.stderr)
+        return EXIT_OK, call()
+    except api.WriteError as exc:  # (a store's too: StoreWriteError)
+        print(f"error: {exc}; {kept}", file=sys.stderr)
         return EXIT_STORE_WRITE, None
-    except (api.StoreError, api.ExecutorUnavailable) as exc:
+    except (api.StoreError, api.ExecutorUnavailable) as exc:  # another study, locked
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
-        print(f"interrupted: finished runs are saved in {args.out}; "
+        print(f"interrupted: finished runs are saved in {out}; "
               "rerun the same command to resume", file=sys.stderr)
         return EXIT_INTERRUPTED, None
     except BrokenExecutor as exc:
         print(f"error: the worker pool broke ({exc}); finished runs are saved in "
-              f"{args.out}; rerun the same command to resume", file=sys.stderr)
+              f"{out}; rerun the same command to resume", file=sys.stderr)
         return EXIT_FAILED, None
     finally:
         interrupts.restore(previous)
+
+
+def _run(study, args, make_executor):
+    """Run a study into --out; (exit code, result or None)."""
+    return guarded(lambda: study.run(args.out, make_executor=make_executor,
+                                     hard_wall_s=args.hard_wall_s, progress=not args.quiet),
+                   args.out, "the store keeps its last complete table, nothing after it is "
+                             "claimed; rerun the same command to resume")
 
 
 def run_study(study, args, make_executor):
