@@ -442,7 +442,7 @@ def _settings_difference(a: dict, b: dict) -> str | None:
             if key == "road_digest" and old.get(key) != new.get(key):
                 return (f"the road file {old.get('road', '').removeprefix('csv:')} has "
                         "changed since the store was made (its content is not what the "
-                        "stored runs ran on); restore it, or use another --out")
+                        "stored runs ran on); restore it")
             if old.get(key) != new.get(key):
                 return (f"{model} settings differ: {key} = {old.get(key)!r} stored, "
                         f"{new.get(key)!r} requested")
