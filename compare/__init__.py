@@ -9,6 +9,8 @@ that reports its own status). Loaded on first use, so that `python -m compare` c
 its signal handling before the models (numba, Exudyn) are imported.
 """
 
+__version__ = "0.1.0"
+
 __all__ = ["OAT", "Delta", "FAST", "GlobalResult", "Ladder", "Morris", "Outcome", "PAWN",
            "Sobol", "StudyResult", "Truck", "compare_stores", "ladder", "modes", "open_result",
            "parameters", "run_models", "simulate", "verification_ladder", "write_report"]

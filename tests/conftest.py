@@ -6,6 +6,9 @@ them too, and CI does (`.ci/run`, the README's test command). Test modules never
 each other: what two of them need is here, as a fixture (the plain functions behind the
 fixtures are in helpers.py, for module-level helpers of the test modules).
 
+The worked model pairs are run from examples/ as a user's own models are: that folder is on
+sys.path and on PYTHONPATH (for the processes the tests start).
+
 The misbehaving task functions are module-level functions of this file so that spawned
 pool workers and Dask workers can import them by name (`conftest.exit_on_bad`: pytest
 puts tests/ on sys.path, and spawned processes inherit it). Everything else they do is
@@ -14,11 +17,21 @@ the real `compare.sweep.run_task`.
 
 import ctypes
 import os
+import sys
 import time
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+
+# The worked pairs are run from examples/ as a user runs a model of theirs: the folder on
+# sys.path here, and on PYTHONPATH for the processes the tests start (a fresh interpreter, a
+# pool worker, `python -m compare`), as the docs tell a user to do.
+EXAMPLES = str(Path(__file__).resolve().parent.parent / "examples")
+if EXAMPLES not in sys.path:
+    sys.path.insert(0, EXAMPLES)
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    p for p in (EXAMPLES, os.environ.get("PYTHONPATH", "")) if p)
 
 import helpers
 from compare.engine.plan import Plan
@@ -150,7 +163,10 @@ class ExitOnceOnBad:
 
 @pytest.fixture(scope="session")
 def faults():
-    """The misbehaving task functions (pass one as run_sweep's task_fn), `BAD`, the task
+    """The worked model pairs are run from examples/ as a user's own models are: that folder is on
+sys.path and on PYTHONPATH (for the processes the tests start).
+
+The misbehaving task functions (pass one as run_sweep's task_fn), `BAD`, the task
     they misbehave on, and `is_bad(task)`."""
     return SimpleNamespace(BAD=BAD, is_bad=_is_bad, exit_on_bad=exit_on_bad, segfault_on_bad=segfault_on_bad,
                            hang_on_bad=hang_on_bad, ExitOnceOnBad=ExitOnceOnBad)

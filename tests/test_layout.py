@@ -98,12 +98,15 @@ def test_compare_top_level_holds_only_the_front_door():
     assert packages == set(LAYERS) - {"api"}, sorted(packages)
 
 
-def _module_graph() -> dict[str, set[str]]:
+# The project's own packages: what the layout is about (a .venv/ or build/ in the clone, with
+# other people's import circles, is not the project).
+PROJECT_PACKAGES = ("firetruck_core", "analytic_model", "mbs_model", "compare")
+
+
+def _module_graph(root: Path = ROOT) -> dict[str, set[str]]:
     modules = {}
-    for f in ROOT.glob("*/**/*.py"):
-        if f.parts[len(ROOT.parts)] in ("tests", "benchmarks", "docs", "examples"):
-            continue
-        name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
+    for f in (f for package in PROJECT_PACKAGES for f in (root / package).rglob("*.py")):
+        name = ".".join(f.relative_to(root).with_suffix("").parts)
         modules[name.removesuffix(".__init__")] = f
     graph = {}
     for name, f in modules.items():
@@ -139,6 +142,19 @@ def test_no_import_circle_between_modules():
                                              and (m == c[0] or m.startswith(c[0] + "."))
                                              for m in c)]
     assert not circles, circles
+
+
+def test_the_module_graph_reads_the_project_only(tmp_path):
+    """A clone with its virtual environment in .venv/ (IPython's and PIL's own import
+    circles there): the graph holds the project's modules and nothing else."""
+    (tmp_path / "compare").mkdir()
+    (tmp_path / "compare" / "__init__.py").write_text("")
+    (tmp_path / "compare" / "api.py").write_text("import compare\n")
+    site = tmp_path / ".venv" / "lib" / "python3.11" / "site-packages"
+    site.mkdir(parents=True)
+    (site / "a.py").write_text("import b\n")
+    (site / "b.py").write_text("import a\n")
+    assert set(_module_graph(tmp_path)) == {"compare", "compare.api"}
 
 
 def test_the_checker_sees_imports_inside_functions(tmp_path):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from firetruck_core.constants import KINEMATICS, REAR_ROAD
 from firetruck_core.metrics import METRICS
 
-from compare import api
+from compare import __version__, api
 from compare.cli.options import Once, Parser, step_budget
 from compare.studies import ride
 
@@ -303,6 +303,7 @@ def build_parser(handlers: dict) -> Parser:
     """The parser of `python -m compare`; `handlers[command]` becomes each command's `func`."""
     parser = Parser(prog="python -m compare",
                     description="Fire-truck OAT sensitivity study: analytic ODE and Exudyn MBS")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for name, add in COMMANDS.items():
         add(sub)

@@ -21,7 +21,7 @@ implement them independently; only this table and the road are common)::
 
 Output: the RMS of the sprung-mass acceleration z_s'' on a fixed sample grid.
 Coefficients keep their SI numbers whatever the exponent (k_s in N/m**s, c_s in
-N/(m/s)**d), as in the truck's spec (/work/shared/spec/MODEL.md, section 2).
+N/(m/s)**d), as in the truck's model (docs/model.md).
 """
 
 from __future__ import annotations
