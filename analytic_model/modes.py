@@ -27,8 +27,8 @@ import numpy as np
 from scipy.linalg import eigh
 
 from firetruck_core import G, ParameterSet, nominal
-from firetruck_core.modes import (MODE_STATES, damping_ratios, linearisation, mode_names,
-                                  normalised)
+from firetruck_core.modes import (MODE_STATES, check_usable, damping_ratios, linearisation,
+                                  mode_names, normalised)
 
 from . import equations
 
@@ -84,7 +84,9 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
     q = equations.pack(p.replace(A=0.0), kinematics, gravity)
     residual = _rest_residual(p, q, masses)
     jac, M, K, C = _matrices(q, masses)
+    check_usable(M, K, C)
     omega2, shapes = _undamped(K, M)
+    check_usable(M, K, C, omega2)
     eigenvalues, damped = np.linalg.eig(jac)
     ratios, matched, macs = damping_ratios(shapes, eigenvalues, damped[:4])
     return {
@@ -99,12 +101,15 @@ def modes(params: ParameterSet | Mapping | None = None, *, gravity: bool = True,
 
 
 def _rest_residual(p: ParameterSet, q, masses) -> float:
-    """max |M y''| at rest (N, N m): zero where rest is the equilibrium (RuntimeError if
+    """max |M y''| at rest (N, N m): zero where rest is the equilibrium (ValueError if
     not)."""
-    residual = float(np.max(np.abs(masses * equations.rhs(0.0, np.zeros(8), q)[4:])))
+    with np.errstate(all="ignore"):  # an overflow is the residual's NaN or inf, refused
+        residual = float(np.max(np.abs(masses * equations.rhs(0.0, np.zeros(8), q)[4:])))
     weight = (p.m + p.m_f + p.m_r) * G
-    if residual > EQUILIBRIUM_TOLERANCE * max(weight * max(1.0, p.L), 1.0):
-        raise RuntimeError(f"the state of rest is not an equilibrium: residual {residual:g}")
+    if not residual <= EQUILIBRIUM_TOLERANCE * max(weight * max(1.0, p.L), 1.0):
+        # the static deflections do not carry the weight in floating point (e.g. s_fs = 1e300)
+        raise ValueError(f"no usable linearisation at this point: the state of rest is not "
+                         f"an equilibrium in floating point (residual {residual:g} N)")
     return residual
 
 
@@ -113,8 +118,9 @@ def _matrices(q, masses):
     jac = np.empty((8, 8))
     equations.jacobian_into(0.0, np.zeros(8), q, jac)
     M = np.diag(masses)
-    K = -M @ jac[4:, :4]
-    C = -M @ jac[4:, 4:]
+    with np.errstate(all="ignore"):  # non-finite entries are refused by check_usable
+        K = -M @ jac[4:, :4]
+        C = -M @ jac[4:, 4:]
     K = 0.5 * (K + K.T)  # symmetric up to round-off of the divisions by the masses
     return jac, M, K, C
 

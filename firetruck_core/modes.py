@@ -87,6 +87,62 @@ def linearisation(p: ParameterSet, gravity: bool) -> str:
     return GRAVITY if gravity else LINEAR_LIMIT
 
 
+# The undamped eigenproblem K v = omega^2 M v is solved to an absolute error of about
+# eps * max(omega^2), so the smallest omega^2 is known to eps * CONDITION relative: beyond
+# MAX_CONDITION (1e10: ~2e-6) the lower modes are round-off, as at s_rt = 0.01 under gravity
+# (a static deflection of 1e-200 m, tangent stiffness ~1e130 N/m, "2.4e62 Hz").
+MAX_CONDITION = 1e10
+# `compare_modes` of two models of one truck agree within these (measured: MAC 1 - 3e-16 and
+# 1e-8 nominal, 4.2e-5 at s_fs = 0.3 where Exudyn's differences are least accurate).
+AGREEMENT_MIN_MAC = 0.99
+AGREEMENT_MAX_FREQUENCY_REL_DIFF = 1e-3
+
+
+def check_usable(M, K, C, omega2=None) -> None:
+    """A ValueError ("no usable linearisation at this point: ...") where the matrices of a
+    linearisation are not finite (overflow at an extreme point, e.g. b = 1e300), or where
+    the undamped eigenvalues `omega2` are too ill-conditioned to trust (MAX_CONDITION).
+
+    Parameters
+    ----------
+    M, K, C : array_like
+        The mass, stiffness and damping matrices (4 x 4).
+    omega2 : array_like, optional
+        The undamped eigenvalues omega^2 (1/s^2), all > 0.
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> check_usable(np.eye(2), np.diag([1.0, 4.0]), np.zeros((2, 2)), [1.0, 4.0])
+    """
+    for name, A in (("mass", M), ("stiffness", K), ("damping", C)):
+        if not np.all(np.isfinite(A)):
+            raise ValueError(f"no usable linearisation at this point: the {name} matrix "
+                             "is not finite in floating point (a parameter too large?)")
+    if omega2 is not None:
+        condition = float(np.max(omega2) / np.min(omega2))
+        if not condition <= MAX_CONDITION:
+            raise ValueError(
+                f"no usable linearisation at this point: the frequencies span a factor "
+                f"{math.sqrt(condition):.3g} (omega^2 ratio {condition:.3g} > "
+                f"{MAX_CONDITION:.0e}), so the lower modes are round-off (a spring exponent "
+                "far from 1 under gravity gives a static deflection near 0 and a tangent "
+                "stiffness near infinity)")
+
+
+def agree(comparison: Mapping) -> bool:
+    """Whether `compare_modes`'s result says two models' modes agree: every pair's MAC at
+    least AGREEMENT_MIN_MAC and every frequency within AGREEMENT_MAX_FREQUENCY_REL_DIFF.
+
+    Example
+    -------
+    >>> agree({"min_mac": 1.0, "max_frequency_rel_diff": 1e-8})
+    True
+    """
+    return (comparison["min_mac"] >= AGREEMENT_MIN_MAC
+            and comparison["max_frequency_rel_diff"] <= AGREEMENT_MAX_FREQUENCY_REL_DIFF)
+
+
 def normalised(shape: Sequence[float]) -> np.ndarray:
     """A real mode shape scaled so that its largest component (by magnitude) is +1.
 
@@ -295,7 +351,8 @@ def compare_modes(a: Mapping, b: Mapping) -> dict:
         (|f_b - f_a| / f_a), "damping_ratio_a", "damping_ratio_b",
         "damping_ratio_abs_diff" (NaN where only one is NaN, 0 where both are); and
         "order_agrees" (every mode paired with the one of the same index), "min_mac",
-        "max_frequency_rel_diff", "max_damping_ratio_abs_diff".
+        "max_frequency_rel_diff", "max_damping_ratio_abs_diff", and "agree" (`agree`: MAC
+        and frequencies within the AGREEMENT_ tolerances).
 
     Example
     -------
@@ -316,9 +373,10 @@ def compare_modes(a: Mapping, b: Mapping) -> dict:
                       "frequency_rel_diff": abs(fb - fa) / abs(fa),
                       "damping_ratio_a": za, "damping_ratio_b": zb,
                       "damping_ratio_abs_diff": 0.0 if both_overdamped else abs(zb - za)})
-    return {"pairs": pairs,
-            "order_agrees": all(p["a"] == p["b"] for p in pairs),
-            "min_mac": min(p["mac"] for p in pairs),
-            "max_frequency_rel_diff": max(p["frequency_rel_diff"] for p in pairs),
-            "max_damping_ratio_abs_diff": float(np.max([p["damping_ratio_abs_diff"]
-                                                        for p in pairs]))}
+    out = {"pairs": pairs,
+           "order_agrees": all(p["a"] == p["b"] for p in pairs),
+           "min_mac": min(p["mac"] for p in pairs),
+           "max_frequency_rel_diff": max(p["frequency_rel_diff"] for p in pairs),
+           "max_damping_ratio_abs_diff": float(np.max([p["damping_ratio_abs_diff"]
+                                                       for p in pairs]))}
+    return {**out, "agree": agree(out)}

@@ -63,7 +63,7 @@ import exudyn as exu
 import numpy as np
 
 from firetruck_core import G, ParameterSet, nominal, static_deflections
-from firetruck_core.modes import (MODE_STATES, compare_modes, damping_ratios, linearisation,
+from firetruck_core.modes import (MODE_STATES, check_usable, compare_modes, damping_ratios, linearisation,
                                   mode_names, normalised)
 
 from .simulate import truck
@@ -171,16 +171,18 @@ def _linearised(mbs, settings, vertical, p: ParameterSet) -> dict:
     """Exudyn's modes of the system at its initial state (the equilibrium)."""
     n = mbs.systemData.ODE2Size()
     others = [i for i in range(n) if i not in vertical]
+    M, K, C = (A[np.ix_(vertical, vertical)] for A in mbs.ComputeLinearizedSystem(settings))
+    check_usable(M, K, C)
     omega2, vectors = mbs.ComputeODE2Eigenvalues(
         settings, constrainedCoordinates=others, numberOfEigenvalues=len(vertical),
         useAbsoluteValues=False)
     eigenvalues, damped = mbs.ComputeODE2Eigenvalues(
         settings, computeComplexEigenvalues=True, useAbsoluteValues=False)
-    M, K, C = (A[np.ix_(vertical, vertical)] for A in mbs.ComputeLinearizedSystem(settings))
     if not np.all(omega2 > 0.0):
         raise ValueError(f"no usable linearisation at this point: Exudyn's stiffness "
                          f"matrix is not positive definite (omega^2 = {omega2}; static "
                          f"deflections {_deflections_text(p)})")
+    check_usable(M, K, C, omega2)
     shapes = [normalised(vectors[vertical, i]) for i in range(len(vertical))]
     displacements = damped[:n]
     # the horizontal coordinate's eigenvectors have no vertical part: not a mode here
@@ -245,10 +247,12 @@ def _to_equilibrium(mbs, settings, vertical, tolerance) -> tuple[float, int]:
         r = _residual(mbs, settings)[vertical]  # = -K dq near the equilibrium
         if np.max(np.abs(r)) <= tolerance:
             return float(np.max(np.abs(r))), step
+        if not np.all(np.isfinite(r)):  # overflow at an extreme point: Newton cannot help
+            break
         K = mbs.ComputeLinearizedSystem(settings)[1][np.ix_(vertical, vertical)]
         q[vertical] += np.linalg.solve(K, r)
-    raise RuntimeError(f"no static equilibrium after {MAX_NEWTON_STEPS} Newton steps "
-                       f"(residual {np.max(np.abs(r)):g} N)")
+    raise ValueError(f"no usable linearisation at this point: no static equilibrium after "
+                     f"{step} Newton steps (residual {np.max(np.abs(r)):g} N)")
 
 
 def _residual(mbs, settings) -> np.ndarray:

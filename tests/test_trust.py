@@ -88,9 +88,9 @@ def test_road_out_on_a_full_disk_keeps_the_previous_profile(road_csv, monkeypatc
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["gsa", "--method", "sobol", "--samples", "0"], "samples must be a whole number >= 1"),
+    (["gsa", "--method", "sobol", "--samples", "0"], "--samples 0: must be a whole number >= 1"),
     (["gsa", "--method", "morris", "--trajectories", "0"],
-     "trajectories must be a whole number >= 1"),
+     "--trajectories 0: must be a whole number >= 1"),
     (["sweep", "--road", ""], "--road is empty"),
     (["sweep", "--out", ""], "--out is empty"),
 ])

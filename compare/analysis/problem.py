@@ -193,6 +193,9 @@ def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
             members = list(members)
             if not members:
                 raise ArgumentError("groups", f"group {g!r} has no parameters")
+            if g in names and g not in members:  # it would absorb that parameter, ungrouped
+                raise ArgumentError("groups", f"group {g!r} has the name of parameter {g!r}, "
+                                              "which is not in it: rename the group")
             for p in members:
                 if p not in names:
                     raise ArgumentError("groups", f"{p!r} of group {g!r} is not one of the "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 
 from firetruck_core.files import read_text
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
@@ -23,7 +24,14 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse's own errors as a UsageError: one line, exit 2, no traceback."""
+    """argparse's own errors as a UsageError: one line, exit 2, no traceback; a value that
+    starts with a minus and a digit (`--range -50:150`, `--levels -5:10:1`) is a value, not
+    an option (argparse takes only plain negative numbers so: no option of ours starts
+    with a digit)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message):
         raise UsageError(f"{self.prog}: {message}")

@@ -117,5 +117,5 @@ class ProblemField:
 def design_size(name: str, value):
     """A design size given in Python: a whole number >= 1 (0 and None are not a default)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name} must be a whole number >= 1; got {value!r}")
+        raise ArgumentError(name, "must be a whole number >= 1", value)
     return int(value)
