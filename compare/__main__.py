@@ -5,8 +5,9 @@ import sys
 from compare.cli.interrupts import EXIT_INTERRUPTED, install
 
 EXIT_STORE_WRITE = 3
-# Output that cannot be written (stdout on a full disk, a device error): exit 3, one line.
-NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS)
+# Output that cannot be written (stdout on a full disk, a device error, a stdout closed,
+# e.g. by a model of yours: EBADF): exit 3, one line.
+NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS, errno.EBADF)
 
 install()  # before the tool's imports: Ctrl-C during start-up is an interrupt, not a traceback
 try:

@@ -130,3 +130,58 @@ def test_modes_of_both_models_exit_1_when_they_disagree(capsys, monkeypatch):
     assert code == cli.EXIT_FAILED
     a = analytic_model.modes.modes(gravity=True)
     assert compare_modes(a, a)["agree"]
+
+
+# -- OAT of a parameter whose base is 0 -------------------------------------------------
+
+def test_a_sweep_of_a_parameter_whose_base_is_0_is_refused(tmp_path, capsys):
+    """Truth: level / 100 x 0 = 0 at every level (it ran c_ft at 0 three times and called
+    it "not sensitive"); sweep has no range in the parameter's units, so the message says
+    how: a nonzero base, or gsa's --bounds."""
+    refused(["sweep", "--set", "c_ft=0", "--params", "c_ft,m", "--levels", "50:150:50",
+             "--quiet", "--out", str(tmp_path / "s")], capsys,
+            "parameter 'c_ft' has base value 0, so every level in percent of it is 0")
+    assert not (tmp_path / "s").exists()
+
+
+# -- models that misbehave -------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv", [["simulate"], ["sweep", "--levels", "50:100:50"]])
+def test_a_model_whose_parameters_raise_is_refused_in_one_line(tmp_path, capsys, argv):
+    """Truth: the model's own KeyError, named with the model (it was a traceback)."""
+    refused([*argv, "--model", "models_hostile:raising_parameters",
+             *(["--out", str(tmp_path / "s")] if argv[0] == "sweep" else [])], capsys,
+            "reading its `parameters` raised KeyError")
+
+
+@pytest.mark.parametrize("argv", [["simulate"], ["sweep", "--levels", "50:100:50"]])
+def test_a_model_that_closes_stdout_is_one_line_and_exit_3(tmp_path, argv):
+    """Truth: the model closes file descriptor 1, so the tool's own output cannot be written
+    (EBADF): exit 3 "cannot write the output", one line, no traceback; a sweep's runs are
+    in the store."""
+    out = ["--out", str(tmp_path / "s")] if argv[0] == "sweep" else []
+    proc = python_m_compare(*argv, "--model", "models_hostile:closes_stdout", *out)
+    assert proc.returncode == cli.EXIT_STORE_WRITE, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "error: cannot write the output: Bad file descriptor" in proc.stderr
+    if out:
+        assert len(store.read_rows(tmp_path / "s")) == 2
+
+
+def test_a_models_sys_exit_3_in_simulate_is_a_failed_run(capsys):
+    """Truth: exit 3 is the tool's "cannot write"; the model's sys.exit(3) is its run
+    failing (exit 1, saying so)."""
+    refused(["simulate", "--model", "models_hostile:exits_3"], capsys,
+            "a model ended the run with sys.exit(3)", code=cli.EXIT_FAILED)
+
+
+def test_a_series_of_another_length_is_a_failed_rung_not_bad_usage(capsys):
+    """Truth: series_10's y has 10 samples on an 11-sample time grid, a fault of the model
+    (it was "operands could not be broadcast", exit 2); series_11 against itself passes."""
+    code, out, err = run(["verify", "--model", "models_hostile:series_11,"
+                          "models_hostile:series_10"], capsys)
+    assert code == cli.EXIT_FAILED, err
+    assert "FAIL  series" in out and "not of its length" in out
+    code, out, _ = run(["verify", "--model", "models_hostile:series_11,"
+                        "models_hostile:series_11"], capsys)
+    assert "PASS  series" in out

@@ -112,6 +112,18 @@ class OAT:
     def size(self) -> int:
         return len(self.params) * len(self.levels)
 
+    def check_base(self, base: Mapping[str, float]) -> None:
+        """An ArgumentError (params) where a parameter swept has base value 0: every level
+        in percent of it is 0, so its sweep would run one point and call it "not
+        sensitive"."""
+        zero = [p for p in self.params if base[p] == 0]
+        if zero:
+            raise ArgumentError("params", f"parameter {zero[0]!r} has base value 0, so every "
+                                          "level in percent of it is 0: give it a nonzero "
+                                          f"base (--set {zero[0]}=VALUE), leave it out, or "
+                                          f"vary it in its own units with gsa --bounds "
+                                          f"{zero[0]}=LOW:HIGH")
+
 
 # -- calling SALib -----------------------------------------------------------------------
 

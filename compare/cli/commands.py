@@ -61,8 +61,13 @@ def cmd_simulate(args) -> int:
 def simulate_models(args, specs) -> int:
     """`simulate` of several models, or of a model of yours: one run each, side by side."""
     options = {k: v for k, v in opt.model_options(args).items() if v is not None}
-    result = usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
-                    **options)
+    try:
+        result = usage(api.run_models, specs, base_of(args, specs),
+                       kinematics=args.kinematics, **options)
+    except SystemExit as exc:  # a model's own sys.exit(N): a failed run, not our exit code N
+        print(f"error: a model ended the run with sys.exit({exc.code!r}); the run failed",
+              file=sys.stderr)
+        return EXIT_FAILED
     if args.json:
         print(json.dumps(result, allow_nan=False), flush=True)
     else:

@@ -149,10 +149,11 @@ def rung_series(reference: UserModel, other: UserModel, points: list[dict],
     worst, where = -1.0, None
     for point in points:
         a, b = _series(reference, point), _series(other, point)
-        if a is None or b is None or a[0].shape != b[0].shape or not np.allclose(a[0], b[0]):
+        if a is None or b is None or a[0].shape != b[0].shape or not np.allclose(a[0], b[0]) \
+                or a[1].shape != a[0].shape or b[1].shape != b[0].shape:  # a model's fault
             return Rung("series", math.nan, rtol, False,
                         f"at {_describe(point, reference.parameters)}: a run failed or the two "
-                        "series are not on the same time grid",
+                        "series are not on the same time grid (or not of its length)",
                         wall_s=time.perf_counter() - start)
         peak = float(np.max(np.abs(a[1]))) or 1.0
         d = float(np.max(np.abs(b[1] - a[1]))) / peak

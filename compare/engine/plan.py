@@ -340,6 +340,7 @@ class Plan(_Models):
         object.__setattr__(self, "levels", check_levels(self.levels))
         self._resolve_models()
         self._check_params()
+        self.design.check_base(self.base)  # a base of 0 has no levels in percent of it
         for p in self.params:  # e.g. a huge base value whose top level overflows to inf
             try:
                 self.validate(p, self.value(p, self.levels[-1]))

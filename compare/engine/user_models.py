@@ -145,7 +145,12 @@ class UserModel:
         where = repr(name)
         if not callable(obj) and not hasattr(obj, "evaluate"):
             raise ValueError(f"model {where} is not callable")
-        return cls(obj, name, ref, _check_parameters(where, getattr(obj, "parameters", None)))
+        try:  # a property of the model's own: its error is the model's, in one line
+            parameters = getattr(obj, "parameters", None)
+        except Exception as exc:
+            raise ValueError(f"model {where}: reading its `parameters` raised "
+                             f"{type(exc).__name__}: {exc}") from None
+        return cls(obj, name, ref, _check_parameters(where, parameters))
 
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
         if hasattr(self.target, "evaluate"):
