@@ -247,8 +247,25 @@ def make_dir(directory: str | Path) -> Path:
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise WriteError(f"cannot create the directory {directory}: {exc.strerror}") from None
+        error = WriteError(f"cannot create the directory {directory}: {_why(directory, exc)}")
+        error.errno = exc.errno  # a path in the way (ENOTDIR, EEXIST, ELOOP) or the disk's
+        raise error from None
     return directory
+
+
+def _why(directory: Path, exc: OSError) -> str:
+    """Why `directory` cannot be created, in words: a symbolic link in a loop or to nothing
+    says so (mkdir's own "File exists" does not)."""
+    if exc.errno == errno.ELOOP:
+        return "a loop of symbolic links"
+    if directory.is_symlink() and not directory.exists():
+        try:
+            target = os.readlink(directory)
+        except OSError:
+            target = "?"
+        return (f"it is a symbolic link to {target}, which does not exist (a loop or a "
+                "dangling link): remove it or give another directory")
+    return exc.strerror or str(exc)
 
 
 def read_regular_file(path: str | Path, max_bytes: int | None = None) -> bytes:

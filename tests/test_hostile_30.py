@@ -185,3 +185,34 @@ def test_a_series_of_another_length_is_a_failed_rung_not_bad_usage(capsys):
     code, out, _ = run(["verify", "--model", "models_hostile:series_11,"
                         "models_hostile:series_11"], capsys)
     assert "PASS  series" in out
+
+
+# -- --out: symbolic links, a read-only file system ------------------------------------------
+
+@pytest.mark.parametrize("link, what", [
+    ("loop", "it is a symbolic link to loop, which does not exist"),
+    ("dangling", "which does not exist (a loop or a dangling link)"),
+    ("loop/sub", "a loop of symbolic links")])
+def test_an_out_that_is_a_broken_symlink_says_so(tmp_path, capsys, link, what):
+    """Truth: the links made here (it said "File exists")."""
+    (tmp_path / "loop").symlink_to("loop")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere" / "x")
+    refused(["sweep", *LINEAR, "--levels", "50:100:50", "--out", str(tmp_path / link)],
+            capsys, what)
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_a_read_only_file_system_is_exit_3_for_a_new_store_as_for_an_existing(
+        tmp_path, capsys, monkeypatch):
+    """Truth: mkdir failing with EROFS (as on a read-only mount; measured there: exit 3
+    for both, with `mount -o ro`) is "cannot write", exit 3, as every write into an
+    existing store on it (it was exit 2 for a new store)."""
+    import errno
+    import pathlib
+
+    def read_only(self, *args, **kwargs):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+
+    monkeypatch.setattr(pathlib.Path, "mkdir", read_only)
+    refused(["sweep", *LINEAR, "--levels", "50:100:50", "--out", str(tmp_path / "new")],
+            capsys, "Read-only file system", code=cli.EXIT_STORE_WRITE)

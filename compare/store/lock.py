@@ -20,11 +20,16 @@ LOCK = "store.lock"
 
 
 def make_store_dir(directory: Path) -> None:
-    """Create a store's directory; StoreError (naming it) if it cannot be."""
+    """Create a store's directory: StoreError (naming it; exit 2) where a path is in the way
+    (a file, a symbolic link in a loop or to nothing), StoreWriteError (exit 3, as for an
+    existing store) where the disk refuses (read-only, no permission, full)."""
     try:
         make_dir(directory)
     except WriteError as exc:
-        raise StoreError(str(exc).replace("the directory", "the store")) from None
+        message = str(exc).replace("the directory", "the store")
+        if getattr(exc, "errno", None) in (errno.ENOTDIR, errno.EEXIST, errno.ELOOP):
+            raise StoreError(message) from None
+        raise StoreWriteError(message) from None
 
 
 LOCK_TRIES, LOCK_RETRY_S = 10, 0.05  # a reader's brief shared lock is not a writer
