@@ -216,3 +216,37 @@ def test_a_read_only_file_system_is_exit_3_for_a_new_store_as_for_an_existing(
     monkeypatch.setattr(pathlib.Path, "mkdir", read_only)
     refused(["sweep", *LINEAR, "--levels", "50:100:50", "--out", str(tmp_path / "new")],
             capsys, "Read-only file system", code=cli.EXIT_STORE_WRITE)
+
+
+# -- a CSV road shorter than the record ---------------------------------------------------------
+
+@pytest.fixture
+def short_road(tmp_path):
+    """A profile from -20 to 99.95 m: the nominal record (50 s at 50 km/h) drives 694 m."""
+    s = np.arange(-20.0, 100.0, 0.05)
+    path = tmp_path / "short.csv"
+    path.write_text("distance_m,elevation_m\n"
+                    + "".join(f"{x:.4f},{0.01 * np.sin(x):.6f}\n" for x in s))
+    return path
+
+
+def test_a_csv_road_shorter_than_the_record_is_refused_before_the_first_run(
+        tmp_path, capsys, short_road):
+    """Truth: v t_end = 50/3.6 m/s x 50 s = 694.4 m > 99.95 m, so every run would fail
+    (it failed them all and, with --quiet, said nothing); refused in one line, even with
+    --quiet, before the store exists."""
+    err = refused(["sweep", "--road", f"csv:{short_road}", "--params", "m",
+                   "--levels", "99:100", "--quiet", "--out", str(tmp_path / "s")], capsys,
+                  "the road profile covers s = -20..99.95 m; this run needs")
+    assert "--road" in err and not (tmp_path / "s").exists()
+
+
+def test_the_api_refuses_a_short_road_before_writing(tmp_path, short_road):
+    import compare
+    from firetruck_core.road import parse_road
+
+    study = compare.OAT(params=["m"], levels=(99, 100),
+                        options={"road": parse_road(f"csv:{short_road}")})
+    with pytest.raises(compare.api.ArgumentError, match="this run needs"):
+        study.run(tmp_path / "s", progress=False)
+    assert not (tmp_path / "s").exists()

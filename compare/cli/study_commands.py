@@ -89,6 +89,8 @@ def guarded(call, out, kept: str):
         return EXIT_STORE_WRITE, None
     except (api.StoreError, api.ExecutorUnavailable) as exc:  # another study, locked
         raise UsageError(str(exc)) from None
+    except api.ArgumentError as exc:  # found before the first run (a road too short)
+        raise UsageError(exc.cli()) from None
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are saved in {out}; "
               "rerun the same command to resume", file=sys.stderr)

@@ -10,6 +10,9 @@ from collections.abc import Mapping
 from concurrent.futures import Executor
 from pathlib import Path
 
+from firetruck_core.parameters import ParameterSet
+from firetruck_core.road import Drive
+
 from compare import store
 from compare.analysis.problem import ArgumentError
 from compare.engine import executors, models
@@ -39,10 +42,38 @@ def store_dir(out) -> Path:
     return Path(out)
 
 
+def check_roads(plan) -> None:
+    """An ArgumentError (road) before any run where a truck's road profile (a CSV file, an
+    ISO 8608 profile) is shorter than a run of the plan drives (its speed and wheelbase):
+    each such run would fail, so the whole study is refused at once."""
+    for name in plan.models:
+        truck = plan.model(name)
+        if not isinstance(truck, models.Truck):
+            continue
+        settings = truck.settings()
+        if settings.road.uses_sine_parameters:  # the sine is defined everywhere
+            continue
+        seen = set()
+        for sample in plan.samples():
+            key = tuple(sample.point[k] for k in ("v", "a", "b"))
+            if key in seen:
+                continue
+            seen.add(key)
+            p = ParameterSet(dict(sample.point))
+            try:
+                Drive.of(p, settings.rear_road, settings.road.road(p)).check_covers(
+                    settings.grid.t_end)
+            except ValueError as exc:
+                raise ArgumentError("road", f"{settings.road.text()}: {exc}; the first run "
+                                            f"that needs more is {name} {sample.id}") from None
+
+
 def run_into(plan, out, output: str, *, jobs: int, executor, progress: bool,
          hard_wall_s: float | None, make_executor) -> tuple[Path, SweepResult]:
-    """Run a plan into the store `out`, after checking that it will hold `output`."""
+    """Run a plan into the store `out`, after checking that it will hold `output` and that
+    every run's road covers it."""
     check_jobs(jobs, executor)
+    check_roads(plan)
     out = store_dir(out)
     store.output_column(output, plan.record(), out)
     given = executor if isinstance(executor, Executor) else None
