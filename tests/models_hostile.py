@@ -60,3 +60,13 @@ class Series:
 
 series_11 = Series(11)
 series_10 = Series(10)
+
+
+def negative_estimate(x: dict):
+    """x, ok, with an error estimate of -1.0 (a model's "unknown")."""
+    from compare.engine.models import Outcome
+
+    return Outcome(x["x"], "ok", "", -1.0)
+
+
+negative_estimate.parameters = {"x": 1.0}

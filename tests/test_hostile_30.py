@@ -250,3 +250,16 @@ def test_the_api_refuses_a_short_road_before_writing(tmp_path, short_road):
     with pytest.raises(compare.api.ArgumentError, match="this run needs"):
         study.run(tmp_path / "s", progress=False)
     assert not (tmp_path / "s").exists()
+
+
+def test_an_error_estimate_of_minus_1_is_none_on_every_surface(tmp_path, capsys):
+    """Truth: the store's rule (an estimate is a finite number >= 0, else none): -1.0 is no
+    estimate in the store and in `simulate --json` alike (it printed -1.0)."""
+    code, out, _ = run(["simulate", "--model", "models_hostile:negative_estimate", "--json"],
+                       capsys)
+    assert code == cli.EXIT_OK
+    assert json.loads(out)["runs"]["models_hostile:negative_estimate"]["error_estimate"] is None
+    code, _, err = run(["sweep", "--model", "models_hostile:negative_estimate", "--levels",
+                        "50:100:50", "--quiet", "--out", str(tmp_path)], capsys)
+    assert code == cli.EXIT_OK, err
+    assert [r["error_estimate"] for r in store.read_rows(tmp_path)] == [None, None]

@@ -288,6 +288,22 @@ def evaluate(model, point: Mapping[str, float]) -> Outcome:
     return Outcome.of_value(model(dict(point)))
 
 
+def stored_estimate(e) -> float | None:
+    """A run's relative error estimate as the store keeps it and every surface shows it: a
+    finite number >= 0, else None (none given, or -1.0, NaN, a string: no estimate).
+
+    Example
+    -------
+    >>> stored_estimate(1e-7), stored_estimate(-1.0), stored_estimate(None)
+    (1e-07, None, None)
+    """
+    try:
+        e = None if e is None or isinstance(e, bool) else float(e)
+    except (TypeError, ValueError):
+        return None
+    return e if e is not None and math.isfinite(e) and e >= 0 else None
+
+
 def _finite(x) -> bool:
     return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
 

@@ -80,7 +80,8 @@ def run_models(model, params=None, *, kinematics: str | None = None, **options) 
             continue
         outcome = ladder.value(obj, dict(plan.base))
         runs[name] = {"model": name, "status": outcome.status, "output": outcome.output,
-                      "reason": outcome.reason, "error_estimate": outcome.error_estimate,
+                      "reason": outcome.reason,
+                      "error_estimate": models.stored_estimate(outcome.error_estimate),
                       "params": dict(plan.base)}
         values[name] = outcome.output if outcome.ok else None
     ref = values[plan.models[0]]

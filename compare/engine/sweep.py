@@ -52,7 +52,6 @@ its workers cannot be killed from here (no hard wall limit).
 from __future__ import annotations
 
 import contextlib
-import math
 import pickle
 import signal
 import sys
@@ -165,12 +164,7 @@ def run_task(task: Task) -> dict:
 def _error_estimate(outcome) -> float | None:
     """The run's relative error estimate (None where the model gives none, or gives no
     finite number >= 0: such a cell would make the row invalid and rerun for ever)."""
-    e = getattr(outcome, "error_estimate", None)
-    try:
-        e = None if e is None else float(e)
-    except (TypeError, ValueError):
-        return None
-    return e if e is not None and math.isfinite(e) and e >= 0 else None
+    return models.stored_estimate(getattr(outcome, "error_estimate", None))
 
 
 def tasks(plan: Plan | GlobalPlan, done: set = frozenset(),
