@@ -70,3 +70,27 @@ def negative_estimate(x: dict):
 
 
 negative_estimate.parameters = {"x": 1.0}
+
+
+def huge(x: dict) -> float:
+    """Outputs near the largest float (1e308 x x): a report's figure axes must still work."""
+    return 1e308 * x["x"]
+
+
+huge.parameters = {"x": 1.0}
+
+
+class Wide:
+    """sum_i w_i x_i over `n` parameters x0..x{n-1} (base 1), w_i = i + 1: a model of many
+    parameters whose most sensitive are the last (SI of x_i over 1 %: w_i / sum w)."""
+
+    def __init__(self, n: int):
+        self.parameters = {f"x{i}": 1.0 for i in range(n)}
+        self.weights = {f"x{i}": float(i + 1) for i in range(n)}
+
+    def __call__(self, x: dict) -> float:
+        return sum(w * x[name] for name, w in self.weights.items())
+
+
+wide_1000 = Wide(1000)
+wide_100 = Wide(100)

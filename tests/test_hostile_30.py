@@ -263,3 +263,41 @@ def test_an_error_estimate_of_minus_1_is_none_on_every_surface(tmp_path, capsys)
                         "50:100:50", "--quiet", "--out", str(tmp_path)], capsys)
     assert code == cli.EXIT_OK, err
     assert [r["error_estimate"] for r in store.read_rows(tmp_path)] == [None, None]
+
+
+# -- report: outputs near the largest float, many parameters ------------------------------------
+
+def test_a_report_of_outputs_near_1e308_is_drawn_and_its_si_is_finite(tmp_path, capsys):
+    """Truth: huge = 1e308 x: its outputs at 50, 100, 150 % are 5e307, 1e308, 1.5e308, so
+    SI = 100 x (relative change) / 50 = 2 and 1 (it was inf, 100 x 5e307 overflowing), and
+    the figures are drawn (it was "arange: cannot compute length", exit 2)."""
+    assert run(["sweep", "--model", "models_hostile:huge", "--levels", "50:150:50",
+                "--quiet", "--out", str(tmp_path)], capsys)[0] == cli.EXIT_OK
+    code, out, err = run(["report", str(tmp_path), "--json", "--dpi", "30"], capsys)
+    assert code == cli.EXIT_OK, err
+    assert "Warning" not in err
+    assert json.loads(out)["models"]["models_hostile:huge"]["x"]["si_worst"] == \
+        pytest.approx(2.0, rel=1e-12)
+    assert (tmp_path / "rms.png").stat().st_size > 0
+
+
+def test_the_figures_of_many_parameters_show_the_most_sensitive_and_say_so(tmp_path, capsys):
+    """Truth: wide_100's SI of x_i is proportional to i + 1, so the 24 panels drawn are
+    x99..x76; the figure stays 6 panels high (it was 25 rows, 10500 px at 150 dpi) and its
+    title says how many were left out."""
+    import matplotlib.image
+
+    from compare.reports import oat, oat_figures
+
+    assert run(["sweep", "--model", "models_hostile:wide_100", "--levels", "99:100",
+                "--quiet", "--out", str(tmp_path)], capsys)[0] == cli.EXIT_OK
+    report = oat.build(tmp_path, "rms")
+    assert oat_figures.shown_params(report) == [f"x{i}" for i in range(99, 75, -1)]
+    fig = oat_figures.rms_figure(report)
+    assert len([ax for ax in fig.axes if ax.get_visible()]) == oat_figures.MAX_PANELS
+    assert "the 24 most sensitive of 100 parameters" in fig._suptitle.get_text()
+    assert "76 left out" in fig._suptitle.get_text()
+    assert run(["report", str(tmp_path), "--dpi", "150"], capsys)[0] == cli.EXIT_OK
+    for name in ("rms.png", "si.png"):
+        height, width = matplotlib.image.imread(tmp_path / name).shape[:2]
+        assert height <= 6 * 2.8 * 150 + 1 and width <= 4 * 3.4 * 150 + 1

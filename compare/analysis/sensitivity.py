@@ -63,7 +63,12 @@ def step_si(rms_i: float, rms_next: float, step_pct: int = 1) -> float:
     """
     if rms_i == 0:
         return 0.0 if rms_next == 0 else math.inf
-    return 100 * abs(rms_next - rms_i) / abs(rms_i) / step_pct
+    si = 100 * abs(rms_next - rms_i) / abs(rms_i) / step_pct
+    if math.isinf(si) and math.isfinite(rms_i) and math.isfinite(rms_next):
+        # outputs near the largest float (1e308): the difference or 100 x it overflowed;
+        # halved, the two and their difference stay finite
+        si = abs(rms_next / 2 - rms_i / 2) / abs(rms_i) * 200 / step_pct
+    return si
 
 
 def analyze(levels, rms) -> dict:

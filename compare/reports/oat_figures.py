@@ -7,6 +7,7 @@ si.png into a store.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from firetruck_core.files import save_figure
@@ -77,16 +78,31 @@ def rms_panel(report: dict, param: str, ax=None, *, percent: bool = False):
     >>> ax = rms_panel(build("results/quick"), "k_rs")   # doctest: +SKIP
     """
     ax = figures_.new_axes(ax)
-    for m, style, r in _lines(report, param):
+    lines = _lines(report, param)
+    exponent = _exponent([y for _, _, r in lines for y in r["rms"] if y is not None])
+    for m, style, r in lines:
         x = r["levels"] if percent else _values(report["provenance"], param, r["levels"])
-        ax.plot(x, [float("nan") if y is None else y for y in r["rms"]], style, label=m, lw=1.2)
+        ax.plot(x, [float("nan") if y is None else y / 10.0 ** exponent for y in r["rms"]],
+                style, label=m, lw=1.2)
         bad = [xi for xi, y in zip(x, r["rms"]) if y is None]
         if bad:
             ax.plot(bad, [0] * len(bad), "x", color="red", ms=3,
                     transform=ax.get_xaxis_transform(), label=f"{m} failed")
     _axis(ax, report, param, percent)
-    ax.set_ylabel(output_label(report), fontsize=8)
+    ax.set_ylabel(output_label(report) + (f", in units of 1e{exponent}" if exponent else ""),
+                  fontsize=8)
     return ax
+
+
+# matplotlib's tick locator overflows on data near the largest float (it multiplies the
+# limits: "arange: cannot compute length" at 1e308), so outputs beyond this are drawn scaled
+LARGEST_DRAWN = 1e100
+
+
+def _exponent(values) -> int:
+    """0, or the power of ten the output axis is drawn in where |values| pass LARGEST_DRAWN."""
+    largest = max((abs(v) for v in values), default=0.0)
+    return int(math.floor(math.log10(largest))) if largest > LARGEST_DRAWN else 0
 
 
 def si_panel(report: dict, param: str, ax=None, *, percent: bool = False):
@@ -120,12 +136,53 @@ def si_panel(report: dict, param: str, ax=None, *, percent: bool = False):
     return ax
 
 
+# A figure of every parameter grows with the study (1000 parameters: 2040 x 105000 px and
+# minutes to draw), so past MAX_PANELS it shows the most sensitive and says so.
+MAX_PANELS = 24  # 6 rows of 4
+
+
+def shown_params(report: dict, limit: int = MAX_PANELS) -> list[str]:
+    """The parameters the figures draw: all of the study's, or past `limit` the `limit`
+    with the largest SI of any model (most sensitive first; ties in the plan's order).
+
+    Parameters
+    ----------
+    report : dict
+        `build`'s report.
+    limit : int
+        The most panels a figure draws.
+
+    Returns
+    -------
+    list of str
+
+    Example
+    -------
+    >>> shown_params(build("results/quick"))   # doctest: +SKIP
+    """
+    params = list(report["provenance"]["plan"]["params"])
+    if len(params) <= limit:
+        return params
+
+    def worst(p):  # the largest SI of any model, failed steps and models left out
+        values = [r[p]["si_worst"] for r in report["results"].values()
+                  if p in r and r[p]["si_worst"] is not None]
+        return max(values, default=-1.0)
+
+    return sorted(params, key=lambda p: -worst(p))[:limit]
+
+
 def _figure(report: dict, panel, *, percent: bool, legend_title: str | None = None):
-    fig, axes = figures_.grid(len(report["provenance"]["plan"]["params"]))
-    for ax, p in zip(axes, report["provenance"]["plan"]["params"]):
+    params, shown = report["provenance"]["plan"]["params"], shown_params(report)
+    fig, axes = figures_.grid(len(shown))
+    for ax, p in zip(axes, shown):
         panel(report, p, ax, percent=percent)
         ax.set_title(p, fontsize=9)
     figures_.legend(axes[0], fontsize=7, title=legend_title, title_fontsize=7)
+    if len(shown) < len(params):
+        fig.suptitle(f"the {len(shown)} most sensitive of {len(params)} parameters (largest "
+                     f"SI of any model); {len(params) - len(shown)} left out, report.md has "
+                     "every one", fontsize=9)
     return fig
 
 
