@@ -219,6 +219,11 @@ def iso8608(road_class: str, seed: int, band: tuple[float, float] = ISO8608_BAND
                        source=f"iso8608:{road_class} seed {seed} band {low:g}-{high:g} cycles/m")
 
 
+# What a run's reason says when its input file changed under it: such a failed run is not
+# a result of the study (a store reruns it once the file is restored).
+CHANGED_INPUT = "has changed since this road was read"
+
+
 @dataclass(frozen=True)
 class RoadSpec:
     """A road named on the command line: "sine", "iso8608:C" or "csv:FILE" (with a seed)."""
@@ -242,7 +247,7 @@ class RoadSpec:
             return _iso8608_cached(self.road_class, self.seed)
         profile, digest = _csv_cached(self.path, *_file_signature(self.path))
         if self.digest and digest != self.digest:
-            raise ValueError(f"road file {self.path} has changed since this road was read "
+            raise ValueError(f"road file {self.path} {CHANGED_INPUT} "
                              f"(content SHA-256 {digest[:12]}..., recorded "
                              f"{self.digest[:12]}...)")
         return profile

@@ -301,3 +301,43 @@ def test_the_figures_of_many_parameters_show_the_most_sensitive_and_say_so(tmp_p
     for name in ("rms.png", "si.png"):
         height, width = matplotlib.image.imread(tmp_path / name).shape[:2]
         assert height <= 6 * 2.8 * 150 + 1 and width <= 4 * 3.4 * 150 + 1
+
+
+# -- runs failed by a changed input ---------------------------------------------------------------
+
+def test_runs_failed_by_a_road_edited_mid_sweep_are_rerun_once_it_is_restored(
+        tmp_path, capsys, monkeypatch):
+    """Truth: the road file's content. It is edited after the first run and restored after
+    the sweep: the runs that read the edited file failed saying so, and the same command
+    then reruns exactly those (it ran nothing and kept them failed for ever), ending with
+    every run ok, as a sweep on the unedited file."""
+    import analytic_model
+
+    road = tmp_path / "road.csv"
+    s = np.arange(-20.0, 800.0, 0.05)
+    road.write_text("distance_m,elevation_m\n"
+                    + "".join(f"{x:.2f},{0.02 * np.sin(2 * np.pi * x / 15):.6f}\n" for x in s))
+    original = road.read_text()
+    calls = []
+    simulate = analytic_model.simulate
+
+    def edits_the_road_after_one_run(params, settings=None):
+        if len(calls) == 1:
+            road.write_text(original.replace("distance_m,elevation_m\n",
+                                             "distance_m,elevation_m\n-20.05,0.0\n"))
+        calls.append(1)
+        return simulate(params, settings)
+
+    monkeypatch.setattr(analytic_model, "simulate", edits_the_road_after_one_run)
+    argv = ["sweep", "--road", f"csv:{road}", "--params", "m", "--levels", "98:100",
+            "--quiet", "--out", str(tmp_path / "s"), "--max-steps", "200000"]
+    assert run(argv, capsys)[0] == cli.EXIT_OK
+    rows = store.read_rows(tmp_path / "s")
+    assert [r["status"] for r in rows] == ["ok", "failed", "failed"]
+    assert all("has changed since this road was read" in r["reason"] for r in rows[1:])
+    road.write_text(original)  # restored
+    monkeypatch.setattr(analytic_model, "simulate", simulate)
+    assert run(argv, capsys)[0] == cli.EXIT_OK
+    rows = store.read_rows(tmp_path / "s")
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
+    assert [s["new_runs"] for s in store.read_provenance(tmp_path / "s")["sessions"]] == [3, 2]

@@ -78,7 +78,7 @@ from .lock import LOCK, Lock, acquire, describe_holder, locked, make_store_dir, 
 from .record import (FORMAT, FORMAT_1, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
                      GLOBAL_FORMAT_2, PROVENANCE,
                      Study, is_global, read_provenance, validate_provenance)
-from .rows import load_rows, read_rows, write_rows, write_table
+from .rows import failed_by_changed_input, load_rows, read_rows, write_rows, write_table
 from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS, RESULTS,
                      GlobalTable, OATTable, accepted_digests,
                      check, difference, digest, format_rows, growth, sort_rows, table_of)
@@ -151,6 +151,7 @@ def open_store(directory: str | Path, record: dict, origin: dict | None = None
         raise StoreError(f"{directory} holds a different sweep: {diff}; "
                          "use another --out directory")
     rows, rejected = load_rows(directory, stored)
+    rows = [r for r in rows if not failed_by_changed_input(r)]  # rerun: the input is back
     grown = growth(stored, record)
     if grown:  # the provenance first: until the table is rewritten, its rows still verify
         stored = {**stored, "design": {**stored["design"], grown["key"]: grown["to"]},

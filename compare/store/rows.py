@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from firetruck_core.files import WriteError, read_regular_file, write_text
+from firetruck_core.road import CHANGED_INPUT
 
 from .errors import StoreError, StoreWriteError
 from .record import FORMAT_1, PROVENANCE, read_provenance
@@ -28,6 +29,13 @@ def predates_check(provenance: dict) -> bool:
     that wrote checks (its sessions carry the engine record: "executor")."""
     return provenance["format"] == FORMAT_1 and not any(
         "executor" in s for s in provenance["sessions"])
+
+
+def failed_by_changed_input(row: dict) -> bool:
+    """Whether a row is a run failed because an input file changed while the sweep ran (a
+    CSV road edited): not a result of the study, so a resume (which first checks that the
+    file is what the store was made with) reruns it."""
+    return row["status"] == "failed" and CHANGED_INPUT in (row.get("reason") or "")
 
 
 def load_rows(directory: str | Path, provenance: dict | None = None
