@@ -154,6 +154,15 @@ def test_a_model_whose_parameters_raise_is_refused_in_one_line(tmp_path, capsys,
             "reading its `parameters` raised KeyError")
 
 
+def test_the_api_refuses_a_model_whose_parameters_raise_naming_it():
+    """Truth: the model object's own KeyError (it propagated from hasattr as a KeyError)."""
+    import compare
+    import models_hostile
+
+    with pytest.raises(ValueError, match="reading its `parameters` raised KeyError"):
+        compare.OAT(models=(models_hostile.raising_parameters,), levels=(50, 100)).plan()
+
+
 @pytest.mark.parametrize("argv", [["simulate"], ["sweep", "--levels", "50:100:50"]])
 def test_a_model_that_closes_stdout_is_one_line_and_exit_3(tmp_path, argv):
     """Truth: the model closes file descriptor 1, so the tool's own output cannot be written

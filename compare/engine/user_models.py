@@ -129,7 +129,11 @@ class UserModel:
         """`obj` (a callable with `parameters`) as a model; its name: `name`, its own `name`
         attribute, the MODULE:NAME it is importable as, or (a function or class of the
         running script or notebook, which runs in this process) its own name."""
-        if not (callable(obj) or hasattr(obj, "evaluate")) or not hasattr(obj, "parameters"):
+        try:
+            declared = hasattr(obj, "parameters")
+        except Exception:  # a property that raises: declared, and _of says what it raised
+            declared = True
+        if not (callable(obj) or hasattr(obj, "evaluate")) or not declared:
             raise ValueError(f"model {obj!r:.60} is not a model: give 'analytic', 'mbs', "
                              "'MODULE:NAME', or an object with `parameters` (name -> nominal "
                              "value) that is called with a dict of values")
