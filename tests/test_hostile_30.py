@@ -86,7 +86,7 @@ def test_a_range_starting_with_a_minus_is_a_value(tmp_path, capsys, argv):
 
 def test_a_negative_level_is_a_value(tmp_path, capsys):
     refused(["sweep", "--levels", "-5:10:1", "--quiet", "--out", str(tmp_path / "l")],
-            capsys, "levels '-5:10:1': need 1 <= START")
+            capsys, "--levels '-5:10:1': need 1 <= START")
 
 
 # -- modes ----------------------------------------------------------------------------------

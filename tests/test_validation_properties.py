@@ -196,6 +196,9 @@ def test_sweep_set_is_checked_up_to_the_top_level(name, value, top):
     try:
         plan = plan_of("--set", f"{name}={value!r}", "--params", name, "--levels", f"1:{top}")
     except UsageError as exc:
+        if x == 0 and allowed(name, x):  # issue #30: a base of 0 has no levels in percent
+            assert f"parameter {name!r} has base value 0" in str(exc)
+            return
         assert repr(name) in str(exc) and allowed_range_text(name) in str(exc)
         assert not (allowed(name, x) and allowed(name, top / 100 * x))
     else:

@@ -192,7 +192,10 @@ def levels(text: str, option: str | None = None) -> tuple[int, ...]:
     try:
         return api.parse_levels(text)
     except ValueError as exc:
-        raise UsageError(f"{option}: {exc}" if option else str(exc)) from None
+        message = str(exc)
+        if option is None and message.startswith("levels "):  # the option, as written
+            message = "--" + message
+        raise UsageError(f"{option}: {message}" if option else message) from None
 
 
 def on_off(text: str) -> bool:
