@@ -126,8 +126,9 @@ def test_modes_of_both_models_exit_1_when_they_disagree(capsys, monkeypatch):
     code, out, err = run(["modes", "--gravity"], capsys)
     assert code == cli.EXIT_FAILED, (out, err)
     assert "the models disagree" in err
-    code, _, _ = run(["modes", "--gravity", "--json"], capsys)
-    assert code == cli.EXIT_FAILED
+    code, out, err = run(["modes", "--gravity", "--json"], capsys)
+    assert code == cli.EXIT_FAILED and "the models disagree" in err
+    assert set(json.loads(out)) == {"analytic", "mbs"}
     a = analytic_model.modes.modes(gravity=True)
     assert compare_modes(a, a)["agree"]
 

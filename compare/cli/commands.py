@@ -253,12 +253,21 @@ def cmd_modes(args) -> int:
     params = opt.base_parameters(args.params_file, args.assignments)
     result = usage(api.modes, args.model, params, gravity=args.gravity)
     # both models: they must agree (firetruck_core.modes.agree), or the exit code says not
-    agree = result.get("comparison", {}).get("agree", True)
-    code = EXIT_OK if agree else EXIT_FAILED
+    c = result.get("comparison")
+    code = EXIT_OK if c is None or c["agree"] else EXIT_FAILED
     if args.json:
         print(json.dumps({m: r for m, r in result.items() if m != "comparison"},
                          allow_nan=False))
-        return code
+    else:
+        _print_modes(result)
+    if code != EXIT_OK:
+        print(f"error: the models disagree: smallest MAC {c['min_mac']:.3g}, largest "
+              f"frequency difference {c['max_frequency_rel_diff']:.3g} (relative)",
+              file=sys.stderr)
+    return code
+
+
+def _print_modes(result: dict) -> None:
     for m, r in result.items():
         if m == "comparison":
             continue
@@ -275,10 +284,6 @@ def cmd_modes(args) -> int:
               f"largest frequency difference {c['max_frequency_rel_diff']:.2e} (relative), "
               "largest damping-ratio difference "
               + ("n/a" if damping is None else f"{damping:.2e}"))
-        if not agree:
-            print("error: the models disagree (a MAC below 0.99 or a frequency more than "
-                  "0.1 % apart)", file=sys.stderr)
-    return code
 
 
 def cmd_road(args) -> int:
