@@ -61,8 +61,13 @@ def cmd_simulate(args) -> int:
 def simulate_models(args, specs) -> int:
     """`simulate` of several models, or of a model of yours: one run each, side by side."""
     options = {k: v for k, v in opt.model_options(args).items() if v is not None}
-    result = usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
-                    **options)
+    try:
+        result = usage(api.run_models, specs, base_of(args, specs),
+                       kinematics=args.kinematics, **options)
+    except SystemExit as exc:  # a model's own sys.exit(N): a failed run, not our exit code N
+        print(f"error: a model ended the run with sys.exit({exc.code!r}); the run failed",
+              file=sys.stderr)
+        return EXIT_FAILED
     if args.json:
         print(json.dumps(result, allow_nan=False), flush=True)
     else:
@@ -247,10 +252,22 @@ def cmd_verify(args) -> int:
 def cmd_modes(args) -> int:
     params = opt.base_parameters(args.params_file, args.assignments)
     result = usage(api.modes, args.model, params, gravity=args.gravity)
+    # both models: they must agree (firetruck_core.modes.agree), or the exit code says not
+    c = result.get("comparison")
+    code = EXIT_OK if c is None or c["agree"] else EXIT_FAILED
     if args.json:
         print(json.dumps({m: r for m, r in result.items() if m != "comparison"},
                          allow_nan=False))
-        return EXIT_OK
+    else:
+        _print_modes(result)
+    if code != EXIT_OK:
+        print(f"error: the models disagree: smallest MAC {c['min_mac']:.3g}, largest "
+              f"frequency difference {c['max_frequency_rel_diff']:.3g} (relative)",
+              file=sys.stderr)
+    return code
+
+
+def _print_modes(result: dict) -> None:
     for m, r in result.items():
         if m == "comparison":
             continue
@@ -267,7 +284,6 @@ def cmd_modes(args) -> int:
               f"largest frequency difference {c['max_frequency_rel_diff']:.2e} (relative), "
               "largest damping-ratio difference "
               + ("n/a" if damping is None else f"{damping:.2e}"))
-    return EXIT_OK
 
 
 def cmd_road(args) -> int:

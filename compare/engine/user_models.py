@@ -129,7 +129,11 @@ class UserModel:
         """`obj` (a callable with `parameters`) as a model; its name: `name`, its own `name`
         attribute, the MODULE:NAME it is importable as, or (a function or class of the
         running script or notebook, which runs in this process) its own name."""
-        if not (callable(obj) or hasattr(obj, "evaluate")) or not hasattr(obj, "parameters"):
+        try:
+            declared = hasattr(obj, "parameters")
+        except Exception:  # a property that raises: declared, and _of says what it raised
+            declared = True
+        if not (callable(obj) or hasattr(obj, "evaluate")) or not declared:
             raise ValueError(f"model {obj!r:.60} is not a model: give 'analytic', 'mbs', "
                              "'MODULE:NAME', or an object with `parameters` (name -> nominal "
                              "value) that is called with a dict of values")
@@ -145,7 +149,12 @@ class UserModel:
         where = repr(name)
         if not callable(obj) and not hasattr(obj, "evaluate"):
             raise ValueError(f"model {where} is not callable")
-        return cls(obj, name, ref, _check_parameters(where, getattr(obj, "parameters", None)))
+        try:  # a property of the model's own: its error is the model's, in one line
+            parameters = getattr(obj, "parameters", None)
+        except Exception as exc:
+            raise ValueError(f"model {where}: reading its `parameters` raised "
+                             f"{type(exc).__name__}: {exc}") from None
+        return cls(obj, name, ref, _check_parameters(where, parameters))
 
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
         if hasattr(self.target, "evaluate"):
