@@ -40,6 +40,39 @@ class SolveFailed(RuntimeError):
     """The integration failed or gave a non-finite state (the message says why)."""
 
 
+def fixed_step_rk45(f, y0, t_eval: np.ndarray, h: float):
+    """scipy's RK45 at the fixed step h from t_eval[0] to t_eval[-1], sampled at t_eval.
+
+    Every step is h (the last may be a sliver of rounding): the first step is h, no step is
+    longer, and the tolerances `LOOSE` accept every step, so the error control never
+    shortens one.
+
+    Parameters
+    ----------
+    f : callable
+        f(t, y) -> dy/dt.
+    y0 : ndarray
+        The state at t_eval[0].
+    t_eval : ndarray
+        The sample times (s).
+    h : float
+        The step (s).
+
+    Returns
+    -------
+    scipy.integrate.OdeResult
+        As `scipy.integrate.solve_ivp` returns it.
+
+    Example
+    -------
+    >>> sol = fixed_step_rk45(lambda t, y: -y, np.array([1.0]), np.array([0.0, 1.0]), 0.125)
+    >>> sol.nfev  # 8 steps of 6 stages, and the first evaluation
+    49
+    """
+    return solve_ivp(f, (t_eval[0], t_eval[-1]), y0, method="RK45", t_eval=t_eval,
+                     first_step=h, max_step=h, rtol=LOOSE, atol=LOOSE)
+
+
 def accelerations(x, phi, dx, dphi, p):
     """(x'', phi'') from Lagrange's equations (scalars or arrays alike).
 
@@ -181,8 +214,7 @@ class PendulumCartODE(ModelProtocol):
             return np.array([y[2], y[3], *self.accelerations(y, p)])
 
         y0 = np.array([0.0, p["phi0"], 0.0, 0.0])
-        sol = solve_ivp(f, (0.0, t[-1]), y0, method="RK45", t_eval=t, first_step=self.h,
-                        max_step=self.h, rtol=LOOSE, atol=LOOSE)
+        sol = fixed_step_rk45(f, y0, t, self.h)
         if sol.status != 0:
             raise SolveFailed(f"RK45 h={self.h:g}: {sol.message}")
         if not np.all(np.isfinite(sol.y)):

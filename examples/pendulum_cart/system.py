@@ -1,4 +1,4 @@
-"""The pendulum on a cart: its parameters, units, record and outputs, in one place.
+r"""The pendulum on a cart: its parameters, units, record and outputs, in one place.
 
 A cart of mass M slides on a horizontal line (x, + right), held by a nonlinear
 spring-damper to the ground; a rigid pendulum (mass m, centre of mass at distance l from
