@@ -34,10 +34,11 @@ class CentrifugalSign(PendulumCartODE):
     Example
     -------
     >>> from pendulum_cart.system import full_point
-    >>> ddx, _ = CentrifugalSign().accelerations(np.array([0.0, 0.5, 0.0, 1.0]),
-    ...                                          full_point({"k": 0.0}))
-    >>> float(ddx) < 0.0  # the real model pushes the cart the other way (> 0)
-    True
+    >>> swinging = np.array([0.0, np.pi / 2, 0.0, 1.0])  # horizontal, at 1 rad/s
+    >>> round(float(CentrifugalSign().accelerations(swinging, full_point({}))[0]), 6)
+    -0.166667
+
+    (the real model: +0.166667, the cart thrown outward).
     """
 
     def accelerations(self, y, p):

@@ -96,19 +96,8 @@ class Built:
     law: object = None
 
 
-def add_bodies(b: Built) -> None:
-    """Step 1: the ground and the two rigid bodies (three coordinates each).
-
-    Parameters
-    ----------
-    b : Built
-        The system so far; its `items` gain "ground", "cart", "cart_body", "pendulum",
-        "pendulum_body".
-
-    Example
-    -------
-    See `build`.
-    """
+def _add_bodies(b: Built) -> None:
+    """Step 1: the ground and the two rigid bodies (three coordinates each)."""
     mbs, items = b.mbs, b.items
     items["ground"] = mbs.AddObject(ObjectGround())
     items["cart"] = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0]))
@@ -120,19 +109,9 @@ def add_bodies(b: Built) -> None:
                                                              mass=1.0, inertia=1.0))
 
 
-def add_joints(b: Built) -> None:
+def _add_joints(b: Built) -> None:
     """Step 2: the rail (prismatic joint, ground -> cart) and the pivot (revolute joint,
-    cart -> the pendulum's point l above its centre of mass, in its own frame).
-
-    Parameters
-    ----------
-    b : Built
-        The system after `add_bodies`; its `items` gain "pivot", "rail", "revolute".
-
-    Example
-    -------
-    See `build`.
-    """
+    cart -> the pendulum's point l above its centre of mass, in its own frame)."""
     mbs, items = b.mbs, b.items
     on_ground = mbs.AddMarker(MarkerBodyRigid(bodyNumber=items["ground"]))
     on_cart = mbs.AddMarker(MarkerBodyRigid(bodyNumber=items["cart_body"]))
@@ -146,21 +125,11 @@ def add_joints(b: Built) -> None:
         markerNumbers=[cart_point, items["pivot"]]))
 
 
-def add_spring_damper(b: Built) -> None:
+def _add_spring_damper(b: Built) -> None:
     """Step 3: the nonlinear spring-damper on the cart's x, a symbolic user function.
 
     A coordinate spring-damper's displacement is q(marker 1) - q(marker 0) = x_c - 0 and
-    its velocity x_c'; the law's force F pulls marker 1 back (the cart feels -F).
-
-    Parameters
-    ----------
-    b : Built
-        The system after `add_bodies`; its `items` gain "spring", and `law` is set.
-
-    Example
-    -------
-    See `build`.
-    """
+    its velocity x_c'; the law's force F pulls marker 1 back (the cart feels -F)."""
     mbs, items, P = b.mbs, b.items, b.values
 
     def law(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
@@ -176,20 +145,9 @@ def add_spring_damper(b: Built) -> None:
         markerNumbers=[ground_x, cart_x], springForceUserFunction=b.law))
 
 
-def add_gravity_and_sensors(b: Built) -> None:
+def _add_gravity_and_sensors(b: Built) -> None:
     """Step 4: the pendulum's weight (m g, down) and the sensors that record both bodies'
-    coordinates and velocities in memory.
-
-    Parameters
-    ----------
-    b : Built
-        The system after `add_bodies`; its `items` gain the sensors "s_cart", "s_cart_t",
-        "s_pendulum", "s_pendulum_t".
-
-    Example
-    -------
-    See `build`.
-    """
+    coordinates and velocities in memory."""
     mbs, items = b.mbs, b.items
     mass = mbs.AddMarker(MarkerBodyMass(bodyNumber=items["pendulum_body"]))
     mbs.AddLoad(LoadMassProportional(markerNumber=mass, loadVector=[0.0, -G, 0.0]))
@@ -237,6 +195,12 @@ def set_parameters(b: Built, p: dict, inertia: float) -> None:
 def build(point=None) -> Built:
     """The pendulum on a cart in Exudyn, step by step (for a notebook to show).
 
+    The steps, each a function of this module (read them in order): `_add_bodies` (ground,
+    cart and pendulum: NodeRigidBody2D + ObjectRigidBody2D), `_add_joints` (the prismatic
+    rail and the revolute pivot), `_add_spring_damper` (the symbolic user-function law on
+    the cart's coordinate), `_add_gravity_and_sensors`; then `set_parameters` puts the
+    point's values in and assembles.
+
     Parameters
     ----------
     point : mapping, optional
@@ -255,10 +219,10 @@ def build(point=None) -> Built:
     """
     SC = exu.SystemContainer()
     b = Built(SC, SC.AddSystem(), {name: esym.Real(name, 0.0) for name in LAW_NAMES})
-    add_bodies(b)
-    add_joints(b)
-    add_spring_damper(b)
-    add_gravity_and_sensors(b)
+    _add_bodies(b)
+    _add_joints(b)
+    _add_spring_damper(b)
+    _add_gravity_and_sensors(b)
     p = full_point(point or {})
     set_parameters(b, p, p["J"])
     return b
@@ -285,7 +249,7 @@ def solver_settings(h: float, t_end: float, dt: float, formulation: str = "index
 
     Example
     -------
-    >>> solver_settings(1e-3, 1.0, 0.01).timeIntegration.numberOfSteps
+    >>> int(solver_settings(1e-3, 1.0, 0.01).timeIntegration.numberOfSteps)
     1000
     """
     label = f"{formulation} h={h:g}"

@@ -93,8 +93,8 @@ def accelerations(x, phi, dx, dphi, p):
     >>> from pendulum_cart.system import full_point
     >>> p = full_point({})
     >>> ddx, ddphi = accelerations(0.0, 0.0, 0.0, 0.0, p)  # at rest, hanging: equilibrium
-    >>> float(ddx), float(ddphi)
-    (0.0, 0.0)
+    >>> bool(ddx == 0.0 and ddphi == 0.0)
+    True
     """
     M, m, l, J = p["M"], p["m"], p["l"], p["J"]
     a11, a22 = M + m, J + m * l ** 2
@@ -177,8 +177,9 @@ class PendulumCartODE(ModelProtocol):
         Example
         -------
         >>> from pendulum_cart.system import full_point
-        >>> [float(a) for a in model.accelerations(np.zeros(4), full_point({}))]
-        [0.0, 0.0]
+        >>> swinging = np.array([0.0, np.pi / 2, 0.0, 1.0])  # horizontal, at 1 rad/s
+        >>> round(float(model.accelerations(swinging, full_point({}))[0]), 6)  # thrown outward
+        0.166667
         """
         return accelerations(*y, p)
 

@@ -153,7 +153,7 @@ def spring_energy(x, p: Mapping[str, float]):
 
     Example
     -------
-    >>> spring_energy(0.1, {"k": 200.0, "k3": 5000.0})
+    >>> round(spring_energy(0.1, {"k": 200.0, "k3": 5000.0}), 12)
     1.125
     """
     return 0.5 * p["k"] * x ** 2 + 0.25 * p["k3"] * x ** 4
