@@ -6,7 +6,7 @@ trapezoidal, index 2, at 1 ms; 5 s records; `python -m pendulum_cart.measure` wr
 docs' numbers to examples/pendulum_cart/measured.json):
 - energy without damping, largest drift over the record relative to E(0): ODE 2.3e-8;
   MBS 1.9e-6 (h = 1 ms), a quarter of that at 0.5 ms; the pivot joint drifts 2.7e-7 m;
-- the small-amplitude frequencies against the 2x2 eigenproblem: 3e-6 (ODE) and 1.4e-5
+- the small-amplitude frequencies against the 2x2 eigenproblem: 5.7e-6 (ODE) and 1.4e-5
   (MBS: the trapezoidal rule's period error (omega h)**2 / 12) relative;
 - ODE against MBS: 8e-6 relative on the cart's RMS at nominal, <= 2.4e-5 at the ladder's
   points;
@@ -18,6 +18,7 @@ import json
 import math
 import os
 import pickle
+import re
 import subprocess
 import sys
 from dataclasses import replace
@@ -31,7 +32,7 @@ EXAMPLES = ROOT / "examples"
 if str(EXAMPLES) not in sys.path:  # until tests/conftest.py puts examples/ on sys.path
     sys.path.insert(0, str(EXAMPLES))
 
-from pendulum_cart import broken, invariants, linear, mbs, ode, system  # noqa: E402
+from pendulum_cart import broken, invariants, linear, mbs, measure, ode, system  # noqa: E402
 
 from compare import cli  # noqa: E402
 
@@ -87,17 +88,6 @@ def test_exudyn_index2_energy_and_joint_drift_fall_at_second_order():
     assert 3.5 < drift[0] / drift[1] < 4.5 and 3.5 < pivot[0] / pivot[1] < 4.5
 
 
-def velocity_residual_growth(model) -> tuple[float, dict]:
-    """How much the pivot's velocity residual grows over a 16 s undamped record (the
-    largest in the last 4 s over the largest in the first 4 s), and the joint residuals."""
-    record = replace(model, t_end=16.0).record(UNDAMPED)
-    l, q, qt, ct = system.NOMINAL["l"], record.pendulum, record.pendulum_t, record.cart_t
-    off = np.hypot(qt[:, 0] - l * np.cos(q[:, 2]) * qt[:, 2] - ct[:, 0],
-                   qt[:, 1] - l * np.sin(q[:, 2]) * qt[:, 2] - ct[:, 1])
-    growth = np.max(off[record.t >= 12.0]) / np.max(off[record.t <= 4.0])
-    return float(growth), invariants.joint_residuals(record, l)
-
-
 def test_exudyn_index3_holds_the_joints_and_undamped_its_velocities_run_away():
     """Truth: the joints, from the bodies' redundant coordinates, on generalized-alpha's
     index-3 form. Its position constraints hold to Newton's tolerance at every step. At
@@ -106,11 +96,13 @@ def test_exudyn_index3_holds_the_joints_and_undamped_its_velocities_run_away():
     tenfold every 2 s (measured 1.1e4-fold from the first 4 s to the last 4 s of 16 s; at
     18.5 s Newton fails), and with it the bodies' kinetic energy goes wrong while the
     positions, and the 5 s outputs, stay right. rho_inf = 0.9 damps it: no growth."""
-    undamped = replace(mbs.model, formulation="index3", spectral_radius=1.0)
-    growth, joints = velocity_residual_growth(undamped)
-    assert growth > 1e3 and joints["pivot"] < 1e-10
-    growth, joints = velocity_residual_growth(replace(undamped, spectral_radius=0.9))
-    assert growth < 3.0 and joints["pivot"] < 1e-10 and joints["pivot_t"] < 1e-5
+    undamped = measure.SCHEMES["mbs_index3_rho1"]
+    runaway = measure.runaway(undamped)
+    assert runaway["growth"] > 1e3 and runaway["pivot"] < 1e-10
+    assert "stopped at t = " in runaway["at_20s"]  # Newton gives up before 20 s
+    runaway = measure.runaway(replace(undamped, spectral_radius=0.9))
+    assert runaway["growth"] < 3.0 and runaway["pivot"] < 1e-10 and runaway["last_4s"] < 1e-5
+    assert runaway["at_20s"] == "ok"
     assert undamped({}) == pytest.approx(mbs.model({}), rel=1e-5)
 
 
@@ -141,7 +133,7 @@ def test_the_closed_form_frequencies_solve_the_eigenproblem():
 def test_small_oscillations_have_the_closed_form_frequencies(model, point):
     """Truth: the linearised mechanism's 2x2 eigenproblem in closed form
     (`linear.frequencies`). Started 0.01 rad from hanging, undamped, both models' records
-    hold the two frequencies (read by Prony's method) to 5e-5 (measured 3e-6 ODE, 1.4e-5
+    hold the two frequencies (read by Prony's method) to 5e-5 (measured 5.7e-6 ODE, 1.4e-5
     MBS: the amplitude's own shift is phi0**2 / 16 = 6e-6, the trapezoidal rule's
     (omega h)**2 / 12 = 8e-6 at 9.7 rad/s)."""
     point = dict(point, c=0.0, phi0=0.01)
@@ -300,3 +292,77 @@ def test_the_documented_verify_command_passes():
                           capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "FAIL" not in proc.stdout and "rungs pass" in proc.stdout
+
+
+# --- the numbers the docs quote -----------------------------------------------------------
+
+MEASURED = json.loads((EXAMPLES / "pendulum_cart" / "measured.json").read_text())
+
+
+def quoted(value: float, digits: int = 2) -> str:
+    """`value` as the docs write it: `digits` significant digits, 1.9e-6 (not 1.9e-06)."""
+    text = f"{value:.{digits}g}"
+    mantissa, _, exponent = text.partition("e")
+    return f"{mantissa}e{int(exponent)}" if exponent else text
+
+
+def doc_numbers() -> list[str]:
+    """Every number docs/verify-your-model.md's section 6 quotes, formatted from the file."""
+    m = MEASURED
+    numbers = [quoted(m["drift"][scheme][key]) for scheme, key in [
+        ("ode_rk45", "energy"), ("mbs_index2", "energy"), ("mbs_index2", "pivot"),
+        ("mbs_index2", "pivot_t"), ("mbs_index2_h/2", "energy"), ("mbs_index2_h/2", "pivot"),
+        ("mbs_index2_h/2", "pivot_t"), ("mbs_index3_rho0.9", "energy"),
+        ("mbs_index3_rho0.9", "pivot"), ("mbs_index3_rho0.9", "pivot_t")]]
+    runaway = m["runaway"]["mbs_index3_rho1"]
+    numbers += [quoted(runaway[k]) for k in ("first_4s", "last_4s", "growth")]
+    numbers.append(re.search(r"stopped at t = (\S+ s)", runaway["at_20s"]).group(1))
+    for scheme in ("ode_rk45", "mbs_index2", "mbs_index3_rho0.9", "mbs_index3_rho1",
+                   "ode_rk45_h/2"):
+        numbers.append(", ".join(f"{p:.2f}" for p in m["orders"][scheme]["observed"].values()))
+    closed = m["frequencies"]["closed_form"]
+    numbers += [quoted(w, 5) for w in closed]
+    numbers += [quoted(max(abs(w / c - 1.0) for w, c in zip(m["frequencies"][model], closed)))
+                for model in ("ode_rk45", "mbs_index2")]
+    numbers += [quoted(m["orders"]["mbs_index2"]["error_at_h"]["rms_x"]),
+                quoted(m["orders"]["ode_rk45"]["error_at_h"]["rms_x"]),
+                quoted(m["agreement"]["rms_x"])]
+    numbers += [f"{abs(v) * 100:.0f} %" for v in m["broken"].values()]
+    numbers.append(f"{m['drift']['ode_centrifugal_sign']['energy'] * 100:.0f} %")
+    return numbers
+
+
+def test_the_numbers_the_docs_quote_are_the_measured_ones():
+    """Truth: examples/pendulum_cart/measured.json, which `python -m pendulum_cart.measure`
+    writes: every number of docs/verify-your-model.md's section on constrained systems,
+    and the README's, is the file's (formatted as quoted)."""
+    text = (ROOT / "docs" / "verify-your-model.md").read_text(encoding="utf-8")
+    section = " ".join(text.split("## 6. A constrained system", 1)[1].split())
+    missing = [n for n in doc_numbers() if n not in section]
+    assert not missing, missing
+    readme = (EXAMPLES / "pendulum_cart" / "README.md").read_text(encoding="utf-8")
+    assert f"about {MEASURED['orders']['mbs_index2']['f']['rms_x'][0]:.6f} m" in readme
+    assert f"({quoted(MEASURED['agreement']['rms_x'])} apart)" in readme
+
+
+@pytest.mark.slow
+def test_the_measurement_script_gives_the_committed_file():
+    """Truth: the committed measured.json. The script run now gives the same numbers (the
+    runs are deterministic; 1e-9 relative leaves room for another BLAS)."""
+    now = measure.measure()
+
+    def numbers(tree, path=()):
+        if isinstance(tree, dict):
+            for key, value in tree.items():
+                yield from numbers(value, path + (key,))
+        elif isinstance(tree, list):
+            for i, value in enumerate(tree):
+                yield from numbers(value, path + (i,))
+        elif isinstance(tree, float):
+            yield path, tree
+
+    committed = dict(numbers({k: v for k, v in MEASURED.items() if k != "versions"}))
+    fresh = dict(numbers({k: v for k, v in now.items() if k != "versions"}))
+    assert committed.keys() == fresh.keys()
+    for path, value in committed.items():
+        assert fresh[path] == pytest.approx(value, rel=1e-9, abs=1e-15), path

@@ -81,6 +81,35 @@ def energy_redundant(record, point, cart_inertia: float) -> np.ndarray:
     return T + p["m"] * G * height + spring_energy(record.cart[:, 0], p)
 
 
+def pivot_offsets(record, l: float) -> tuple[np.ndarray, np.ndarray]:
+    """At each sample: how far the pendulum's pivot point is from the cart (m), and how
+    far apart their velocities are (m/s).
+
+    Parameters
+    ----------
+    record : pendulum_cart.mbs.Record
+        The bodies' coordinates and velocities.
+    l : float
+        Pivot to the pendulum's centre of mass (m).
+
+    Returns
+    -------
+    (position, velocity) : tuple of ndarray, shape (n,)
+        |pivot - cart| and |pivot' - cart'|.
+
+    Example
+    -------
+    See tests/test_pendulum_cart.py.
+    """
+    c, ct, q, qt = record.cart, record.cart_t, record.pendulum, record.pendulum_t
+    phi, dphi = q[:, 2], qt[:, 2]
+    # the pivot is at (0, l) in the pendulum's frame: centre of mass + l (-sin phi, cos phi)
+    pivot = np.column_stack([q[:, 0] - l * np.sin(phi), q[:, 1] + l * np.cos(phi)])
+    pivot_t = np.column_stack([qt[:, 0] - l * np.cos(phi) * dphi,
+                               qt[:, 1] - l * np.sin(phi) * dphi])
+    return np.hypot(*(pivot - c[:, :2]).T), np.hypot(*(pivot_t - ct[:, :2]).T)
+
+
 def joint_residuals(record, l: float) -> dict[str, float]:
     """How far a multibody record is off its joints, the largest over the record.
 
@@ -102,13 +131,7 @@ def joint_residuals(record, l: float) -> dict[str, float]:
     -------
     See tests/test_pendulum_cart.py.
     """
-    c, ct, q, qt = record.cart, record.cart_t, record.pendulum, record.pendulum_t
-    phi, dphi = q[:, 2], qt[:, 2]
-    # the pivot is at (0, l) in the pendulum's frame: centre of mass + l (-sin phi, cos phi)
-    pivot = np.column_stack([q[:, 0] - l * np.sin(phi), q[:, 1] + l * np.cos(phi)])
-    pivot_t = np.column_stack([qt[:, 0] - l * np.cos(phi) * dphi,
-                               qt[:, 1] - l * np.sin(phi) * dphi])
-    return {"pivot": float(np.max(np.hypot(*(pivot - c[:, :2]).T))),
-            "pivot_t": float(np.max(np.hypot(*(pivot_t - ct[:, :2]).T))),
-            "rail": float(np.max(np.abs(c[:, 1:]))),
-            "rail_t": float(np.max(np.abs(ct[:, 1:])))}
+    position, velocity = pivot_offsets(record, l)
+    return {"pivot": float(np.max(position)), "pivot_t": float(np.max(velocity)),
+            "rail": float(np.max(np.abs(record.cart[:, 1:]))),
+            "rail_t": float(np.max(np.abs(record.cart_t[:, 1:])))}
