@@ -106,6 +106,22 @@ def test_exudyn_index3_holds_the_joints_and_undamped_its_velocities_run_away():
     assert undamped({}) == pytest.approx(mbs.model({}), rel=1e-5)
 
 
+def test_each_model_writes_the_spring_damper_law_of_the_table():
+    """Truth: the law as the parameter table states it, F = k x + k3 x**3 + c x'
+    (`system.spring_force`). The MBS's symbolic user function, evaluated by Exudyn, gives
+    it; the ODE's cart equation at phi = 0, phi' = 0 balances it:
+    A (x'', phi'') = (-F, 0)."""
+    point = {"k": 150.0, "k3": 8000.0, "c": 0.9}
+    p = system.full_point(point)
+    b = mbs.build(point)
+    A, _ = linear.matrices(point)
+    for x, v in [(0.1, 0.3), (-0.05, 0.0), (0.02, -1.5)]:
+        F = system.spring_force(x, v, p)
+        assert b.law.Evaluate(b.mbs, 0.0, 0, x, v, 0.0, 0.0, 0.0) == pytest.approx(F, rel=1e-14)
+        ddq = np.array(ode.accelerations(x, 0.0, v, 0.0, p), dtype=float)
+        np.testing.assert_allclose(A @ ddq, [-F, 0.0], rtol=1e-12, atol=1e-12 * abs(F))
+
+
 # --- the small-amplitude frequencies ------------------------------------------------------
 
 def test_the_closed_form_frequencies_solve_the_eigenproblem():
@@ -268,30 +284,39 @@ def test_the_models_are_independent_of_the_truck_and_of_each_other():
 
 # --- the ladder ---------------------------------------------------------------------------
 
-def test_verify_passes_the_pair_and_fails_the_broken_twins(capsys):
+def test_verify_passes_the_pair_and_fails_the_broken_twin(capsys):
     """Truth: the ladder's own verdicts on a correct pair (agreement 2e-5, series 2e-4
-    against 1e-4 and 1e-3) and on each planted error (20 % and 45 %)."""
+    against 1e-4 and 1e-3) and on a planted error (the MBS's inertia about the pivot:
+    45 %)."""
     assert cli.main(["verify", "--model", PAIR, "--points", "2", "--json"]) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out)["passed"]
+    twin = "pendulum_cart.ode:model,pendulum_cart.broken:inertia_about_pivot"
+    assert cli.main(["verify", "--model", twin, "--points", "0", "--json"]) == 1
     result = json.loads(capsys.readouterr().out)
-    assert result["passed"]
-    for twin in ("pendulum_cart.ode:model,pendulum_cart.broken:inertia_about_pivot",
-                 "pendulum_cart.broken:centrifugal_sign,pendulum_cart.mbs:model"):
-        assert cli.main(["verify", "--model", twin, "--points", "0", "--json"]) == 1
-        result = json.loads(capsys.readouterr().out)
-        failed = [r["name"] for r in result["rungs"] if not r["passed"]]
-        assert failed[:2] == ["agreement", "series"], (twin, failed)
+    assert [r["name"] for r in result["rungs"] if not r["passed"]][:2] == ["agreement", "series"]
+
+
+def verify_in_a_fresh_process(models: str) -> subprocess.CompletedProcess:
+    """`python -m compare verify --model MODELS` as the docs give it, examples/ on
+    PYTHONPATH."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(EXAMPLES), str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-m", "compare", "verify", "--model", models],
+                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
 
 
 @pytest.mark.slow
-def test_the_documented_verify_command_passes():
-    """Truth: the command as docs/verify-your-model.md gives it, in a fresh process with
-    examples/ on PYTHONPATH (all eight sampled points): exit 0."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(EXAMPLES), str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.run([sys.executable, "-m", "compare", "verify", "--model", PAIR],
-                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
+def test_the_documented_verify_commands_pass_the_pair_and_fail_the_ode_twin():
+    """Truth: the ladder's verdicts, on the commands as docs/verify-your-model.md gives
+    them, in a fresh process (all eight sampled points): the pair exits 0; the ODE with
+    the centrifugal sign flipped (20 % off) exits 1, failing agreement and series."""
+    proc = verify_in_a_fresh_process(PAIR)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "FAIL" not in proc.stdout and "rungs pass" in proc.stdout
+    proc = verify_in_a_fresh_process("pendulum_cart.broken:centrifugal_sign,"
+                                      "pendulum_cart.mbs:model")
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "FAIL  agreement" in proc.stdout and "FAIL  series" in proc.stdout
 
 
 # --- the numbers the docs quote -----------------------------------------------------------
