@@ -338,7 +338,9 @@ def doc_numbers() -> list[str]:
         ("ode_rk45", "energy"), ("mbs_index2", "energy"), ("mbs_index2", "pivot"),
         ("mbs_index2", "pivot_t"), ("mbs_index2_h/2", "energy"), ("mbs_index2_h/2", "pivot"),
         ("mbs_index2_h/2", "pivot_t"), ("mbs_index3_rho0.9", "energy"),
-        ("mbs_index3_rho0.9", "pivot"), ("mbs_index3_rho0.9", "pivot_t")]]
+        ("mbs_index3_rho0.9", "pivot"), ("mbs_index3_rho0.9", "pivot_t"),
+        ("mbs_index3_rho0.9_h/2", "energy"), ("mbs_index3_rho0.9_h/2", "pivot"),
+        ("mbs_index3_rho0.9_h/2", "pivot_t")]]
     runaway = m["runaway"]["mbs_index3_rho1"]
     numbers += [quoted(runaway[k]) for k in ("first_4s", "last_4s", "growth")]
     numbers.append(re.search(r"stopped at t = (\S+ s)", runaway["at_20s"]).group(1))

@@ -172,7 +172,8 @@ def measure() -> dict:
         "drift": {"ode_rk45": drift(ode.model), "mbs_index2": drift(mbs.model),
                   "ode_centrifugal_sign": drift(broken.centrifugal_sign),
                   "mbs_index2_h/2": drift(mbs.model.refine(2)),
-                  "mbs_index3_rho0.9": drift(SCHEMES["mbs_index3_rho0.9"])},
+                  "mbs_index3_rho0.9": drift(SCHEMES["mbs_index3_rho0.9"]),
+                  "mbs_index3_rho0.9_h/2": drift(SCHEMES["mbs_index3_rho0.9"].refine(2))},
         "runaway": {name: runaway(SCHEMES[name])
                     for name in ("mbs_index3_rho1", "mbs_index3_rho0.9")},
         "frequencies": frequencies(),
