@@ -71,7 +71,10 @@ def energy_redundant(record, point, cart_inertia: float) -> np.ndarray:
 
     Example
     -------
-    See tests/test_pendulum_cart.py.
+    >>> from pendulum_cart.mbs import CART_INERTIA, model
+    >>> E = energy_redundant(model.record({"c": 0.0}), {"c": 0.0}, CART_INERTIA)
+    >>> bool(abs(E[-1] / E[0] - 1.0) < 1e-5)  # undamped: conserved, to the step's error
+    True
     """
     p = full_point(point)
     vc, vp = record.cart_t, record.pendulum_t
@@ -99,7 +102,10 @@ def pivot_offsets(record, l: float) -> tuple[np.ndarray, np.ndarray]:
 
     Example
     -------
-    See tests/test_pendulum_cart.py.
+    >>> from pendulum_cart.mbs import model
+    >>> position, velocity = pivot_offsets(model.record({}), l=0.5)
+    >>> position.shape, bool(position.max() < 1e-6)  # index 2: the pivot drifts, slightly
+    ((501,), True)
     """
     c, ct, q, qt = record.cart, record.cart_t, record.pendulum, record.pendulum_t
     phi, dphi = q[:, 2], qt[:, 2]
@@ -129,7 +135,9 @@ def joint_residuals(record, l: float) -> dict[str, float]:
 
     Example
     -------
-    See tests/test_pendulum_cart.py.
+    >>> from pendulum_cart.mbs import model
+    >>> joint_residuals(model.record({}), l=0.5)["rail"]  # a linear joint: exact
+    0.0
     """
     position, velocity = pivot_offsets(record, l)
     return {"pivot": float(np.max(position)), "pivot_t": float(np.max(velocity)),

@@ -25,18 +25,15 @@ symbolic user functions).
 
 Time integration (`solver_settings`), fixed step h, the order 2 in h either way:
 
-- "index2" (default): Newmark's trapezoidal rule (beta = 1/4, gamma = 1/2) with the
-  joints differentiated once (index reduction to 2: the velocity constraints are solved,
-  the positions drift slowly off the joints, at O(h**2)). What `exudyn.solver.SolveDynamic`
-  does for `DynamicSolverType.TrapezoidalIndex2`; the C++ solver given that solver type
-  alone would run "index3" with spectral radius 1 (it takes the two flags from the
-  settings).
+- "index2" (default): Newmark's trapezoidal rule (beta = 1/4, gamma = 1/2) on the joints
+  differentiated once (the velocity constraints hold, the positions drift at O(h**2)):
+  what `exudyn.solver.SolveDynamic` sets up for `TrapezoidalIndex2`. (The C++ solver
+  given that solver type alone runs "index3" at rho_inf = 1: the flags are the settings'.)
 - "index3": generalized-alpha on the index-3 DAE with `spectral_radius` rho_inf: the
-  joints hold to Newton's tolerance at every step. At rho_inf = 1 (no numerical damping,
-  the trapezoidal rule) the velocities oscillate off the velocity constraints by tenths
-  of a m/s and do not converge as h shrinks (the trapezoidal rule's known weak
-  instability on index-3 problems), while positions still converge at order 2; rho_inf
-  < 1 damps that out.
+  joints hold to Newton's tolerance at every step. Undamped (rho_inf = 1) the velocities
+  run off the velocity constraints after some seconds while the positions still converge
+  at order 2 (docs/verify-your-model.md, section 6, has the numbers); rho_inf < 1 damps
+  that out.
 
 The outputs (x = x_c, phi = the pendulum's rotation coordinate) are read by node sensors
 on the output grid (h divides the sample interval).
@@ -87,6 +84,12 @@ class Built:
     law : exudyn.symbolic.UserFunction
         The spring-damper's symbolic law (kept here: its expression tree must outlive the
         system).
+
+    Example
+    -------
+    >>> b = build()
+    >>> b.law.Evaluate(b.mbs, 0.0, 0, 0.1, 0.0, 0.0, 0.0, 0.0)  # the law at x = 0.1 m, N
+    25.0
     """
 
     SC: object
@@ -289,6 +292,12 @@ class Record:
         The cart's (x, y, theta) and their rates.
     pendulum, pendulum_t : ndarray, shape (n, 3)
         The pendulum's centre of mass (x, y) and angle phi (absolute), and their rates.
+
+    Example
+    -------
+    >>> record = model.record({})
+    >>> record.pendulum[0].round(6).tolist()  # at phi0 = 0.5 rad: (l sin, -l cos, phi0)
+    [0.239713, -0.438791, 0.5]
     """
 
     t: np.ndarray

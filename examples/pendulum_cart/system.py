@@ -249,6 +249,12 @@ class ModelProtocol:
     (t, x, phi on the output grid). Each model writes its own `motion`; the physics is not
     shared. A subclass is a dataclass with a fixed step `h` (s), which `refine` divides, and
     sets `formal_order`, its integrator's order of accuracy in h.
+
+    Example
+    -------
+    >>> from pendulum_cart.ode import model
+    >>> model.output, model.outputs["rms_phi"], model.parameters["phi0"]
+    ('rms_x', 'rad', 0.5)
     """
 
     output = OUTPUT
