@@ -122,6 +122,34 @@ def test_each_model_writes_the_spring_damper_law_of_the_table():
         np.testing.assert_allclose(A @ ddq, [-F, 0.0], rtol=1e-12, atol=1e-12 * abs(F))
 
 
+def test_what_exudyns_trapezoidal_index2_solver_type_runs():
+    """Truth: Exudyn's own entry points on the same system. `exudyn.solver.SolveDynamic`
+    with `TrapezoidalIndex2` runs this model's "index2" bit for bit; the C++ solver given
+    that solver type alone runs the settings' generalized-alpha flags (by default index 3
+    at rho_inf = 0.9), again bit for bit: the docs' claim about the two."""
+    import exudyn as exu
+
+    b, p = mbs.shared_system(), system.full_point({})
+
+    def cart_x(formulation, solver_type=None, via_solve_dynamic=False):
+        ss = mbs.solver_settings(1e-3, system.T_END, system.DT, formulation, 0.9)
+        mbs.set_parameters(b, p, p["J"])
+        if via_solve_dynamic:
+            ss.timeIntegration.generalizedAlpha.useNewmark = False
+            ss.timeIntegration.generalizedAlpha.useIndex2Constraints = False
+            assert b.mbs.SolveDynamic(ss, solverType=solver_type)
+            return b.mbs.GetSensorStoredData(b.items["s_cart"])[:, 1]
+        if solver_type is not None:
+            ss.timeIntegration.solverType = solver_type
+        return mbs.integrate(b, ss, p["l"]).cart[:, 0]
+
+    trapezoidal = exu.DynamicSolverType.TrapezoidalIndex2
+    np.testing.assert_array_equal(cart_x("index3", trapezoidal, via_solve_dynamic=True),
+                                  cart_x("index2"))
+    np.testing.assert_array_equal(cart_x("index3", trapezoidal), cart_x("index3"))
+    assert not np.array_equal(cart_x("index2"), cart_x("index3"))
+
+
 # --- the small-amplitude frequencies ------------------------------------------------------
 
 def test_the_closed_form_frequencies_solve_the_eigenproblem():

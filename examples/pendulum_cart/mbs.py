@@ -28,7 +28,8 @@ Time integration (`solver_settings`), fixed step h, the order 2 in h either way:
 - "index2" (default): Newmark's trapezoidal rule (beta = 1/4, gamma = 1/2) on the joints
   differentiated once (the velocity constraints hold, the positions drift at O(h**2)):
   what `exudyn.solver.SolveDynamic` sets up for `TrapezoidalIndex2`. (The C++ solver
-  given that solver type alone runs "index3" at rho_inf = 1: the flags are the settings'.)
+  given that solver type alone runs whatever the settings' generalizedAlpha flags say:
+  by default generalized-alpha on index 3 at rho_inf = 0.9.)
 - "index3": generalized-alpha on the index-3 DAE with `spectral_radius` rho_inf: the
   joints hold to Newton's tolerance at every step. Undamped (rho_inf = 1) the velocities
   run off the velocity constraints after some seconds while the positions still converge
