@@ -10,7 +10,8 @@ docs' numbers to examples/pendulum_cart/measured.json):
   (MBS: the trapezoidal rule's period error (omega h)**2 / 12) relative;
 - ODE against MBS: 8e-6 relative on the cart's RMS at nominal, <= 2.4e-5 at the ladder's
   points;
-- observed orders: MBS 2.00 (all three outputs, both formulations), ODE 4.98-5.30;
+- observed orders: MBS 2.00 (all three outputs; index 2, and index 3 at rho_inf 0.9 and 1),
+  ODE 4.98-5.30;
 - the broken twins: 20 % (centrifugal sign) and 45 % (inertia about the pivot) off.
 """
 
@@ -49,12 +50,6 @@ OFF_NOMINAL = [  # across the ranges the ladder samples (50-150 % of nominal)
 def relative_drift(E: np.ndarray) -> float:
     """The largest |E - E(0)| over the record, relative to E(0)."""
     return float(np.max(np.abs(E - E[0])) / E[0])
-
-
-def observed_order(model, point=None) -> dict:
-    """p = ln((f1 - f2) / (f2 - f4)) / ln 2 for every output, from refine(1), (2), (4)."""
-    f1, f2, f4 = (model.refine(r).outputs_at(point or {}) for r in (1, 2, 4))
-    return {k: math.log((f1[k] - f2[k]) / (f2[k] - f4[k])) / math.log(2.0) for k in f1}
 
 
 # --- energy and the joints --------------------------------------------------------------
@@ -224,8 +219,25 @@ def test_the_observed_order_is_the_formal_order(model):
     rule and generalized-alpha, second order). From refine(1), (2), (4) at nominal,
     p = ln((f1 - f2) / (f2 - f4)) / ln 2 for every output is within 0.5 of
     `formal_order` (measured: ODE 4.98, 5.12, 5.30; MBS 2.00 for all three)."""
-    for name, p in observed_order(model).items():
+    f1, f2, f4 = (model.refine(r).outputs_at({}) for r in (1, 2, 4))
+    for name in model.outputs:
+        p = math.log((f1[name] - f2[name]) / (f2[name] - f4[name])) / math.log(2.0)
         assert abs(p - model.formal_order) <= 0.5, (name, p)
+
+
+@pytest.mark.parametrize("model", [ode.model, mbs.model], ids=["ode", "mbs"])
+def test_the_default_output_keeps_its_order_off_nominal(model):
+    """Truth: the formal orders again, at M = 1 kg, phi0 = 0.75 rad, on the default output
+    (measured: ODE 5.11, MBS 2.00). There the ODE's phi_end reads 7.49 from the same three
+    runs, because its differences change sign (the docs' example of three runs outside
+    the asymptotic range): the check is of an output at a point, not of an integrator."""
+    point = measure.OFF_NOMINAL
+    f1, f2, f4 = (model.refine(r)(point) for r in (1, 2, 4))
+    p = math.log((f1 - f2) / (f2 - f4)) / math.log(2.0)
+    assert abs(p - model.formal_order) <= 0.5, p
+    if model is ode.model:
+        d = measure.differences(model, point, "phi_end", levels=5)
+        assert d[0] > 0 > d[2]  # not monotone: no order to read
 
 
 def test_the_fixed_step_rk45_is_fifth_order_on_a_closed_form():
@@ -373,8 +385,9 @@ def doc_numbers() -> list[str]:
     numbers += [quoted(runaway[k]) for k in ("first_4s", "last_4s", "growth")]
     numbers.append(re.search(r"stopped at t = (\S+ s)", runaway["at_20s"]).group(1))
     for scheme in ("ode_rk45", "mbs_index2", "mbs_index3_rho0.9", "mbs_index3_rho1",
-                   "ode_rk45_h/2"):
+                   "ode_rk45_h/2", "ode_rk45_at", "mbs_index2_at"):
         numbers.append(", ".join(f"{p:.2f}" for p in m["orders"][scheme]["observed"].values()))
+    numbers += [quoted(d) for d in m["differences_at"]["ode_rk45_phi_end"]]
     closed = m["frequencies"]["closed_form"]
     numbers += [quoted(w, 5) for w in closed]
     numbers += [quoted(max(abs(w / c - 1.0) for w, c in zip(m["frequencies"][model], closed)))

@@ -26,6 +26,7 @@ from .system import DT, NOMINAL
 FILE = Path(__file__).with_name("measured.json")
 UNDAMPED = {"c": 0.0}
 SMALL = {"c": 0.0, "phi0": 0.01}  # 0.01 rad: the small-amplitude limit
+OFF_NOMINAL = {"M": 1.0, "phi0": 0.75}  # where one output's leading error term nearly vanishes
 # the integrators measured: name -> model
 SCHEMES = {
     "ode_rk45": ode.model,
@@ -35,13 +36,15 @@ SCHEMES = {
 }
 
 
-def observed_orders(model) -> dict:
-    """p = ln((f1 - f2) / (f2 - f4)) / ln 2 of every output at nominal, and the f_r.
+def observed_orders(model, point=None) -> dict:
+    """p = ln((f1 - f2) / (f2 - f4)) / ln 2 of every output at `point`, and the f_r.
 
     Parameters
     ----------
     model : ode.PendulumCartODE or mbs.PendulumCartMBS
         Any model with `refine` and `outputs_at`.
+    point : mapping, optional
+        Parameter name -> value (default: the nominal point).
 
     Returns
     -------
@@ -55,7 +58,7 @@ def observed_orders(model) -> dict:
     >>> round(observed_orders(mbs.model)["observed"]["rms_x"], 2)  # doctest: +SKIP
     2.0
     """
-    f = [model.refine(r).outputs_at({}) for r in (1, 2, 4)]
+    f = [model.refine(r).outputs_at(point or {}) for r in (1, 2, 4)]
     observed = {k: math.log((f[0][k] - f[1][k]) / (f[1][k] - f[2][k])) / math.log(2.0)
                 for k in f[0]}
     # Richardson's estimate of the error at h from the formal order, relative to f1
@@ -63,6 +66,34 @@ def observed_orders(model) -> dict:
     error = {k: abs(f[0][k] - f[1][k]) * gain / (gain - 1.0) / abs(f[0][k]) for k in f[0]}
     return {"h": model.h, "formal_order": model.formal_order, "observed": observed,
             "error_at_h": error, "f": {k: [fr[k] for fr in f] for k in f[0]}}
+
+
+def differences(model, point, output: str, levels: int = 5) -> list[float]:
+    """f_r - f_2r of one output for r = 1, 2, 4, ... (`levels` refinements).
+
+    Parameters
+    ----------
+    model : ode.PendulumCartODE or mbs.PendulumCartMBS
+        Any model with `refine` and `outputs_at`.
+    point : mapping
+        Parameter name -> value.
+    output : str
+        One of the model's `outputs`.
+    levels : int
+        How many refinements (the finest is 2**(levels - 1)).
+
+    Returns
+    -------
+    list of float
+        levels - 1 differences; in the asymptotic range each is 2**p times the next.
+
+    Example
+    -------
+    >>> differences(ode.model, {}, "rms_x", 3)  # doctest: +SKIP
+    [4.01e-10, 1.27e-11]
+    """
+    f = [model.refine(2 ** i).outputs_at(point)[output] for i in range(levels)]
+    return [a - b for a, b in zip(f, f[1:])]
 
 
 def drift(model) -> dict:
@@ -154,21 +185,26 @@ def measure() -> dict:
     Returns
     -------
     dict
-        versions, orders, drift, runaway (index 3 over 16 s), frequencies, agreement (the MBS against the ODE at
+        versions, orders (at nominal, and at OFF_NOMINAL), differences_at (the ODE's phi_end
+        refined four times at OFF_NOMINAL), drift, runaway (index 3 over 16 s), frequencies, agreement (the MBS against the ODE at
         nominal, relative, per output) and broken (each twin's relative difference on the
         default output).
 
     Example
     -------
     >>> sorted(measure())  # doctest: +SKIP
-    ['agreement', 'broken', 'drift', 'frequencies', 'orders', 'runaway', 'versions']
+    ['agreement', 'broken', 'differences_at', 'drift', 'frequencies', 'orders', 'runaway', 'versions']
     """
     a, b = ode.model.outputs_at({}), mbs.model.outputs_at({})
     reference = a["rms_x"]
     return {
         "versions": {d: version(d) for d in ("exudyn", "scipy", "numpy")},
         "orders": {**{name: observed_orders(m) for name, m in SCHEMES.items()},
-                   "ode_rk45_h/2": observed_orders(ode.model.refine(2))},
+                   "ode_rk45_h/2": observed_orders(ode.model.refine(2)),
+                   "ode_rk45_at": observed_orders(ode.model, OFF_NOMINAL),
+                   "mbs_index2_at": observed_orders(mbs.model, OFF_NOMINAL)},
+        "differences_at": {"point": OFF_NOMINAL,
+                           "ode_rk45_phi_end": differences(ode.model, OFF_NOMINAL, "phi_end")},
         "drift": {"ode_rk45": drift(ode.model), "mbs_index2": drift(mbs.model),
                   "ode_centrifugal_sign": drift(broken.centrifugal_sign),
                   "mbs_index2_h/2": drift(mbs.model.refine(2)),
