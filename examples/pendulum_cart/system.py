@@ -26,6 +26,7 @@ Outputs, on a fixed sample grid (0 to T_END every DT): the RMS of the cart posit
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import replace
 
@@ -363,7 +364,7 @@ class ModelProtocol:
         >>> model.refine(2).h == model.h / 2
         True
         """
-        if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) \
+        if isinstance(r, bool) or not isinstance(r, numbers.Real) or not math.isfinite(r) \
                 or r <= 0:
             raise ValueError(f"refine: r = {r!r} must be a finite number > 0")
-        return replace(self, h=self.h / r)
+        return replace(self, h=self.h / float(r))
