@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
 from firetruck_core import Drive, ParameterSet, Response, Scenario, SolverStats, failed
-from firetruck_core.metrics import metrics_of
+from firetruck_core.metrics import response_metrics, rms_of
 from firetruck_core.parameters import EXPONENT_NAMES
 from firetruck_core.road import ProfileRoad, SineRoad
 
@@ -262,6 +262,14 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
         Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
     except ValueError as exc:
         return failed("analytic", settings.kinematics, params, settings.solver_record(), str(exc))
+    response = _solve(params, settings, road)
+    if response.ok:  # from the run's final record (the stiff path's: its last DELTA)
+        response.metrics = response_metrics(response, settings.rms_t_start)
+    return response
+
+
+def _solve(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad) -> Response:
+    """The run on the path `choose_path` picks (and the stiff path after a crawl)."""
     path, why = choose_path(params, settings)
     if path == "explicit":
         response = _explicit(params, settings, road, why)
@@ -303,10 +311,11 @@ def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Respon
     if not np.all(np.isfinite(acc)):
         return failed("analytic", settings.kinematics, params, solver,
                       "non-finite body acceleration", stats)
-    metrics = metrics_of(t_grid, acc, settings.rms_t_start)
+    # the metrics follow in `simulate`, once the run's record is final
     return Response(model="analytic", kinematics=settings.kinematics, params=params,
                     solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
-                    rms=metrics["rms"], metrics=metrics, stats=stats, error_estimate=estimate)
+                    rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats,
+                    error_estimate=estimate)
 
 
 def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad, why: str,

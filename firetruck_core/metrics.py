@@ -1,9 +1,15 @@
-"""What is measured on a response: the spec's RMS and the ISO 2631-1 ride-comfort metrics.
+"""What is measured on a response: the spec's RMS, the ISO 2631-1 ride-comfort metrics, and
+the suspension designer's road holding and rattle space.
 
 - `rms`: the spec's RMS of the body acceleration x_m'' (section 5).
 - `rms_wk`, `vdv_wk`: the Wk-weighted RMS and vibration dose value (ISO 2631-1,
   vertical, seated), `crest_wk` the crest factor of the weighted signal (its peak over
   its RMS), `peak` the largest |x_m''|.
+- `tire_load_f`, `tire_load_r` (road holding): the RMS of the dynamic tire force over
+  the static wheel load of that axle (`suspension_metrics`).
+- `travel_f`, `travel_r` (rattle space): the largest |suspension deflection - static| (m).
+
+Every metric has its unit in METRIC_UNITS (the one table of them).
 
 The Wk weighting is the standard's analog transfer function (band limiting 0.4-100 Hz,
 acceleration-velocity transition at 12.5 Hz, upward step 2.37/3.35 Hz), applied to the
@@ -27,7 +33,15 @@ import numpy as np
 T_START_SLACK = 1e-9
 WK_PADDING_S = 20.0  # zero padding: the 0.4 Hz high-pass forgets its input within seconds
 
-METRICS = ("rms", "rms_wk", "vdv_wk", "crest_wk", "peak")
+# What `metrics_of` gives (from x_m'' alone), what `suspension_metrics` gives (from the
+# response's deflections and forces), and all of them: what every truck run records.
+ACCELERATION_METRICS = ("rms", "rms_wk", "vdv_wk", "crest_wk", "peak")
+SUSPENSION_METRICS = ("tire_load_f", "tire_load_r", "travel_f", "travel_r")
+METRICS = ACCELERATION_METRICS + SUSPENSION_METRICS
+# The unit of each metric (SI; "1": dimensionless).
+METRIC_UNITS = {"rms": "m/s²", "rms_wk": "m/s²", "vdv_wk": "m/s^1.75", "crest_wk": "1",
+                "peak": "m/s²", "tire_load_f": "1", "tire_load_r": "1", "travel_f": "m",
+                "travel_r": "m"}
 # ISO 2631-1 Annex C: likely reactions to the weighted RMS (m/s^2), public transport.
 COMFORT_BANDS = (
     (0.0, 0.315, "not uncomfortable"),
@@ -94,7 +108,8 @@ def vdv(values: np.ndarray, dt: float) -> float:
 
 
 def metrics_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float = 0.0) -> dict:
-    """Every metric of METRICS over the samples at t >= t_start (a plain dict of floats)."""
+    """The metrics of x_m'' (ACCELERATION_METRICS) over the samples at t >= t_start (a plain
+    dict of floats)."""
     keep = time_s >= t_start - T_START_SLACK
     dt = float(time_s[1] - time_s[0])
     weighted = wk_weighted(acceleration, dt)[keep]
@@ -102,6 +117,91 @@ def metrics_of(time_s: np.ndarray, acceleration: np.ndarray, t_start: float = 0.
     return {"rms": rms(acceleration[keep]), "rms_wk": rms_wk, "vdv_wk": vdv(weighted, dt),
             "crest_wk": float(np.max(np.abs(weighted)) / rms_wk) if rms_wk > 0 else 0.0,
             "peak": float(np.max(np.abs(acceleration[keep])))}
+
+
+def suspension_metrics(response, t_start: float = 0.0) -> dict:
+    """Road holding and rattle space of a run (SUSPENSION_METRICS) over the samples at
+    t >= t_start, the samples of its RMS.
+
+    - ``tire_load_f`` = RMS(F_tf - F_tf0) / W_f, ``tire_load_r`` the same at the rear
+      (dimensionless). F_tf is the tire's spring-and-damper force of spec section 2,
+      k_ft sgn(D_tf) |D_tf|**s_ft + c_ft D_tf' (N, + = tension: the wheel pulling on the
+      road), and F_tf0 its value at rest: -W_f with gravity, 0 without (the springs are
+      then measured from their unloaded length). So F_tf - F_tf0 is the dynamic tire
+      force, + = the wheel unloaded by that much, - = pressed harder; a value of 1 means
+      an RMS swing as large as the static load (a real tire would lift off at
+      F_tf - F_tf0 = W_f; the model's tire carries tension too).
+    - W_f = (m b / L + m_f) g, W_r = (m a / L + m_r) g: the static wheel loads
+      (`firetruck_core.statics.static_wheel_loads`: the body's weight split by the lever
+      rule, plus the axle's own), with g = 9.81 m/s² whether or not the run has the
+      gravity option: the load the wheel carries at rest is the same physical quantity.
+    - ``travel_f`` = max |D_sf - D_sf0|, ``travel_r`` = max |D_sr - D_sr0| (m), the
+      suspension deflection from static (D_sf0 the static deflection with gravity, 0
+      without) as the run's kinematics defines it: D_sf = x_m - x_f - a sin(phi) (exact)
+      or - a phi (small-angle), D_sr = x_m - x_r + b sin(phi) (or + b phi).
+
+    The deflections and forces are the response's own (`Response.deflections`,
+    `Response.forces`: the spec's laws with the run's options, kinematics and road).
+
+    Parameters
+    ----------
+    response : firetruck_core.Response
+        A run with a result (its time series).
+    t_start : float
+        Samples at t >= t_start count (the run's `rms_t_start`).
+
+    Returns
+    -------
+    dict
+        ``tire_load_f``, ``tire_load_r``, ``travel_f``, ``travel_r`` (floats).
+
+    Example
+    -------
+    >>> r = compare.simulate("analytic")                         # doctest: +SKIP
+    >>> round(suspension_metrics(r)["travel_r"], 4)              # doctest: +SKIP
+    0.0491
+    """
+    from .statics import static_deflections, static_forces, static_wheel_loads
+
+    p, solver = response.params, response.solver
+    keep = response.time >= t_start - T_START_SLACK
+    D = response.deflections()
+    F = response.forces(D)
+    if solver.get("gravity"):
+        D0 = static_deflections(p, float(solver.get("linear_core", 0.0)))
+        F0 = static_forces(p)
+    else:
+        D0 = F0 = (0.0, 0.0, 0.0, 0.0)
+    W_f, W_r = static_wheel_loads(p)
+    return {"tire_load_f": rms(F["F_tf"].to_numpy()[keep] - F0[2]) / W_f,
+            "tire_load_r": rms(F["F_tr"].to_numpy()[keep] - F0[3]) / W_r,
+            "travel_f": float(np.max(np.abs(D["D_sf"].to_numpy()[keep] - D0[0]))),
+            "travel_r": float(np.max(np.abs(D["D_sr"].to_numpy()[keep] - D0[1])))}
+
+
+def response_metrics(response, t_start: float = 0.0) -> dict:
+    """Every metric of METRICS of a run with a result, over the samples at t >= t_start:
+    `metrics_of` its x_m'' and `suspension_metrics` of it (what `Response.metrics` holds).
+
+    Parameters
+    ----------
+    response : firetruck_core.Response
+        A run with a result (its time series, its solver record with the run's options).
+    t_start : float
+        The run's `rms_t_start`.
+
+    Returns
+    -------
+    dict
+        One float per name of METRICS, in that order.
+
+    Example
+    -------
+    >>> list(response_metrics(compare.simulate("mbs"))) == list(METRICS)  # doctest: +SKIP
+    True
+    """
+    return {**metrics_of(response.time, response.body_acceleration, t_start),
+            **suspension_metrics(response, t_start)}
 
 
 def comfort(rms_wk: float) -> list[str]:

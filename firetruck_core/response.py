@@ -208,12 +208,17 @@ class Response:
             out = np.where(np.abs(x) < core, 0.5 * k * core ** (n - 1.0) * x * x, outside)
         return out
 
-    def forces(self):
+    def forces(self, deflections=None):
         """The connector forces of spec section 2 (N, + = tension) and their parts.
 
         F_sf = spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, D_sf'), and so on; the columns
         F_sf, F_sr, F_tf, F_tr, their spring parts (..._spring) and damper parts
         (..._damper).
+
+        Parameters
+        ----------
+        deflections : pandas.DataFrame, optional
+            This run's `deflections()`, when the caller has them already (not recomputed).
 
         Returns
         -------
@@ -225,7 +230,8 @@ class Response:
         >>> list(F.columns[:4])                            # doctest: +SKIP
         ['F_sf', 'F_sr', 'F_tf', 'F_tr']
         """
-        D, p = self.deflections(), self.params
+        D = self.deflections() if deflections is None else deflections
+        p = self.params
         out = {}
         for name, k, n, c, d in (("sf", p.k_fs, p.s_fs, p.c_fs, p.d_fs),
                                  ("sr", p.k_rs, p.s_rs, p.c_rs, p.d_rs),

@@ -19,6 +19,33 @@ def static_forces(p: ParameterSet) -> tuple[float, float, float, float]:
     return F_sf, F_sr, F_sf - p.m_f * G, F_sr - p.m_r * G
 
 
+def static_wheel_loads(p: ParameterSet) -> tuple[float, float]:
+    """The static wheel loads (W_f, W_r) (N, > 0): what each axle's tire carries at rest.
+
+    W_f = (m b / L + m_f) g, W_r = (m a / L + m_r) g: the body's weight split by the lever
+    rule plus the axle's own weight; they sum to the truck's weight (m + m_f + m_r) g. The
+    same with or without the gravity option (the weight the tires carry at rest is a
+    property of the truck): with it, -W_f and -W_r are the tire forces at rest
+    (`static_forces`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+
+    Returns
+    -------
+    tuple of float
+
+    Example
+    -------
+    >>> from firetruck_core import nominal
+    >>> [round(w) for w in static_wheel_loads(nominal())]
+    [13604, 67328]
+    """
+    _, _, F_tf, F_tr = static_forces(p)
+    return -F_tf, -F_tr
+
+
 def static_deflections(p: ParameterSet, linear_core: float = 0.0) -> tuple[float, float, float, float]:
     """Deflections (D_sf, D_sr, D_tf, D_tr) of the springs under `static_forces` (all < 0).
 

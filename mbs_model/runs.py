@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 
 from firetruck_core import ParameterSet, Response, SolverStats, failed
-from firetruck_core.metrics import metrics_of
+from firetruck_core.metrics import response_metrics
 
 MODEL = "mbs"
 KINEMATICS = "exact"  # a body-fixed marker moves with sin(phi): the MBS has no small-angle option
@@ -73,7 +73,8 @@ class Budget:
 
 def accepted(params: ParameterSet, settings, solver: dict, run, budget: Budget,
              estimate: float | None) -> Response:
-    """The ok Response of the run (time, states, x_m'', RMS) a path accepted.
+    """The ok Response of the run (time, states, x_m'', RMS) a path accepted, with its
+    metrics (`firetruck_core.metrics.response_metrics`).
 
     Parameters
     ----------
@@ -96,11 +97,12 @@ def accepted(params: ParameterSet, settings, solver: dict, run, budget: Budget,
         status "ok".
     """
     t, Y, acc, value = run
+    response = Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
+                        status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
+                        stats=budget.stats, error_estimate=estimate)
+    response.metrics = response_metrics(response, settings.rms_t_start)
     budget.stats.wall_s = budget.elapsed()
-    return Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
-                    status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
-                    metrics=metrics_of(t, acc, settings.rms_t_start), stats=budget.stats,
-                    error_estimate=estimate)
+    return response
 
 
 def refused(params: ParameterSet, solver: dict, reason: str, budget: Budget) -> Response:
