@@ -1,8 +1,8 @@
 """`--output NAME` (sweep, gsa, report; `output=` in the API): a study of a comfort metric.
 
 Every truck run records every metric of firetruck_core.metrics.METRICS in the store; the
-output only chooses what is analysed. Truths: the metrics recomputed with `metrics_of` from
-the responses of the same runs (simulated again here), the SI of the spec's section 7
+output only chooses what is analysed. Truths: the metrics recomputed with `metrics_of` and
+`suspension_metrics` (`response_metrics`) from the responses of the same runs (simulated again here), the SI of the spec's section 7
 computed by hand from them, and SALib's estimator applied to the stored column. A store
 of the format before the metric columns (format 2) is read as rms-only.
 """
@@ -20,7 +20,7 @@ from compare.analysis import designs
 from compare.analysis import methods
 from compare import store
 from compare.analysis.sensitivity import THRESHOLDS
-from firetruck_core.metrics import METRICS, metrics_of
+from firetruck_core.metrics import METRICS, metrics_of, response_metrics
 from firetruck_core.response import OutputGrid
 from helpers import one_line_error, results
 
@@ -49,7 +49,7 @@ def test_every_metric_is_stored_as_metrics_of_the_response_gives(swept):
     truck = plan.model("analytic")
     for row in result.report["rows"]:
         response = truck.simulate({row["param"]: row["value"]})
-        truth = metrics_of(response.time, response.body_acceleration)
+        truth = response_metrics(response)
         for name in METRICS:
             assert row[name] == pytest.approx(truth[name], rel=1e-12), (name, row)
 

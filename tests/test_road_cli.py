@@ -28,7 +28,8 @@ def test_a_written_profile_fed_back_gives_the_same_response(tmp_path, capsys):
     from_file = simulate_json(capsys, "--road", f"csv:{path}")
     assert generated["solver"]["road"] == "iso8608:C" and generated["solver"]["road_seed"] == 3
     assert from_file["rms"] == pytest.approx(generated["rms"], rel=1e-6)
-    assert set(from_file["metrics"]) == {"rms", "rms_wk", "vdv_wk", "crest_wk", "peak"}
+    assert set(from_file["metrics"]) == {"rms", "rms_wk", "vdv_wk", "crest_wk", "peak",
+                                         "tire_load_f", "tire_load_r", "travel_f", "travel_r"}
     assert from_file["metrics"]["rms"] == from_file["rms"]
 
 

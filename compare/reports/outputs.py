@@ -7,14 +7,23 @@ and units; a model of yours has what it declares of itself (`units`, `output`,
 
 from __future__ import annotations
 
+from firetruck_core.metrics import METRIC_UNITS
 from firetruck_core.parameters import SPEC_BY_NAME
 
-# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
-OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
-           "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
-           "vdv_wk": ("the Wk-weighted vibration dose value of x_m''", "m/s^1.75"),
-           "crest_wk": ("the crest factor of the Wk-weighted x_m'' (peak over RMS)", "1"),
-           "peak": ("the largest |x_m''|", "m/s²")}
+# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is; its
+# unit is METRIC_UNITS'.
+OUTPUTS = {name: (what, METRIC_UNITS[name]) for name, what in (
+    ("rms", "the spec's RMS of x_m''"),
+    ("rms_wk", "the ISO 2631-1 Wk-weighted RMS of x_m''"),
+    ("vdv_wk", "the Wk-weighted vibration dose value of x_m''"),
+    ("crest_wk", "the crest factor of the Wk-weighted x_m'' (peak over RMS)"),
+    ("peak", "the largest |x_m''|"),
+    ("tire_load_f", "road holding: the RMS of the front dynamic tire force over the static "
+                    "front wheel load"),
+    ("tire_load_r", "road holding: the RMS of the rear dynamic tire force over the static "
+                    "rear wheel load"),
+    ("travel_f", "rattle space: the largest |front suspension deflection - static|"),
+    ("travel_r", "rattle space: the largest |rear suspension deflection - static|"))}
 
 
 def symbol(output: str) -> str:

@@ -39,17 +39,18 @@ Guarantees (docs/faults.md says the same for users):
 A write that fails (disk full, read-only file system) raises StoreWriteError
 and leaves the previous complete file in place.
 
-Formats: "firetruck-oat sweep store 3" (this one: a truck's run records every
+Formats: "firetruck-oat sweep store 4" (this one: a truck's run records every
 metric of firetruck_core.metrics.METRICS, `rms` and one column each for
 `METRIC_COLUMNS`, so that a report can analyse any of them: `--output NAME`),
+"... 3" (the metrics before road holding and rattle space: `METRIC_COLUMNS_3`),
 "... 2" (before: rms only; check column mandatory, the check covers the sweep
 identity, `error_estimate` column) and "... 1" (checks over the cells only, or no
 check column in its first version). A store keeps the layout it was created
-with: a format 2 store is read and resumed as it is (rms only), a format 1 store
+with: a format 3 or 2 store is read and resumed as it is (its columns only), a format 1 store
 is upgraded to format 2 on its next resume. A global study's store is
-"firetruck global sensitivity store 3" (with the metric columns; the size of a design
-that grows is not part of its identity), "... 2" (the metric columns, the size in the
-identity) or "... 1" (without the metric columns); its rows must also match the
+"firetruck global sensitivity store 4" (with the metric columns; the size of a design
+that grows is not part of its identity), "... 3" (the same with `METRIC_COLUMNS_3`),
+"... 2" (`METRIC_COLUMNS_3`, the size in the identity) or "... 1" (without the metric columns); its rows must also match the
 design's samples, regenerated from the seed (a user's model is not imported to read a
 store). A global study asked for at a larger size (more Morris trajectories, Sobol'
 base samples, of the same seed and bounds) grows its store: the provenance records the
@@ -60,7 +61,8 @@ samples run; a smaller size is refused (it would leave runs out).
 from __future__ import annotations
 
 __all__ = ["COLUMNS", "COLUMNS_1", "COLUMNS_2", "DATA_COLUMNS", "DATA_COLUMNS_2", "FORMAT", "FORMAT_1",
-           "FORMAT_2", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "GLOBAL_FORMAT_2", "LOCK", "METRIC_COLUMNS",
+           "FORMAT_2", "FORMAT_3", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "GLOBAL_FORMAT_2",
+           "GLOBAL_FORMAT_3", "LOCK", "METRIC_COLUMNS",
            "PROVENANCE", "RESULTS", "GlobalTable", "Lock", "OATTable", "StoreError",
            "StoreLocked", "StoreWriteError", "Study", "accepted_digests", "acquire", "check", "describe_holder",
            "difference", "digest", "format_rows", "growth", "is_global", "load_rows", "locked",
@@ -75,8 +77,8 @@ from firetruck_core.files import now
 
 from .errors import StoreError, StoreLocked, StoreWriteError
 from .lock import LOCK, Lock, acquire, describe_holder, locked, make_store_dir, writer
-from .record import (FORMAT, FORMAT_1, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
-                     GLOBAL_FORMAT_2, PROVENANCE,
+from .record import (FORMAT, FORMAT_1, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
+                     GLOBAL_FORMAT_2, GLOBAL_FORMAT_3, PROVENANCE,
                      Study, is_global, read_provenance, validate_provenance)
 from .rows import load_rows, read_rows, write_rows, write_table
 from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS, RESULTS,

@@ -23,18 +23,23 @@ from compare.analysis.designs import MAX_LEVEL_PCT, level_value
 from .errors import StoreError
 
 PROVENANCE = "provenance.json"
-FORMAT = "firetruck-oat sweep store 3"
+# Format 4: every metric of firetruck_core.metrics.METRICS; format 3 the metrics before
+# road holding and rattle space (tables.METRIC_COLUMNS_3), read and resumed as it is.
+FORMAT = "firetruck-oat sweep store 4"
+FORMAT_3 = "firetruck-oat sweep store 3"
 FORMAT_2 = "firetruck-oat sweep store 2"
 FORMAT_1 = "firetruck-oat sweep store 1"
-# A global store of format 3 has the metric columns, and a design that grows (Morris'
-# trajectories, Sobol's base samples) keeps its rows' checks as it grows: its identity
-# leaves the size out. Format 2 (the metric columns; the size in the identity) and 1 (rms
-# only) are read, resumed and grown as they are (see tables.accepted_digests).
-GLOBAL_FORMAT = "firetruck global sensitivity store 3"
+# A global store of format 3 or 4 (4: every metric, 3: METRIC_COLUMNS_3) has the metric
+# columns, and a design that grows (Morris' trajectories, Sobol's base samples) keeps its
+# rows' checks as it grows: its identity leaves the size out. Format 2 (METRIC_COLUMNS_3;
+# the size in the identity) and 1 (rms only) are read, resumed and grown as they are (see
+# tables.accepted_digests).
+GLOBAL_FORMAT = "firetruck global sensitivity store 4"
+GLOBAL_FORMAT_3 = "firetruck global sensitivity store 3"
 GLOBAL_FORMAT_2 = "firetruck global sensitivity store 2"
 GLOBAL_FORMAT_1 = "firetruck global sensitivity store 1"
-OAT_FORMATS = (FORMAT, FORMAT_2, FORMAT_1)
-GLOBAL_FORMATS = (GLOBAL_FORMAT, GLOBAL_FORMAT_2, GLOBAL_FORMAT_1)
+OAT_FORMATS = (FORMAT, FORMAT_3, FORMAT_2, FORMAT_1)
+GLOBAL_FORMATS = (GLOBAL_FORMAT, GLOBAL_FORMAT_3, GLOBAL_FORMAT_2, GLOBAL_FORMAT_1)
 
 
 def is_global(record: dict) -> bool:

@@ -24,20 +24,29 @@ from compare.analysis import methods
 from compare.analysis.designs import level_value
 
 from .errors import StoreError
-from .record import FORMAT, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1, is_global
+from .record import (FORMAT, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1, GLOBAL_FORMAT_2,
+                     GLOBAL_FORMAT_3, is_global)
 
 RESULTS = "results.csv"
 # The metrics a truck's run records beside the spec's RMS (firetruck_core.metrics), one
 # column each from format 3 on (a user's model leaves them empty).
 METRIC_COLUMNS = tuple(m for m in METRICS if m != "rms")
+# The metric columns of each format that has them: format 3 (and global 2, 3) holds those
+# before road holding and rattle space; a store keeps the columns it was created with.
+METRIC_COLUMNS_3 = ("rms_wk", "vdv_wk", "crest_wk", "peak")
+FORMAT_METRICS = {FORMAT: METRIC_COLUMNS, FORMAT_3: METRIC_COLUMNS_3,
+                  GLOBAL_FORMAT: METRIC_COLUMNS, GLOBAL_FORMAT_3: METRIC_COLUMNS_3,
+                  GLOBAL_FORMAT_2: METRIC_COLUMNS_3}
+# The global formats whose identity leaves out the size of a design that grows.
+SIZE_FREE = (GLOBAL_FORMAT, GLOBAL_FORMAT_3)
 COLUMNS_1 = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
              "reason", "wall_s", "steps", "function_evaluations")
 DATA_COLUMNS_2 = (*COLUMNS_1, "error_estimate")
 COLUMNS_2 = (*DATA_COLUMNS_2, "check")
 DATA_COLUMNS = (*DATA_COLUMNS_2, *METRIC_COLUMNS)
 COLUMNS = (*DATA_COLUMNS, "check")
-# The headers a table can have: (data columns, has a check column, check covers the identity).
-HEADERS = {COLUMNS: (DATA_COLUMNS, True, True)}
+# The headers a table can have: (data columns, has a check column, check covers the identity)
+# (a store with metric columns: its own, see OATTable).
 HEADERS_2 = {COLUMNS_2: (DATA_COLUMNS_2, True, True),
              (*COLUMNS_1, "check"): (COLUMNS_1, True, False),  # format 1
              COLUMNS_1: (COLUMNS_1, False, False)}  # format 1, before the check column
@@ -108,10 +117,12 @@ class _Table:
 
     def __init__(self, record: dict):
         self.record = record
-        # A plan's record (no format yet) is a new store: the newest layout.
-        self.metrics = record.get("format", self.newest) == self.newest
-        self.format = self.newest if self.metrics else self.legacy
-        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
+        # A plan's record (no format yet) is a new store: the newest layout; a store
+        # before the metric columns is read (and resumed) in the legacy one.
+        fmt = record.get("format", self.newest)
+        self.metric_columns = FORMAT_METRICS.get(fmt, ())
+        self.metrics = bool(self.metric_columns)
+        self.format = fmt if self.metrics else self.legacy
 
     @property
     def trucks(self) -> bool:
@@ -120,7 +131,7 @@ class _Table:
     @property
     def outputs(self) -> tuple[str, ...]:
         """The outputs a study in this layout can be analysed by (`--output NAME`)."""
-        return METRICS if self.metrics and self.trucks else ("rms",)
+        return ("rms", *self.metric_columns) if self.trucks else ("rms",)
 
     def column(self, output: str) -> str:
         """The column holding `output`; StoreError (a ValueError) naming the outputs this
@@ -133,10 +144,11 @@ class _Table:
             raise StoreError(f"output {output!r} is a truck's metric; model "
                              f"{self.record['plan']['models'][0]!r} has one output (its "
                              "value): choose rms")
+        missing = [c for c in METRIC_COLUMNS if c not in self.metric_columns]
         raise StoreError(f"output {output!r} is not in this store: it is in format "
                          f"{self.record['format']!r}, written before the stores recorded "
-                         f"{', '.join(METRIC_COLUMNS)}, and holds rms only; sweep into a new "
-                         "--out for the other outputs")
+                         f"{', '.join(missing)}, and holds {', '.join(self.outputs)} only; "
+                         "sweep into a new --out for the other outputs")
 
     def _outcome(self, cells: dict) -> dict:
         """The cells every table has after its design's: the output, what the run says,
@@ -172,8 +184,9 @@ class OATTable(_Table):
 
     def __init__(self, record: dict):
         super().__init__(record)
-        self.columns = DATA_COLUMNS if self.metrics else DATA_COLUMNS_2
-        self.headers = HEADERS if self.metrics else HEADERS_2
+        self.columns = (*DATA_COLUMNS_2, *self.metric_columns)
+        self.headers = ({(*self.columns, "check"): (self.columns, True, True)}
+                        if self.metrics else HEADERS_2)
 
     def key(self, row: dict) -> tuple:
         """The key of a row: a sweep has one row per key (model, param, level)."""
@@ -236,8 +249,6 @@ class GlobalTable(_Table):
         super().__init__(record)
         # Format 2 has the metric columns too (its identity holds the design's size).
         self.format = record.get("format", self.newest)
-        self.metrics = self.format != self.legacy
-        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
         self.params = tuple(record["design"]["params"])
         clash = sorted(set(self.params) & {"model", "sample", "output", "check",
                                            *OUTCOME_COLUMNS, *self.metric_columns})
@@ -269,7 +280,7 @@ class GlobalTable(_Table):
         settings."""
         plan = self.record["plan"]
         design = dict(self.record["design"])
-        if self.format == self.newest and methods.METHODS[design["method"]].GROWS:
+        if self.format in SIZE_FREE and methods.METHODS[design["method"]].GROWS:
             design.pop(methods.METHODS[design["method"]].SIZE_KEY)
         return {"design": design,
                 "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
@@ -321,7 +332,7 @@ def accepted_digests(record: dict) -> list[str]:
     store of format 1 or 2 that grew (whose identity holds the size) those of the sizes it
     had (a row written before it grew, until the table is next written)."""
     out = [digest(record)]
-    if is_global(record) and record.get("format") != GLOBAL_FORMAT:
+    if is_global(record) and record.get("format") not in SIZE_FREE:
         for g in record.get("grown", []):
             out.append(digest({**record, "design": {**record["design"], g["key"]: g["from"]}}))
     return out
