@@ -46,17 +46,40 @@ def _check_linear(p: ParameterSet) -> None:
         raise ValueError(f"closed form needs all exponents 1; not: {', '.join(nonlinear)}")
 
 
+def road_amplitudes(p: ParameterSet) -> tuple[complex, complex]:
+    """Complex amplitudes (U_f, U_r) of the sine road under the tires: u(t) = Im(U exp(i
+    omega t)), the rear one delayed by T_d = L / v."""
+    drive = Drive.of(p)
+    return complex(p.A), p.A * cmath.exp(-1j * drive.omega * drive.delay)
+
+
 def steady_state_amplitudes(p: ParameterSet) -> np.ndarray:
     """Complex amplitudes X of (x_m, phi, x_f, x_r): x(t) = Im(X exp(i omega t))."""
     _check_linear(p)
-    drive = Drive.of(p)
-    omega = drive.omega
+    omega = Drive.of(p).omega
     M, C, K = matrices(p)
-    U_f = p.A
-    U_r = p.A * cmath.exp(-1j * omega * drive.delay)
+    U_f, U_r = road_amplitudes(p)
     F = np.array([0.0, 0.0, (p.k_ft + 1j * omega * p.c_ft) * U_f,
                   (p.k_rt + 1j * omega * p.c_rt) * U_r])
     return np.linalg.solve(-omega ** 2 * M + 1j * omega * C + K, F)
+
+
+def steady_state_tire_forces(p: ParameterSet) -> np.ndarray:
+    """Complex amplitudes (F_tf, F_tr) of the dynamic tire forces in steady state (N, +
+    = tension): F_t = (k_t + i omega c_t) (X_axle - U), the tire's spring and damper on
+    its deflection x_axle - u, about static (for linear springs the same with gravity)."""
+    omega = Drive.of(p).omega
+    _, _, X_f, X_r = steady_state_amplitudes(p)
+    U_f, U_r = road_amplitudes(p)
+    return np.array([(p.k_ft + 1j * omega * p.c_ft) * (X_f - U_f),
+                     (p.k_rt + 1j * omega * p.c_rt) * (X_r - U_r)])
+
+
+def steady_state_suspension_deflections(p: ParameterSet) -> np.ndarray:
+    """Complex amplitudes (D_sf, D_sr) of the suspension deflections from static in steady
+    state (m): D_sf = X_m - X_f - a Phi, D_sr = X_m - X_r + b Phi (small-angle)."""
+    X_m, Phi, X_f, X_r = steady_state_amplitudes(p)
+    return np.array([X_m - X_f - p.a * Phi, X_m - X_r + p.b * Phi])
 
 
 def steady_state_body_acceleration(p: ParameterSet) -> complex:
