@@ -28,8 +28,8 @@ class StudyResult(StoreResult):
     directory : str or Path
         The store (`compare.OAT(...).run(DIR)`, `python -m compare sweep ... --out DIR`).
     output : str
-        The output analysed (one the store holds: rms, rms_wk, vdv_wk, crest_wk, peak for
-        the trucks; default the spec's rms).
+        The output analysed (one the store holds: for the trucks one of
+        firetruck_core.metrics.METRICS; default the spec's rms).
     sweep : compare.engine.sweep.SweepResult, optional
         What the run that made the result did (set by `.run`).
 
