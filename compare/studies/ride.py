@@ -39,7 +39,7 @@ import numpy as np
 from firetruck_core import OutputGrid
 from firetruck_core.response import WITH_RESULT
 from firetruck_core.files import make_dir, save_figure, write_text
-from firetruck_core.metrics import ACCELERATION_METRICS, comfort as bands_of
+from firetruck_core.metrics import METRICS, comfort as bands_of
 from firetruck_core.road import ISO8608_GD0, RoadSpec
 
 from compare.analysis import gsa
@@ -230,7 +230,8 @@ class Ride:
                                         "status": row["status"],
                                         "message": None if row["status"] == "ok"
                                         else row["reason"],
-                                        **({k: row[k] for k in ACCELERATION_METRICS}
+                                        # (a store of format 3 has no travel, tire_load)
+                                        **({k: row[k] for k in METRICS if k in row}
                                            if ok else {})})
         return records
 
