@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from .statics import static_deflections, static_forces, static_wheel_loads
+
 # Samples at t >= t_start - T_START_SLACK count as "from t_start on": grid times are
 # multiples of dt computed in floating point.
 T_START_SLACK = 1e-9
@@ -159,10 +161,8 @@ def suspension_metrics(response, t_start: float = 0.0) -> dict:
     -------
     >>> r = compare.simulate("analytic")                         # doctest: +SKIP
     >>> round(suspension_metrics(r)["travel_r"], 4)              # doctest: +SKIP
-    0.0491
+    0.0492
     """
-    from .statics import static_deflections, static_forces, static_wheel_loads
-
     p, solver = response.params, response.solver
     keep = response.time >= t_start - T_START_SLACK
     D = response.deflections()

@@ -29,7 +29,7 @@ from .record import (FORMAT, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
 
 RESULTS = "results.csv"
 # The metrics a truck's run records beside the spec's RMS (firetruck_core.metrics), one
-# column each from format 3 on (a user's model leaves them empty).
+# column each in format 4 (a user's model leaves them empty).
 METRIC_COLUMNS = tuple(m for m in METRICS if m != "rms")
 # The metric columns of each format that has them: format 3 (and global 2, 3) holds those
 # before road holding and rattle space; a store keeps the columns it was created with.
