@@ -165,18 +165,18 @@ def suspension_metrics(response, t_start: float = 0.0) -> dict:
     """
     p, solver = response.params, response.solver
     keep = response.time >= t_start - T_START_SLACK
-    D = response.deflections()
-    F = response.forces(D)
+    D = response.deflections(arrays=True)
+    F = response.forces(D, arrays=True)
     if solver.get("gravity"):
         D0 = static_deflections(p, float(solver.get("linear_core", 0.0)))
         F0 = static_forces(p)
     else:
         D0 = F0 = (0.0, 0.0, 0.0, 0.0)
     W_f, W_r = static_wheel_loads(p)
-    return {"tire_load_f": rms(F["F_tf"].to_numpy()[keep] - F0[2]) / W_f,
-            "tire_load_r": rms(F["F_tr"].to_numpy()[keep] - F0[3]) / W_r,
-            "travel_f": float(np.max(np.abs(D["D_sf"].to_numpy()[keep] - D0[0]))),
-            "travel_r": float(np.max(np.abs(D["D_sr"].to_numpy()[keep] - D0[1])))}
+    return {"tire_load_f": rms(F["F_tf"][keep] - F0[2]) / W_f,
+            "tire_load_r": rms(F["F_tr"][keep] - F0[3]) / W_r,
+            "travel_f": float(np.max(np.abs(D["D_sf"][keep] - D0[0]))),
+            "travel_r": float(np.max(np.abs(D["D_sr"][keep] - D0[1])))}
 
 
 def response_metrics(response, t_start: float = 0.0) -> dict:

@@ -141,6 +141,10 @@ class Response:
         """
         import pandas as pd
 
+        return pd.DataFrame(self._road_arrays(), index=pd.Index(self.time, name="time_s"))
+
+    def _road_arrays(self) -> dict:
+        """`road_input`'s columns as numpy arrays."""
         from .road import Drive, parse_road
 
         self._require_series()
@@ -148,10 +152,9 @@ class Response:
                           int(self.solver.get("road_seed", 0))).road(self.params)
         drive = Drive.of(self.params, self.solver.get("rear_road", "as-written"), road)
         (u_f, du_f), (u_r, du_r) = drive.front(self.time), drive.rear(self.time)
-        return pd.DataFrame({"u_f": u_f, "u_r": u_r, "u_f_dot": du_f, "u_r_dot": du_r},
-                            index=pd.Index(self.time, name="time_s"))
+        return {"u_f": u_f, "u_r": u_r, "u_f_dot": du_f, "u_r_dot": du_r}
 
-    def deflections(self):
+    def deflections(self, arrays: bool = False):
         """Spring deflections (m, + = extension, from the unloaded length) and their rates.
 
         D_sf = x_m - x_f - a*s, D_sr = x_m - x_r + b*s, D_tf = x_f - u_f, D_tr = x_r - u_r
@@ -159,6 +162,12 @@ class Response:
         `kinematics`); the rates with cos(phi) (exact) or 1 (small-angle) on phi'. With
         gravity the states are measured from the static equilibrium, so each deflection
         includes its static part (`firetruck_core.static_deflections`).
+
+        Parameters
+        ----------
+        arrays : bool
+            True: the columns as a dict of numpy arrays (no pandas: for metrics of many
+            runs).
 
         Returns
         -------
@@ -181,15 +190,15 @@ class Response:
         s, c = (np.sin(phi), np.cos(phi)) if self.kinematics == "exact" else (phi, 1.0)
         D0 = (static_deflections(p, float(self.solver.get("linear_core", 0.0)))
               if self.solver.get("gravity") else (0.0, 0.0, 0.0, 0.0))
-        road = self.road_input()
-        u_f, u_r = road["u_f"].to_numpy(), road["u_r"].to_numpy()
-        du_f, du_r = road["u_f_dot"].to_numpy(), road["u_r_dot"].to_numpy()
-        return pd.DataFrame({
+        road = self._road_arrays()
+        u_f, u_r, du_f, du_r = (road[n] for n in ("u_f", "u_r", "u_f_dot", "u_r_dot"))
+        out = {
             "D_sf": D0[0] + x_m - x_f - p.a * s, "D_sr": D0[1] + x_m - x_r + p.b * s,
             "D_tf": D0[2] + x_f - u_f, "D_tr": D0[3] + x_r - u_r,
             "D_sf_dot": v_m - v_f - p.a * c * w, "D_sr_dot": v_m - v_r + p.b * c * w,
             "D_tf_dot": v_f - du_f, "D_tr_dot": v_r - du_r,
-        }, index=pd.Index(self.time, name="time_s"))
+        }
+        return out if arrays else pd.DataFrame(out, index=pd.Index(self.time, name="time_s"))
 
     def _law(self, k: float, n: float, x: np.ndarray) -> np.ndarray:
         """k sgn(x) |x|**n (spec section 2), with the run's linear core for n < 1."""
@@ -208,7 +217,7 @@ class Response:
             out = np.where(np.abs(x) < core, 0.5 * k * core ** (n - 1.0) * x * x, outside)
         return out
 
-    def forces(self, deflections=None):
+    def forces(self, deflections=None, arrays: bool = False):
         """The connector forces of spec section 2 (N, + = tension) and their parts.
 
         F_sf = spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, D_sf'), and so on; the columns
@@ -217,8 +226,10 @@ class Response:
 
         Parameters
         ----------
-        deflections : pandas.DataFrame, optional
+        deflections : pandas.DataFrame or dict, optional
             This run's `deflections()`, when the caller has them already (not recomputed).
+        arrays : bool
+            True: the columns as a dict of numpy arrays (no pandas).
 
         Returns
         -------
@@ -230,22 +241,24 @@ class Response:
         >>> list(F.columns[:4])                            # doctest: +SKIP
         ['F_sf', 'F_sr', 'F_tf', 'F_tr']
         """
-        D = self.deflections() if deflections is None else deflections
+        D = self.deflections(arrays=True) if deflections is None else deflections
         p = self.params
         out = {}
         for name, k, n, c, d in (("sf", p.k_fs, p.s_fs, p.c_fs, p.d_fs),
                                  ("sr", p.k_rs, p.s_rs, p.c_rs, p.d_rs),
                                  ("tf", p.k_ft, p.s_ft, p.c_ft, 1.0),
                                  ("tr", p.k_rt, p.s_rt, p.c_rt, 1.0)):
-            spring = self._law(k, n, D[f"D_{name}"].to_numpy())
-            rate = D[f"D_{name}_dot"].to_numpy()
+            spring = self._law(k, n, np.asarray(D[f"D_{name}"]))
+            rate = np.asarray(D[f"D_{name}_dot"])
             damper = c * rate if d == 1.0 else self._law(c, d, rate)
             out[f"F_{name}"] = spring + damper
             out[f"F_{name}_spring"], out[f"F_{name}_damper"] = spring, damper
+        if arrays:
+            return out
         import pandas as pd
 
         order = [f"F_{n}" for n in ("sf", "sr", "tf", "tr")]
-        frame = pd.DataFrame(out, index=D.index)
+        frame = pd.DataFrame(out, index=pd.Index(self.time, name="time_s"))
         return frame[order + [c for c in frame.columns if c not in order]]
 
     def accelerations(self):
