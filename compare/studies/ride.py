@@ -230,7 +230,9 @@ class Ride:
                                         "status": row["status"],
                                         "message": None if row["status"] == "ok"
                                         else row["reason"],
-                                        **({k: row[k] for k in METRICS} if ok else {})})
+                                        # (a store of format 3 has no travel, tire_load)
+                                        **({k: row[k] for k in METRICS if k in row}
+                                           if ok else {})})
         return records
 
     def oat_rankings(self, out, jobs: int = 1, progress: bool = False) -> dict | None:
