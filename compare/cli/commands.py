@@ -295,7 +295,8 @@ def cmd_animate(args) -> int:
     params = opt.base_parameters(args.params_file, args.assignments)
     try:
         out = animation.animate(args.out, params, seconds=args.seconds, fps=args.fps,
-                                exaggeration=args.exaggerate, kinematics=args.kinematics)
+                                exaggeration=args.exaggerate, kinematics=args.kinematics,
+                                dpi=args.dpi, size=animation.parse_size(args.size))
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE

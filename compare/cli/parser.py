@@ -282,6 +282,11 @@ def _animate(sub) -> None:
                         "title)")
     p.add_argument("--kinematics", choices=KINEMATICS,
                    help="of the ODE (default small-angle, the paper's); the MBS is exact")
+    p.add_argument("--dpi", type=float, default=80,
+                   help="dots per inch of the frames (default 80; 40-300)")
+    p.add_argument("--size", default="6.4x4", metavar="WxH",
+                   help="frame size in inches (default 6.4x4; 12.8x7.2 at --dpi 150 fills "
+                        "a 1920x1080 projector)")
     add_parameter_options(p)
 
 

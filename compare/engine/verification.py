@@ -79,13 +79,24 @@ class Ladder:
         Returns
         -------
         pandas.DataFrame
-            One row per rung: rung, passed, measured, criterion, tolerance, detail.
+            One row per rung: model (the one the rung checks; a pair's rungs name the model
+            compared with the reference), rung, passed, measured, criterion, tolerance,
+            detail.
         """
         import pandas as pd
 
-        return pd.DataFrame([{"rung": r.name, "passed": r.passed, "measured": r.measured,
-                              "criterion": r.criterion, "tolerance": r.tolerance,
-                              "detail": r.detail} for r in self.rungs])
+        return pd.DataFrame([{"model": self._model_of(r), "rung": r.name, "passed": r.passed,
+                              "measured": r.measured, "criterion": r.criterion,
+                              "tolerance": r.tolerance, "detail": r.detail}
+                             for r in self.rungs])
+
+    def _model_of(self, rung) -> str:
+        """The model a rung checks: a truck's ladder has one; the general ladder's details
+        begin with the model's name (longest first: one name may start another)."""
+        names = sorted((m.name for m in self.models), key=len, reverse=True)
+        if self.params is not None or len(names) == 1:
+            return self.model.name
+        return next((n for n in names if rung.detail.startswith(n)), "")
 
 
 def verify_models(model: str = "mbs", params=None, *, reference: str | None = None,

@@ -251,3 +251,118 @@ def legend(ax, **options) -> None:
     handles, _ = ax.get_legend_handles_labels()
     if handles:
         ax.legend(**options)
+
+
+# --- the rules every figure of the project follows ------------------------------------
+#
+# A figure must read on a projector: one colour per quantity (whatever model drew it), one
+# line style per model (whatever quantity), the legend outside the data, axes labelled in
+# words with units (no code names, no offset exponents), at least DPI dots per inch, and no
+# figure less than MIN_ASPECT as tall as it is wide. tests/test_figures.py checks the dpi
+# and aspect of every committed PNG under docs/.
+
+MIN_ASPECT = 1 / 3  # height / width of a figure, at least
+COLOURS = {  # quantity -> colour (matplotlib's tab10, colour-blind friendly in order)
+    "body acceleration": "tab:blue", "heave": "tab:blue", "pitch": "tab:orange",
+    "front": "tab:green", "rear": "tab:red", "road work": "tab:purple",
+    "dissipated": "tab:brown", "kinetic": "tab:pink", "stored": "tab:olive",
+    "kinematics": "tab:orange", "numerics": "tab:cyan", "mode": "0.35", "road": "tab:gray",
+}
+MODEL_STYLES = {  # model -> line style
+    "analytic": "-", "analytic exact": "-", "analytic small-angle": ":", "mbs": "--",
+    "ours": "-.", "nominal": "-",
+}
+WORDS = {  # code name -> axis label in words, with its unit
+    "x_m": "body heave x_m [m]", "phi": "body pitch phi [rad]", "x_f": "front axle x_f [m]",
+    "x_r": "rear axle x_r [m]", "x_m_dot": "body heave rate [m/s]",
+    "phi_dot": "pitch rate [rad/s]", "x_f_dot": "front axle velocity [m/s]",
+    "x_r_dot": "rear axle velocity [m/s]", "x_m_ddot": "body acceleration [m/s²]",
+    "t": "time [s]",
+}
+
+
+def rules(fig) -> None:
+    """Check a figure against the rules before it is saved: ValueError when it is flatter
+    than MIN_ASPECT.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Example
+    -------
+    >>> from matplotlib.figure import Figure
+    >>> rules(Figure(figsize=(8, 4)))
+    """
+    width, height = fig.get_size_inches()
+    if height < MIN_ASPECT * width:
+        raise ValueError(f"figure {width:g} x {height:g} in: less than {MIN_ASPECT:.2f} as "
+                         "tall as it is wide (a strip cannot be projected)")
+
+
+def legend_outside(ax, **options) -> None:
+    """The legend to the right of the data (or below it: ``where="below"``), never on it.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    **options
+        Passed to ``ax.legend`` (``where="below"`` puts it under the axes).
+
+    Example
+    -------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> ax = plt.figure().add_subplot(); _ = ax.plot([0, 1], label="x")
+    >>> legend_outside(ax)
+    """
+    where = options.pop("where", "right")
+    place = (dict(loc="upper left", bbox_to_anchor=(1.01, 1.0)) if where == "right" else
+             dict(loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3))
+    legend(ax, borderaxespad=0.0, frameon=False, **place, **options)
+
+
+def plain_numbers(ax) -> None:
+    """Tick labels as plain numbers: no offset (``+2.6e-1``) and no shared exponent.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+
+    Example
+    -------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> plain_numbers(plt.figure().add_subplot())
+    """
+    for axis in (ax.xaxis, ax.yaxis):
+        formatter = axis.get_major_formatter()
+        if hasattr(formatter, "set_useOffset"):
+            formatter.set_useOffset(False)
+            formatter.set_scientific(False)
+
+
+def save(fig, path, *, dpi: float = DPI) -> Path:
+    """Check `fig` against the rules and save it as PNG at `dpi` (at least DPI).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+    dpi : float
+
+    Returns
+    -------
+    Path
+
+    Example
+    -------
+    >>> from matplotlib.figure import Figure
+    >>> save(Figure(figsize=(6, 3)), "/tmp/x.png")   # doctest: +SKIP
+    """
+    from firetruck_core.files import save_figure
+
+    rules(fig)
+    if dpi < DPI:
+        raise ValueError(f"dpi {dpi:g}: figures are saved at {DPI} dpi or more")
+    return save_figure(fig, path, dpi=dpi)

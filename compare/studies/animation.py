@@ -58,6 +58,32 @@ def check_options(seconds: float, fps: int, exaggeration: float) -> None:
         raise ValueError(f"exaggeration = {exaggeration!r} must be in [1, 100]")
 
 
+DPI_RANGE, SIZE_RANGE = (40, 300), (3.0, 20.0)  # dots per inch; inches of the width
+SIZE = (6.4, 4.0)  # inches, width x height: the default GIF, 512 x 320 px at 80 dpi
+
+
+def parse_size(text: str) -> tuple[float, float]:
+    """"WxH" in inches -> (W, H); ValueError naming --size otherwise."""
+    try:
+        width, height = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--size {text!r}: give WIDTHxHEIGHT in inches, e.g. 12.8x7.2") from None
+    return width, height
+
+
+def check_picture(dpi: float, size: tuple[float, float]) -> None:
+    """ValueError naming --dpi or --size and the allowed range (the figure rules: no
+    picture less than a third as tall as it is wide)."""
+    if not (isinstance(dpi, (int, float)) and DPI_RANGE[0] <= dpi <= DPI_RANGE[1]):
+        raise ValueError(f"dpi = {dpi!r} must be in [{DPI_RANGE[0]}, {DPI_RANGE[1]}]")
+    width, height = size
+    if not (SIZE_RANGE[0] <= width <= SIZE_RANGE[1] and SIZE_RANGE[0] / 3 <= height
+            and width / 3 <= height <= width * 2):
+        raise ValueError(f"size = {width:g}x{height:g} in: the width must be in "
+                         f"[{SIZE_RANGE[0]:g}, {SIZE_RANGE[1]:g}] in and the height from a "
+                         "third of it to twice it")
+
+
 def run_both(params: ParameterSet, seconds: float, kinematics: str | None = None
              ) -> tuple[Response, Response]:
     """The analytic ODE (its default kinematics unless given) and the MBS over `seconds`."""
@@ -103,15 +129,18 @@ def _road(p: ParameterSet, t: float, xs: np.ndarray, k: float) -> np.ndarray:
     return k * p.A * np.sin(2.0 * math.pi * s / p["lambda"])
 
 
-def frames(ode: Response, mbs: Response, seconds: float, fps: int, exaggeration: float):
-    """The GIF's frames as RGB arrays, one every 1/fps s of simulated time (real time)."""
+def frames(ode: Response, mbs: Response, seconds: float, fps: int, exaggeration: float,
+           dpi: float = 80, size: tuple[float, float] = SIZE):
+    """The GIF's frames as RGB arrays, one every 1/fps s of simulated time (real time),
+    `size` inches at `dpi` (fonts scale with the width)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     p, t = ode.params, ode.time
     samples = np.unique(np.rint(np.arange(0.0, seconds + 1e-9, 1.0 / fps)
                                 / (t[1] - t[0])).astype(int))
-    fig = Figure(figsize=(6.4, 4.0), dpi=80, layout="constrained")
+    fig = Figure(figsize=size, dpi=dpi, layout="constrained")
+    grow = size[0] / SIZE[0]  # fonts grow with the picture
     canvas = FigureCanvasAgg(fig)
     scene, trace = fig.subplots(2, 1, height_ratios=(2.6, 1.0))
     xs = np.linspace(-p.b - 3.6, p.a + 1.8, 200)
@@ -119,10 +148,11 @@ def frames(ode: Response, mbs: Response, seconds: float, fps: int, exaggeration:
     top = COM_HEIGHT + BODY_OUTLINE[:, 1].max()
     scene.set_ylim(-0.6 - exaggeration * p.A, top + 0.4 + exaggeration * 0.06)
     scene.set_aspect("equal")
-    scene.set_xlabel("m, from the centre of mass (axles at +a and -b, to scale)", fontsize=7)
-    scene.tick_params(labelsize=6)
+    scene.set_xlabel("position from the centre of mass [m] (front axle at +a, rear at -b, "
+                     "to scale)", fontsize=7 * grow)
+    scene.tick_params(labelsize=6 * grow)
     scene.set_title(f"{p.name}: v = {p.v:g} km/h, A = {p.A:g} m, lambda = {p['lambda']:g} m"
-                    f" | vertical motion x{exaggeration:g}", fontsize=8)
+                    f" | vertical motion x{exaggeration:g}", fontsize=8 * grow)
     road, = scene.plot([], [], color="0.3", lw=1.5)
     kinematics = f"ODE ({ode.kinematics})"
     shapes = {}
@@ -132,18 +162,18 @@ def frames(ode: Response, mbs: Response, seconds: float, fps: int, exaggeration:
                            for name in ("body", "front wheel", "rear wheel",
                                         "front spring", "rear spring")}
     body_fill = scene.fill([], [], color="tab:blue", alpha=0.15)[0]
-    scene.legend(fontsize=7, loc="upper left", ncols=2)
+    scene.legend(fontsize=7 * grow, loc="upper left", ncols=2)
     clock = scene.text(0.99, 0.03, "", transform=scene.transAxes, ha="right", va="bottom",
-                       fontsize=7, family="monospace")
+                       fontsize=7 * grow, family="monospace")
 
     shown = t <= seconds + 1e-9
     trace.plot(t[shown], ode.body_acceleration[shown], **{**ODE_STYLE, "lw": 1.0},
                label=kinematics)
     trace.plot(t[shown], mbs.body_acceleration[shown], **{**MBS_STYLE, "lw": 1.0},
                label="MBS")
-    trace.set_xlabel("t [s]", fontsize=7)
-    trace.set_ylabel("x_m'' [m/s²]", fontsize=7)
-    trace.tick_params(labelsize=6)
+    trace.set_xlabel("time [s]", fontsize=7 * grow)
+    trace.set_ylabel("body acceleration [m/s²]", fontsize=7 * grow)
+    trace.tick_params(labelsize=6 * grow)
     cursor = trace.axvline(0.0, color="0.3", lw=0.8)
 
     for i in samples:
@@ -175,14 +205,18 @@ def write_gif(images, out: Path, fps: int) -> None:
 
 def animate(out: str | Path, params: ParameterSet | dict | None = None, *,
             seconds: float = 8.0, fps: int = 12, exaggeration: float = 10.0,
-            kinematics: str | None = None) -> Path:
+            kinematics: str | None = None, dpi: float = 80,
+            size: tuple[float, float] = SIZE) -> Path:
     """Simulate both models over `seconds` and write the GIF to `out`; returns its path.
 
-    ValueError for bad options (before any run); RunFailed when a model's run fails.
+    `size` (width, height in inches) at `dpi`: 80 dpi and 6.4 x 4 in by default, e.g.
+    dpi=150, size=(12.8, 7.2) for a 1920 x 1080 projector. ValueError for bad options
+    (before any run); RunFailed when a model's run fails.
     """
     check_options(seconds, fps, exaggeration)
+    check_picture(dpi, size)
     params = parameters(params)
     ode, mbs = run_both(params, seconds, kinematics)
     out = Path(out)
-    write_gif(frames(ode, mbs, seconds, fps, exaggeration), out, fps)
+    write_gif(frames(ode, mbs, seconds, fps, exaggeration, dpi, size), out, fps)
     return out

@@ -176,14 +176,26 @@ def _term_by_term(m: dict) -> list[str]:
     L += [f"| {term} | {item} |" for term, item in MAPPING[:-1] + [_output_row()] + MAPPING[-1:]]
     L += [
         "",
-        "The items of the built system, read back from it at nominal parameters "
-        "(`mbs_model.truck().mbs`):",
+        "The items of the built system, read back from it at nominal parameters with "
+        "gravity on (`mbs_model.truck(gravity=True).mbs`; without gravity the same items "
+        "less the three loads):",
         "",
         "| item | type | parameters |",
         "|---|---|---|",
     ]
     L += [f"| {item} | {kind} | {what} |" for item, kind, what in m["inventory"]]
     L += [
+        "",
+        "How to read it: node 0 is the ground (no coordinates that move), node 1 the "
+        "superstructure's three coordinates (x, y = `x_m`, `phi`), nodes 2 and 3 the axles' "
+        "vertical coordinates `x_f`, `x_r`. Object 0, the ground, is the fixed frame the "
+        "tire connectors start from. The markers with a local x are the suspension points "
+        "on the body and the axles; the coordinate markers hand one coordinate to a tire "
+        "connector or a load. Marker 7 is the body node's coordinate 1, its y = `x_m`: no "
+        "connector uses it; it is where gravity's `LoadCoordinate` puts the body's weight "
+        "`-m g` (load 0; loads 1 and 2 are the axles' weights on markers 5 and 6). Without "
+        "gravity the marker is there and unused, so that the item numbers do not depend on "
+        "the option.",
         "",
         "Two things the table makes visible. First, the *signs* of the ODE are the "
         "student's responsibility (the paper itself printed them wrongly, see "
@@ -318,11 +330,16 @@ def _ladder(m: dict) -> list[str]:
     return L
 
 
+def python_over_symbolic(m: dict) -> float:
+    """How much slower the production MBS runs with Python user functions than with
+    symbolic ones: the same system, the same step, one run at h each (like with like)."""
+    wall = _walls(m)
+    return wall["mbs one run at h, Python user functions"] / wall["mbs one run at h"]
+
+
 def _choice(m: dict) -> list[str]:
     """Which model for which purpose, with the measured costs."""
     wall = _walls(m)
-    python_over_symbolic = (wall["mbs one run at h, Python user functions"]
-                            / wall["mbs one run at h"])
     return [
         "- **To understand the model and to check a derivation**, write the ODE: every "
         "sign and every lever arm is on the page, the linear limit has a closed form to "
@@ -337,8 +354,8 @@ def _choice(m: dict) -> list[str]:
         "never in the algebra. The price is a fixed-step "
         "explicit solver that must be checked (here by step halving), and force laws as "
         "user functions (symbolic ones are "
-        f"{python_over_symbolic:.1f}x "
-        "faster than Python callbacks).",
+        f"{python_over_symbolic(m):.1f}x "
+        "faster than Python callbacks: the production model both ways, one run at h each).",
         "- **To reproduce a paper** that wrote small-angle equations, use the small-angle "
         "ODE: the modelling difference of section 3 is larger than any numerical error "
         "either model makes here.",
@@ -383,6 +400,10 @@ def measurements(m: dict) -> dict:
         "cold_analytic": m["cold_analytic"],
         "cold_mbs": m["cold_mbs"],
         "ladder_wall_s": {name: wall for name, (_, wall) in m["ladder"].items()},
+        "ladder": {name: [{"rung": r.name, "measured": r.measured, "tolerance": r.tolerance,
+                           "passed": r.passed} for r in rungs]
+                   for name, (rungs, _) in m["ladder"].items()},
+        "python_over_symbolic": python_over_symbolic(m),
         "comparison": {"phi_max": c.phi_max, "kinematics_rel": c.kin_rel,
                        "numerics_rel": c.num_rel, "kinematics_series": c.kin_series,
                        "numerics_series": c.num_series},

@@ -78,27 +78,43 @@ def _code_lines(*names: str) -> int:
 
 
 def _inventory() -> list[tuple[str, str, str]]:
-    """(item, type, what) of the built Exudyn system, read from the system itself."""
-    system = models.package("mbs").truck("symbolic")
-    system.set_parameters(nominal())
+    """(item, type, what) of the built Exudyn system with gravity (the loads exist only
+    then), read from the system itself; each marker says which items use it."""
+    system = models.package("mbs").truck("symbolic", gravity=True)
+    system.set_parameters(nominal(), gravity=True)
     mbs = system.mbs
-    rows = []
-    for i in range(mbs.systemData.NumberOfNodes()):
-        rows.append((f"node {i}", mbs.GetNode(i)["nodeType"], ""))
-    for i in range(mbs.systemData.NumberOfObjects()):
+    data = mbs.systemData
+    users: dict[int, list[str]] = {}
+    for kind, count, get in (("object", data.NumberOfObjects(), mbs.GetObject),
+                             ("load", data.NumberOfLoads(), mbs.GetLoad)):
+        for i in range(count):
+            item = get(i)
+            for m in list(item.get("markerNumbers", [])) + (
+                    [item["markerNumber"]] if "markerNumber" in item else []):
+                users.setdefault(int(m), []).append(f"{kind} {i}")
+    rows = [(f"node {i}", mbs.GetNode(i)["nodeType"], "") for i in range(data.NumberOfNodes())]
+    for i in range(data.NumberOfObjects()):
         o = mbs.GetObject(i)
-        what = ", ".join(f"{k} = {o[k]:g}" for k in ("mass", "inertia") if k in o)
-        if "referencePosition" in o:
-            what += f", at x = {o['referencePosition'][0]:g} m"
+        what = [f"{k} = {o[k]:g}" for k in ("mass", "inertia") if k in o]
+        if "nodeNumber" in o:
+            what.insert(0, f"node {o['nodeNumber']}")
+        if "referencePosition" in o and o["objectType"] != "Ground":
+            what.append(f"at x = {o['referencePosition'][0]:g} m")
         if "markerNumbers" in o:
-            what = "markers " + ", ".join(str(m) for m in o["markerNumbers"])
-        rows.append((f"object {i}", o["objectType"], what))
-    for i in range(mbs.systemData.NumberOfMarkers()):
+            what = ["markers " + ", ".join(str(m) for m in o["markerNumbers"])]
+        rows.append((f"object {i}", o["objectType"],
+                     ", ".join(what) or "the fixed frame (no coordinates)"))
+    for i in range(data.NumberOfMarkers()):
         m = mbs.GetMarker(i)
         where = (f"body {m['bodyNumber']}, local x = {m['localPosition'][0]:g} m"
                  if "localPosition" in m else f"node {m.get('nodeNumber')}, coordinate "
                  f"{m.get('coordinate')}")
-        rows.append((f"marker {i}", m["markerType"], where))
+        rows.append((f"marker {i}", m["markerType"],
+                     f"{where}; used by {', '.join(users.get(i, ['nothing']))}"))
+    for i in range(data.NumberOfLoads()):
+        load = mbs.GetLoad(i)
+        rows.append((f"load {i}", load["loadType"],
+                     f"marker {load['markerNumber']}, load = {load['load']:g} N"))
     return rows
 
 
