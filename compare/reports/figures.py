@@ -366,3 +366,19 @@ def save(fig, path, *, dpi: float = DPI) -> Path:
     if dpi < DPI:
         raise ValueError(f"dpi {dpi:g}: figures are saved at {DPI} dpi or more")
     return save_figure(fig, path, dpi=dpi)
+
+
+def projector() -> None:
+    """Matplotlib's defaults set to the rules, for figures drawn with pyplot (a notebook):
+    DPI, fonts that read on a slide, no offset exponents, legends without a frame.
+
+    Example
+    -------
+    >>> projector()
+    """
+    configure()
+    import matplotlib as mpl
+
+    mpl.rcParams.update({"figure.dpi": DPI, "savefig.dpi": DPI, "font.size": 11,
+                         "axes.titlesize": 11, "axes.labelsize": 11, "legend.fontsize": 9,
+                         "axes.formatter.useoffset": False, "legend.frameon": False})

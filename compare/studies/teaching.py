@@ -373,13 +373,21 @@ def _teach() -> list[str]:
         "item by item beside their equations, runs both against the analytic model, shows "
         "every state, the deflections, forces and energy flow (`Response.deflections`, "
         "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
-        "over road frequency, and quotes the costs of section 4 from "
+        "over road frequency (with the modes' equivalent-linear damping, and why the "
+        "study's speed curve peaks elsewhere), and quotes the costs of section 4 from "
         f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
         "(`tests/test_notebook.py`).",
         f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "
         "step) as a page, generated with this one.",
-        f"- The hand-out: `{STUDENT_COMMAND}` writes the notebook with each solution "
-        "replaced by the cell a student fills in.",
+        "- [tutorial.ipynb](tutorial.ipynb): a separate 90-minute tutorial in which "
+        "students build in Exudyn (tire damping in the ODE and the MBS, gravity with "
+        "`LoadCoordinate` and the static equilibrium, a cab on a mount, the wheel hop "
+        "predicted and compared with `compare.modes`), each build checked against a "
+        "reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
+        "both sessions. Free-body sketches: `teaching/free-body-quarter-car.png`, "
+        "`teaching/free-body-truck.png` (also in [model.md](model.md)).",
+        f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
+        "notebook with each solution replaced by the cell a student fills in.",
         "- `python -m compare explore [--port N]`: a local page with a slider for every "
         "parameter, the road and the speed; both models' response, their difference and "
         "agreement after every change (Panel: `pip install -e .[explore]`).",
@@ -442,27 +450,24 @@ def write_step_by_step(folder: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) == 2 and argv[0] == "--student":
-        notebook = json.loads((ROOT / "docs" / NOTEBOOK).read_text(encoding="utf-8"))
+    if len(argv) in (2, 4) and argv[0] == "--student" and (len(argv) == 2
+                                                          or argv[2] == "--notebook"):
+        name = argv[3] if len(argv) == 4 else NOTEBOOK  # or the tutorial, tutorial.ipynb
+        notebook = json.loads((ROOT / "docs" / name).read_text(encoding="utf-8"))
         write_text(argv[1], json.dumps(student_version(notebook), indent=1,
                                        ensure_ascii=False) + "\n")
-        print(f"wrote {argv[1]}: the hand-out of docs/{NOTEBOOK}")
+        print(f"wrote {argv[1]}: the hand-out of docs/{name}")
         return 0
     if len(argv) != 1 or argv[0].startswith("-"):
         print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)\n"
               f"       {STUDENT_COMMAND}   (the students' hand-out of the notebook)",
               file=sys.stderr)
         return 2
-    out = Path(argv[0])
     start = time.perf_counter()
-    m = measure()
-    pngs = figures(m, out / FIGURES)
-    write_text(out / "teaching.md", document(m, pngs))
-    write_text(out / FIGURES / MEASUREMENTS,
-               json.dumps(jsonable(measurements(m), null_nonfinite), indent=1) + "\n")
-    page = write_step_by_step(out)
-    print(f"wrote {out / 'teaching.md'}, {page} and {', '.join(pngs)}, {MEASUREMENTS} in "
-          f"{out / FIGURES} ({time.perf_counter() - start:.0f} s)")
+    from compare.studies.teaching_build import regenerate
+
+    written = regenerate(Path(argv[0]))
+    print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     return 0
 
 

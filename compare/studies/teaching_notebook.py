@@ -77,7 +77,9 @@ def step_by_step(notebook: dict) -> tuple[str, list[bytes]]:
 
 
 def student_version(notebook: dict) -> dict:
-    """The hand-out: solution cells replaced by their `student` cells, all outputs cleared.
+    """The hand-out: solution cells replaced by their `student` cells, markdown cells with a
+    `student` text by that text (the lecturer's copy speaks of solutions, the hand-out not),
+    all outputs cleared.
 
     Raises ValueError for a solution cell without a `student` cell (it would be handed out).
     """
@@ -85,6 +87,8 @@ def student_version(notebook: dict) -> dict:
 
     out = copy.deepcopy(notebook)
     for i, cell in enumerate(out["cells"]):
+        if cell["cell_type"] == "markdown" and cell.get("metadata", {}).get("student"):
+            cell["source"] = cell["metadata"].pop("student")  # the hand-out's own words
         if SOLUTION_TAG in _tags(cell):
             student = cell.get("metadata", {}).get("student")
             if not student:
@@ -95,3 +99,38 @@ def student_version(notebook: dict) -> dict:
         if cell["cell_type"] == "code":
             cell["outputs"], cell["execution_count"] = [], None
     return out
+
+
+def execute(path, timeout: int = 900) -> dict:
+    """Run the notebook at `path` top to bottom in a fresh kernel (working directory: its
+    folder) and write it back with its outputs; returns it. An error in a cell raises
+    (nbclient's CellExecutionError) and leaves the file as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+    timeout : int
+        Seconds a cell may take.
+
+    Returns
+    -------
+    dict
+        The executed notebook (nbformat's NotebookNode).
+
+    Example
+    -------
+    >>> execute("docs/teaching.ipynb")   # doctest: +SKIP
+    """
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    from firetruck_core.files import write_text
+
+    path = Path(path)
+    nb = nbformat.read(path, as_version=4)
+    NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    write_text(path, nbformat.writes(nb) + "\n")
+    return nb

@@ -1,0 +1,164 @@
+"""The tutorial's exercises: students build in Exudyn, a check compares with the reference.
+
+Each exercise has a reference solution here (independent of the student's build: a
+closed form or a tight ODE solve) and a check `check_*(...) -> (ok, text)` that passes only
+when the student's build agrees with it; on "not yet" the text is a hint, the answer only
+once it is right. docs/tutorial.ipynb (written by `write`, run by the teaching command) is
+the tutorial; tests/test_workshop.py shows that each check fails on a wrong build and passes
+on the reference.
+
+1. tire damping c_t in the quarter car, in the ODE and in the Exudyn build;
+2. gravity with LoadCoordinate, and the static equilibrium (closed form);
+3. a cab on mounts: a third mass on a linear spring-damper on the sprung mass;
+4. modes: wheel hop from sqrt((k_t + k_s) / m_u) / 2 pi against `compare.modes`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+NOTEBOOK = "tutorial.ipynb"
+G = 9.81  # m/s^2
+T = np.arange(501) * 0.01  # the exercises' record: 0-5 s every 0.01 s
+C_T = 800.0  # N s/m, the tire damping of exercise 1
+CAB = {"m_c": 60.0, "k_c": 30000.0, "c_c": 1500.0}  # exercise 3: the cab and its mount
+SERIES_RTOL = 1e-4  # of the reference's peak: RK44 at 1 ms is far better, a wrong term far worse
+
+
+def quarter_car(**extra) -> dict:
+    """The quarter car's parameters (`quarter_car.system.NOMINAL`) with `extra` added."""
+    from quarter_car.system import NOMINAL
+
+    return {**NOMINAL, **extra}
+
+
+def law(k, n, x):
+    """k sgn(x) |x|**n."""
+    return k * math.copysign(abs(x) ** n, x)
+
+
+def reference_series(c_t: float = 0.0, cab: dict | None = None) -> np.ndarray:
+    """z_s'' (or, with a cab, the cab's acceleration) on T from a tight DOP853 solve."""
+    from scipy.integrate import solve_ivp
+
+    q = quarter_car()
+    omega = 2 * math.pi * q["v"] / q["lambda"]
+
+    def rhs(t, y):
+        z_s, z_u, z_c, v_s, v_u, v_c = y
+        road, road_t = q["A"] * math.sin(omega * t), q["A"] * omega * math.cos(omega * t)
+        F_s = law(q["k_s"], q["s"], z_s - z_u) + law(q["c_s"], q["d"], v_s - v_u)
+        F_t = q["k_t"] * (z_u - road) + c_t * (v_u - road_t)
+        F_c = (cab["k_c"] * (z_c - z_s) + cab["c_c"] * (v_c - v_s)) if cab else 0.0
+        a_c = -F_c / cab["m_c"] if cab else 0.0
+        return [v_s, v_u, v_c, (F_c - F_s) / q["m_s"], (F_s - F_t) / q["m_u"], a_c]
+
+    sol = solve_ivp(rhs, (0.0, T[-1]), [0.0] * 6, method="DOP853", t_eval=T, rtol=1e-11,
+                    atol=1e-13)
+    return np.array([rhs(t, y)[5 if cab else 3] for t, y in zip(sol.t, sol.y.T)])
+
+
+def _series_check(name: str, series, reference: np.ndarray, hint: str) -> tuple[bool, str]:
+    series = None if series is None else np.asarray(series, dtype=float)
+    if series is None or series.shape != reference.shape:
+        return False, (f"{name}: give an array of {reference.size} samples (0-5 s every "
+                       f"0.01 s), got {None if series is None else series.shape}")
+    d = float(np.max(np.abs(series - reference)) / np.max(np.abs(reference)))
+    if not np.isfinite(d) or d > SERIES_RTOL:
+        return False, f"{name} differs from the reference by {d:.1e} of its peak. {hint}"
+    return True, f"{name} agrees with the reference to {d:.1e} of its peak"
+
+
+def check_tire_damping(ode_series, exudyn_series) -> tuple[bool, str]:
+    """Exercise 1: both builds' z_s'' with c_t = C_T against the tight reference.
+
+    Parameters
+    ----------
+    ode_series, exudyn_series : array
+        z_s'' on T from the student's ODE and Exudyn builds with tire damping C_T.
+
+    Returns
+    -------
+    (bool, str)
+
+    Example
+    -------
+    >>> check_tire_damping(None, None)[0]
+    False
+    """
+    reference = reference_series(c_t=C_T)
+    hint = ("The tire force is k_t (z_u - z) + c_t (z_u' - z'): the damper acts on the "
+            "rate of the tire's deflection, road rate included.")
+    results = [_series_check(n, s, reference, hint)
+               for n, s in (("your ODE", ode_series), ("your Exudyn build", exudyn_series))]
+    return all(ok for ok, _ in results), "; ".join(text for _, text in results)
+
+
+def static_equilibrium() -> tuple[float, float]:
+    """Exercise 2's closed form: (z_s, z_u) at rest under gravity, heights from unloaded.
+
+    The tire carries both weights, k_t z_u = -(m_s + m_u) g; the suspension the body's:
+    F_s = -m_s g (compression), so D = -(m_s g / k_s)**(1/s).
+    """
+    q = quarter_car()
+    z_u = -(q["m_s"] + q["m_u"]) * G / q["k_t"]
+    return z_u - (q["m_s"] * G / q["k_s"]) ** (1 / q["s"]), z_u
+
+
+def check_static_equilibrium(z_s, z_u) -> tuple[bool, str]:
+    """Exercise 2: the student's static heights (from Exudyn, with LoadCoordinate weights)
+    against the closed form, to 1e-6 relative.
+
+    Example
+    -------
+    >>> check_static_equilibrium(0.0, 0.0)[0]
+    False
+    """
+    if z_s is None or z_u is None or z_s is ... or z_u is ...:
+        return False, "set z_s and z_u to the heights your build comes to rest at"
+    ref_s, ref_u = static_equilibrium()
+    worst = max(abs(z_s - ref_s) / abs(ref_s), abs(z_u - ref_u) / abs(ref_u))
+    if not worst <= 1e-6:
+        return False, (f"{worst:.1e} off (relative). Is every mass weighed (a "
+                       "LoadCoordinate of -m g on each mass's coordinate), and is the "
+                       "system at rest (a static solve, or a run long enough to settle)?")
+    return True, (f"z_s = {ref_s * 1000:.2f} mm, z_u = {ref_u * 1000:.2f} mm: the tire "
+                  f"carries both weights, the suspension the body's ({worst:.0e} off)")
+
+
+def check_cab(cab_series) -> tuple[bool, str]:
+    """Exercise 3: the cab's acceleration (a third mass CAB["m_c"] on a linear mount
+    k_c, c_c on the sprung mass) against the tight reference.
+
+    Example
+    -------
+    >>> check_cab(None)[0]
+    False
+    """
+    return _series_check("the cab's acceleration", cab_series, reference_series(cab=CAB),
+                         "The mount connects the cab to the sprung mass (not to the "
+                         "ground): its force acts on both, equal and opposite.")
+
+
+def check_wheel_hop(predicted_hz) -> tuple[bool, str]:
+    """Exercise 4: the front axle's hop predicted from sqrt((k_ft + k_fs) / m_f) / 2 pi
+    against `compare.modes` in the truck's linear limit, within 2 %.
+
+    Example
+    -------
+    >>> check_wheel_hop(1.0)[0]   # doctest: +SKIP
+    False
+    """
+    import compare
+
+    linear = {n: 1.0 for n in ("s_fs", "s_rs", "s_ft", "s_rt", "d_fs", "d_rs")}
+    modes = compare.modes("analytic", linear)["analytic"]
+    f = modes["frequencies_hz"][modes["names"].index("front axle hop")]
+    if predicted_hz is None or predicted_hz is ... or not abs(predicted_hz - f) <= 0.02 * f:
+        return False, ("the axle moves, the body hardly does: which springs hold the axle "
+                       "to something that stays still, and what does it weigh?")
+    return True, (f"the modes give {f:.2f} Hz, you predicted {predicted_hz:.2f} Hz: the axle "
+                  "bounces between the tire and the suspension as if the body stood still "
+                  f"({abs(predicted_hz - f) / f:.1%} off: the body does move a little)")
