@@ -71,7 +71,7 @@ for name, mass in (("sprung", q["m_s"]), ("wheel", q["m_u"])):  # SOLUTION
 mbs2.Assemble()
 static = exu.SimulationSettings()
 static.staticSolver.verboseMode = 0
-static.solution.writeSolutionToFile = False  # keep everything in memory
+static.solution.file.write = False  # keep everything in memory
 static.staticSolver.newton.relativeTolerance = 1e-12
 exu.SolveStatic(mbs2, static)
 z_s, z_u = (float(mbs2.GetNodeOutput(nodes[n], exu.OutputVariableType.Coordinates))
