@@ -22,10 +22,12 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 NOTEBOOK = DOCS / "teaching.ipynb"
 # What a reader of the notebook may import: the project's public API, Exudyn (part 1
-# builds multibody models with it), the quarter car's package, and the usual stack.
+# builds multibody models with it), the quarter car's package, the usual stack, and the
+# project's figure rules (compare.reports.figures: one place for colours, styles, dpi).
 ALLOWED_MODULES = {"compare", "firetruck_core", "numpy", "matplotlib.pyplot", "pandas", "math",
                    "json", "time", "pathlib", "exudyn", "exudyn.itemInterface",
-                   "scipy.integrate", "quarter_car", "quarter_car.system"}
+                   "scipy.integrate", "quarter_car", "quarter_car.system",
+                   "compare.reports.figures"}
 PUBLIC = {"compare": set(compare.__all__) | {"api", "__file__"}, "api": set(compare.api.__all__),
           "firetruck_core": set(firetruck_core.__all__)}
 EXERCISES = 4
@@ -200,6 +202,35 @@ def test_quoted_figures_match_their_committed_sources(nb):
     assert not stale, f"re-run the notebook: quoted (as committed) vs the source now: {stale}"
     measured = json.loads((DOCS / "teaching" / "measurements.json").read_text())
     assert measured["revision"] and not measured["revision"].endswith("+dirty")
+
+
+def test_speed_curve_peaks_quoted_match_the_stores(nb):
+    """The cell that sets the study's speed curve against the modes: its peaks against the
+    committed study stores they are read from."""
+    (cell,) = tagged(nb, "quoted-speed")
+    text = stream_text([cell])
+    for folder in ("reproduction", "reproduction-gravity"):
+        runs = pd.read_csv(DOCS / folder / "study" / "results.csv")
+        v = runs[(runs.param == "v") & (runs.model == "analytic") & (runs.status == "ok")]
+        assert f"docs/{folder}: the speed curve peaks at v = {v.loc[v.rms.idxmax(), 'value']:g} " \
+            "km/h" in text, (folder, text)
+
+
+def test_check_cells_hint_first_and_answer_once_right(nb, capsys):
+    """A check on "not yet" prints its hint and not the answer; once right, the answer. The
+    ladder tables (which give the answer away) print only when right."""
+    setup = ast.parse(python_of(code_cells(nb)[0]))
+    (check,) = [n for n in setup.body if isinstance(n, ast.FunctionDef) and n.name == "check"]
+    namespace = {}
+    exec(compile(ast.Module(body=[check], type_ignores=[]), "<setup>", "exec"), namespace)
+    namespace["check"]("exercise 9", False, "HINT", "ANSWER")
+    namespace["check"]("exercise 9", True, "HINT", "ANSWER")
+    wrong, right = capsys.readouterr().out.splitlines()
+    assert "not yet" in wrong and "HINT" in wrong and "ANSWER" not in wrong
+    assert "correct" in right and "ANSWER" in right and "HINT" not in right
+    for k in (0, 1):
+        after = nb.cells[nb.cells.index(tagged(nb, teaching_notebook.SOLUTION_TAG)[k]) + 1]
+        assert "if right:" in after.source and "to_pandas()" in after.source
 
 
 def test_the_prose_types_no_result(nb):

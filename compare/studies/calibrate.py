@@ -48,6 +48,7 @@ from firetruck_core.files import make_dir, read_text, save_figure, write_text
 
 from compare.analysis import paper_checks
 from compare.analysis.sensitivity import SETS, fuzzy_set, step_si
+from compare.reports.figures import DPI
 
 T_STARTS = (0.0, 5.0, 10.0)  # seconds of start-up left out of the RMS
 SI_BASES = ("previous", "nominal")
@@ -247,7 +248,7 @@ def plot_landscape(path: Path, rows: list[dict]) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 4.5), dpi=90)
+    fig = Figure(figsize=(11, 4.5), dpi=DPI)  # the figure rules (compare.reports.figures)
     FigureCanvasAgg(fig)  # Agg for this figure only; a notebook's pyplot backend stays
     ax, ax_f = fig.subplots(1, 2)
     groups = {}

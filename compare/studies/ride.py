@@ -48,6 +48,7 @@ from compare.analysis.designs import MAX_LEVEL_PCT
 from compare.engine import models as engine_models
 from compare.engine.plan import SINE_ROAD_PARAMS, default_params
 from compare.engine.provenance import git_revision, versions
+from compare.reports.figures import DPI  # the project's figure rules: 150 dpi
 from compare.studies import ride_page
 from compare.studies.ride_page import (COMFORT_DIR, DATA, OAT_CLASS, PAGE, RANKING_FIGURE,
                                        RMS_T_START, SPEED_FIGURE)
@@ -344,9 +345,9 @@ def write_page(out, models=("analytic", "mbs"), classes=CLASSES, speeds=SPEEDS, 
         "runs": runs, "comfort": comfort, "bands": bands, "oat": oat,
         "versions": versions(models), "git_revision": git_revision()}))
     write_text(out / DATA, json.dumps(data, indent=1, allow_nan=False) + "\n")
-    save_figure(ride_page.speed_figure(data), out / SPEED_FIGURE, dpi=110)
+    save_figure(ride_page.speed_figure(data), out / SPEED_FIGURE, dpi=DPI)
     if oat is not None:
-        save_figure(ride_page.ranking_figure(data["oat"]), out / RANKING_FIGURE, dpi=110)
+        save_figure(ride_page.ranking_figure(data["oat"]), out / RANKING_FIGURE, dpi=DPI)
     write_text(out / PAGE, ride_page.markdown(data))
     return out / PAGE
 

@@ -61,7 +61,10 @@ def reference_series(c_t: float = 0.0, cab: dict | None = None) -> np.ndarray:
 
 
 def _series_check(name: str, series, reference: np.ndarray, hint: str) -> tuple[bool, str]:
-    series = None if series is None else np.asarray(series, dtype=float)
+    try:  # a hand-out cell not filled in holds `...`: "not yet", never a traceback
+        series = None if series is None or series is ... else np.asarray(series, dtype=float)
+    except (TypeError, ValueError):
+        series = None
     if series is None or series.shape != reference.shape:
         return False, (f"{name}: give an array of {reference.size} samples (0-5 s every "
                        f"0.01 s), got {None if series is None else series.shape}")
