@@ -50,6 +50,35 @@ def test_a_failed_run_is_shown_with_its_reason():
     assert "mbs: diverged at t = 3 s" in u.summary() and "mbs failed" in u.details()
 
 
+def test_sliders_in_groups_with_plain_names():
+    names = [n for _, group in explore.GROUPS for n in group]
+    assert sorted(names) == sorted(explore.ROAD + explore.VEHICLE_NAMES)  # each once
+    assert [t for t, _ in explore.GROUPS] == ["road and speed", "masses", "springs", "dampers",
+                                              "tires", "geometry", "exponents"]
+    assert explore.label_of("k_fs").startswith("front suspension spring coefficient (k_fs) [")
+
+
+def test_values_a_slider_cannot_hold_are_refused_naming_the_range():
+    assert explore.refused({n: nominal()[n] for n in explore.ROAD + explore.VEHICLE_NAMES}) == []
+    (why,) = explore.refused({"s_fs": 0.2})
+    assert "s_fs = 0.2" in why and "[0.8, 3]" in why
+    for bad in (-1.0, float("nan"), float("inf"), "7200"):
+        assert explore.refused({"m": bad}), bad
+    assert explore.refused({"nonsense": 1.0}) == ["nonsense: not a parameter"]
+
+
+def test_every_output_of_the_drop_down_is_a_series_of_the_record():
+    u = explore.compute()
+    for output in explore.OUTPUTS:
+        for model in ("analytic", "mbs"):
+            y = explore.series(u, model, output)
+            assert y.shape == (explore.RECORD.n_samples,) and np.all(np.isfinite(y)), output
+    assert np.array_equal(explore.series(u, "mbs", next(iter(explore.OUTPUTS))), u.mbs)
+    assert "rms_wk" in u.details()  # the outputs the models declare
+    line = explore.road_and_modes({})
+    assert "f = v / lambda = **0.69 Hz**" in line and "body pitch 0.96 Hz" in line
+
+
 def test_bad_port_is_a_usage_error(capsys):
     assert cli.main(["explore", "--port", "70000"]) == 2
     assert "--port" in capsys.readouterr().err
@@ -173,3 +202,67 @@ def test_moving_a_slider_updates_the_plot_and_the_agreement(server, browser):
           + re.sub(r"&lt;.*?&gt;|<.*?>", "", browser.execute_script(AGREEMENT, "details")
                    .split("Run times")[-1]).strip())
     assert latency < 10.0  # about a second here (two shared cores); generous for CI
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_the_server_with_exit_130():
+    """Panel installs its own SIGINT handler; the explorer's stops the loop and exits 130."""
+    import signal
+
+    pytest.importorskip("panel", reason="the explorer needs Panel (the extra `explore`)")
+    proc = subprocess.Popen([sys.executable, "-m", "compare", "explore", "--port",
+                             str(_free_port())], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and "serving on" not in proc.stdout.readline():
+            assert proc.poll() is None, "the server ended before serving"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 130
+        assert "interrupted" in proc.stdout.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+SET = MODEL + "m.value = arguments[1]; if ('value_throttled' in m) m.value_throttled = arguments[1];"
+TEXT = MODEL + "return m ? (m.text || '') : '';"
+GHOST = ("const s = Bokeh.documents[0].get_model_by_name('series'); "
+         "return Array.from(s.data.ghost).slice(0, 1001);")
+TITLE = "return Bokeh.documents[0].get_model_by_name('response').title.text;"
+
+
+@pytest.mark.slow
+def test_groups_output_drop_down_ghost_and_a_refused_value(server, browser):
+    """The lecture-hall page: a slider of a closed group (springs: k_rs) driven through its
+    model, the output drop-down, the nominal ghost, and a value outside its slider's range
+    sent over the websocket (refused with a message, the server still answering)."""
+    browser.get(server)
+    _wait(lambda: browser.execute_script("return typeof Bokeh !== 'undefined' && "
+                                         "Bokeh.documents.length > 0")
+          and _agreement(browser) is not None, 60, "the page and its first update")
+    nominal_series = browser.execute_script(SERIES)
+    assert np.allclose(browser.execute_script(GHOST), nominal_series, equal_nan=True)
+    before = _agreement(browser)
+    browser.execute_script(SET, "slider-k_rs", 500000.0)  # the springs group
+    _wait(lambda: _agreement(browser) not in (None, before), 30, "the k_rs update")
+    moved = browser.execute_script(SERIES)
+    assert np.max(np.abs(np.subtract(moved, nominal_series))) > 1e-3
+    assert np.allclose(browser.execute_script(GHOST), nominal_series)  # the ghost stays
+
+    browser.execute_script(SET, "output", "body pitch phi [rad]")
+    _wait(lambda: browser.execute_script(TITLE) == "body pitch phi [rad]", 20, "the drop-down")
+    pitch = browser.execute_script(SERIES)
+    assert 1e-3 < np.max(np.abs(pitch)) < 0.2  # radians now, not m/s^2
+
+    start = time.monotonic()
+    browser.execute_script(SET, "slider-s_fs", 0.2)  # outside [0.8, 3]: 23 s blocked before
+    _wait(lambda: "refused" in browser.execute_script(TEXT, "message"), 20, "the refusal")
+    assert "s_fs = 0.2" in browser.execute_script(TEXT, "message")
+    assert time.monotonic() - start < 10.0
+    _wait(lambda: browser.execute_script(SLIDER_VALUE, "slider-s_fs") == pytest.approx(1.3),
+          10, "the slider back at the last accepted value")
+    browser.execute_script(SET, "slider-m", -1.0)
+    _wait(lambda: "m = -1" in browser.execute_script(TEXT, "message"), 20, "m = -1 refused")
+    assert browser.execute_script(SERIES) == pitch  # the plot kept the last accepted point

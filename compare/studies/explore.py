@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from firetruck_core import OutputGrid, nominal
+from firetruck_core.metrics import wk_weighted
 from firetruck_core.parameters import SPEC_BY_NAME, VEHICLE_NAMES
 
 from compare import api
@@ -56,6 +57,71 @@ def slider_range(name: str) -> tuple[float, float, float]:
     return low, high, step
 
 
+GROUPS = (  # the slider groups, each with its parameters (plain names beside the symbols)
+    ("road and speed", ROAD), ("masses", ("m", "J", "m_f", "m_r")),
+    ("springs", ("k_fs", "k_rs")), ("dampers", ("c_fs", "c_rs")),
+    ("tires", ("k_ft", "k_rt", "c_ft", "c_rt")), ("geometry", ("a", "b")),
+    ("exponents", ("s_fs", "s_rs", "s_ft", "s_rt", "d_fs", "d_rs")))
+OUTPUTS = {  # the plotted output: label -> the series of a Response
+    "body acceleration x_m'' [m/s²]": lambda r: r.body_acceleration,
+    "body pitch phi [rad]": lambda r: r.state("phi"),
+    "body heave x_m [m]": lambda r: r.state("x_m"),
+    "front suspension deflection D_sf [m]": lambda r: r.deflections().D_sf.to_numpy(),
+    "rear suspension deflection D_sr [m]": lambda r: r.deflections().D_sr.to_numpy(),
+    "front tire deflection D_tf [m]": lambda r: r.deflections().D_tf.to_numpy(),
+    "rear tire deflection D_tr [m]": lambda r: r.deflections().D_tr.to_numpy(),
+    "front tire force F_tf [N]": lambda r: r.forces().F_tf.to_numpy(),
+    "rear tire force F_tr [N]": lambda r: r.forces().F_tr.to_numpy(),
+    "Wk-weighted body acceleration (ISO 2631-1) [m/s²]":
+        lambda r: wk_weighted(r.body_acceleration, RECORD.dt),
+}
+
+
+def label_of(name: str) -> str:
+    """A slider's label: the plain name, the symbol and the unit."""
+    spec = SPEC_BY_NAME[name]
+    return f"{spec.meaning} ({name}) [{spec.unit}]"
+
+
+def refused(values: dict) -> list[str]:
+    """Why each value that cannot go to the models is refused (empty: all fine): not a
+    number, or outside its slider's range. What a page sends over its websocket is not
+    bounded by the slider it came from."""
+    problems = []
+    for name, value in values.items():
+        if name not in SPEC_BY_NAME:
+            problems.append(f"{name}: not a parameter")
+            continue
+        low, high, _ = slider_range(name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value)
+                and low <= value <= high):
+            problems.append(f"{name} = {value!r} is outside its slider's range "
+                            f"[{low:g}, {high:g}]")
+    return problems
+
+
+def series(update: "Update", model: str, output: str) -> np.ndarray:
+    """The plotted output of one model's run (NaN where it failed)."""
+    r = update.responses.get(model)
+    if r is None or not r.ok:
+        return np.full(RECORD.n_samples, math.nan)
+    return np.asarray(OUTPUTS[output](r), dtype=float)
+
+
+def road_and_modes(values: dict) -> str:
+    """The excitation frequency v / lambda beside the modes (analytic, linearised under
+    gravity at this point), markdown."""
+    p = nominal().replace(values)
+    f_road = p.v_ms / p["lambda"]
+    try:
+        m = api.modes("analytic", p, gravity=True)["analytic"]
+        modes = ", ".join(f"{n} {f:.2f} Hz" for n, f in zip(m["names"], m["frequencies_hz"]))
+    except ValueError as exc:
+        modes = f"not available here ({exc})"
+    return (f"road excitation f = v / lambda = **{f_road:.2f} Hz**; modes (linearised "
+            f"under gravity): {modes}")
+
+
 @dataclass
 class Update:
     """One update of the page: both models at one point."""
@@ -70,6 +136,7 @@ class Update:
     phi_max: float | None  # rad, largest pitch of the analytic run
     walls: dict  # model -> wall time of its run (s)
     reasons: dict  # model -> why it failed ("" when ok)
+    responses: dict = field(default_factory=dict)  # model -> Response
 
     def summary(self) -> str:
         """The agreement line the page shows (markdown)."""
@@ -88,7 +155,12 @@ class Update:
         walls = ", ".join(f"{m} {w:.2f} s" for m, w in self.walls.items())
         pitch = ("" if self.phi_max is None else
                  f"; pitch up to {self.phi_max:.3g} rad (phi²/2 = {self.phi_max ** 2 / 2:.1e})")
-        return f"RMS of x_m'': {rms}{pitch}. Run times ({RECORD.t_end:g} s record): {walls}."
+        declared = "; ".join(
+            f"{m}: " + ", ".join(f"{k} {v:.4g}" for k, v in (r.metrics or {}).items())
+            for m, r in self.responses.items() if r.ok)
+        outputs = f" The outputs the models declare: {declared}." if declared else ""
+        return (f"RMS of x_m'': {rms}{pitch}. Run times ({RECORD.t_end:g} s record): "
+                f"{walls}.{outputs}")
 
 
 def compute(values: dict | None = None, kinematics: str = "exact",
@@ -127,102 +199,7 @@ def compute(values: dict | None = None, kinematics: str = "exact",
                   mbs=m.body_acceleration if m.ok else None, rms=rms, agreement=agreement,
                   series=series, estimate=estimate,
                   phi_max=float(np.max(np.abs(a.state("phi")))) if a.ok else None,
-                  walls=walls, reasons=reasons)
-
-
-def _nan_series(update: Update, which: str) -> np.ndarray:
-    n = RECORD.n_samples
-    values = getattr(update, which)
-    return np.full(n, math.nan) if values is None else values
-
-
-def _sliders(p):
-    """A slider per road and vehicle parameter, at its value in `p`."""
-    import panel as pn
-
-    sliders = {}
-    for name in ROAD + VEHICLE_NAMES:
-        spec = SPEC_BY_NAME[name]
-        start, end, step = slider_range(name)
-        sliders[name] = pn.widgets.FloatSlider(
-            name=f"{name} [{spec.unit}]", start=start, end=end, step=step, value=p[name],
-            format="0[.][000]", sizing_mode="stretch_width",
-            css_classes=[f"slider-{name}"])
-    return sliders
-
-
-def _plots(t):
-    """The series' data source, the response figure (both models) and their difference."""
-    from bokeh.models import ColumnDataSource
-    from bokeh.plotting import figure
-
-    source = ColumnDataSource(data={"t": t, "analytic": np.zeros_like(t),
-                                    "mbs": np.zeros_like(t), "difference": np.zeros_like(t)},
-                              name="series")
-    response = figure(height=300, sizing_mode="stretch_width", x_axis_label="t [s]",
-                      y_axis_label="x_m'' [m/s²]", title="body acceleration x_m''",
-                      name="response")
-    response.line("t", "analytic", source=source, color="#1f77b4", line_width=2,
-                  legend_label="analytic ODE")
-    response.line("t", "mbs", source=source, color="#d62728", line_width=1.5,
-                  line_dash="dashed", legend_label="Exudyn MBS")
-    response.legend.location = "top_right"
-    difference = figure(height=220, sizing_mode="stretch_width", x_axis_label="t [s]",
-                        y_axis_label="MBS - ODE [m/s²]",
-                        title="their difference, x_m''(MBS) - x_m''(ODE)", name="difference",
-                        x_range=response.x_range)
-    difference.line("t", "difference", source=source, color="#2ca02c", line_width=1)
-    return source, response, difference
-
-
-def app():
-    """The page: sliders, the two plots, the agreement (a Panel layout, one per session)."""
-    import panel as pn
-
-    p = nominal()
-    sliders = _sliders(p)
-    kinematics = pn.widgets.RadioButtonGroup(name="kinematics of the ODE",
-                                             options=["exact", "small-angle"], value="exact")
-    gravity = pn.widgets.Checkbox(name="gravity (static pre-load)", value=False)
-    reset = pn.widgets.Button(name="nominal", button_type="default")
-    t = RECORD.times()
-    source, response, difference = _plots(t)
-    agreement = pn.pane.Markdown("", css_classes=["agreement"], name="agreement")
-    details = pn.pane.Markdown("", css_classes=["details"])
-
-    def refresh(*_):
-        values = {n: s.value for n, s in sliders.items()}
-        u = compute(values, kinematics.value, gravity.value)
-        a, m = _nan_series(u, "analytic"), _nan_series(u, "mbs")
-        source.data = {"t": t, "analytic": a, "mbs": m, "difference": m - a}
-        agreement.object = u.summary()
-        details.object = u.details()
-
-    def to_nominal(_):
-        for name, s in sliders.items():
-            s.value = p[name]
-
-    for s in sliders.values():
-        s.param.watch(refresh, "value_throttled")
-    kinematics.param.watch(refresh, "value")
-    gravity.param.watch(refresh, "value")
-    reset.on_click(lambda event: (to_nominal(event), refresh()))
-    refresh()
-
-    intro = pn.pane.Markdown(
-        "### One truck, two models\nEvery change runs the hand-written ODE and the Exudyn "
-        f"multibody model over {RECORD.t_end:g} s. With exact kinematics the two differ by "
-        "their solvers' errors only; small-angle adds the modelling difference.")
-    controls = pn.Column(
-        intro, kinematics, gravity, reset, "#### road and speed",
-        *(sliders[n] for n in ROAD),
-        pn.Accordion(("vehicle parameters", pn.Column(*(sliders[n] for n in VEHICLE_NAMES))),
-                     active=[]),
-        width=360)
-    return pn.Row(controls, pn.Column(agreement, pn.pane.Bokeh(response),
-                                      pn.pane.Bokeh(difference), details,
-                                      sizing_mode="stretch_width"),
-                  sizing_mode="stretch_width")
+                  walls=walls, reasons=reasons, responses=runs)
 
 
 def serve(port: int = 5006, show: bool = False, address: str = "127.0.0.1") -> None:
@@ -239,9 +216,31 @@ def serve(port: int = 5006, show: bool = False, address: str = "127.0.0.1") -> N
     start = time.perf_counter()
     compute()
     print(f"models ready in {time.perf_counter() - start:.1f} s", flush=True)
+    from compare.studies.explore_page import app
+
     server = pn.serve(app, port=port, address=address, show=show, start=False,
                       title="fire truck: ODE and MBS",
                       websocket_origin=[f"{address}:{port}", f"localhost:{port}"])
-    print(f"serving on http://{address}:{port}/  (Ctrl-C stops)", flush=True)
     server.start()
+    stopped = _stop_on_signals(server.io_loop)  # Panel installs its own SIGINT handler
+    print(f"serving on http://{address}:{port}/  (Ctrl-C stops)", flush=True)
     server.io_loop.start()
+    if stopped:
+        raise KeyboardInterrupt(stopped[0])  # the command exits 130, as documented
+
+
+def _stop_on_signals(io_loop) -> list[str]:
+    """Ctrl-C and SIGTERM stop the server's loop (the caller then raises KeyboardInterrupt);
+    returns the list the signal's name is put in."""
+    import signal
+
+    stopped: list[str] = []
+
+    def handler(signum, frame):
+        stopped.append(signal.Signals(signum).name)
+        io_loop.add_callback_from_signal(io_loop.stop)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            signal.signal(sig, handler)
+    return stopped
