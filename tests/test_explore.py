@@ -231,6 +231,8 @@ TEXT = MODEL + "return m ? (m.text || '') : '';"
 GHOST = ("const s = Bokeh.documents[0].get_model_by_name('series'); "
          "return Array.from(s.data.ghost).slice(0, 1001);")
 TITLE = "return Bokeh.documents[0].get_model_by_name('response').title.text;"
+ANALYTIC = ("const s = Bokeh.documents[0].get_model_by_name('series'); "
+            "return Array.from(s.data.analytic).slice(0, 1001);")
 
 
 @pytest.mark.slow
@@ -243,13 +245,14 @@ def test_groups_output_drop_down_ghost_and_a_refused_value(server, browser):
                                          "Bokeh.documents.length > 0")
           and _agreement(browser) is not None, 60, "the page and its first update")
     nominal_series = browser.execute_script(SERIES)
-    assert np.allclose(browser.execute_script(GHOST), nominal_series, equal_nan=True)
+    nominal_analytic = browser.execute_script(ANALYTIC)  # the ghost: the nominal ODE curve
+    assert browser.execute_script(GHOST) == nominal_analytic
     before = _agreement(browser)
     browser.execute_script(SET, "slider-k_rs", 500000.0)  # the springs group
     _wait(lambda: _agreement(browser) not in (None, before), 30, "the k_rs update")
     moved = browser.execute_script(SERIES)
     assert np.max(np.abs(np.subtract(moved, nominal_series))) > 1e-3
-    assert np.allclose(browser.execute_script(GHOST), nominal_series)  # the ghost stays
+    assert browser.execute_script(GHOST) == nominal_analytic  # the ghost stays
 
     browser.execute_script(SET, "output", "body pitch phi [rad]")
     _wait(lambda: browser.execute_script(TITLE) == "body pitch phi [rad]", 20, "the drop-down")

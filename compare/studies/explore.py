@@ -3,10 +3,14 @@
     python -m compare explore [--port N] [--show]
 
 serves a page on http://127.0.0.1:N/ (Panel, the optional extra `explore`: ``pip install
--e .[explore]``). Sliders set the 20 vehicle parameters, the road (amplitude, wavelength)
-and the speed; after each change both models run a 10 s record (`RECORD`) and the page
-shows their body accelerations x_m'' overlaid, their difference, and the agreement: the
-relative difference of the RMS, against the MBS's own error estimate. The analytic model
+-e .[explore]``; the page is compare/studies/explore_page.py). Sliders, grouped (`GROUPS`)
+and named in words, set the 20 vehicle parameters, the road (amplitude, wavelength) and the
+speed; after each change both models run a 10 s record (`RECORD`) and the page shows the
+output chosen in a drop-down (`OUTPUTS`) of both overlaid, a ghost of the nominal or the
+previous point, their difference, the road's excitation frequency beside the modes, and
+the agreement: the relative difference of the RMS, against the MBS's own error estimate.
+A value outside its slider's range (sent over the websocket, not bounded by the slider) is
+refused with a message before it reaches a model (`refused`). Ctrl-C exits 130. The analytic model
 runs with exact kinematics by default, so the difference is the numerics only; switch it
 to small-angle to see the modelling difference (about phi_max**2 / 2) appear.
 

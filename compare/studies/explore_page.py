@@ -67,7 +67,7 @@ def _plots(t):
     return source, response, difference, items
 
 
-def _resize(figures, panes, controls, presentation: bool) -> None:
+def _resize(figures, panes, widgets, controls, presentation: bool) -> None:
     size = SIZES[presentation]
     response, difference = figures
     response.height, difference.height = size["response"], size["difference"]
@@ -78,6 +78,9 @@ def _resize(figures, panes, controls, presentation: bool) -> None:
     response.legend[0].label_text_font_size = size["font"]
     for pane in panes:
         pane.styles = {"font-size": size["text"]}
+    widget_css = [f":host {{ font-size: {size['text']}; --bokeh-font-size: {size['text']}; }}"]
+    for widget in widgets:
+        widget.stylesheets = widget_css
     controls.width = size["controls"]
 
 
@@ -116,6 +119,8 @@ def app():
         g = series(other, "analytic", output.value) if other else np.full_like(t, np.nan)
         source.data = {"t": t, "analytic": a, "mbs": m, "difference": m - a, "ghost": g}
         response.title.text = response.yaxis[0].axis_label = output.value
+        unit = output.value.rsplit("[", 1)[-1].rstrip("]")
+        difference.yaxis[0].axis_label = f"MBS - ODE [{unit}]"
         items["analytic"].label = {"value": f"analytic ODE ({kinematics.value} kinematics)"}
         items["ghost"].label = {"value": f"{which} point (analytic)" if which else "no ghost"}
 
@@ -166,8 +171,9 @@ def app():
     controls = pn.Column(intro, presentation, output, ghost, kinematics, gravity, reset, groups,
                          width=SIZES[False]["controls"])
     panes = (intro, agreement, message, frequencies, details)
-    presentation.param.watch(lambda event: _resize((response, difference), panes, controls,
-                                                   event.new), "value")
+    widgets = (*sliders.values(), presentation, output, ghost, kinematics, gravity, reset)
+    presentation.param.watch(lambda event: _resize((response, difference), panes, widgets,
+                                                   controls, event.new), "value")
     return pn.Row(controls, pn.Column(agreement, message, frequencies, pn.pane.Bokeh(response),
                                       pn.pane.Bokeh(difference), details,
                                       sizing_mode="stretch_width"),

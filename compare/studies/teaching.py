@@ -389,8 +389,11 @@ def _teach() -> list[str]:
         f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
         "notebook with each solution replaced by the cell a student fills in.",
         "- `python -m compare explore [--port N]`: a local page with a slider for every "
-        "parameter, the road and the speed; both models' response, their difference and "
-        "agreement after every change (Panel: `pip install -e .[explore]`).",
+        "parameter, the road and the speed, grouped and named in words; the plotted output "
+        "from a drop-down, a ghost of the nominal or the previous curve, the road's "
+        "excitation frequency beside the modes, both models' response, their difference and "
+        "agreement after every change, and a presentation size for a 1920 x 1080 projector "
+        "(Panel: `pip install -e .[explore]`).",
     ]
 
 
