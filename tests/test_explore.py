@@ -15,6 +15,7 @@ import pytest
 from compare import cli
 from compare.studies import explore
 from firetruck_core import NAMES, nominal
+from firetruck_core.parameters import VEHICLE_NAMES
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
@@ -52,14 +53,14 @@ def test_a_failed_run_is_shown_with_its_reason():
 
 def test_sliders_in_groups_with_plain_names():
     names = [n for _, group in explore.GROUPS for n in group]
-    assert sorted(names) == sorted(explore.ROAD + explore.VEHICLE_NAMES)  # each once
+    assert sorted(names) == sorted(explore.ROAD + VEHICLE_NAMES)  # each once
     assert [t for t, _ in explore.GROUPS] == ["road and speed", "masses", "springs", "dampers",
                                               "tires", "geometry", "exponents"]
     assert explore.label_of("k_fs").startswith("front suspension spring coefficient (k_fs) [")
 
 
 def test_values_a_slider_cannot_hold_are_refused_naming_the_range():
-    assert explore.refused({n: nominal()[n] for n in explore.ROAD + explore.VEHICLE_NAMES}) == []
+    assert explore.refused({n: nominal()[n] for n in explore.ROAD + VEHICLE_NAMES}) == []
     (why,) = explore.refused({"s_fs": 0.2})
     assert "s_fs = 0.2" in why and "[0.8, 3]" in why
     for bad in (-1.0, float("nan"), float("inf"), "7200"):

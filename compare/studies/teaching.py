@@ -25,12 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
+from firetruck_core import nominal
 from firetruck_core.files import write_bytes, write_text
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
-from compare.engine import models, verify
+from compare.engine import verify
 from compare.engine.provenance import versions
 from compare.studies.teaching_figures import figures
+from compare.studies.teaching_mapping import MAPPING, _output_row
 from compare.studies.teaching_measure import ROOT, measure
 from compare.studies.teaching_notebook import (COMMAND, FIGURES, MEASUREMENTS, NOTEBOOK,
                                               STEP_PAGE, STUDENT_COMMAND,
@@ -39,59 +41,6 @@ from compare.studies.teaching_notebook import (COMMAND, FIGURES, MEASUREMENTS, N
 
 
 # --- the document ---------------------------------------------------------------------------
-
-MAPPING = [
-    # (term of the spec's equations, Exudyn item that produces it)
-    ("`m * x_m''`, `J * phi''` (superstructure inertia)",
-     "`NodeRigidBody2D` + `ObjectRigidBody2D(mass=m, inertia=J)`; its coordinates "
-     "(x, y, phi): y is `x_m`"),
-    ("`m_f * x_f''` (front axle inertia)",
-     "`Node1D` + `ObjectMass1D(mass=m_f)` at x = -a, `referenceRotation` turns its "
-     "coordinate vertical: `x_f`"),
-    ("`m_r * x_r''` (rear axle inertia)", "`Node1D` + `ObjectMass1D(mass=m_r)` at x = +b: `x_r`"),
-    ("`D_sf = x_m - x_f - a*phi`",
-     "`ObjectConnectorCartesianSpringDamper` from the front axle's `MarkerBodyPosition` to "
-     "a body `MarkerBodyPosition` at local x = -a: the y component of its displacement is "
-     "`x_m - a*sin(phi) - x_f` (exact kinematics)"),
-    ("`D_sr = x_m - x_r + b*phi`", "the same connector type to a body marker at local x = +b: "
-     "`x_m + b*sin(phi) - x_r`"),
-    ("`dD_sf/dt`, `dD_sr/dt`", "the connector's `velocity` argument (y component): "
-     "`x_m' - a*cos(phi)*phi' - x_f'`"),
-    ("`spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, dD_sf/dt)` = `F_sf` (and `F_sr`)",
-     "the connector's `springForceUserFunction` (an `exudyn.symbolic` expression, "
-     "evaluated in C++), returning `[0, F_sf, 0]`"),
-    ("`-F_sf - F_sr` on `m * x_m''`; `+F_sf` on `m_f * x_f''`",
-     "none written by hand: Exudyn applies the connector force to both markers, "
-     "equal and opposite"),
-    ("`a*F_sf - b*F_sr` on `J * phi''`",
-     "none written by hand: the body marker's position Jacobian turns the vertical force "
-     "at local x = -a into the moment `a*cos(phi)*F_sf`"),
-    ("`D_tf = x_f - u_f(t)`, `dD_tf/dt = x_f' - u_f'(t)`",
-     "`ObjectConnectorCoordinateSpringDamper` from a ground coordinate "
-     "(`MarkerNodeCoordinate` of a `NodePointGround`) to the axle coordinate; "
-     "the road `u_f(t) = A sin(omega t)` is subtracted inside its user function"),
-    ("`F_tf = spring(k_ft, s_ft, D_tf) + c_ft * dD_tf/dt` (and `F_tr`)",
-     "that connector's `springForceUserFunction`"),
-    ("`u_r(t) = A sin(omega (t - T_d))`", "the rear tire's user function with "
-     "`T_d = L / v` as a named symbolic value"),
-    ("`-F_tf` on `m_f * x_f''`", "the coordinate connector's force on the axle coordinate"),
-    ("the ODE solve (DOP853, adaptive, dense output on the grid)",
-     "`MainSolverExplicit` with RK44 at a fixed step h dividing 0.01 s, run at h and 2h "
-     "(step-halving accuracy check)"),
-]
-
-
-def _output_row() -> tuple[str, str]:
-    """How the MBS produces x_m'' with its current default settings (read when generated)."""
-    if getattr(models.package("mbs").Settings(), "end_of_step_accelerations", True):
-        item = ("`SensorNode(Coordinates_tt)` of the body node, with "
-                "`computeEndOfStepAccelerations` (from the state at the sample)")
-    else:
-        item = ("`SensorObject(Force)` of the two suspension connectors at each sample, then "
-                "`x_m'' = (-F_sf - F_sr) / m` in `mbs_model` (the body's equation, by hand: one "
-                "right-hand-side evaluation per step less than the acceleration sensor)")
-    return "output `x_m''` every 0.01 s", item
-
 
 def _rung_table(rungs) -> list[str]:
     lines = ["| rung | measured | tolerance | result | simulated | wall |", "|---|---|---|---|---|---|"]
@@ -451,6 +400,57 @@ def write_step_by_step(folder: Path) -> Path:
     return folder / STEP_PAGE
 
 
+def _json(path: Path, data) -> Path:
+    write_text(path, json.dumps(jsonable(data, null_nonfinite), indent=1) + "\n")
+    return path
+
+
+def regenerate(out: Path, run_notebooks: bool = True) -> list[Path]:
+    """Every teaching page into the docs folder `out`, from a clean tree; returns the files
+    written: measure, draw, write teaching.md and measurements.json, the free-body sketches,
+    the modes' equivalent-linear damping (docs/modes/equivalent-linear.json), the plans
+    (docs/teaching-plan.md) and the tutorial notebook, run both notebooks on them, and
+    write the lecture's part 1 as docs/mbs-step-by-step.md. What `python -m compare.studies
+    .teaching docs/` runs (and a regenerate-everything command calls).
+
+    Parameters
+    ----------
+    out : Path
+        The docs folder.
+    run_notebooks : bool
+        Execute the notebooks in place (their outputs quote the files just written).
+
+    Returns
+    -------
+    list of Path
+
+    Example
+    -------
+    >>> regenerate(Path("docs"))   # doctest: +SKIP
+    """
+    from compare.studies import teaching_modes, teaching_sketch, workshop, workshop_notebook
+    from compare.studies.teaching_notebook import execute
+
+    out = Path(out)
+    m = measure()
+    pngs = figures(m, out / FIGURES)
+    written = [out / FIGURES / name for name in pngs]
+    written += teaching_sketch.write(out / FIGURES, nominal())
+    written.append(_json(out / "modes" / "equivalent-linear.json",
+                         teaching_modes.equivalent_linear()))
+    write_text(out / "teaching.md", document(m, pngs))
+    written.append(out / "teaching.md")
+    written.append(_json(out / FIGURES / MEASUREMENTS,
+                         measurements(m)))
+    written += workshop_notebook.write(out)
+    if run_notebooks:
+        for name in (NOTEBOOK, workshop.NOTEBOOK):
+            execute(out / name)
+            written.append(out / name)
+    written.append(write_step_by_step(out))
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) in (2, 4) and argv[0] == "--student" and (len(argv) == 2
@@ -467,8 +467,6 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     start = time.perf_counter()
-    from compare.studies.teaching_build import regenerate
-
     written = regenerate(Path(argv[0]))
     print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     return 0
