@@ -259,3 +259,14 @@ def test_the_sketches_label_every_symbol():
             assert label in texts, (name, label)
     truck = teaching_sketch.truck()
     assert {t.get_text() for t in truck.texts} >= {"a", "b"}
+
+
+def test_tutorial_hand_out_command(tmp_path):
+    from compare.studies import teaching
+
+    out = tmp_path / "tutorial-handout.ipynb"
+    assert teaching.main(["--student", str(out), "--notebook", workshop.NOTEBOOK]) == 0
+    hand_out = json.loads(out.read_text())
+    exercises = [c for c in hand_out["cells"] if "exercise" in c["metadata"].get("tags", [])]
+    assert len(exercises) == 4 and all("..." in teaching_notebook._source(c) for c in exercises)
+    assert teaching.main(["--student", str(out), "--notebook"]) == 2
