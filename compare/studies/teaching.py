@@ -25,12 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
+from firetruck_core import nominal
 from firetruck_core.files import write_bytes, write_text
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
-from compare.engine import models, verify
+from compare.engine import verify
 from compare.engine.provenance import versions
 from compare.studies.teaching_figures import figures
+from compare.studies.teaching_mapping import MAPPING, _output_row
 from compare.studies.teaching_measure import ROOT, measure
 from compare.studies.teaching_notebook import (COMMAND, FIGURES, MEASUREMENTS, NOTEBOOK,
                                               STEP_PAGE, STUDENT_COMMAND,
@@ -39,59 +41,6 @@ from compare.studies.teaching_notebook import (COMMAND, FIGURES, MEASUREMENTS, N
 
 
 # --- the document ---------------------------------------------------------------------------
-
-MAPPING = [
-    # (term of the spec's equations, Exudyn item that produces it)
-    ("`m * x_m''`, `J * phi''` (superstructure inertia)",
-     "`NodeRigidBody2D` + `ObjectRigidBody2D(mass=m, inertia=J)`; its coordinates "
-     "(x, y, phi): y is `x_m`"),
-    ("`m_f * x_f''` (front axle inertia)",
-     "`Node1D` + `ObjectMass1D(mass=m_f)` at x = -a, `referenceRotation` turns its "
-     "coordinate vertical: `x_f`"),
-    ("`m_r * x_r''` (rear axle inertia)", "`Node1D` + `ObjectMass1D(mass=m_r)` at x = +b: `x_r`"),
-    ("`D_sf = x_m - x_f - a*phi`",
-     "`ObjectConnectorCartesianSpringDamper` from the front axle's `MarkerBodyPosition` to "
-     "a body `MarkerBodyPosition` at local x = -a: the y component of its displacement is "
-     "`x_m - a*sin(phi) - x_f` (exact kinematics)"),
-    ("`D_sr = x_m - x_r + b*phi`", "the same connector type to a body marker at local x = +b: "
-     "`x_m + b*sin(phi) - x_r`"),
-    ("`dD_sf/dt`, `dD_sr/dt`", "the connector's `velocity` argument (y component): "
-     "`x_m' - a*cos(phi)*phi' - x_f'`"),
-    ("`spring(k_fs, s_fs, D_sf) + damper(c_fs, d_fs, dD_sf/dt)` = `F_sf` (and `F_sr`)",
-     "the connector's `springForceUserFunction` (an `exudyn.symbolic` expression, "
-     "evaluated in C++), returning `[0, F_sf, 0]`"),
-    ("`-F_sf - F_sr` on `m * x_m''`; `+F_sf` on `m_f * x_f''`",
-     "none written by hand: Exudyn applies the connector force to both markers, "
-     "equal and opposite"),
-    ("`a*F_sf - b*F_sr` on `J * phi''`",
-     "none written by hand: the body marker's position Jacobian turns the vertical force "
-     "at local x = -a into the moment `a*cos(phi)*F_sf`"),
-    ("`D_tf = x_f - u_f(t)`, `dD_tf/dt = x_f' - u_f'(t)`",
-     "`ObjectConnectorCoordinateSpringDamper` from a ground coordinate "
-     "(`MarkerNodeCoordinate` of a `NodePointGround`) to the axle coordinate; "
-     "the road `u_f(t) = A sin(omega t)` is subtracted inside its user function"),
-    ("`F_tf = spring(k_ft, s_ft, D_tf) + c_ft * dD_tf/dt` (and `F_tr`)",
-     "that connector's `springForceUserFunction`"),
-    ("`u_r(t) = A sin(omega (t - T_d))`", "the rear tire's user function with "
-     "`T_d = L / v` as a named symbolic value"),
-    ("`-F_tf` on `m_f * x_f''`", "the coordinate connector's force on the axle coordinate"),
-    ("the ODE solve (DOP853, adaptive, dense output on the grid)",
-     "`MainSolverExplicit` with RK44 at a fixed step h dividing 0.01 s, run at h and 2h "
-     "(step-halving accuracy check)"),
-]
-
-
-def _output_row() -> tuple[str, str]:
-    """How the MBS produces x_m'' with its current default settings (read when generated)."""
-    if getattr(models.package("mbs").Settings(), "end_of_step_accelerations", True):
-        item = ("`SensorNode(Coordinates_tt)` of the body node, with "
-                "`computeEndOfStepAccelerations` (from the state at the sample)")
-    else:
-        item = ("`SensorObject(Force)` of the two suspension connectors at each sample, then "
-                "`x_m'' = (-F_sf - F_sr) / m` in `mbs_model` (the body's equation, by hand: one "
-                "right-hand-side evaluation per step less than the acceleration sensor)")
-    return "output `x_m''` every 0.01 s", item
-
 
 def _rung_table(rungs) -> list[str]:
     lines = ["| rung | measured | tolerance | result | simulated | wall |", "|---|---|---|---|---|---|"]
@@ -176,14 +125,26 @@ def _term_by_term(m: dict) -> list[str]:
     L += [f"| {term} | {item} |" for term, item in MAPPING[:-1] + [_output_row()] + MAPPING[-1:]]
     L += [
         "",
-        "The items of the built system, read back from it at nominal parameters "
-        "(`mbs_model.truck().mbs`):",
+        "The items of the built system, read back from it at nominal parameters with "
+        "gravity on (`mbs_model.truck(gravity=True).mbs`; without gravity the same items "
+        "less the three loads):",
         "",
         "| item | type | parameters |",
         "|---|---|---|",
     ]
     L += [f"| {item} | {kind} | {what} |" for item, kind, what in m["inventory"]]
     L += [
+        "",
+        "How to read it: node 0 is the ground (no coordinates that move), node 1 the "
+        "superstructure's three coordinates (x, y = `x_m`, `phi`), nodes 2 and 3 the axles' "
+        "vertical coordinates `x_f`, `x_r`. Object 0, the ground, is the fixed frame the "
+        "tire connectors start from. The markers with a local x are the suspension points "
+        "on the body and the axles; the coordinate markers hand one coordinate to a tire "
+        "connector or a load. Marker 7 is the body node's coordinate 1, its y = `x_m`: no "
+        "connector uses it; it is where gravity's `LoadCoordinate` puts the body's weight "
+        "`-m g` (load 0; loads 1 and 2 are the axles' weights on markers 5 and 6). Without "
+        "gravity the marker is there and unused, so that the item numbers do not depend on "
+        "the option.",
         "",
         "Two things the table makes visible. First, the *signs* of the ODE are the "
         "student's responsibility (the paper itself printed them wrongly, see "
@@ -318,11 +279,16 @@ def _ladder(m: dict) -> list[str]:
     return L
 
 
+def python_over_symbolic(m: dict) -> float:
+    """How much slower the production MBS runs with Python user functions than with
+    symbolic ones: the same system, the same step, one run at h each (like with like)."""
+    wall = _walls(m)
+    return wall["mbs one run at h, Python user functions"] / wall["mbs one run at h"]
+
+
 def _choice(m: dict) -> list[str]:
     """Which model for which purpose, with the measured costs."""
     wall = _walls(m)
-    python_over_symbolic = (wall["mbs one run at h, Python user functions"]
-                            / wall["mbs one run at h"])
     return [
         "- **To understand the model and to check a derivation**, write the ODE: every "
         "sign and every lever arm is on the page, the linear limit has a closed form to "
@@ -337,8 +303,8 @@ def _choice(m: dict) -> list[str]:
         "never in the algebra. The price is a fixed-step "
         "explicit solver that must be checked (here by step halving), and force laws as "
         "user functions (symbolic ones are "
-        f"{python_over_symbolic:.1f}x "
-        "faster than Python callbacks).",
+        f"{python_over_symbolic(m):.1f}x "
+        "faster than Python callbacks: the production model both ways, one run at h each).",
         "- **To reproduce a paper** that wrote small-angle equations, use the small-angle "
         "ODE: the modelling difference of section 3 is larger than any numerical error "
         "either model makes here.",
@@ -356,16 +322,27 @@ def _teach() -> list[str]:
         "item by item beside their equations, runs both against the analytic model, shows "
         "every state, the deflections, forces and energy flow (`Response.deflections`, "
         "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
-        "over road frequency, and quotes the costs of section 4 from "
+        "over road frequency (with the modes' equivalent-linear damping, and why the "
+        "study's speed curve peaks elsewhere), and quotes the costs of section 4 from "
         f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
         "(`tests/test_notebook.py`).",
         f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "
         "step) as a page, generated with this one.",
-        f"- The hand-out: `{STUDENT_COMMAND}` writes the notebook with each solution "
-        "replaced by the cell a student fills in.",
+        "- [tutorial.ipynb](tutorial.ipynb): a separate 90-minute tutorial in which "
+        "students build in Exudyn (tire damping in the ODE and the MBS, gravity with "
+        "`LoadCoordinate` and the static equilibrium, a cab on a mount, the wheel hop "
+        "predicted and compared with `compare.modes`), each build checked against a "
+        "reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
+        "both sessions. Free-body sketches: `teaching/free-body-quarter-car.png`, "
+        "`teaching/free-body-truck.png` (also in [model.md](model.md)).",
+        f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
+        "notebook with each solution replaced by the cell a student fills in.",
         "- `python -m compare explore [--port N]`: a local page with a slider for every "
-        "parameter, the road and the speed; both models' response, their difference and "
-        "agreement after every change (Panel: `pip install -e .[explore]`).",
+        "parameter, the road and the speed, grouped and named in words; the plotted output "
+        "from a drop-down, a ghost of the nominal or the previous curve, the road's "
+        "excitation frequency beside the modes, both models' response, their difference and "
+        "agreement after every change, and a presentation size for a 1920 x 1080 projector "
+        "(Panel: `pip install -e .[explore]`).",
     ]
 
 
@@ -383,6 +360,10 @@ def measurements(m: dict) -> dict:
         "cold_analytic": m["cold_analytic"],
         "cold_mbs": m["cold_mbs"],
         "ladder_wall_s": {name: wall for name, (_, wall) in m["ladder"].items()},
+        "ladder": {name: [{"rung": r.name, "measured": r.measured, "tolerance": r.tolerance,
+                           "passed": r.passed} for r in rungs]
+                   for name, (rungs, _) in m["ladder"].items()},
+        "python_over_symbolic": python_over_symbolic(m),
         "comparison": {"phi_max": c.phi_max, "kinematics_rel": c.kin_rel,
                        "numerics_rel": c.num_rel, "kinematics_series": c.kin_series,
                        "numerics_series": c.num_series},
@@ -419,29 +400,75 @@ def write_step_by_step(folder: Path) -> Path:
     return folder / STEP_PAGE
 
 
+def _json(path: Path, data) -> Path:
+    write_text(path, json.dumps(jsonable(data, null_nonfinite), indent=1) + "\n")
+    return path
+
+
+def regenerate(out: Path, run_notebooks: bool = True) -> list[Path]:
+    """Every teaching page into the docs folder `out`, from a clean tree; returns the files
+    written: measure, draw, write teaching.md and measurements.json, the free-body sketches,
+    the modes' equivalent-linear damping (docs/modes/equivalent-linear.json), the plans
+    (docs/teaching-plan.md) and the tutorial notebook, run both notebooks on them, and
+    write the lecture's part 1 as docs/mbs-step-by-step.md. What `python -m compare.studies
+    .teaching docs/` runs (and a regenerate-everything command calls).
+
+    Parameters
+    ----------
+    out : Path
+        The docs folder.
+    run_notebooks : bool
+        Execute the notebooks in place (their outputs quote the files just written).
+
+    Returns
+    -------
+    list of Path
+
+    Example
+    -------
+    >>> regenerate(Path("docs"))   # doctest: +SKIP
+    """
+    from compare.studies import teaching_modes, teaching_sketch, workshop, workshop_notebook
+    from compare.studies.teaching_notebook import execute
+
+    out = Path(out)
+    m = measure()
+    pngs = figures(m, out / FIGURES)
+    written = [out / FIGURES / name for name in pngs]
+    written += teaching_sketch.write(out / FIGURES, nominal())
+    written.append(_json(out / "modes" / "equivalent-linear.json",
+                         teaching_modes.equivalent_linear()))
+    write_text(out / "teaching.md", document(m, pngs))
+    written.append(out / "teaching.md")
+    written.append(_json(out / FIGURES / MEASUREMENTS,
+                         measurements(m)))
+    written += workshop_notebook.write(out)
+    if run_notebooks:
+        for name in (NOTEBOOK, workshop.NOTEBOOK):
+            execute(out / name)
+            written.append(out / name)
+    written.append(write_step_by_step(out))
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) == 2 and argv[0] == "--student":
-        notebook = json.loads((ROOT / "docs" / NOTEBOOK).read_text(encoding="utf-8"))
+    if len(argv) in (2, 4) and argv[0] == "--student" and (len(argv) == 2
+                                                          or argv[2] == "--notebook"):
+        name = argv[3] if len(argv) == 4 else NOTEBOOK  # or the tutorial, tutorial.ipynb
+        notebook = json.loads((ROOT / "docs" / name).read_text(encoding="utf-8"))
         write_text(argv[1], json.dumps(student_version(notebook), indent=1,
                                        ensure_ascii=False) + "\n")
-        print(f"wrote {argv[1]}: the hand-out of docs/{NOTEBOOK}")
+        print(f"wrote {argv[1]}: the hand-out of docs/{name}")
         return 0
     if len(argv) != 1 or argv[0].startswith("-"):
         print(f"usage: {COMMAND}   (the folder to write teaching.md and {FIGURES}/ into)\n"
               f"       {STUDENT_COMMAND}   (the students' hand-out of the notebook)",
               file=sys.stderr)
         return 2
-    out = Path(argv[0])
     start = time.perf_counter()
-    m = measure()
-    pngs = figures(m, out / FIGURES)
-    write_text(out / "teaching.md", document(m, pngs))
-    write_text(out / FIGURES / MEASUREMENTS,
-               json.dumps(jsonable(measurements(m), null_nonfinite), indent=1) + "\n")
-    page = write_step_by_step(out)
-    print(f"wrote {out / 'teaching.md'}, {page} and {', '.join(pngs)}, {MEASUREMENTS} in "
-          f"{out / FIGURES} ({time.perf_counter() - start:.0f} s)")
+    written = regenerate(Path(argv[0]))
+    print(f"wrote {', '.join(str(p) for p in written)} ({time.perf_counter() - start:.0f} s)")
     return 0
 
 
