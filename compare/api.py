@@ -43,7 +43,7 @@ from compare import store
 from compare.analysis import problem
 from compare.analysis import methods
 from compare.analysis.problem import ArgumentError
-from compare.engine import executors, models, verify
+from compare.engine import executors, models, truck_rungs
 from compare.engine.verification import Ladder, verification_ladder, verify_models as ladder
 from compare.engine.runs import modes, run_models
 from compare.engine.studies import ProblemField, common, design_size, levels_of, run_into
@@ -63,9 +63,9 @@ DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = GlobalPlan.DEFAULT_TRAJECTORIES, GlobalP
 DEFAULT_SIZES = GlobalPlan.DEFAULT_SIZES
 parse_groups, groups_from_toml = problem.parse_groups, problem.groups_from_toml
 DEFAULT_RANGE = problem.DEFAULT_RANGE
-LADDER_MODELS = tuple(verify.MODELS)
+LADDER_MODELS = tuple(truck_rungs.MODELS)
 TRUCKS = models.MODELS
-T_STUDY = verify.T_STUDY
+T_STUDY = truck_rungs.T_STUDY
 parse_range, parse_bounds, describe_holder = problem.parse_range, problem.parse_bounds, \
     store.describe_holder
 executor_factory = executors.executor_factory

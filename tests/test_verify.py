@@ -10,7 +10,7 @@ from analytic_model import equations, fast
 from firetruck_core import nominal
 from firetruck_core.response import Response, failed
 from compare import cli
-from compare.engine import verify
+from compare.engine import truck_rungs
 from mbs_model.truck import Truck
 
 RUNG_NAMES = ["linear limit", "energy", "convergence", "agreement", "small angle"]
@@ -21,10 +21,10 @@ def failing(rungs):
 
 
 def test_ladder_passes_on_the_analytic_model():
-    rungs = verify.run_ladder(verify.analytic(), nominal())
+    rungs = truck_rungs.run_ladder(truck_rungs.analytic(), nominal())
     assert [r.name for r in rungs] == RUNG_NAMES
     assert failing(rungs) == set(), [r.line() for r in rungs]
-    assert verify.exit_code(rungs) == 0
+    assert truck_rungs.exit_code(rungs) == 0
 
 
 def test_cli_json_on_the_mbs_model_end_to_end():
@@ -84,8 +84,8 @@ def analytic_tire_damping_flipped(params, settings):
 
 
 def test_flipped_marker_in_the_mbs_fails_through_the_cli(monkeypatch, capsys):
-    broken = dataclasses.replace(verify.mbs(), simulate=mbs_front_marker_flipped)
-    monkeypatch.setitem(verify.MODELS, "mbs", lambda: broken)
+    broken = dataclasses.replace(truck_rungs.mbs(), simulate=mbs_front_marker_flipped)
+    monkeypatch.setitem(truck_rungs.MODELS, "mbs", lambda: broken)
     assert cli.main(["verify", "--json"]) == 1
     record = json.loads(capsys.readouterr().out)
     failed_names = {r["name"] for r in record["rungs"] if not r["passed"]}
@@ -94,16 +94,16 @@ def test_flipped_marker_in_the_mbs_fails_through_the_cli(monkeypatch, capsys):
     assert failed_names == {"linear limit", "energy", "agreement", "small angle"}
     assert record["passed"] is False
     # and the shared Exudyn system is intact afterwards
-    assert verify.rung_agreement(verify.mbs(), nominal()).passed
+    assert truck_rungs.rung_agreement(truck_rungs.mbs(), nominal()).passed
 
 
 def test_flipped_tire_damping_sign_in_the_analytic_equations_fails_by_api():
     # The package's energy_balance integrates the package's own equations, so the variant's
     # balance must come from its own states (energy_balance=None).
-    broken = dataclasses.replace(verify.analytic(), name="analytic, c_ft sign flipped",
+    broken = dataclasses.replace(truck_rungs.analytic(), name="analytic, c_ft sign flipped",
                                  simulate=analytic_tire_damping_flipped, energy_balance=None)
-    rungs = verify.run_ladder(broken, nominal())
-    assert verify.exit_code(rungs) == 1
+    rungs = truck_rungs.run_ladder(broken, nominal())
+    assert truck_rungs.exit_code(rungs) == 1
     # a small term (c_ft = 500 N s/m): the closed form, the energy and the reference see it;
     # rung 5 is an order-of-magnitude check (RMS 1e-3 off still is within x10 of phi^2/2)
     assert failing(rungs) == {"linear limit", "energy", "agreement"}
@@ -113,11 +113,11 @@ def test_a_failed_run_fails_its_rung_with_the_reason():
     def always_fails(params, settings):
         return failed("analytic", "small-angle", params, {}, "no result today")
 
-    rungs = verify.run_ladder(dataclasses.replace(verify.analytic(), simulate=always_fails,
+    rungs = truck_rungs.run_ladder(dataclasses.replace(truck_rungs.analytic(), simulate=always_fails,
                                                   energy_balance=None), nominal())
     assert failing(rungs) == set(RUNG_NAMES)
     assert all("no result today" in r.detail for r in rungs)
-    record = verify.to_json(verify.analytic(), nominal(), rungs, 0.0)
+    record = truck_rungs.to_json(truck_rungs.analytic(), nominal(), rungs, 0.0)
     json.dumps(record, allow_nan=False)  # NaN measured values become null
     assert record["rungs"][0]["measured"] is None
 
@@ -127,6 +127,6 @@ def test_a_model_that_raises_fails_every_rung_without_a_traceback():
     def raises(params, settings):
         raise TypeError("half-edited model")
 
-    rungs = verify.run_ladder(dataclasses.replace(verify.mbs(), simulate=raises), nominal())
+    rungs = truck_rungs.run_ladder(dataclasses.replace(truck_rungs.mbs(), simulate=raises), nominal())
     assert [r.name for r in rungs] == RUNG_NAMES and failing(rungs) == set(RUNG_NAMES)
     assert all("raised TypeError: half-edited model" in r.detail for r in rungs)

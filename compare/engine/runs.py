@@ -9,7 +9,7 @@ from __future__ import annotations
 from firetruck_core.jsonio import jsonable, null_nonfinite
 from firetruck_core.parameters import as_parameter_set
 
-from compare.engine import ladder, models
+from compare.engine import model_rungs, models
 from compare.engine.plan import MODEL_CHOICES, Plan, model_names
 
 
@@ -78,7 +78,7 @@ def run_models(model, params=None, *, kinematics: str | None = None, **options) 
             runs[name] = response.summary()
             values[name] = response.rms if response.ok else None
             continue
-        outcome = ladder.value(obj, dict(plan.base))
+        outcome = model_rungs.value(obj, dict(plan.base))
         runs[name] = {"model": name, "status": outcome.status, "output": outcome.output,
                       "reason": outcome.reason, "error_estimate": outcome.error_estimate,
                       "params": dict(plan.base)}

@@ -1,5 +1,6 @@
-"""The verification ladder as the API runs it: a truck's five rungs (compare.engine.verify)
-or the rungs of any model or pair (compare.engine.ladder), one `Ladder` result."""
+"""The verification ladder's one entry point, `verify_models` (`compare.ladder`, `python -m
+compare verify`): a truck's five rungs (compare.engine.truck_rungs) or the rungs of any model
+or pair (compare.engine.model_rungs, compare.engine.order_rung), one `Ladder` result."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ from dataclasses import dataclass
 
 from firetruck_core.parameters import ParameterSet, as_parameter_set
 
-from compare.engine import verify
-from compare.engine.ladder import AGREEMENT_RTOL, run_ladder, to_json
+from compare.engine import truck_rungs
+from compare.engine.model_rungs import AGREEMENT_RTOL, run_ladder, to_json
 from compare.engine.plan import model_names
 from compare.engine.user_models import as_user_model, resolve
 
@@ -21,11 +22,11 @@ class Ladder:
     Attributes
     ----------
     models : list
-        The models under test (`verify.Model` records for a truck's own ladder, UserModel
+        The models under test (`truck_rungs.Model` records for a truck's own ladder, UserModel
         objects for the general one).
     params : ParameterSet or None
         The trucks' point (None for models of yours: their nominal point and a sample).
-    rungs : list of verify.Rung
+    rungs : list of truck_rungs.Rung
         One record per rung (name, measured, tolerance, passed, detail).
     wall_s : float
         The ladder's run time.
@@ -47,7 +48,7 @@ class Ladder:
 
         Returns
         -------
-        verify.Model or UserModel
+        truck_rungs.Model or UserModel
         """
         return self.models[-1]
 
@@ -71,7 +72,7 @@ class Ladder:
         """
         if self.params is None:
             return to_json(self.models, self.rungs, self.wall_s)
-        return verify.to_json(self.model, self.params, self.rungs, self.wall_s)
+        return truck_rungs.to_json(self.model, self.params, self.rungs, self.wall_s)
 
     def to_pandas(self):
         """The rungs as a table.
@@ -121,7 +122,7 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
     True
     """
     names = model_names(model)
-    if all(isinstance(m, str) and m in verify.MODELS for m in names) and reference is None:
+    if all(isinstance(m, str) and m in truck_rungs.MODELS for m in names) and reference is None:
         return _trucks_ladder(model, names, params)
     if params is not None:
         raise ValueError("params is the trucks' point; a model of yours is verified at its "
@@ -142,7 +143,7 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
 
 
 def _trucks_ladder(model, names: tuple, params) -> Ladder:
-    """A truck's five rungs (`verify.run_ladder`): on the one truck named, or on the MBS of
+    """A truck's five rungs (`truck_rungs.run_ladder`): on the one truck named, or on the MBS of
     "both" (its agreement rung against the ODE)."""
     under_test = names[1:] or names[:1]
     if len(under_test) != 1:
@@ -152,9 +153,9 @@ def _trucks_ladder(model, names: tuple, params) -> Ladder:
     if params.A == 0:
         raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
                          "compare")
-    truck = verify.MODELS[under_test[0]]()
+    truck = truck_rungs.MODELS[under_test[0]]()
     start = time.perf_counter()
-    rungs = verify.run_ladder(truck, params)
+    rungs = truck_rungs.run_ladder(truck, params)
     return Ladder([truck], params, rungs, time.perf_counter() - start)
 
 

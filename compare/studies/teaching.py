@@ -28,7 +28,7 @@ import numpy as np
 from firetruck_core.files import write_bytes, write_text
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
-from compare.engine import models, verify
+from compare.engine import models, truck_rungs
 from compare.engine.provenance import versions
 from compare.studies.teaching_figures import figures
 from compare.studies.teaching_measure import ROOT, measure
@@ -215,7 +215,7 @@ def _overlay(c: Comparison, pngs: list[str]) -> list[str]:
         "![the truck riding the road, ODE and MBS overlaid](truck.gif)",
         "",
         "At nominal parameters, 0-50 s (analytic solved tightly, DOP853 rtol "
-        f"{verify.TIGHT['rtol']:g}; MBS at its defaults, RK44 h = {acc['step_size']:g} s):",
+        f"{truck_rungs.TIGHT['rtol']:g}; MBS at its defaults, RK44 h = {acc['step_size']:g} s):",
         "",
         "| | RMS of x_m'' [m/s²] | relative RMS difference to analytic exact "
         "| max series difference [m/s²] |",
@@ -285,7 +285,7 @@ def _costs(m: dict) -> list[str]:
         f"{runs['mbs (checked: h and 2h)']['steps']} steps) |",
         f"| one 50 s run, no check / exact kinematics | {wall['analytic exact']:.3f} s (exact) "
         f"| {wall['mbs one run at h']:.3f} s (h only) |",
-        f"| tight reference (rtol {verify.TIGHT['rtol']:g}) | "
+        f"| tight reference (rtol {truck_rungs.TIGHT['rtol']:g}) | "
         f"{wall['analytic exact, tight']:.3f} s | - |",
         f"| Python user functions instead of symbolic | - | "
         f"{wall['mbs one run at h, Python user functions']:.3f} s (one run at h) |",
@@ -301,11 +301,11 @@ def _ladder(m: dict) -> list[str]:
     """The verification ladder's rungs on both models."""
     L = [
         "`python -m compare verify --model analytic|mbs` ([verification.md](verification.md); "
-        "`compare/verify.py`), at nominal parameters:",
+        "`compare/engine/truck_rungs.py`), at nominal parameters:",
         "",
     ]
     for name, (rungs, _) in m["ladder"].items():
-        L += [f"**{name}** ({verify.MODELS[name]().kinematics} kinematics in rungs 1-3)", ""]
+        L += [f"**{name}** ({truck_rungs.MODELS[name]().kinematics} kinematics in rungs 1-3)", ""]
         L += _rung_table(rungs)
         L.append("")
     L += [

@@ -14,7 +14,7 @@ import numpy as np
 
 from firetruck_core import nominal
 
-from compare.engine import models, verify
+from compare.engine import models, truck_rungs
 from compare.engine.provenance import git_revision
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository
@@ -110,7 +110,7 @@ def measure() -> dict:
     out: dict = {"date": f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC",
                  "revision": git_revision(),
                  "cold_analytic": _cold(COLD_ANALYTIC), "cold_mbs": _cold(COLD_MBS)}
-    tight = dict(verify.TIGHT)
+    tight = dict(truck_rungs.TIGHT)
     runs = {
         "analytic small-angle": (analytic_model.simulate,
                                  analytic_model.Settings(kinematics="small-angle")),
@@ -147,6 +147,6 @@ def measure() -> dict:
     out["ladder"] = {}
     for name in ("analytic", "mbs"):
         start = time.perf_counter()
-        rungs = verify.run_ladder(verify.MODELS[name](), p)
+        rungs = truck_rungs.run_ladder(truck_rungs.MODELS[name](), p)
         out["ladder"][name] = (rungs, time.perf_counter() - start)
     return out

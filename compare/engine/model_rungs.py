@@ -1,7 +1,7 @@
 """A verification ladder for any model or pair: the rungs that need nothing of the truck.
 
 For `python -m compare verify --model A[,B]` with a model of yours (the trucks have their
-own five rungs, compare.engine.verify). Each rung is a `verify.Rung`:
+own five rungs, compare.engine.truck_rungs). Each rung is a `compare.engine.rungs.Rung`:
 
   agreement         B against A, the reference: at the nominal point and at a seeded Latin
                     hypercube sample across the parameters' ranges (50-150 % of nominal);
@@ -36,7 +36,7 @@ from firetruck_core.files import read_text
 
 from compare.engine.models import Outcome, evaluate
 from compare.engine.user_models import UserModel
-from compare.engine.verify import Rung
+from compare.engine.rungs import Rung
 
 AGREEMENT_RTOL = 1e-4  # relative: a pair that is the same system solved well agrees far better
 SELF_RTOL = 1e-6  # relative, for a model that gives no error estimate of its own

@@ -1,4 +1,4 @@
-"""The verification ladder on one model and parameter point (a library; `python -m compare verify`).
+"""The trucks' five rungs on one truck and parameter point (`python -m compare verify --model analytic|mbs`).
 
 Five rungs, each a plain function of (model, params) returning a `Rung` record
 (name, measured, tolerance, passed, detail):
@@ -37,6 +37,8 @@ from firetruck_core.parameters import EXPONENT_NAMES
 
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
+from compare.engine.rungs import Rung
+
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
 T_ENERGY = 10.0  # s: the balance holds at every instant, 10 s covers ~14 road periods
 T_CONVERGENCE = 10.0  # s: the error's rate under refinement shows within the first seconds
@@ -45,30 +47,6 @@ TIGHT = dict(rtol=1e-10, atol=1e-13)
 RMS_RTOL = 1e-6  # rung 4, the MBS accuracy the study relies on (README, the multibody model)
 SERIES_ATOL = 1e-4  # m/s^2, rung 4
 LINEAR_AMPLITUDE = 0.01  # rung 1 runs at this fraction of the road amplitude A
-
-
-@dataclass
-class Rung:
-    """One rung's outcome. `criterion` says how measured is compared with tolerance."""
-
-    name: str
-    measured: float
-    tolerance: float
-    passed: bool
-    detail: str
-    criterion: str = "<="
-    simulated_s: float = 0.0  # longest simulated time this rung used
-    wall_s: float = 0.0
-
-    def __post_init__(self):  # numpy scalars in, plain JSON-ready values out
-        self.measured, self.tolerance = float(self.measured), float(self.tolerance)
-        self.passed = bool(self.passed)
-
-    def line(self) -> str:
-        verdict = "PASS" if self.passed else "FAIL"
-        return (f"{verdict}  {self.name:<13} measured {self.measured:.3g}  tolerance "
-                f"{self.criterion} {self.tolerance:.3g}  ({self.simulated_s:g} s simulated, "
-                f"{self.wall_s:.1f} s): {self.detail}")
 
 
 @dataclass(frozen=True)
