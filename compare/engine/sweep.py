@@ -51,12 +51,9 @@ its workers cannot be killed from here (no hard wall limit).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import pickle
-import signal
 import sys
-import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -66,7 +63,7 @@ from dataclasses import dataclass, field
 
 from tqdm import tqdm
 
-from compare.engine import executors
+from compare.engine import executors, guard
 from compare.engine import models
 from compare import store
 from compare.analysis.designs import Sample
@@ -114,39 +111,12 @@ def _row(task: Task, **fields) -> dict:
     return row
 
 
-class RunTimedOut(Exception):
-    """A model of yours ran past its wall budget (its `max_wall_s`)."""
-
-
-@contextlib.contextmanager
-def _wall_limit(model):
-    """A model of yours in a process's main thread is stopped at its `max_wall_s` (SIGALRM:
-    a Python loop or a sleep is interrupted; a call deep in C code only when it returns).
-    The trucks have budgets of their own; elsewhere (a thread) nothing is set."""
-    seconds = getattr(model, "max_wall_s", None) if not isinstance(model, models.Truck) \
-        else None
-    if not seconds or threading.current_thread() is not threading.main_thread() \
-            or not hasattr(signal, "SIGALRM"):
-        yield
-        return
-
-    def expired(signum, frame):
-        raise RunTimedOut(f"the run took longer than the model's max_wall_s of {seconds:g} s")
-
-    previous = signal.signal(signal.SIGALRM, expired)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
 def run_task(task: Task) -> dict:
     """Run one task and return its results row; never raises for a failing run."""
     start = time.perf_counter()
     try:
-        with _wall_limit(task.model):
+        # the trucks have budgets of their own; a model's exit or prints are its fault
+        with guard.model_call(task.model, wall=not isinstance(task.model, models.Truck)):
             outcome = models.evaluate(task.model, task.sample.point)
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
