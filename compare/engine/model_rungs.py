@@ -1,61 +1,158 @@
-"""A verification ladder for any model or pair: the rungs that need nothing of the truck.
+"""The rungs of a pair of models that need nothing of the truck: the sample, each model's
+guarded run at every point (the evidence table), agreement and series.
 
-For `python -m compare verify --model A[,B]` with a model of yours (the trucks have their
-own five rungs, compare.engine.truck_rungs). Each rung is a `compare.engine.rungs.Rung`:
+For `python -m compare verify --model A,B` (the trucks have their own six rungs,
+compare.engine.truck_rungs; the single-model rungs are compare.engine.model_checks, the
+order rung compare.engine.order_rung). Each rung is a `compare.engine.rungs.Rung`:
 
-  agreement         B against A, the reference: at the nominal point and at a seeded Latin
-                    hypercube sample across the parameters' ranges (50-150 % of nominal);
-                    the worst relative difference and where it is
-  series            where both give a time series (`response(point) -> (t, y)`): the
-                    largest difference of the series at those points, relative to the
-                    reference's peak
-  self-convergence  a model that declares `accuracy` and `with_accuracy(a)`: the output
-                    moves by no more than its own error estimate (or the ladder's `rtol`)
-                    when the accuracy is tightened tenfold
-  determinism       the same point gives the same output, bit for bit, in a fresh process
-                    (a model importable as MODULE:NAME)
-  reference         points a user supplies (a CSV: parameter columns, `expected`,
-                    `tolerance`): closed forms and published values
+  agreement  B against A, the reference: at the nominal point and at a seeded Latin
+             hypercube sample over each parameter's bounds (50-150 % of nominal unless
+             set); relative where the reference's output is not tiny against the
+             output's scale, absolute against `atol` where it is
+  series     where both give a time series (`response(point) -> (t, y)`): the largest
+             difference of the series at those points, relative to the reference's peak
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import os
-import subprocess
-import sys
+import numbers
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
-
-from firetruck_core.files import read_text
-
-
-from compare.engine.models import Outcome, evaluate
-from compare.engine.user_models import UserModel
+from compare.analysis.designs import check_count
+from compare.analysis.problem import ArgumentError
+from compare.engine import guard
+from compare.engine.models import Outcome, Truck, checked
 from compare.engine.rungs import Rung
 
 AGREEMENT_RTOL = 1e-4  # relative: a pair that is the same system solved well agrees far better
-SELF_RTOL = 1e-6  # relative, for a model that gives no error estimate of its own
-SAMPLE_RANGE = (0.5, 1.5)  # x nominal: the sampled points' box
-MAX_REFERENCE_BYTES = 1 << 20
+SAMPLE_RANGE = (50.0, 150.0)  # percent of nominal: the sampled points' box
+MAX_POINTS = 100_000  # a sample larger than this is a typo, not a check
+# Of the reference's peak |y|. A sample-by-sample difference is far more sensitive than the
+# RMS: the quarter car's RK44 MBS at h = 1 ms is off its ODE by 5.6e-4 of the peak where a
+# damper exponent below 1 has an infinite slope at zero (its RMS by 8e-8); 2 % of the
+# sprung mass moves the series by about 3e-2.
+SERIES_RTOL = 1e-3
 
 
-def sample_points(model: UserModel, n: int, seed: int = 0) -> list[dict]:
-    """`n` points of a Latin hypercube over 50-150 % of each nominal value (a nominal 0
-    stays 0), and the nominal point first.
+# -- the model's members, read here only (the protocol's optional members) ------------------
+
+def _target(model):
+    return getattr(model, "target", model)
+
+
+def declared_outputs(model) -> tuple[str, ...]:
+    """The output names a model declares (`outputs` mapping, else `output`), maybe none.
 
     Parameters
     ----------
-    model : UserModel
+    model : UserModel, Truck or object
+
+    Returns
+    -------
+    tuple of str
+    """
+    if isinstance(model, Truck):
+        from compare.store.tables import METRIC_COLUMNS
+
+        return ("rms", *METRIC_COLUMNS)
+    target = _target(model)
+    outputs = getattr(target, "outputs", None)
+    if isinstance(outputs, Mapping) and outputs:
+        return tuple(str(k) for k in outputs)
+    single = getattr(target, "output", None)
+    return (single,) if isinstance(single, str) else ()
+
+
+def _raw(model, point: dict):
+    """What one call of the model gives (its evaluate, else its call)."""
+    if isinstance(model, Truck):
+        return model.evaluate(point)
+    target = _target(model)
+    if hasattr(target, "evaluate"):
+        return target.evaluate(dict(point))
+    return target(dict(point))
+
+
+def _named(raw, output: str | None, model) -> Outcome:
+    """The outcome of `output` from what the model returned (a mapping, an Outcome that
+    carries named outputs or metrics, or a single number)."""
+    named = raw if isinstance(raw, Mapping) else getattr(raw, "outputs", None)
+    if isinstance(model, Truck) and isinstance(raw, Outcome) and output not in (None, "rms"):
+        named = raw.metrics if raw.ok else None
+        if named is None:
+            return raw
+    if isinstance(named, Mapping) and named:
+        default = declared_outputs(model)
+        name = output or (default[0] if default else next(iter(named)))
+        if name not in named:
+            return Outcome.failed(f"the model returned no output {name!r} (it returned "
+                                  f"{', '.join(map(str, named))})")
+        base = raw if isinstance(raw, Outcome) else None
+        y = Outcome.of_value(named[name])
+        if base is not None and y.ok:
+            return checked(Outcome(y.output, base.status, base.reason, base.error_estimate,
+                                   base.steps, base.function_evaluations))
+        return y
+    if isinstance(model, Truck) or hasattr(_target(model), "evaluate") \
+            or isinstance(raw, Outcome):
+        return checked(raw, truck=isinstance(model, Truck))
+    return Outcome.of_value(raw)
+
+
+def value(model, point: dict, output: str | None = None) -> Outcome:
+    """The model's outcome at `point`, guarded (`guard.model_call`: prints to stderr, exits
+    and `max_wall_s` a failure) and checked; an exception is a failure with its reason.
+
+    Parameters
+    ----------
+    model : UserModel or Truck
+    point : dict
+        Every parameter's value.
+    output : str, optional
+        The named output (`--output`); the model's first or only one if None.
+
+    Returns
+    -------
+    Outcome
+
+    Example
+    -------
+    >>> value(UserModel.load("quarter_car.ode:model"), {...}).ok   # doctest: +SKIP
+    True
+    """
+    try:
+        with guard.model_call(model, wall=not isinstance(model, Truck)):
+            raw = _raw(model, point)
+            return _named(raw, output, model)
+    except (Exception, guard.ModelExited) as exc:  # the model's error is the rung's finding
+        return Outcome.failed(f"{type(exc).__name__}: {exc}")
+
+
+# -- the sample ---------------------------------------------------------------------------
+
+def sample_points(model, n: int, seed: int = 0, *, bounds: Mapping | None = None,
+                  fixed: tuple = (), held: Mapping | None = None) -> list[dict]:
+    """The nominal point and `n` points of a Latin hypercube over each parameter's bounds.
+
+    Parameters
+    ----------
+    model : UserModel or Truck
         Its `parameters` set the box.
     n : int
-        Points besides the nominal one.
+        Points besides the nominal one, at most MAX_POINTS.
     seed : int
         The sample's seed.
+    bounds : mapping, optional
+        name -> (low, high) in percent of nominal (default 50:150).
+    fixed : tuple of str
+        Parameters held at nominal.
+    held : mapping, optional
+        name -> value held at every point, the nominal one too (`--set`).
 
     Returns
     -------
@@ -69,90 +166,276 @@ def sample_points(model: UserModel, n: int, seed: int = 0) -> list[dict]:
     """
     from scipy.stats import qmc
 
-    nominal = dict(model.parameters)
+    n = check_count("points", n, 0, MAX_POINTS)
+    held = dict(held or {})
+    bounds = dict(bounds or {})
+    names = list(model.parameters)
+    for name in [*bounds, *fixed, *held]:
+        if name not in names:
+            raise ArgumentError("bounds" if name in bounds else "fix" if name in fixed
+                                else "set", f"unknown parameter {name!r} of model "
+                                f"{model.name!r}; its parameters: {', '.join(names)}")
+    for name, (low, high) in bounds.items():
+        if not (math.isfinite(low) and math.isfinite(high) and 0 <= low < high):
+            raise ArgumentError("bounds", f"{name}={low:g}:{high:g} needs 0 <= LOW < HIGH "
+                                "(percent of nominal)")
+    nominal = {p: held.get(p, v) for p, v in model.parameters.items()}
+    varied = [p for p in names if p not in fixed and p not in held]
     points = [nominal]
-    if n > 0:
-        unit = qmc.LatinHypercube(d=len(nominal), seed=seed).random(n)
-        low, high = SAMPLE_RANGE
+    if n > 0 and varied:
+        unit = qmc.LatinHypercube(d=len(varied), seed=seed).random(n)
         for row in unit:
-            points.append({p: v * (low + (high - low) * u) for (p, v), u in
-                           zip(nominal.items(), row)})
+            point = dict(nominal)
+            for p, u in zip(varied, row):
+                low, high = bounds.get(p, SAMPLE_RANGE)
+                point[p] = nominal[p] * (low + (high - low) * u) / 100
+            points.append(point)
     return points
 
 
-def value(model: UserModel, point: dict) -> Outcome:
-    """The model's outcome, checked (`models.evaluate`); an exception is a failure."""
-    try:
-        return evaluate(model, point)
-    except Exception as exc:  # the model's own error is the rung's finding, not a crash
-        return Outcome.failed(f"{type(exc).__name__}: {exc}")
+def describe(point: dict, nominal: dict) -> str:
+    """A point as the changes from `nominal` ("the nominal point" if none).
 
+    Parameters
+    ----------
+    point, nominal : dict
 
-def _describe(point: dict, nominal: dict) -> str:
-    changed = {p: v for p, v in point.items() if v != nominal[p]}
+    Returns
+    -------
+    str
+    """
+    changed = {p: v for p, v in point.items() if v != nominal.get(p)}
     return "the nominal point" if not changed else ", ".join(
         f"{p} = {v:.6g}" for p, v in changed.items())
 
 
-def rung_agreement(reference: UserModel, other: UserModel, points: list[dict],
-                   rtol: float = AGREEMENT_RTOL) -> Rung:
-    """`other` against `reference` at `points`: the largest relative difference."""
+# -- the evidence: every model at every point ---------------------------------------------
+
+@dataclass
+class Evidence:
+    """Every model's outcome at every sampled point, and each pair's difference there.
+
+    Attributes
+    ----------
+    points : list of dict
+        The sampled points, the nominal one first.
+    outcomes : dict
+        model name -> list of Outcome, one per point.
+    differences : dict
+        other model's name -> list of (difference, basis, threshold) per point (NaN where a
+        run failed); basis "relative" or "absolute".
+    """
+
+    points: list
+    outcomes: dict
+    differences: dict = field(default_factory=dict)
+
+    def rows(self) -> list[dict]:
+        """The per-point table (`verify --json` `points`, `verify --csv`): one flat row per
+        point, parameters by name, then `output:MODEL`, `difference:MODEL`,
+        `basis:MODEL`, `threshold:MODEL` (the last three for each model after the first),
+        `reason:MODEL` where a run failed.
+
+        Returns
+        -------
+        list of dict
+        """
+        rows = []
+        for i, point in enumerate(self.points):
+            row = {"point": i, **point}
+            for name, outs in self.outcomes.items():
+                row[f"output:{name}"] = outs[i].output if outs[i].ok else None
+            for name, diffs in self.differences.items():
+                d, basis, threshold = diffs[i]
+                row[f"difference:{name}"] = None if math.isnan(d) else d
+                row[f"basis:{name}"] = basis
+                row[f"threshold:{name}"] = threshold
+            for name, outs in self.outcomes.items():
+                if not outs[i].ok:
+                    row[f"reason:{name}"] = outs[i].reason
+            rows.append(row)
+        return rows
+
+
+def gather(models: list, points: list[dict], output: str | None = None) -> Evidence:
+    """Each model's guarded run at each point.
+
+    Parameters
+    ----------
+    models : list
+        The reference first.
+    points : list of dict
+    output : str, optional
+        The named output.
+
+    Returns
+    -------
+    Evidence
+    """
+    return Evidence(points, {m.name: [value(m, p, output) for p in points] for m in models})
+
+
+def default_atol(evidence: Evidence, rtol: float) -> float:
+    """The absolute tolerance where a reference output is tiny: `rtol` x the output's scale
+    (the largest |output| of any model at any point); 0 when every output is 0.
+
+    Parameters
+    ----------
+    evidence : Evidence
+    rtol : float
+
+    Returns
+    -------
+    float
+    """
+    values = [abs(o.output) for outs in evidence.outcomes.values() for o in outs if o.ok]
+    return rtol * max(values, default=0.0)
+
+
+def rung_agreement(reference, other, evidence: Evidence, rtol: float = AGREEMENT_RTOL,
+                   atol: float | None = None) -> Rung:
+    """`other` against `reference` at every point: |difference| <= max(rtol |reference|,
+    atol), judged relatively where rtol |reference| >= atol and absolutely elsewhere (a
+    reference output of zero or tiny against the output's scale).
+
+    Parameters
+    ----------
+    reference, other : model
+    evidence : Evidence
+        Both models' outcomes (`gather`); this rung adds `other`'s differences to it.
+    rtol : float
+    atol : float, optional
+        Default `default_atol`.
+
+    Returns
+    -------
+    Rung
+        measured and tolerance of the worst point, in its basis.
+    """
     start = time.perf_counter()
-    worst, where, failed = -1.0, None, []
-    for point in points:
-        a, b = value(reference, point), value(other, point)
+    atol = default_atol(evidence, rtol) if atol is None else atol
+    a_out, b_out = evidence.outcomes[reference.name], evidence.outcomes[other.name]
+    diffs, failed, worst = [], [], None
+    for i, (a, b) in enumerate(zip(a_out, b_out)):
         if not (a.ok and b.ok):
-            failed.append((point, a.reason if not a.ok else b.reason))
+            failed.append((i, a.reason if not a.ok else b.reason))
+            diffs.append((math.nan, "", math.nan))
             continue
-        d = abs(b.output - a.output) / abs(a.output) if a.output else abs(b.output)
-        if d > worst:
-            worst, where = d, point
-    nominal = reference.parameters
+        gap = abs(b.output - a.output)
+        relative = rtol * abs(a.output) >= atol and a.output != 0
+        entry = (gap / abs(a.output), "relative", rtol) if relative else (gap, "absolute", atol)
+        diffs.append(entry)
+        score = entry[0] / entry[2] if entry[2] > 0 else (math.inf if entry[0] > 0 else 0.0)
+        if worst is None or score > worst[0]:
+            worst = (score, i, entry)
+    evidence.differences[other.name] = diffs
+    nominal = evidence.points[0]
     if failed:
-        point, reason = failed[0]
+        i, reason = failed[0]
         return Rung("agreement", math.nan, rtol, False,
-                    f"{len(failed)} of {len(points)} points failed; first at "
-                    f"{_describe(point, nominal)}: {reason}", wall_s=time.perf_counter() - start)
-    return Rung("agreement", worst, rtol, worst <= rtol,
-                f"{other.name} against {reference.name} at {len(points)} points (nominal and "
-                f"a Latin hypercube over 50-150 %); worst at {_describe(where, nominal)}",
-                wall_s=time.perf_counter() - start)
+                    f"{len(failed)} of {len(diffs)} points failed; first at "
+                    f"{describe(evidence.points[i], nominal)}: {reason}",
+                    wall_s=time.perf_counter() - start)
+    _, i, (measured, basis, tolerance) = worst
+    absolute = sum(d[1] == "absolute" for d in diffs)
+    how = (f"judged relatively (rtol {rtol:g})" if not absolute else
+           f"judged absolutely against atol {atol:.3g} at {absolute} point(s) where the "
+           f"reference's output is below atol/rtol, relatively (rtol {rtol:g}) elsewhere")
+    return Rung("agreement", measured, tolerance, measured <= tolerance,
+                f"{other.name} against {reference.name} at {len(diffs)} points (nominal and "
+                f"a Latin hypercube); {how}; worst ({basis}) at "
+                f"{describe(evidence.points[i], nominal)}", wall_s=time.perf_counter() - start)
 
 
-# Of the reference's peak |y|. A sample-by-sample difference is far more sensitive than the
-# RMS: the quarter car's RK44 MBS at h = 1 ms is off its ODE by 5.6e-4 of the peak where a
-# damper exponent below 1 has an infinite slope at zero (its RMS by 8e-8); 2 % of the
-# sprung mass moves the series by about 3e-2.
-SERIES_RTOL = 1e-3
+def worst_point(evidence: Evidence) -> int:
+    """The index of the point with the largest difference over its threshold (0 if none).
+
+    Parameters
+    ----------
+    evidence : Evidence
+
+    Returns
+    -------
+    int
+    """
+    best, where = -1.0, 0
+    for diffs in evidence.differences.values():
+        for i, (d, _, threshold) in enumerate(diffs):
+            score = d / threshold if threshold and threshold > 0 else d
+            if not math.isnan(score) and score > best:
+                best, where = score, i
+    return where
 
 
-def _series(model: UserModel, point: dict):
-    """The model's time series at `point` ((t, y) from its `response`), or None."""
-    response = getattr(model.target, "response", None)
-    if response is None:
-        return None
+# -- series --------------------------------------------------------------------------------
+
+def declares_series(model) -> bool:
+    """Whether the model declares `response(point) -> (t, y)`.
+
+    Parameters
+    ----------
+    model : UserModel or object
+
+    Returns
+    -------
+    bool
+    """
+    return callable(getattr(_target(model), "response", None))
+
+
+def series(model, point: dict):
+    """The model's time series at `point`: ((t, y), "") or (None, the reason it has none).
+
+    Parameters
+    ----------
+    model : UserModel
+    point : dict
+
+    Returns
+    -------
+    tuple
+    """
     try:
-        t, y = response(dict(point))
-        return np.asarray(t, dtype=float), np.asarray(y, dtype=float)
-    except Exception:  # a failed run: the agreement rung reports it
-        return None
+        with guard.model_call(model):
+            t, y = _target(model).response(dict(point))
+        t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    except (Exception, guard.ModelExited) as exc:
+        return None, f"{model.name}'s response raised or returned no (t, y): " \
+                     f"{type(exc).__name__}: {exc}"
+    if t.ndim != 1 or t.shape != y.shape or t.size < 2:
+        return None, (f"{model.name}'s response gave shapes {t.shape} and {y.shape}, not two "
+                      "equal 1-D arrays of two or more samples")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+        bad = int(np.sum(~np.isfinite(y)) + np.sum(~np.isfinite(t)))
+        return None, f"{model.name}'s series has {bad} non-finite (NaN or infinite) samples"
+    return (t, y), ""
 
 
-def rung_series(reference: UserModel, other: UserModel, points: list[dict],
-                rtol: float = SERIES_RTOL) -> Rung | None:
-    """Where both models give a time series (`response(point) -> (t, y)`): the largest
-    difference of the two series at any sample, over `points`, relative to the reference's
-    peak |y|; None if either gives none."""
-    if _series(reference, points[0]) is None or _series(other, points[0]) is None:
-        return None
+def rung_series(reference, other, points: list[dict], rtol: float = SERIES_RTOL) -> Rung:
+    """Where either model declares a series (`declares_series`): the largest difference of
+    the two series at any sample, over `points`, relative to the reference's peak |y|.
+    A series that cannot be had, or is not finite, fails the rung with its reason.
+
+    Parameters
+    ----------
+    reference, other : model
+    points : list of dict
+    rtol : float
+
+    Returns
+    -------
+    Rung
+    """
     start = time.perf_counter()
     worst, where = -1.0, None
     for point in points:
-        a, b = _series(reference, point), _series(other, point)
-        if a is None or b is None or a[0].shape != b[0].shape or not np.allclose(a[0], b[0]):
-            return Rung("series", math.nan, rtol, False,
-                        f"at {_describe(point, reference.parameters)}: a run failed or the two "
-                        "series are not on the same time grid",
+        where_now = describe(point, points[0])
+        (a, why_a), (b, why_b) = series(reference, point), series(other, point)
+        problem = why_a or why_b
+        if not problem and (a[0].shape != b[0].shape or not np.allclose(a[0], b[0])):
+            problem = "the two series are not on the same time grid"
+        if problem:
+            return Rung("series", math.nan, rtol, False, f"at {where_now}: {problem}",
                         wall_s=time.perf_counter() - start)
         peak = float(np.max(np.abs(a[1]))) or 1.0
         d = float(np.max(np.abs(b[1] - a[1]))) / peak
@@ -161,174 +444,9 @@ def rung_series(reference: UserModel, other: UserModel, points: list[dict],
     return Rung("series", worst, rtol, worst <= rtol,
                 f"{other.name} against {reference.name}: largest |difference| of the series "
                 f"over the reference's peak, at {len(points)} points; worst at "
-                f"{_describe(where, reference.parameters)}", wall_s=time.perf_counter() - start)
+                f"{describe(where, points[0])}", wall_s=time.perf_counter() - start)
 
 
-def rung_self_convergence(model: UserModel, rtol: float = SELF_RTOL) -> Rung | None:
-    """The output at nominal with the accuracy tightened tenfold; None if the model declares
-    no accuracy setting."""
-    target = model.target
-    if getattr(target, "accuracy", None) is None or not hasattr(target, "with_accuracy"):
-        return None
-    start = time.perf_counter()
-    point = dict(model.parameters)
-    base = value(model, point)
-    tighter = UserModel.wrap(target.with_accuracy(target.accuracy / 10), name=model.name)
-    fine = value(tighter, point)
-    if not (base.ok and fine.ok):
-        return Rung("self-convergence", math.nan, rtol, False,
-                    f"a run failed: {base.reason or fine.reason}",
-                    wall_s=time.perf_counter() - start)
-    moved = abs(fine.output - base.output) / abs(fine.output) if fine.output else abs(base.output)
-    tolerance = base.error_estimate if base.error_estimate is not None else rtol
-    source = "its own error estimate" if base.error_estimate is not None else "the ladder's rtol"
-    return Rung("self-convergence", moved, tolerance, moved <= tolerance,
-                f"{model.name}: accuracy {target.accuracy:g} -> {target.accuracy / 10:g} moves "
-                f"the output by this much (relative), against {source}",
-                wall_s=time.perf_counter() - start)
-
-
-DETERMINISM = """
-import json, sys
-from compare.engine.models import evaluate
-from compare.engine.user_models import UserModel
-model = UserModel.load(sys.argv[1])
-outcome = evaluate(model, json.loads(sys.argv[2]))
-print(json.dumps({"ok": outcome.ok, "output": repr(outcome.output), "reason": outcome.reason}))
-"""
-
-
-def rung_determinism(model: UserModel) -> Rung | None:
-    """The nominal output here and in a fresh process, compared bit for bit; None for a model
-    that is not importable by MODULE:NAME (a fresh process cannot find it)."""
-    if model.ref is None:
-        return None
-    start = time.perf_counter()
-    point = dict(model.parameters)
-    here = value(model, point)
-    # a fresh interpreter that finds modules where this one does (a script's directory, a
-    # test folder), so that it imports the same model
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-    proc = subprocess.run([sys.executable, "-c", DETERMINISM, model.ref, json.dumps(point)],
-                          capture_output=True, text=True, timeout=600, env=env)
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        return Rung("determinism", math.nan, 0.0, False, f"the fresh process failed: {last}",
-                    criterion="==", wall_s=time.perf_counter() - start)
-    there = json.loads(proc.stdout.strip().splitlines()[-1])
-    same = here.ok and there["ok"] and there["output"] == repr(here.output)
-    differ = 0.0 if same else (abs(float(there["output"]) - here.output)
-                               if here.ok and there["ok"] else math.nan)
-    return Rung("determinism", differ, 0.0, same,
-                f"{model.name} at nominal: {here.output!r} here, {there['output']} in a fresh "
-                "process", criterion="==", wall_s=time.perf_counter() - start)
-
-
-def read_reference(path: str, model: UserModel) -> list[dict]:
-    """The reference points of a CSV: columns of the model's parameters (others stay
-    nominal), `expected` and `tolerance` (absolute, on the output); ValueError naming the
-    file and line otherwise."""
-    try:
-        text = read_text(path, MAX_REFERENCE_BYTES)
-    except ValueError as exc:
-        raise ValueError(f"reference file: {exc}") from None
-    rows = list(csv.DictReader(text.splitlines()))
-    header = list(rows[0]) if rows else []
-    missing = [c for c in ("expected", "tolerance") if c not in header]
-    if not rows or missing:
-        raise ValueError(f"reference file {path!r}: needs a header with the columns "
-                         "expected, tolerance and parameter names, and one row per point")
-    unknown = [c for c in header if c not in ("expected", "tolerance")
-               and c not in model.parameters]
-    if unknown:
-        raise ValueError(f"reference file {path!r}: column {unknown[0]!r} is not a parameter "
-                         f"of model {model.name!r} ({', '.join(model.parameters)})")
-    out = []
-    for line, row in enumerate(rows, start=2):
-        try:
-            values = {k: float(v) for k, v in row.items()}
-        except (TypeError, ValueError):
-            raise ValueError(f"reference file {path!r}, line {line}: every cell must be a "
-                             "number") from None
-        if not all(math.isfinite(v) for v in values.values()) or values["tolerance"] < 0:
-            raise ValueError(f"reference file {path!r}, line {line}: numbers must be finite "
-                             "and the tolerance >= 0")
-        point = {**model.parameters, **{k: v for k, v in values.items()
-                                        if k not in ("expected", "tolerance")}}
-        out.append({"point": point, "expected": values["expected"],
-                    "tolerance": values["tolerance"], "line": line})
-    return out
-
-
-def rung_reference(model: UserModel, references: list[dict]) -> Rung:
-    """The model at each reference point against the expected value: the largest excess of
-    |output - expected| over its tolerance (<= 0 passes)."""
-    start = time.perf_counter()
-    worst, detail = -math.inf, ""
-    for ref in references:
-        outcome = value(model, ref["point"])
-        if not outcome.ok:
-            return Rung("reference", math.nan, 0.0, False,
-                        f"line {ref['line']}: the run failed: {outcome.reason}",
-                        wall_s=time.perf_counter() - start)
-        excess = abs(outcome.output - ref["expected"]) - ref["tolerance"]
-        if excess > worst:
-            worst = excess
-            detail = (f"worst at line {ref['line']}: {outcome.output:.9g} against "
-                      f"{ref['expected']:.9g} +- {ref['tolerance']:g}")
-    return Rung("reference", worst, 0.0, worst <= 0, f"{model.name}, {len(references)} "
-                f"points; {detail}", wall_s=time.perf_counter() - start)
-
-
-def run_ladder(models: list[UserModel], *, points: int = 8, seed: int = 0,
-               reference: str | None = None, agreement_rtol: float = AGREEMENT_RTOL
-               ) -> list[Rung]:
-    """The rungs that apply to `models` (one model, or a reference and the others).
-
-    Parameters
-    ----------
-    models : list of UserModel
-        The reference first.
-    points : int
-        Sampled points of the agreement rung besides the nominal one.
-    seed : int
-        Seed of the sample.
-    reference : str, optional
-        A CSV of reference points (for every model).
-    agreement_rtol : float
-        The agreement rung's tolerance (relative).
-
-    Returns
-    -------
-    list of verify.Rung
-        Each rung's name says its model where there are several.
-
-    Example
-    -------
-    >>> rungs = run_ladder([UserModel.load("quarter_car.ode:model"),
-    ...                     UserModel.load("quarter_car.mbs:model")])   # doctest: +SKIP
-    """
-    rungs = []
-    if len(models) > 1:
-        sample = sample_points(models[0], points, seed)
-        for m in models[1:]:
-            rungs.append(rung_agreement(models[0], m, sample, agreement_rtol))
-            series = rung_series(models[0], m, sample)
-            if series is not None:
-                rungs.append(series)
-    references = {m.name: read_reference(reference, m) for m in models} if reference else {}
-    for m in models:
-        for rung in (rung_self_convergence(m), rung_determinism(m)):
-            if rung is not None:
-                rungs.append(rung)
-        if reference:
-            rungs.append(rung_reference(m, references[m.name]))
-    return rungs
-
-
-def to_json(models: list[UserModel], rungs: list[Rung], wall_s: float) -> dict:
-    """The ladder as `verify --json` prints it for models of yours."""
-    from firetruck_core.jsonio import jsonable, null_nonfinite
-
-    return {"models": [m.name for m in models], "passed": all(r.passed for r in rungs),
-            "wall_s": wall_s, "rungs": [jsonable(r, null_nonfinite) for r in rungs]}
+def finite_number(x) -> bool:
+    """Whether `x` is a finite real number (not a bool)."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)

@@ -1,5 +1,5 @@
 """What every rung of the verification ladder is: a `Rung` record (name, measured, tolerance,
-passed, detail), whether it is one of a truck's five rungs (compare.engine.truck_rungs), of
+passed, detail), whether it is one of a truck's six rungs (compare.engine.truck_rungs), of
 any model or pair (compare.engine.model_rungs) or the order rung (compare.engine.order_rung).
 """
 

@@ -1,6 +1,6 @@
-"""The trucks' five rungs on one truck and parameter point (`python -m compare verify --model analytic|mbs`).
+"""The trucks' six rungs on one truck and parameter point (`python -m compare verify --model analytic|mbs`).
 
-Five rungs, each a plain function of (model, params) returning a `Rung` record
+Six rungs, each a plain function of (model, params) returning a `Rung` record
 (name, measured, tolerance, passed, detail):
 
   1 linear limit    all six exponents 1 against the closed form (analytic_model.linear):
@@ -12,6 +12,8 @@ Five rungs, each a plain function of (model, params) returning a `Rung` record
                     kinematics solved tightly: RMS and the whole x_m'' series
   5 small angle     the model (exact) against the tight small-angle analytic model: the
                     difference must be of the order phi_max**2 / 2 that the physics predicts
+  6 order           the observed order of the RMS under rung 3's refinement (three levels:
+                    Richardson value, GCI), against the order the force laws allow
 
 The model under test is a `Model` record (its simulate callable and how to make its
 settings), so a test can hand in a deliberately broken variant. The reference the rungs
@@ -37,6 +39,7 @@ from firetruck_core.parameters import EXPONENT_NAMES
 
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
+from compare.analysis.order import observed_order
 from compare.engine.rungs import Rung
 
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
@@ -343,11 +346,47 @@ def rung_small_angle(model: Model, params: ParameterSet) -> Rung:
                 criterion="order of", simulated_s=T_STUDY, wall_s=time.perf_counter() - start)
 
 
-RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle)
+FORMAL_ORDER = {"step_size": 4.0}  # RK44, the MBS's fixed-step integrator
+
+
+def rung_order(model: Model, params: ParameterSet) -> Rung:
+    """6: the observed order of the RMS under the refinement of rung 3 (Roache/Celik: three
+    levels, Richardson value, GCI): the MBS's step-size order against the order the force
+    laws allow, the analytic model's rate against the tolerance (reported)."""
+    start = time.perf_counter()
+    plan = model.refinement(params)
+    runs = [model.simulate(params, model.settings(T_CONVERGENCE, **o)) for o in plan.levels]
+    for r in runs:
+        if not r.ok:
+            return failed_rung("order", r, T_CONVERGENCE, start)
+    e = observed_order(*(r.rms for r in runs), ratio=plan.ratio)
+    formal = FORMAL_ORDER.get(plan.knob)
+    gci_ok = bool(e.monotone and e.gci <= RMS_RTOL)
+    if plan.knob == "rtol":
+        # A rate against a tolerance is no formal order (DOP853 holds the error per step
+        # near rtol; the RMS's rate measured 0.3-0.9 over rtol 1e-3..1e-10): reported, and
+        # the rung asks for monotone convergence and a GCI within rung 4's accuracy.
+        passed, measured, tolerance, criterion = gci_ok, e.gci, RMS_RTOL, "GCI <="
+        against = ("the observed rate against the tolerance (error ~ rtol^rate), reported, "
+                   "not judged: DOP853 controls the error per step, not a step size")
+    else:
+        passed = gci_ok and e.order >= plan.min_order
+        measured, tolerance, criterion = e.order, plan.min_order, ">="
+        against = (f"formal order {formal:g} (RK44) for smooth force laws; {plan.why}")
+    knob = ", ".join(f"{o[plan.knob]:g}" for o in plan.levels)
+    return Rung("order", measured, tolerance, passed,
+                f"RMS of x_m'' over {T_CONVERGENCE:g} s at {plan.knob} {knob} (ratio "
+                f"{plan.ratio:g}): {e.describe()}; the GCI must be <= {RMS_RTOL:g} (rung 4's "
+                f"accuracy); {against}", criterion=criterion, simulated_s=T_CONVERGENCE,
+                wall_s=time.perf_counter() - start)
+
+
+RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle,
+         rung_order)
 
 
 def run_ladder(model: Model, params: ParameterSet) -> list[Rung]:
-    """All five rungs on one model and parameter point, in order.
+    """All six rungs on one model and parameter point, in order.
 
     A rung whose model raises fails with the exception as its detail (a broken variant
     is a result, not a crash). Raises ValueError when there is no road (A = 0): every
