@@ -13,7 +13,7 @@ from compare import cli
 from compare.engine import truck_rungs
 from mbs_model.truck import Truck
 
-RUNG_NAMES = ["linear limit", "energy", "convergence", "agreement", "small angle"]
+RUNG_NAMES = ["linear limit", "energy", "convergence", "agreement", "small angle", "order"]
 
 
 def failing(rungs):
@@ -42,7 +42,7 @@ def test_cli_json_on_the_mbs_model_end_to_end():
 def test_cli_text_output_and_bad_input(capsys):
     assert cli.main(["verify", "--model", "analytic", "--set", "v=60"]) == 0
     out = capsys.readouterr().out
-    assert out.count("PASS") == 5 and "5 of 5 rungs pass" in out and "simulated" in out
+    assert out.count("PASS") == 6 and "6 of 6 rungs pass" in out and "simulated" in out
     assert cli.main(["verify", "--set", "k_rs=-1"]) == 2
     assert "k_rs" in capsys.readouterr().err
     assert cli.main(["verify", "--model", "fem"]) == 2
@@ -91,7 +91,8 @@ def test_flipped_marker_in_the_mbs_fails_through_the_cli(monkeypatch, capsys):
     failed_names = {r["name"] for r in record["rungs"] if not r["passed"]}
     # wrong geometry: the closed form, the energy flows and the reference all disagree;
     # the solver still converges (the numerics are fine, the model is wrong)
-    assert failed_names == {"linear limit", "energy", "agreement", "small angle"}
+    # (the order rung judges the broken model's own convergence, not its physics)
+    assert failed_names - {"order"} == {"linear limit", "energy", "agreement", "small angle"}
     assert record["passed"] is False
     # and the shared Exudyn system is intact afterwards
     assert truck_rungs.rung_agreement(truck_rungs.mbs(), nominal()).passed

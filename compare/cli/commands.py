@@ -216,18 +216,50 @@ def report_against(args) -> int:
 def cmd_verify(args) -> int:
     specs = model_list(args.model)
     trucks = all(isinstance(m, str) and m in api.LADDER_MODELS for m in specs)
-    if trucks and args.reference is None:
+    sample = dict(points=args.points, seed=args.seed, tol=opt.tolerances(args.tol),
+                  atol=args.atol, fixed=opt.names(args.fix) if args.fix else (),
+                  bounds=opt.percent_bounds(args.bounds), output=args.output)
+    if trucks:
+        for option in ("csv", "plots"):
+            if getattr(args, option):
+                raise UsageError(f"--{option}: the per-point evidence is for models of yours; "
+                                 "the trucks' ladder runs at one point")
         params = opt.base_parameters(args.params_file, args.assignments)
-        result = usage(api.ladder, args.model, params)
+        result = usage(api.ladder, args.model, params, reference=args.reference, **sample)
     else:
-        if args.assignments or args.params_file:
-            raise UsageError("--set and --param-file are the trucks' point; a model of yours "
-                             "is verified at its nominal point and a sample around it")
+        if args.params_file:
+            raise UsageError("--param-file is a truck parameter set; hold a parameter of a "
+                             "model of yours with --set NAME=VALUE")
         result = usage(api.ladder, args.model, reference=args.reference,
-                        points=args.points, seed=args.seed)
+                       held=opt.user_changes(args.assignments), **sample)
+    written = _verify_files(args, result)
     if args.json:
         print(json.dumps(result.to_json(), allow_nan=False))
-        return EXIT_OK if result.passed else EXIT_FAILED
+    else:
+        _print_ladder(result)
+        for path in written or ():
+            print(f"wrote {path}")
+    if written is None:
+        return EXIT_STORE_WRITE
+    return EXIT_OK if result.passed else EXIT_FAILED
+
+
+def _verify_files(args, result) -> list:
+    """verify --csv and --plots: the per-point table and the figures; a file that cannot be
+    written is an error (exit 3) after the ladder's result is printed."""
+    written = []
+    try:
+        if args.csv is not None:
+            written.append(api.write_ladder_csv(result, opt.directory(args.csv, "--csv")))
+        if args.plots is not None:
+            written += api.write_ladder_plots(result, _output_directory(args.plots, "--plots"))
+    except api.WriteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None
+    return written
+
+
+def _print_ladder(result) -> None:
     if result.params is not None:
         model = result.model
         print(f"verification ladder: model {model.name} ({model.kinematics} kinematics), "
@@ -235,13 +267,15 @@ def cmd_verify(args) -> int:
     else:
         print(f"verification ladder: {', '.join(m.name for m in result.models)}"
               + (" (the first is the reference)" if len(result.models) > 1 else ""))
+        tols = ", ".join(f"{k} {'default' if v is None else format(v, 'g')}"
+                         for k, v in result.tolerances.items())
+        print(f"tolerances: {tols}")
     for i, r in enumerate(result.rungs, 1):
         print(f"{i} {r.line()}")
     print(f"{sum(r.passed for r in result.rungs)} of {len(result.rungs)} rungs pass in "
           f"{result.wall_s:.1f} s"
-          + (f" (rungs 1-3 use shortened records, 4-5 the full {api.T_STUDY:g} s)"
+          + (f" (rungs 1-3 and 6 use shortened records, 4-5 the full {api.T_STUDY:g} s)"
              if result.params is not None else ""))
-    return EXIT_OK if result.passed else EXIT_FAILED
 
 
 def cmd_modes(args) -> int:

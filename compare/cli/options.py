@@ -247,3 +247,30 @@ def groups(text: str | None):
         return api.parse_groups(text)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+
+
+def tolerances(texts: list[str]) -> dict[str, float]:
+    """--tol RUNG=VALUE (repeatable) -> {rung: value}; the API checks rung names and ranges."""
+    out = {}
+    for text in texts:
+        rung, sep, value = text.partition("=")
+        rung = rung.strip()
+        try:
+            if not sep or not rung:
+                raise ValueError
+            out[rung] = float(value)
+        except ValueError:
+            raise UsageError(f"--tol {text!r}: expected RUNG=VALUE, e.g. agreement=1e-3") \
+                from None
+    return out
+
+
+def percent_bounds(texts: list[str]) -> dict[str, tuple[float, float]]:
+    """verify's --bounds NAME=LO:HI (percent of nominal) -> {name: (lo, hi)}."""
+    from compare import api
+
+    try:
+        return api.parse_bounds(texts)
+    except ValueError as exc:
+        raise UsageError(str(exc).replace("e.g. k_rs=2e5:6e5", "e.g. k_s=80:120 (percent of "
+                                          "nominal)")) from None

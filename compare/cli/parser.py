@@ -244,15 +244,39 @@ def _report(sub) -> None:
 def _verify(sub) -> None:
     p = sub.add_parser("verify", help="the verification ladder on a model or a pair")
     p.add_argument("--model", default="mbs", metavar="analytic|mbs|both|MODULE:NAME[,...]",
-                   help="a truck (its five rungs; default mbs), or models of yours, the first "
-                        "the reference (agreement, self-convergence, determinism, reference "
-                        "points)")
+                   help="a truck (its six rungs; default mbs), or models of yours, the first "
+                        "the reference (agreement, series, self-convergence, determinism, "
+                        "order, reference points)")
     p.add_argument("--reference", metavar="FILE.csv",
-                   help="reference points for a model of yours: parameter columns, expected, "
-                        "tolerance (absolute)")
-    p.add_argument("--points", type=int, default=8, metavar="N",
-                   help="agreement at the nominal point and N sampled points (default 8)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sampled points")
+                   help="reference points: parameter columns, expected, tolerance (absolute); "
+                        "for a truck, a rung beside its six")
+    p.add_argument("--points", type=int, default=None, metavar="N",
+                   help="models of yours: agreement at the nominal point and N sampled points "
+                        "(default 8)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="models of yours: seed of the sampled points (default 0)")
+    p.add_argument("--tol", action="append", default=[], metavar="RUNG=VALUE",
+                   help="a rung's tolerance: agreement (relative, default 1e-4), series (of "
+                        "the peak, 1e-3), self-convergence (default the run's error "
+                        "estimate), order (|observed - formal|, 0.5), gci (default the "
+                        "model's accuracy, else the agreement's), reference (absolute, for "
+                        "rows without their own); repeatable")
+    p.add_argument("--atol", type=float, default=None, metavar="X",
+                   help="agreement where the reference's output is tiny: absolute tolerance "
+                        "(default the agreement tolerance x the output's scale)")
+    p.add_argument("--fix", metavar="NAME[,NAME]",
+                   help="models of yours: parameters held at nominal in the sample")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
+                   help="models of yours: a parameter's sampled range in percent of nominal "
+                        "(default 50:150); repeatable")
+    p.add_argument("--output", default=None, metavar="NAME",
+                   help="the output to verify (one the models declare; default their first)")
+    p.add_argument("--csv", metavar="FILE.csv",
+                   help="models of yours: write the per-point table (each point, each "
+                        "model's output, the difference and its threshold)")
+    p.add_argument("--plots", metavar="DIR",
+                   help="models of yours: write the worst point's series and the per-point "
+                        "differences against their thresholds (PNG)")
     add_parameter_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -37,6 +37,10 @@ MAX_POINTS = 100_000  # a sample larger than this is a typo, not a check
 # damper exponent below 1 has an infinite slope at zero (its RMS by 8e-8); 2 % of the
 # sprung mass moves the series by about 3e-2.
 SERIES_RTOL = 1e-3
+# Where the reference's output is below this fraction of the output's scale (the largest
+# |output| at any point), a relative difference says nothing (0 against 5e-5 is "infinite",
+# 1e-12 against 2e-12 is 1): judged absolutely, against rtol x this fraction x the scale.
+TINY = 1e-3
 
 
 # -- the model's members, read here only (the protocol's optional members) ------------------
@@ -276,8 +280,8 @@ def gather(models: list, points: list[dict], output: str | None = None) -> Evide
 
 
 def default_atol(evidence: Evidence, rtol: float) -> float:
-    """The absolute tolerance where a reference output is tiny: `rtol` x the output's scale
-    (the largest |output| of any model at any point); 0 when every output is 0.
+    """The absolute tolerance where a reference output is tiny: `rtol` x TINY x the output's
+    scale (the largest |output| of any model at any point); 0 when every output is 0.
 
     Parameters
     ----------
@@ -289,7 +293,7 @@ def default_atol(evidence: Evidence, rtol: float) -> float:
     float
     """
     values = [abs(o.output) for outs in evidence.outcomes.values() for o in outs if o.ok]
-    return rtol * max(values, default=0.0)
+    return rtol * TINY * max(values, default=0.0)
 
 
 def rung_agreement(reference, other, evidence: Evidence, rtol: float = AGREEMENT_RTOL,

@@ -346,7 +346,8 @@ def rung_small_angle(model: Model, params: ParameterSet) -> Rung:
                 criterion="order of", simulated_s=T_STUDY, wall_s=time.perf_counter() - start)
 
 
-FORMAL_ORDER = {"step_size": 4.0}  # RK44, the MBS's fixed-step integrator
+FORMAL_ORDER = 4.0  # RK44, the MBS's fixed-step integrator
+ORDER_TOL = 0.5  # as the order rung of any model (compare.engine.order_rung)
 
 
 def rung_order(model: Model, params: ParameterSet) -> Rung:
@@ -360,25 +361,34 @@ def rung_order(model: Model, params: ParameterSet) -> Rung:
         if not r.ok:
             return failed_rung("order", r, T_CONVERGENCE, start)
     e = observed_order(*(r.rms for r in runs), ratio=plan.ratio)
-    formal = FORMAL_ORDER.get(plan.knob)
-    gci_ok = bool(e.monotone and e.gci <= RMS_RTOL)
+    smooth = all(params[n] == 1 for n in EXPONENT_NAMES)
+    spread = max(abs(f - e.values[-1]) for f in e.values) / abs(e.values[-1])
+    if e.monotone:
+        judged = e.gci <= RMS_RTOL
+    else:  # no order to judge: the three runs must agree to the accuracy all the same
+        judged = spread <= RMS_RTOL
     if plan.knob == "rtol":
         # A rate against a tolerance is no formal order (DOP853 holds the error per step
-        # near rtol; the RMS's rate measured 0.3-0.9 over rtol 1e-3..1e-10): reported, and
-        # the rung asks for monotone convergence and a GCI within rung 4's accuracy.
-        passed, measured, tolerance, criterion = gci_ok, e.gci, RMS_RTOL, "GCI <="
+        # near rtol; the RMS's rate measured 0.3-0.9 over rtol 1e-3..1e-10): reported.
+        measured, tolerance, criterion = (e.gci if e.monotone else spread), RMS_RTOL, "<="
         against = ("the observed rate against the tolerance (error ~ rtol^rate), reported, "
                    "not judged: DOP853 controls the error per step, not a step size")
+    elif smooth:  # every exponent 1: smooth force laws, RK44's formal order 4
+        judged = judged and e.monotone and abs(e.order - FORMAL_ORDER) <= ORDER_TOL
+        measured, tolerance, criterion = e.order, FORMAL_ORDER, f"within {ORDER_TOL:g} of"
+        against = "every exponent 1: smooth force laws, RK44's formal order 4"
     else:
-        passed = gci_ok and e.order >= plan.min_order
+        judged = judged and (not e.monotone or e.order >= plan.min_order)
         measured, tolerance, criterion = e.order, plan.min_order, ">="
-        against = (f"formal order {formal:g} (RK44) for smooth force laws; {plan.why}")
+        against = (f"formal order {FORMAL_ORDER:g} (RK44) for smooth force laws; {plan.why}; "
+                   "non-monotone convergence is the non-smooth laws' too, and then the three "
+                   f"runs must agree to {RMS_RTOL:g} (spread {spread:.2g})")
     knob = ", ".join(f"{o[plan.knob]:g}" for o in plan.levels)
-    return Rung("order", measured, tolerance, passed,
+    return Rung("order", measured, tolerance, bool(judged),
                 f"RMS of x_m'' over {T_CONVERGENCE:g} s at {plan.knob} {knob} (ratio "
-                f"{plan.ratio:g}): {e.describe()}; the GCI must be <= {RMS_RTOL:g} (rung 4's "
-                f"accuracy); {against}", criterion=criterion, simulated_s=T_CONVERGENCE,
-                wall_s=time.perf_counter() - start)
+                f"{plan.ratio:g}): {e.describe()}; the GCI (or the spread) must be <= "
+                f"{RMS_RTOL:g}, rung 4's accuracy; {against}", criterion=criterion,
+                simulated_s=T_CONVERGENCE, wall_s=time.perf_counter() - start)
 
 
 RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle,
