@@ -113,7 +113,7 @@ _DEPTH = [0]  # nested or concurrent guarded calls share one patch of os._exit
 
 
 def _exit_raises(code=0):
-    raise ModelExited(f"the model called os._exit({code!r}) during the run")
+    raise ModelExited(f"the model called os._exit({code!r})")
 
 
 @contextlib.contextmanager
@@ -133,7 +133,7 @@ def no_exit():
     try:
         yield
     except SystemExit as exc:
-        raise ModelExited(f"the model called sys.exit({exc.code!r}) during the run") from None
+        raise ModelExited(f"the model called sys.exit({exc.code!r})") from None
     finally:
         with _LOCK:
             _DEPTH[0] -= 1

@@ -416,7 +416,7 @@ def series(model, point: dict):
 
 
 def rung_series(reference, other, points: list[dict], rtol: float = SERIES_RTOL) -> Rung:
-    """Where either model declares a series (`declares_series`): the largest difference of
+    """Where both models declare a series (`declares_series`): the largest difference of
     the two series at any sample, over `points`, relative to the reference's peak |y|.
     A series that cannot be had, or is not finite, fails the rung with its reason.
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 from firetruck_core.jsonio import jsonable
 
+from compare.engine import guard
 from compare.engine.models import MODELS, TRUCKS, Outcome, Truck
 from compare.store.record import name_problem
 
@@ -28,8 +29,16 @@ def _import(ref: str):
     if not sep or not module_name or not attr:
         raise ValueError(f"model {ref!r}: expected analytic, mbs, both or MODULE:NAME")
     try:
-        obj = importlib.import_module(module_name)
-    except Exception as exc:  # ImportError, or the module's own error at import
+        with guard.no_exit():  # a module that exits at import is refused, not our exit
+            obj = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if not (exc.name and (module_name + ".").startswith(exc.name + ".")):
+            raise ValueError(f"model {ref!r}: module {module_name!r} imports what is not "
+                             f"installed ({exc})") from None
+        raise ValueError(f"model {ref!r}: cannot import module {module_name!r} ({exc}); "
+                         "make it importable: run from the folder that holds it, or put "
+                         "that folder on PYTHONPATH (or sys.path)") from None
+    except (Exception, guard.ModelExited) as exc:  # the module's own error at import
         raise ValueError(f"model {ref!r}: cannot import module {module_name!r} "
                          f"({type(exc).__name__}: {exc})") from None
     for part in attr.split("."):

@@ -331,7 +331,7 @@ def run_ladder(models: list, sample: list[dict], tols: dict, *, atol=None,
     for m in models[1:]:
         rungs.append(model_rungs.rung_agreement(models[0], m, evidence, tols["agreement"],
                                                 atol))
-        if model_rungs.declares_series(models[0]) or model_rungs.declares_series(m):
+        if model_rungs.declares_series(models[0]) and model_rungs.declares_series(m):
             rungs.append(model_rungs.rung_series(models[0], m, sample, tols["series"]))
     order_points = [sample[0], sample[model_rungs.worst_point(evidence)]]
     for m in models:

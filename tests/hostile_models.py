@@ -1,0 +1,171 @@
+"""Models that try to fool the verification ladder (`verify --model hostile_models:NAME`).
+
+Each is a small pair partner of `reference` (f = a + 2 b, parameters a, b) that does one
+thing wrong: a series that is not finite, a response that raises, a run past its wall
+budget, an exit from the process, prints on stdout, an accuracy member that is not one.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import sys
+import time
+
+import numpy as np
+
+PARAMETERS = {"a": 1.0, "b": 2.0}
+T = np.linspace(0.0, 1.0, 11)
+
+
+def _f(x: dict) -> float:
+    return x["a"] + 2 * x["b"]
+
+
+class Model:
+    """f = a + 2 b."""
+
+    parameters = dict(PARAMETERS)
+
+    def __init__(self, name: str):
+        self.name = name
+
+    def __call__(self, x: dict) -> float:
+        return _f(x)
+
+
+class WithSeries(Model):
+    """f = a + 2 b and a time series f sin(t)."""
+
+    def response(self, x: dict):
+        return T, _f(x) * np.sin(T)
+
+
+reference = WithSeries("reference")
+
+
+class NaNSeries(WithSeries):
+    """The series is NaN at every point but the nominal one (or everywhere: `always`)."""
+
+    def __init__(self, name, always=False, value=np.nan):
+        super().__init__(name)
+        self.always, self.value = always, value
+
+    def response(self, x):
+        t, y = super().response(x)
+        if self.always or x != PARAMETERS:
+            y = np.full_like(y, self.value)
+        return t, y
+
+
+nan_series = NaNSeries("nan_series")
+all_nan_series = NaNSeries("all_nan_series", always=True)
+inf_series = NaNSeries("inf_series", always=True, value=np.inf)
+
+
+class RaisingResponse(WithSeries):
+    def response(self, x):
+        raise RuntimeError("the response solver diverged")
+
+
+raising_response = RaisingResponse("raising_response")
+
+
+class Sleeper(Model):
+    """Sleeps 5 s per call with a budget of 0.5 s."""
+
+    max_wall_s = 0.5
+
+    def __call__(self, x):
+        time.sleep(5)
+        return _f(x)
+
+
+sleeper = Sleeper("sleeper")
+
+
+class Exits(Model):
+    """Calls os._exit(0) (as a wrapped Fortran STOP would) or sys.exit(0)."""
+
+    def __init__(self, name, how):
+        super().__init__(name)
+        self.how = how
+
+    def __call__(self, x):
+        if self.how == "os":
+            os._exit(0)
+        sys.exit(0)
+
+
+os_exit = Exits("os_exit", "os")
+sys_exit = Exits("sys_exit", "sys")
+
+
+def _exits_in_child(x):
+    if os.environ.get("HOSTILE_PARENT_PID") != str(os.getpid()):
+        os._exit(0)
+    return _f(x)
+
+
+class ExitsInChild(Model):
+    """Runs here, and exits in any other process (the determinism rung's fresh one)."""
+
+    def __call__(self, x):
+        return _exits_in_child(x)
+
+
+exits_in_child = ExitsInChild("exits_in_child")
+
+
+class Chatty(Model):
+    """Prints on every call and at exit."""
+
+    def __call__(self, x):
+        print("chatty: solving", flush=True)
+        os.write(1, b"chatty: from C\n")
+        return _f(x)
+
+
+atexit.register(lambda: print("hostile_models: goodbye"))
+chatty = Chatty("chatty")
+
+
+class BadAccuracy(Model):
+    """An accuracy member that is not one: `with_accuracy` raises or returns a string, or
+    the accuracy is a string."""
+
+    def __init__(self, name, accuracy, mode):
+        super().__init__(name)
+        self.accuracy, self.mode = accuracy, mode
+
+    def with_accuracy(self, a):
+        if self.mode == "raise":
+            raise RuntimeError("cannot tighten")
+        return "tighter"
+
+
+accuracy_raises = BadAccuracy("accuracy_raises", 1e-6, "raise")
+accuracy_returns_string = BadAccuracy("accuracy_returns_string", 1e-6, "string")
+accuracy_is_string = BadAccuracy("accuracy_is_string", "1e-6", "raise")
+
+
+class Tiny(Model):
+    """Gives 5e-5 where the reference `zero` gives 0."""
+
+    def __call__(self, x):
+        return 5e-5
+
+
+def zero(x):
+    return 0.0
+
+
+zero.parameters = dict(PARAMETERS)
+tiny = Tiny("tiny")
+
+
+def other_parameters(x):
+    return x["c"]
+
+
+other_parameters.parameters = {"a": 1.0, "c": 3.0}
