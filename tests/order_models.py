@@ -40,7 +40,7 @@ class Oscillator:
         node = mbs.AddNode(Node1D(referenceCoordinates=[0.0],
                                   initialCoordinates=[point["x0"]],
                                   initialVelocities=[0.0]))
-        mbs.AddObject(ObjectMass1D(nodeNumber=node, physicsMass=point["m"]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=point["m"]))
         mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
             markerNumbers=[mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=ground, coordinate=0)),
                            mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))],
