@@ -26,4 +26,12 @@ except OSError as exc:
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more to flush
     print(f"error: cannot write the output: {exc.strerror}", file=sys.stderr)
     code = EXIT_STORE_WRITE
+# What a model prints at exit (its atexit handlers, a C library's) goes to stderr: stdout
+# holds the command's output only (`--json` parses).
+try:
+    sys.stdout.flush()
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    sys.stdout = sys.stderr
+except (OSError, ValueError):  # no stdout to flush or redirect: nothing can reach it
+    pass
 sys.exit(code)
