@@ -101,20 +101,26 @@ os_exit = Exits("os_exit", "os")
 sys_exit = Exits("sys_exit", "sys")
 
 
-def _exits_in_child(x):
-    if os.environ.get("HOSTILE_PARENT_PID") != str(os.getpid()):
-        os._exit(0)
-    return _f(x)
-
-
 class ExitsInChild(Model):
-    """Runs here, and exits in any other process (the determinism rung's fresh one)."""
+    """Runs here, and exits in any other process (the determinism rung's fresh one): by
+    os._exit, or by C's _exit (as a Fortran STOP would, past any Python guard)."""
+
+    def __init__(self, name, c_level=False):
+        super().__init__(name)
+        self.c_level = c_level
 
     def __call__(self, x):
-        return _exits_in_child(x)
+        if os.environ.get("HOSTILE_PARENT_PID") != str(os.getpid()):
+            if self.c_level:
+                import ctypes
+
+                ctypes.CDLL(None)._exit(0)
+            os._exit(0)
+        return _f(x)
 
 
 exits_in_child = ExitsInChild("exits_in_child")
+exits_in_child_c = ExitsInChild("exits_in_child_c", c_level=True)
 
 
 class Chatty(Model):

@@ -93,17 +93,19 @@ def test_determinism_reads_the_fresh_process_on_a_channel_of_its_own():
     proc = run_cli(["verify", "--model", "hostile_models:chatty", "--json"])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert rung(json.loads(proc.stdout), "determinism")["passed"]
-    proc = subprocess.run(
-        [sys.executable, "-c", "import os, runpy, sys; os.environ['HOSTILE_PARENT_PID'] = "
-         "str(os.getpid()); sys.argv = ['compare', 'verify', '--model', "
-         "'hostile_models:exits_in_child', '--json']; runpy.run_module('compare', "
-         "run_name='__main__')"],
-        cwd=HERE, capture_output=True, text=True, timeout=300,
-        env={**os.environ, "PYTHONPATH": str(HERE)})
-    assert proc.returncode == 1, proc.stderr
-    determinism = rung(json.loads(proc.stdout), "determinism")
-    assert not determinism["passed"] and "without a result" in determinism["detail"]
-    assert "Traceback" not in proc.stderr
+    for model, words in (("exits_in_child", "the model called os._exit(0)"),
+                         ("exits_in_child_c", "without a result")):
+        proc = subprocess.run(
+            [sys.executable, "-c", "import os, runpy, sys; os.environ['HOSTILE_PARENT_PID'] "
+             "= str(os.getpid()); sys.argv = ['compare', 'verify', '--model', "
+             f"'hostile_models:{model}', '--json']; runpy.run_module('compare', "
+             "run_name='__main__')"],
+            cwd=HERE, capture_output=True, text=True, timeout=300,
+            env={**os.environ, "PYTHONPATH": str(HERE)})
+        assert proc.returncode == 1, proc.stderr
+        determinism = rung(json.loads(proc.stdout), "determinism")
+        assert not determinism["passed"] and words in determinism["detail"]
+        assert "Traceback" not in proc.stderr
 
 
 def test_a_models_prints_never_reach_the_json(capsys):
