@@ -175,3 +175,20 @@ def other_parameters(x):
 
 
 other_parameters.parameters = {"a": 1.0, "c": 3.0}
+
+
+class TwoOutputs(Model):
+    """Two named outputs, f = a + 2 b (m) and g = a b (m^2); `g_error` of g off."""
+
+    outputs = {"f": "m", "g": "m^2"}
+
+    def __init__(self, name, g_error=0.0):
+        super().__init__(name)
+        self.g_error = g_error
+
+    def __call__(self, x):
+        return {"f": _f(x), "g": x["a"] * x["b"] * (1 + self.g_error)}
+
+
+two_outputs = TwoOutputs("two_outputs")
+two_outputs_g_off = TwoOutputs("two_outputs_g_off", g_error=0.01)

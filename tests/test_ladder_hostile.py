@@ -77,8 +77,16 @@ def test_a_model_that_exits_is_a_failed_run_and_a_nonzero_exit(model, command):
 def test_sweep_of_a_model_that_exits_records_failed_runs(tmp_path, extra):
     proc = run_cli(["sweep", "--model", "hostile_models:os_exit", "--params", "a",
                     "--levels", "50:150:50", "--out", str(tmp_path / "s"), *extra])
-    assert proc.returncode != 0, proc.stdout + proc.stderr
-    assert (tmp_path / "s").exists()
+    assert proc.returncode == 1, proc.stdout + proc.stderr  # no run succeeded
+    rows = (tmp_path / "s" / "results.csv").read_text()
+    assert rows.count("ModelExited: the model called os._exit(0)") == 3
+
+
+def test_gsa_of_a_model_that_exits_records_failed_runs(tmp_path):
+    proc = run_cli(["gsa", "--method", "morris", "--model", "hostile_models:os_exit",
+                    "--trajectories", "4", "--out", str(tmp_path / "g")])
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "ModelExited" in (tmp_path / "g" / "results.csv").read_text()
 
 
 def test_a_module_that_exits_at_import_is_refused_in_one_line():

@@ -246,6 +246,7 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
     objects = [resolve(m) for m in names]
     check_matching(objects)
     check_output(objects, output)
+    held = {name: objects[0].validate(name, v) for name, v in dict(held or {}).items()}
     start = time.perf_counter()
     sample = model_rungs.sample_points(
         objects[0], 8 if points is None else points, 0 if seed is None else seed,
