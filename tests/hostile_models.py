@@ -192,3 +192,11 @@ class TwoOutputs(Model):
 
 two_outputs = TwoOutputs("two_outputs")
 two_outputs_g_off = TwoOutputs("two_outputs_g_off", g_error=0.01)
+
+
+def scaled(x):
+    """1 % off `reference` everywhere (a pair `report --against` must flag)."""
+    return 1.01 * _f(x)
+
+
+scaled.parameters = dict(PARAMETERS)

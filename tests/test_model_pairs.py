@@ -77,7 +77,7 @@ def test_two_stores_of_one_plan_compare_as_one(pair_store, tmp_path, capsys):
     assert cli.main([*SWEEP, "--model", "quarter_car.broken:heavy_body",
                      "--out", str(other)]) == cli.EXIT_OK
     code, out, _ = run(["report", str(pair_store), "--against", str(other), "--json"], capsys)
-    assert code == cli.EXIT_OK
+    assert code == cli.EXIT_FAILED  # flagged (#33: --against exits 1 like verify)
     agr = json.loads(out)["agreement"]
     assert agr["models"] == ["quarter_car.ode:model", "quarter_car.broken:heavy_body"]
     assert {"same_set_fraction", "steps_compared", "max_rms_rel_diff", "worst_param",

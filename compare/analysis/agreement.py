@@ -10,8 +10,9 @@ Model `a` is the reference (the analytic model when both run); differences are b
   the dominant set (largest membership) of each and whether they agree, and the
   share of steps in the same set.
 - Overall: the share of all steps (with an SI in both models) in the same set,
-  the largest RMS difference, and the worst parameter (largest membership
-  difference; ties: the larger SI difference, then plan order).
+  the largest RMS difference and the parameter where it is (`worst_output_param`), and
+  the worst parameter (largest membership difference; ties: the larger SI difference,
+  then plan order).
 """
 
 from __future__ import annotations
@@ -82,6 +83,8 @@ def agreement(results_a: dict, results_b: dict, names: tuple[str, str]) -> dict:
               for i, (p, r) in enumerate(per_param.items())
               if r["max_membership_diff"] is not None]
     largest = _max(r["max_rms_rel_diff"] for r in per_param.values())
+    by_output = [(r["max_rms_rel_diff"], -i, p) for i, (p, r) in enumerate(per_param.items())
+                 if r["max_rms_rel_diff"] is not None]
     return {
         "models": list(names),
         "same_set_fraction": sum(same) / len(same) if same else None,
@@ -90,5 +93,8 @@ def agreement(results_a: dict, results_b: dict, names: tuple[str, str]) -> dict:
         "flagged": largest is not None and largest > FLAG_RTOL,
         "flag_rtol": FLAG_RTOL,
         "worst_param": max(scored)[3] if scored else None,
+        # where the largest output difference is (the worst parameter by membership can be
+        # another: a large difference on a flat response moves no set)
+        "worst_output_param": max(by_output)[2] if by_output else None,
         "params": per_param,
     }

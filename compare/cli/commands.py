@@ -210,7 +210,7 @@ def report_against(args) -> int:
         print(json.dumps(compared["json"], allow_nan=False))
     else:
         print(compared["markdown"], end="")
-    return EXIT_OK
+    return EXIT_FAILED if compared["json"]["flagged"] else EXIT_OK
 
 
 def cmd_verify(args) -> int:
