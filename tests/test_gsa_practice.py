@@ -280,8 +280,9 @@ def test_each_warning_case():
     loose = gsa.warnings("morris", _result(
         {"a": {"mu_star": 1.0, "mu_star_conf": 0.1, "sigma": 0.1, "mu": 1.0}},
         {"unit": "trajectories", "settled": {"a": {"mu_star": False}}}))
-    assert loose == ["m: mu_star has not settled for a (an estimate from half the "
-                     "trajectories on lies outside the final interval): add samples"]
+    assert loose == ["m: mu_star has not settled for a (from half the trajectories on, an "
+                     "estimate lies outside the final interval or changes by more than the "
+                     "intervals): add samples"]
 
 
 def test_a_small_sobol_study_warns_in_the_summary_report_and_json(tmp_path, capsys):

@@ -38,7 +38,8 @@ stratified for its N: those designs do not extend.
 Convergence (`convergence`): the indices recomputed on the first N/8, N/4, N/2 and N
 base samples (Morris: r/4, r/2, 3r/4 and r trajectories; delta and PAWN: N/8 .. N
 samples, at least `MIN_SAMPLES`), from the runs already made; an index has settled when
-every estimate from half the size on lies within the interval of the whole.
+every estimate from half the size on lies within the interval of the whole and each
+change between those subsets within both subsets' intervals.
 
 Sampling and estimators are SALib's; nothing here estimates an index itself.
 An estimator needs complete groups of runs (a Morris trajectory, a Saltelli
@@ -184,6 +185,10 @@ class GlobalDesign:
     UNIT = ("sample", "samples")
     MIN_BLOCKS = 2  # an interval needs two
     SUBSET_INTERVALS = True  # the subsets' estimates with their intervals
+    # Indices in the output's unit (they scale with it; the others are shares or
+    # distances of distributions, which do not): SALib sees outputs scaled to order 1 (an
+    # output of 1e160 or 1e-170 would overflow or underflow its sums), these are scaled back.
+    SCALES_WITH_OUTPUT: tuple = ()
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -218,8 +223,22 @@ class GlobalDesign:
         result = {"groups": int(keep.size), "complete": int(keep.sum()), "indices": None,
                   **self._empty()}
         if keep.sum() >= self.MIN_BLOCKS:
-            result.update(self._estimate(keep, y))
+            result.update(self._scaled_estimate(keep, y))
         return result
+
+    def _scaled_estimate(self, keep, y, intervals: bool = True) -> dict:
+        """`_estimate` on the outputs scaled to order 1 (SALib's sums stay in range), its
+        indices in the output's unit multiplied back. The scale is a power of 2, so that
+        the scaling is exact: outputs of order 1 give the same bits as unscaled."""
+        finite = np.abs(y[np.isfinite(y)])
+        largest = float(finite.max()) if finite.size else 0.0
+        scale = math.ldexp(1.0, math.frexp(largest)[1]) if largest > 0 else 1.0
+        found = self._estimate(keep, y / scale, intervals)
+        for values in (found.get("indices") or {}).values():
+            for key in self.SCALES_WITH_OUTPUT:
+                if values.get(key) is not None:
+                    values[key] = values[key] * scale
+        return found
 
     def subset_sizes(self) -> list[int]:
         """The numbers of blocks the convergence recomputes the indices on."""
@@ -236,32 +255,44 @@ class GlobalDesign:
         sizes = self.subset_sizes()
         keys = [k for i in self.CONVERGENCE for k in (i, self.INTERVALS[i])]
         series = {f: {k: [] for k in keys} for f in self.labels}
+        complete = []  # the complete blocks each subset's estimate comes from
         for k in sizes:
             stop = k * self.block_size()
             keep = _complete(y[:stop], self.block_size())
             if stop == len(y) and whole is not None:
                 found = whole["indices"]
             else:
-                found = (self._estimate(keep, y[:stop], self.SUBSET_INTERVALS).get("indices")
-                         if keep.sum() >= self.MIN_BLOCKS else None)
+                found = (self._scaled_estimate(keep, y[:stop], self.SUBSET_INTERVALS)
+                         .get("indices") if keep.sum() >= self.MIN_BLOCKS else None)
+            complete.append(int(keep.sum()))
             for f in self.labels:
                 for key in keys:
                     x = found[f][key] if found and f in found else None
                     series[f][key].append(None if x is None or not math.isfinite(x) else x)
         half = [i for i, k in enumerate(sizes) if 2 * k >= sizes[-1]]  # from N/2 on
-        settled = {f: {i: _settled([series[f][i][j] for j in half], series[f][i][-1],
-                                   series[f][self.INTERVALS[i]][-1])
+        settled = {f: {i: _settled([series[f][i][j] for j in half],
+                                   [series[f][self.INTERVALS[i]][j] for j in half])
                        for i in self.CONVERGENCE} for f in self.labels}
-        return {"sizes": sizes, "unit": self.UNIT[1], "indices": series, "settled": settled}
+        return {"sizes": sizes, "complete": complete, "unit": self.UNIT[1],
+                "indices": series, "settled": settled}
 
 
-def _settled(estimates: list, final, conf) -> bool | None:
-    """Whether every estimate lies within the final estimate's interval (None: unknown, with
-    only one size or a missing estimate)."""
-    if len(estimates) < 2 or final is None or conf is None or any(x is None for x in estimates):
+def _settled(estimates: list, confs: list) -> bool | None:
+    """Whether the estimates from half the size on have settled: every one within the final
+    estimate's interval, and each change from one subset to the next within the intervals
+    of both (a jump on the last subset is no convergence, however wide the last interval).
+    None: unknown, with only one size or a missing estimate."""
+    if len(estimates) < 2 or any(x is None for x in estimates) or confs[-1] is None:
         return None
+    final, conf = estimates[-1], confs[-1]
     slack = 1e-12 * max(1.0, abs(final))  # exact indices (interval 0) agree to rounding
-    return all(abs(x - final) <= conf + slack for x in estimates)
+    if not all(abs(x - final) <= conf + slack for x in estimates):
+        return False
+    for (x0, c0), (x1, c1) in zip(zip(estimates, confs), zip(estimates[1:], confs[1:])):
+        both = min(c for c in (c0, c1, conf) if c is not None)
+        if abs(x1 - x0) > both + slack:
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -278,6 +309,7 @@ class Morris(GlobalDesign):
     MAIN = "mu_star"
     INTERVALS = {"mu_star": "mu_star_conf"}
     CONVERGENCE = ("mu_star",)
+    SCALES_WITH_OUTPUT = INDICES  # elementary effects are in the output's unit
     SIZE_KEY = "trajectories"
     GROWS = True
     UNIT = ("trajectory", "trajectories")

@@ -208,6 +208,11 @@ def warnings(method: str, results: dict) -> list[str]:
     out = []
     for m, r in results.items():
         ind = r["indices"]
+        left_out = r.get("groups", 0) - r.get("complete", 0)
+        if left_out > 0:
+            unit = design.UNIT[1 if left_out > 1 else 0].split(" (")[0]
+            out.append(f"{m}: {left_out} of {r['groups']} {unit} left out for failed or "
+                       f"missing runs: the indices come from the {r['complete']} complete ones")
         if not ind:
             continue
         for index, conf in design.INTERVALS.items():
@@ -239,7 +244,8 @@ def warnings(method: str, results: dict) -> list[str]:
             for index in design.CONVERGENCE:
                 loose = [p for p, s in conv["settled"].items() if s[index] is False]
                 if loose:
-                    out.append(f"{m}: {index} has not settled for {_listed(loose)} (an "
-                               f"estimate from half the {conv['unit'].split(' (')[0]} on lies "
-                               "outside the final interval): add samples")
+                    out.append(f"{m}: {index} has not settled for {_listed(loose)} (from "
+                               f"half the {conv['unit'].split(' (')[0]} on, an estimate lies "
+                               "outside the final interval or changes by more than the "
+                               "intervals): add samples")
     return out

@@ -301,7 +301,14 @@ def _convergence_section(result: dict, design, order: list[str]) -> list[str]:
     lines = ["", f"Convergence: the indices recomputed on the first "
              f"{', '.join(map(str, sizes))} {unit} of the runs already made (no new runs); "
              "an index has settled when every estimate from half the size on lies within "
-             "the final 95 % interval."]
+             "the final 95 % interval and each change between those subsets within both "
+             "subsets' intervals."]
+    complete = conv.get("complete") or sizes
+    if list(complete) != list(sizes):
+        lines += ["", "Groups with a failed or missing run are left out of each subset: the "
+                  f"columns come from {', '.join(map(str, complete))} complete "
+                  f"{unit.split(' (')[0]}; a column with as many as the one before it "
+                  "repeats its values."]
     for index in design.CONVERGENCE:
         conf = design.INTERVALS[index]
         loose = [f for f in order if conv["settled"][f][index] is False]
@@ -314,7 +321,8 @@ def _convergence_section(result: dict, design, order: list[str]) -> list[str]:
             cells = [_g(x) if c is None else _pm(x, c) for x, c in zip(s[index], s[conf])]
             settled = conv["settled"][f][index]
             rows.append([f"`{f}`", *cells, {True: "yes", False: "**no**", None: "–"}[settled]])
-        lines += _table(["", *(f"{n} {unit.split(' (')[0]}" for n in sizes), "settled"], rows)
+        lines += _table(["", *(f"{n} {unit.split(' (')[0]}" + ("" if c == n else f" ({c} complete)")
+                               for n, c in zip(sizes, complete)), "settled"], rows)
     return lines
 
 
