@@ -107,3 +107,16 @@ def test_the_mbs_order_rung_is_rk44s_4_in_the_linear_limit():
     rung = truck_rungs.rung_order(truck_rungs.mbs(), linear.linearised(nominal()))
     assert rung.passed, rung.line()
     assert rung.measured == pytest.approx(4.0, abs=0.5) and rung.tolerance == 4.0
+
+
+def test_the_mbs_order_is_below_formal_at_nominal_and_oscillates_elsewhere():
+    """The non-smooth force laws |D|^n (n != 1) cost RK44 orders: about 3 at nominal, and
+    at v = 20 and A = 0.05 the RMS converges oscillating, yet to within 1e-6 (the numbers
+    docs/verification.md and docs/verify-your-model.md quote)."""
+    from firetruck_core.parameters import nominal
+
+    rung = truck_rungs.rung_order(truck_rungs.mbs(), nominal())
+    assert rung.passed and 2.5 < rung.measured < 3.5, rung.line()
+    for change in ({"v": 20}, {"A": 0.05}):
+        rung = truck_rungs.rung_order(truck_rungs.mbs(), nominal().replace(**change))
+        assert rung.passed and "oscillating convergence" in rung.detail, rung.line()
