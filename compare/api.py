@@ -53,7 +53,7 @@ from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan
                                  parse_levels)
 from compare.engine.provenance import versions
 from compare.engine.sweep import SweepResult, default_hard_wall_s
-from compare.reports import ladder_figures
+from compare.reports.ladder_figures import write_ladder_csv, write_ladder_plots
 from compare.reports.results import (GlobalResult, StudyResult, compare_stores, open_result,
                                      write_report)
 from compare.store import StoreError, StoreLocked, StoreWriteError
@@ -82,55 +82,6 @@ __all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_SIZES",
            "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
            "write_ladder_csv", "write_ladder_plots", "write_report"]
 
-
-def write_ladder_csv(result: Ladder, path) -> Path:
-    """The ladder's per-point table (`Ladder.to_json()["points"]`) as a CSV file.
-
-    Parameters
-    ----------
-    result : Ladder
-        A ladder of models of yours.
-    path : str or Path
-
-    Returns
-    -------
-    Path
-
-    Example
-    -------
-    >>> write_ladder_csv(ladder("quarter_car.ode:model,quarter_car.mbs:model"),
-    ...                  "points.csv")   # doctest: +SKIP
-    """
-    return ladder_figures.write_csv(result.to_json()["points"], path)
-
-
-def write_ladder_plots(result: Ladder, directory, dpi: float = 150) -> list:
-    """The worst point's series of the models with their difference (where they give
-    series), and each point's difference against its threshold, as PNG files.
-
-    Parameters
-    ----------
-    result : Ladder
-    directory : str or Path
-    dpi : float
-
-    Returns
-    -------
-    list of Path
-
-    Example
-    -------
-    >>> write_ladder_plots(ladder("quarter_car.ode:model,quarter_car.mbs:model"),
-    ...                    "plots")   # doctest: +SKIP
-    """
-    target = getattr(result.models[0], "target", None)
-    outputs = getattr(target, "outputs", None)
-    unit = (outputs.get(result.output) if isinstance(outputs, Mapping) and result.output
-            else getattr(target, "output_unit", None))
-    name = result.output or getattr(target, "output", None) or "output"
-    return ladder_figures.write_plots(result.to_json()["points"], result.worst_series(),
-                                      directory, unit if isinstance(unit, str) else None,
-                                      str(name), dpi)
 
 
 def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float] | None = None,

@@ -366,6 +366,10 @@ def _trucks_ladder(model, names: tuple, params, reference, tols, output) -> Ladd
                          "compare")
     truck = truck_rungs.MODELS[under_test[0]]()
     runner = Truck(under_test[0], params, kinematics=truck.kinematics)
+    if output is not None and reference is None:
+        raise ArgumentError("output", "the trucks' rungs check the body acceleration x_m'' "
+                            "and its RMS; an output is read by the reference rung only "
+                            "(give --reference)")
     check_output([runner], output)
     references = model_checks.read_reference(reference, runner, tols["reference"]) \
         if reference is not None else None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -171,3 +172,53 @@ def write_plots(rows: list[dict], series: dict, directory, unit: str | None = No
     points_panel(rows, ax=fig.subplots())
     written.append(save_figure(fig, Path(directory) / POINTS_PNG, dpi=dpi))
     return written
+
+
+def write_ladder_csv(result, path) -> Path:
+    """The ladder's per-point table (`Ladder.to_json()["points"]`) as a CSV file.
+
+    Parameters
+    ----------
+    result : compare.engine.verification.Ladder
+        A ladder of models of yours.
+    path : str or Path
+
+    Returns
+    -------
+    Path
+
+    Example
+    -------
+    >>> write_ladder_csv(ladder("quarter_car.ode:model,quarter_car.mbs:model"),
+    ...                  "points.csv")   # doctest: +SKIP
+    """
+    return write_csv(result.to_json()["points"], path)
+
+
+def write_ladder_plots(result, directory, dpi: float = 150) -> list:
+    """The worst point's series of the models with their difference (where they give
+    series), and each point's difference against its threshold, as PNG files.
+
+    Parameters
+    ----------
+    result : compare.engine.verification.Ladder
+    directory : str or Path
+    dpi : float
+
+    Returns
+    -------
+    list of Path
+
+    Example
+    -------
+    >>> write_ladder_plots(ladder("quarter_car.ode:model,quarter_car.mbs:model"),
+    ...                    "plots")   # doctest: +SKIP
+    """
+    target = getattr(result.models[0], "target", None)
+    outputs = getattr(target, "outputs", None)
+    unit = (outputs.get(result.output) if isinstance(outputs, Mapping) and result.output
+            else getattr(target, "output_unit", None))
+    name = result.output or getattr(target, "output", None) or "output"
+    return write_plots(result.to_json()["points"], result.worst_series(),
+                                      directory, unit if isinstance(unit, str) else None,
+                                      str(name), dpi)
