@@ -89,10 +89,18 @@ def test_gsa_of_a_model_that_exits_records_failed_runs(tmp_path):
     assert "ModelExited" in (tmp_path / "g" / "results.csv").read_text()
 
 
-def test_a_module_that_exits_at_import_is_refused_in_one_line():
-    proc = run_cli(["verify", "--model", "exits_at_import:f"])
-    assert proc.returncode == 2
-    assert proc.stderr.strip().count("\n") == 0 and "sys.exit(0)" in proc.stderr
+@pytest.mark.parametrize("module, call", [("exits_at_import", "sys.exit(0)"),
+                                          ("os_exits_at_import", "os._exit(0)")])
+@pytest.mark.parametrize("command", [["verify"], ["simulate"],
+                                     ["sweep", "--params", "a", "--out", "unused"],
+                                     ["gsa", "--method", "morris", "--out", "unused"]])
+def test_a_module_that_exits_at_import_is_refused_in_one_line(module, call, command,
+                                                             tmp_path):
+    if "--out" in command:
+        command = [*command[:-1], str(tmp_path / "out")]
+    proc = run_cli([command[0], "--model", f"{module}:f", *command[1:]])
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert proc.stderr.strip().count("\n") == 0 and call in proc.stderr
 
 
 def test_determinism_reads_the_fresh_process_on_a_channel_of_its_own():
