@@ -18,6 +18,8 @@ from compare import cli
 
 HERE = Path(__file__).resolve().parent
 REF = "hostile_models:reference"
+# the tree these tests are in first (not whichever copy is installed), then the test models
+PATH = os.pathsep.join([str(HERE.parent), str(HERE)])
 
 
 def verify_json(args, capsys):
@@ -34,7 +36,7 @@ def run_cli(args, **env):
     """`python -m compare ARGS` in a fresh process from tests/ (a model's exit ends it)."""
     return subprocess.run([sys.executable, "-m", "compare", *args], cwd=HERE,
                           capture_output=True, text=True, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(HERE), **env})
+                          env={**os.environ, "PYTHONPATH": PATH, **env})
 
 
 @pytest.mark.parametrize("other", ["nan_series", "all_nan_series", "inf_series"])
@@ -117,7 +119,7 @@ def test_determinism_reads_the_fresh_process_on_a_channel_of_its_own():
              f"'hostile_models:{model}', '--json']; runpy.run_module('compare', "
              "run_name='__main__')"],
             cwd=HERE, capture_output=True, text=True, timeout=300,
-            env={**os.environ, "PYTHONPATH": str(HERE)})
+            env={**os.environ, "PYTHONPATH": PATH})
         assert proc.returncode == 1, proc.stderr
         determinism = rung(json.loads(proc.stdout), "determinism")
         assert not determinism["passed"] and words in determinism["detail"]
