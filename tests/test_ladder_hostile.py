@@ -193,3 +193,16 @@ def test_mismatched_models_are_refused_in_one_line(capsys):
         assert cli.main(["verify", "--model", models]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and ("lacks" in err or "trucks" in err), err
+
+
+def test_the_engines_own_exits_still_exit_inside_a_guarded_call():
+    """A second Ctrl-C (compare.cli.interrupts) exits at once even while a model runs; only
+    the model's own os._exit becomes a failed run."""
+    code = ("from compare.engine import guard\n"
+            "from compare.cli import interrupts\n"
+            "with guard.no_exit():\n"
+            "    interrupts._received = 1  # the first Ctrl-C was had\n"
+            "    interrupts._handler(2, None)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60, env={**os.environ, "PYTHONPATH": PATH})
+    assert proc.returncode == 130 and "exiting now" in proc.stderr, proc.stderr

@@ -110,9 +110,16 @@ def prints_to_stderr():
 
 _LOCK = threading.Lock()
 _DEPTH = [0]  # nested or concurrent guarded calls share one patch of os._exit
+_REAL_EXIT = os._exit
+_GUARDED = threading.local()  # whether this thread is inside a guarded call
 
 
 def _exit_raises(code=0):
+    """os._exit while a model runs: the model's call raises; the engine's own (a second
+    Ctrl-C, a worker whose parent died) and other threads' exit as they always did."""
+    caller = sys._getframe(1).f_globals.get("__name__", "")
+    if not getattr(_GUARDED, "on", False) or caller.split(".")[0] == "compare":
+        _REAL_EXIT(code)
     raise ModelExited(f"the model called os._exit({code!r})")
 
 
@@ -127,18 +134,20 @@ def no_exit():
     """
     with _LOCK:
         if _DEPTH[0] == 0:
-            _DEPTH.append(os._exit)
             os._exit = _exit_raises
         _DEPTH[0] += 1
+    outer = getattr(_GUARDED, "on", False)
+    _GUARDED.on = True
     try:
         yield
     except SystemExit as exc:
         raise ModelExited(f"the model called sys.exit({exc.code!r})") from None
     finally:
+        _GUARDED.on = outer
         with _LOCK:
             _DEPTH[0] -= 1
             if _DEPTH[0] == 0:
-                os._exit = _DEPTH.pop()
+                os._exit = _REAL_EXIT
 
 
 @contextlib.contextmanager
