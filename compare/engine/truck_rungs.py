@@ -1,6 +1,6 @@
-"""The verification ladder on one model and parameter point (a library; `python -m compare verify`).
+"""The trucks' six rungs on one truck and parameter point (`python -m compare verify --model analytic|mbs`).
 
-Five rungs, each a plain function of (model, params) returning a `Rung` record
+Six rungs, each a plain function of (model, params) returning a `Rung` record
 (name, measured, tolerance, passed, detail):
 
   1 linear limit    all six exponents 1 against the closed form (analytic_model.linear):
@@ -12,6 +12,8 @@ Five rungs, each a plain function of (model, params) returning a `Rung` record
                     kinematics solved tightly: RMS and the whole x_m'' series
   5 small angle     the model (exact) against the tight small-angle analytic model: the
                     difference must be of the order phi_max**2 / 2 that the physics predicts
+  6 order           the observed order of the RMS under rung 3's refinement (three levels:
+                    Richardson value, GCI), against the order the force laws allow
 
 The model under test is a `Model` record (its simulate callable and how to make its
 settings), so a test can hand in a deliberately broken variant. The reference the rungs
@@ -37,6 +39,9 @@ from firetruck_core.parameters import EXPONENT_NAMES
 
 from firetruck_core.jsonio import jsonable, null_nonfinite
 
+from compare.analysis.order import observed_order
+from compare.engine.rungs import Rung
+
 T_STUDY = 50.0  # s, the spec's record (rungs 4 and 5 use all of it)
 T_ENERGY = 10.0  # s: the balance holds at every instant, 10 s covers ~14 road periods
 T_CONVERGENCE = 10.0  # s: the error's rate under refinement shows within the first seconds
@@ -45,30 +50,6 @@ TIGHT = dict(rtol=1e-10, atol=1e-13)
 RMS_RTOL = 1e-6  # rung 4, the MBS accuracy the study relies on (README, the multibody model)
 SERIES_ATOL = 1e-4  # m/s^2, rung 4
 LINEAR_AMPLITUDE = 0.01  # rung 1 runs at this fraction of the road amplitude A
-
-
-@dataclass
-class Rung:
-    """One rung's outcome. `criterion` says how measured is compared with tolerance."""
-
-    name: str
-    measured: float
-    tolerance: float
-    passed: bool
-    detail: str
-    criterion: str = "<="
-    simulated_s: float = 0.0  # longest simulated time this rung used
-    wall_s: float = 0.0
-
-    def __post_init__(self):  # numpy scalars in, plain JSON-ready values out
-        self.measured, self.tolerance = float(self.measured), float(self.tolerance)
-        self.passed = bool(self.passed)
-
-    def line(self) -> str:
-        verdict = "PASS" if self.passed else "FAIL"
-        return (f"{verdict}  {self.name:<13} measured {self.measured:.3g}  tolerance "
-                f"{self.criterion} {self.tolerance:.3g}  ({self.simulated_s:g} s simulated, "
-                f"{self.wall_s:.1f} s): {self.detail}")
 
 
 @dataclass(frozen=True)
@@ -365,11 +346,57 @@ def rung_small_angle(model: Model, params: ParameterSet) -> Rung:
                 criterion="order of", simulated_s=T_STUDY, wall_s=time.perf_counter() - start)
 
 
-RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle)
+FORMAL_ORDER = 4.0  # RK44, the MBS's fixed-step integrator
+ORDER_TOL = 0.5  # as the order rung of any model (compare.engine.order_rung)
+
+
+def rung_order(model: Model, params: ParameterSet) -> Rung:
+    """6: the observed order of the RMS under the refinement of rung 3 (Roache/Celik: three
+    levels, Richardson value, GCI): the MBS's step-size order against the order the force
+    laws allow, the analytic model's rate against the tolerance (reported)."""
+    start = time.perf_counter()
+    plan = model.refinement(params)
+    runs = [model.simulate(params, model.settings(T_CONVERGENCE, **o)) for o in plan.levels]
+    for r in runs:
+        if not r.ok:
+            return failed_rung("order", r, T_CONVERGENCE, start)
+    e = observed_order(*(r.rms for r in runs), ratio=plan.ratio)
+    smooth = all(params[n] == 1 for n in EXPONENT_NAMES)
+    spread = max(abs(f - e.values[-1]) for f in e.values) / abs(e.values[-1])
+    if e.monotone:
+        judged = e.gci <= RMS_RTOL
+    else:  # no order to judge: the three runs must agree to the accuracy all the same
+        judged = spread <= RMS_RTOL
+    if plan.knob == "rtol":
+        # A rate against a tolerance is no formal order (DOP853 holds the error per step
+        # near rtol; the RMS's rate measured 0.3-0.9 over rtol 1e-3..1e-10): reported.
+        measured, tolerance, criterion = (e.gci if e.monotone else spread), RMS_RTOL, "<="
+        against = ("the observed rate against the tolerance (error ~ rtol^rate), reported, "
+                   "not judged: DOP853 controls the error per step, not a step size")
+    elif smooth:  # every exponent 1: smooth force laws, RK44's formal order 4
+        judged = judged and e.monotone and abs(e.order - FORMAL_ORDER) <= ORDER_TOL
+        measured, tolerance, criterion = e.order, FORMAL_ORDER, f"within {ORDER_TOL:g} of"
+        against = "every exponent 1: smooth force laws, RK44's formal order 4"
+    else:
+        judged = judged and (not e.monotone or e.order >= plan.min_order)
+        measured, tolerance, criterion = e.order, plan.min_order, ">="
+        against = (f"formal order {FORMAL_ORDER:g} (RK44) for smooth force laws; {plan.why}; "
+                   "non-monotone convergence is the non-smooth laws' too, and then the three "
+                   f"runs must agree to {RMS_RTOL:g} (spread {spread:.2g})")
+    knob = ", ".join(f"{o[plan.knob]:g}" for o in plan.levels)
+    return Rung("order", measured, tolerance, bool(judged),
+                f"RMS of x_m'' over {T_CONVERGENCE:g} s at {plan.knob} {knob} (ratio "
+                f"{plan.ratio:g}): {e.describe()}; the GCI (or the spread) must be <= "
+                f"{RMS_RTOL:g}, rung 4's accuracy; {against}", criterion=criterion,
+                simulated_s=T_CONVERGENCE, wall_s=time.perf_counter() - start)
+
+
+RUNGS = (rung_linear_limit, rung_energy, rung_convergence, rung_agreement, rung_small_angle,
+         rung_order)
 
 
 def run_ladder(model: Model, params: ParameterSet) -> list[Rung]:
-    """All five rungs on one model and parameter point, in order.
+    """All six rungs on one model and parameter point, in order.
 
     A rung whose model raises fails with the exception as its detail (a broken variant
     is a result, not a crash). Raises ValueError when there is no road (A = 0): every
