@@ -165,24 +165,27 @@ def test_the_api_refuses_a_model_whose_parameters_raise_naming_it():
 
 
 @pytest.mark.parametrize("argv", [["simulate"], ["sweep", "--levels", "50:100:50"]])
-def test_a_model_that_closes_stdout_is_one_line_and_exit_3(tmp_path, argv):
-    """Truth: the model closes file descriptor 1, so the tool's own output cannot be written
-    (EBADF): exit 3 "cannot write the output", one line, no traceback; a sweep's runs are
-    in the store."""
+def test_a_model_that_closes_stdout_cannot_take_the_tools_output(tmp_path, argv):
+    """Truth: the model closes file descriptor 1 during its run (it was EBADF, a traceback).
+    A model runs with its standard output pointed elsewhere (compare.engine.guard), so what
+    it closes is its own: the tool prints its result, exit 0, and a sweep's runs are in
+    the store."""
     out = ["--out", str(tmp_path / "s")] if argv[0] == "sweep" else []
     proc = python_m_compare(*argv, "--model", "models_hostile:closes_stdout", *out)
-    assert proc.returncode == cli.EXIT_STORE_WRITE, proc.stderr
+    assert proc.returncode == cli.EXIT_OK, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert "error: cannot write the output: Bad file descriptor" in proc.stderr
     if out:
         assert len(store.read_rows(tmp_path / "s")) == 2
+    else:
+        assert proc.stdout.strip() == "models_hostile:closes_stdout: 1"
 
 
 def test_a_models_sys_exit_3_in_simulate_is_a_failed_run(capsys):
     """Truth: exit 3 is the tool's "cannot write"; the model's sys.exit(3) is its run
     failing (exit 1, saying so)."""
-    refused(["simulate", "--model", "models_hostile:exits_3"], capsys,
-            "a model ended the run with sys.exit(3)", code=cli.EXIT_FAILED)
+    code, out, err = run(["simulate", "--model", "models_hostile:exits_3"], capsys)
+    assert code == cli.EXIT_FAILED, err
+    assert "FAILED" in out and "sys.exit(3)" in out and "Traceback" not in err
 
 
 def test_a_series_of_another_length_is_a_failed_rung_not_bad_usage(capsys):
@@ -191,7 +194,7 @@ def test_a_series_of_another_length_is_a_failed_rung_not_bad_usage(capsys):
     code, out, err = run(["verify", "--model", "models_hostile:series_11,"
                           "models_hostile:series_10"], capsys)
     assert code == cli.EXIT_FAILED, err
-    assert "FAIL  series" in out and "not of its length" in out
+    assert "FAIL  series" in out and "shapes (11,) and (10,)" in out
     code, out, _ = run(["verify", "--model", "models_hostile:series_11,"
                         "models_hostile:series_11"], capsys)
     assert "PASS  series" in out

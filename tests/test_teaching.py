@@ -17,7 +17,7 @@ import pytest
 matplotlib.use("Agg")
 
 from compare.engine.verification import Ladder  # noqa: E402
-from compare.engine.verify import Rung  # noqa: E402
+from compare.engine.rungs import Rung  # noqa: E402
 from compare.reports import figures  # noqa: E402
 from compare.studies import (animation, teaching_modes, teaching_notebook,  # noqa: E402
                              teaching_sketch, workshop, workshop_notebook)
