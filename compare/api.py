@@ -43,7 +43,7 @@ from compare import store
 from compare.analysis import problem
 from compare.analysis import methods
 from compare.analysis.problem import ArgumentError
-from compare.engine import executors, models, verify
+from compare.engine import executors, models, schedule, verify
 from compare.engine.verification import Ladder, verification_ladder, verify_models as ladder
 from compare.engine.runs import modes, run_models
 from compare.engine.studies import ProblemField, common, design_size, levels_of, run_into
@@ -69,6 +69,7 @@ T_STUDY = verify.T_STUDY
 parse_range, parse_bounds, describe_holder = problem.parse_range, problem.parse_bounds, \
     store.describe_holder
 executor_factory = executors.executor_factory
+default_jobs = schedule.default_jobs
 
 __all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_SIZES",
            "DEFAULT_TRAJECTORIES", "GLOBAL_STUDIES", "GSA_METHODS", "LADDER_MODELS",
@@ -184,8 +185,10 @@ class OAT:
         out : str or Path, optional
             The store directory (a new temporary one if None). Interrupted, the finished
             runs stay there; the same call resumes.
-        jobs : int
-            Worker processes (1: serial, in this process).
+        jobs : int or None
+            Worker processes (1: serial, in this process; None: the processors this
+            process may use, or this process for a study too small to pay for them,
+            `compare.engine.schedule.jobs_for`).
         executor : str or concurrent.futures.Executor, optional
             ``"dask-local:N"``, ``"dask://HOST:PORT"``, or an executor of yours.
         progress : bool

@@ -101,7 +101,8 @@ def test_compare_top_level_holds_only_the_front_door():
 def _module_graph() -> dict[str, set[str]]:
     modules = {}
     for f in ROOT.glob("*/**/*.py"):
-        if f.parts[len(ROOT.parts)] in ("tests", "benchmarks", "docs", "examples"):
+        top = f.parts[len(ROOT.parts)]
+        if top in ("tests", "benchmarks", "docs", "examples") or top.startswith("."):  # .venv
             continue
         name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
         modules[name.removesuffix(".__init__")] = f

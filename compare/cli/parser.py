@@ -64,11 +64,15 @@ def add_output_option(p, what: str) -> None:
                         "a model of yours has one, rms)")
 
 
+JOBS_HELP = ("worker processes (default: the processors this process may use, "
+             "os.sched_getaffinity, or this process alone for a study too small to pay for "
+             "their start-up; 1: serial, in this process)")
+
+
 def add_execution_options(p) -> None:
     """Where the runs go: --jobs here or --executor (Dask), the hard wall limit, --quiet."""
     where = p.add_mutually_exclusive_group()  # one way to run: --jobs here, or --executor
-    where.add_argument("--jobs", type=int, default=1, metavar="N",
-                       help="worker processes (default 1: serial, in this process)")
+    where.add_argument("--jobs", type=int, metavar="N", help=JOBS_HELP)
     where.add_argument("--executor", metavar="dask://HOST:PORT|dask-local[:N]",
                        help="run on an existing Dask scheduler, or on a Dask LocalCluster of "
                             "N worker processes started here (needs the dask extra)")
@@ -188,9 +192,7 @@ def _ride(sub) -> None:
     p.add_argument("--oat-levels", default="5:200:5", metavar="START:STOP:STEP",
                    help="levels of the OAT ranking study, percent of the base value "
                         "(default 5:200:5)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes of both studies (default 1: serial, in this "
-                        "process)")
+    p.add_argument("--jobs", type=int, metavar="N", help=JOBS_HELP)
     p.add_argument("--quiet", action="store_true", help="no run count, no progress bars")
 
 

@@ -5,7 +5,9 @@ executor, because it must be able to replace a pool whose worker died or was
 killed. Everything that depends on the kind of executor lives here:
 
 - `executor_factory(jobs, executor)`: `--jobs 1` runs in this process
-  (InlineExecutor), `--jobs N` in N spawned worker processes, `--executor
+  (InlineExecutor), `--jobs N` in N spawned worker processes, `--jobs` not given
+  (None) `AutoJobs`: the processors this process may use, or this process for a plan
+  too small to pay for a pool (`compare.engine.schedule.jobs_for`), `--executor
   dask://HOST:PORT` on an existing Dask cluster and `--executor dask-local[:N]`
   on a LocalCluster of N worker processes started for the sweep (DaskExecutor).
 - `kill_workers(executor)`: stop the workers of a pool at once (for a run that
@@ -27,6 +29,8 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
+
+from compare.engine import schedule
 
 ExecutorFactory = Callable[[], Executor]
 
@@ -67,20 +71,45 @@ def process_pool(jobs: int) -> ProcessPoolExecutor:
 MAX_JOBS = 4 * (os.cpu_count() or 1)  # more workers than that only thrash
 
 
-def executor_factory(jobs: int = 1, executor: str | None = None) -> ExecutorFactory:
-    """`--jobs N` or `--executor SPEC` as a function that makes a fresh executor each call.
+def executor_factory(jobs: int | None = 1, executor: str | None = None) -> ExecutorFactory:
+    """`--jobs N` or `--executor SPEC` as a function that makes a fresh executor each call;
+    jobs None: `AutoJobs` (the sweep picks the number from the plan's expected cost).
 
     Raises ValueError (one line, for the command line) on a bad value, or when
     Dask is asked for but not installed.
     """
     if executor is not None:
         return dask_factory(executor)
+    if jobs is None:
+        return AutoJobs()
     if not 1 <= jobs <= MAX_JOBS:
         raise ValueError(f"--jobs {jobs}: need at least 1 and at most {MAX_JOBS} "
                          f"(4 x the {os.cpu_count() or 1} cores here)")
     if jobs == 1:
         return InlineExecutor
     return lambda: process_pool(jobs)
+
+
+class AutoJobs:
+    """`--jobs` not given: `schedule.default_jobs()` processes (os.sched_getaffinity), or one
+    (this process) for a plan expected to take too little to pay for a pool
+    (`schedule.jobs_for`). `run_sweep` calls `for_cost` with the plan's expected cost; called
+    itself (as a factory), it makes the pool of every processor.
+
+    Example
+    -------
+    >>> AutoJobs().for_cost(0.1) is InlineExecutor
+    True
+    """
+
+    def for_cost(self, expected_s: float) -> ExecutorFactory:
+        """The factory for a plan expected to take `expected_s` in one process."""
+        jobs = schedule.jobs_for(expected_s)
+        return InlineExecutor if jobs == 1 else (lambda: process_pool(jobs))
+
+    def __call__(self) -> Executor:
+        jobs = schedule.default_jobs()
+        return InlineExecutor() if jobs == 1 else process_pool(jobs)
 
 
 # -- Dask ---------------------------------------------------------------------

@@ -19,9 +19,10 @@ from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
 
 
 def check_jobs(jobs, executor) -> None:
-    if isinstance(jobs, bool) or not isinstance(jobs, numbers.Integral):
+    """jobs: None (the processors here, `executors.AutoJobs`) or a whole number in range."""
+    if isinstance(jobs, bool) or not isinstance(jobs, (numbers.Integral, type(None))):
         raise TypeError(f"jobs must be a whole number of worker processes; got {jobs!r}")
-    if not 1 <= jobs <= executors.MAX_JOBS:
+    if jobs is not None and not 1 <= jobs <= executors.MAX_JOBS:
         raise ArgumentError("jobs", f"need at least 1 and at most {executors.MAX_JOBS} worker "
                                     "processes (4 x the cores here)", jobs)
     if executor is not None and not isinstance(executor, (str, Executor)):
@@ -47,7 +48,8 @@ def run_into(plan, out, output: str, *, jobs: int, executor, progress: bool,
     store.output_column(output, plan.record(), out)
     given = executor if isinstance(executor, Executor) else None
     if given is None and make_executor is None:
-        make_executor = executors.executor_factory(int(jobs), executor)
+        make_executor = executors.executor_factory(None if jobs is None else int(jobs),
+                                                   executor)
     if given is not None:
         return out, run_sweep(plan, out, given, progress=progress, output=output)
     return out, run_sweep(plan, out, make_executor=make_executor, progress=progress,

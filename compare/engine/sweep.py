@@ -68,6 +68,7 @@ from tqdm import tqdm
 
 from compare.engine import executors
 from compare.engine import models
+from compare.engine import schedule
 from compare import store
 from compare.analysis.designs import Sample
 from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
@@ -236,6 +237,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     """
     if executor is not None and make_executor is not None:
         raise ValueError("give run_sweep an executor or make_executor, not both")
+    if isinstance(make_executor, executors.AutoJobs):  # --jobs not given: from the cost model
+        make_executor = make_executor.for_cost(sum(map(schedule.task_cost, tasks(plan))))
     here = executors.in_process(executor) if executor is not None else \
         make_executor in (None, InlineExecutor)
     if not here:  # the tasks go to other processes: their models must travel
@@ -290,7 +293,9 @@ class _Run:
                                                                    flush_s)
         self.table = store.table_of(record)
         self.rows = {self.table.key(r): r for r in on_disk}
-        self.todo = deque(tasks(plan, set(self.rows), self.table))
+        # The costliest first (compare.engine.schedule), so that the processes finish together.
+        self.todo = deque(schedule.longest_first(tasks(plan, set(self.rows), self.table)))
+        self.progress = schedule.Progress(self.todo)  # the bar's time left
         self.suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
         self.owned = executor is None
         self.factory = make_executor or InlineExecutor
@@ -304,7 +309,8 @@ class _Run:
         self.solo = False  # True while the one task in flight is a suspect run alone
         self.new, self.deaths, self.last_flush = 0, 0, time.perf_counter()
         self.bar = tqdm(total=len(self.todo), disable=not progress, unit="run",
-                        file=sys.stderr, smoothing=0.05)
+                        file=sys.stderr, postfix=self.progress.postfix(),
+                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {postfix}]")
 
     # -- the loop -----------------------------------------------------------------------
 
@@ -358,9 +364,11 @@ class _Run:
             queue.appendleft(task)
             return False
 
-    def _add(self, row: dict) -> None:
+    def _add(self, row: dict, task: Task) -> None:
         self.rows[self.table.key(row)] = row
         self.new += 1
+        self.progress.finished(task)
+        self.bar.set_postfix_str(self.progress.postfix(), refresh=False)
         self.bar.update(1)
 
     def _collect(self, done) -> list[Task]:
@@ -370,18 +378,19 @@ class _Run:
             task = self.pending.pop(future)
             self.first_running.pop(future, None)
             try:
-                self._add(future.result())
+                self._add(future.result(), task)
             except BrokenExecutor:
                 lost.append(task)
             except executors.WorkerDied as exc:
                 # Dask also counts the deaths of a worker against the tasks queued on it or
                 # whose results it held: an innocent task can be given up beside a culprit.
                 if self.solo:
-                    self._add(_row(task, reason=f"WorkerDied: {exc}, again when rerun alone"))
+                    self._add(_row(task, reason=f"WorkerDied: {exc}, again when rerun alone"),
+                              task)
                 else:
                     self.suspects.append(task)
             except Exception as exc:  # e.g. the task could not be sent to a worker
-                self._add(_row(task, reason=f"{type(exc).__name__}: {exc}"))
+                self._add(_row(task, reason=f"{type(exc).__name__}: {exc}"), task)
         return lost
 
     # -- faults -------------------------------------------------------------------------
@@ -408,7 +417,7 @@ class _Run:
             task = self.pending.pop(future)
             self.first_running.pop(future)
             self._add(_row(task, reason=f"exceeded hard wall limit of {self.limit:g} s "
-                                        "(worker killed)", wall_s=self.limit))
+                                        "(worker killed)", wall_s=self.limit), task)
 
     def _recover(self, lost: list[Task], hung: list[Future]) -> None:
         """After a worker death or a kill: requeue, suspect or fail what was in flight, and
@@ -424,7 +433,7 @@ class _Run:
             codes = executors.describe_exit(executors.dead_worker_exit_codes(self.pool))
             for culprit in lost:
                 self._add(_row(culprit, reason=f"worker process died ({codes}), "
-                                               "again when rerun alone"))
+                                               "again when rerun alone"), culprit)
         else:
             self.suspects.extend(lost)
         self._replace_pool()

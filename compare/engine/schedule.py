@@ -1,0 +1,168 @@
+"""The sweep's cost model: a run's expected wall time, the order runs go in, how many
+processes `--jobs` gets by default, and the time left of a sweep.
+
+A run's expected cost follows from its model and its parameter point: the two trucks take
+their stiff path (a DELTA continuation, seconds per run) where the smallest force-law
+exponent is below the model's STIFF_BELOW (0.5 analytic, 0.6 MBS: the models' own path
+choice, `tests/test_schedule.py` checks they agree), and that cost depends on which law has
+it; everything else is the model's explicit run. A model of yours costs one unit per run
+(its order is the table's).
+
+The coefficients are means of one process's run walls, measured by
+`python benchmarks/bench_schedule.py` on the committed reproduction study
+(docs/reproduction/study, 9200 runs at the study accuracy 1e-5, one process): it prints the
+fit beside these numbers, the two-process finish of table order against longest first, and
+how far the time left this module estimates is from the truth. Only ratios matter: the time
+left is the cost still to run times the seconds per unit of cost measured so far
+(`Progress`), so a slower machine or another road scales every run alike.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping, Sequence
+
+from firetruck_core.modes import DAMPER_EXPONENTS, SPRING_EXPONENTS
+
+EXPONENTS = SPRING_EXPONENTS + DAMPER_EXPONENTS
+# The smallest exponent below which a truck takes its stiff path (the models' STIFF_BELOW).
+STIFF_BELOW = {"analytic": 0.5, "mbs": 0.6}
+# Mean wall of an explicit run (s), and of a stiff run by the law with the smallest exponent
+# (benchmarks/bench_schedule.py on docs/reproduction/study).
+EXPLICIT_S = {"analytic": 0.0278, "mbs": 0.265}
+STIFF_S = {
+    "analytic": {"s_fs": 0.98, "s_rs": 2.40, "s_ft": 1.12, "s_rt": 1.28, "d_fs": 0.22,
+                 "d_rs": 0.31},
+    "mbs": {"s_fs": 8.57, "s_rs": 8.38, "s_ft": 6.55, "s_rt": 5.52, "d_fs": 6.33,
+            "d_rs": 10.35},
+}
+UNIT_S = 1.0  # a model of yours: every run alike
+# Starting a pool of spawned workers (their imports, Exudyn's too) costs about a second more
+# than running in this process (`benchmarks/bench_jobs.py --startup`): a plan expected to
+# take less than this in one process runs there.
+POOL_START_S = 1.0
+
+
+def run_cost(model: str, point: Mapping[str, float]) -> float:
+    """Expected wall time (s, one process) of one run of `model` at `point`.
+
+    Parameters
+    ----------
+    model : str
+        "analytic", "mbs", or a model of yours (any other name: UNIT_S).
+    point : mapping
+        The run's full parameter point.
+
+    Returns
+    -------
+    float
+
+    Example
+    -------
+    >>> from firetruck_core import nominal
+    >>> point = nominal().to_dict()
+    >>> run_cost("mbs", {**point, "s_rs": 0.3}) > 10 * run_cost("mbs", point)
+    True
+    """
+    if model not in EXPLICIT_S:
+        return UNIT_S
+    present = [n for n in EXPONENTS if n in point]
+    law = min(present, key=lambda n: point[n], default=None)
+    if law is not None and point[law] < STIFF_BELOW[model]:
+        return STIFF_S[model][law]
+    return EXPLICIT_S[model]
+
+
+def task_cost(task) -> float:
+    """`run_cost` of a sweep task (its model's name and its sample's point)."""
+    return run_cost(task.model.name, task.sample.point)
+
+
+def longest_first(tasks: Sequence) -> list:
+    """The tasks by expected cost, the costliest first (ties keep their order): with several
+    processes the cheap runs fill in at the end, so that the processes finish together.
+
+    Example
+    -------
+    >>> class T:  # a task's model name and point
+    ...     def __init__(self, s_rs): self.model, self.sample = Name(), Point(s_rs)
+    >>> class Name: name = "mbs"
+    >>> class Point:
+    ...     def __init__(self, s_rs): self.point = {"s_rs": s_rs}
+    >>> [t.sample.point["s_rs"] for t in longest_first([T(1.0), T(0.3), T(1.2)])]
+    [0.3, 1.0, 1.2]
+    """
+    return sorted(tasks, key=task_cost, reverse=True)
+
+
+def default_jobs() -> int:
+    """The processors this process may use (`os.sched_getaffinity`; the CPU count where the
+    system has no affinity).
+
+    Example
+    -------
+    >>> default_jobs() >= 1
+    True
+    """
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def jobs_for(expected_s: float, jobs: int | None = None) -> int:
+    """The processes a sweep expected to take `expected_s` in one process runs on: `jobs`
+    (default `default_jobs()`), or 1 where a pool would not pay for its start-up
+    (POOL_START_S x jobs / (jobs - 1): the time saved must exceed it).
+
+    Example
+    -------
+    >>> jobs_for(0.5, 2), jobs_for(600.0, 2)
+    (1, 2)
+    """
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs <= 1 or expected_s <= POOL_START_S * jobs / (jobs - 1):
+        return 1
+    return jobs
+
+
+class Progress:
+    """The time left of a sweep from the cost model: the expected cost still to run times
+    the wall seconds per unit of expected cost measured since the sweep began.
+
+    Parameters
+    ----------
+    tasks : sequence
+        The sweep's tasks still to run.
+
+    Example
+    -------
+    >>> p = Progress([])
+    >>> p.left_s() is None
+    True
+    """
+
+    def __init__(self, tasks: Sequence):
+        self.total = float(sum(task_cost(t) for t in tasks))
+        self.done = 0.0
+        self.began = time.perf_counter()
+
+    def finished(self, task) -> None:
+        """One task has its row."""
+        self.done += task_cost(task)
+
+    def left_s(self, now: float | None = None) -> float | None:
+        """Seconds left (None until a task has finished)."""
+        elapsed = (time.perf_counter() if now is None else now) - self.began
+        if self.done <= 0.0:
+            return None
+        return max(0.0, (self.total - self.done) * elapsed / self.done)
+
+    def postfix(self) -> str:
+        """The bar's text: the time left the cost model gives."""
+        left = self.left_s()
+        if left is None:
+            return "left: estimating"
+        minutes, seconds = divmod(int(round(left)), 60)
+        return f"left {minutes}:{seconds:02d} (cost model)"
