@@ -28,10 +28,16 @@ def test_stiff_below_is_the_models_own_path_choice():
 def test_run_cost_by_path_and_law():
     point = nominal().to_dict()
     assert schedule.run_cost("mbs", point) == schedule.EXPLICIT_S["mbs"]
-    assert schedule.run_cost("mbs", {**point, "d_rs": 0.3}) == schedule.STIFF_S["mbs"]["d_rs"]
-    # 0.55 is stiff for the MBS (below 0.6), explicit for the analytic model (0.5)
-    assert schedule.run_cost("mbs", {**point, "s_ft": 0.55}) == schedule.STIFF_S["mbs"]["s_ft"]
-    assert schedule.run_cost("analytic", {**point, "s_ft": 0.55}) == \
+    s0, s1 = schedule.STIFF_S["mbs"]["d_rs"]
+    assert schedule.run_cost("mbs", {**point, "d_rs": 0.3}) == pytest.approx(s0 + 0.3 * s1)
+    # the smaller exponent costs more (the line's slope), on the law that has it
+    assert schedule.run_cost("mbs", {**point, "d_rs": 0.1}) > \
+        schedule.run_cost("mbs", {**point, "d_rs": 0.5})
+    # 0.55 is stiff for the MBS (below 0.6), just above the stiff band for the analytic model
+    s0, s1 = schedule.STIFF_S["mbs"]["s_ft"]
+    assert schedule.run_cost("mbs", {**point, "s_ft": 0.55}) == pytest.approx(s0 + 0.55 * s1)
+    assert schedule.run_cost("analytic", {**point, "s_ft": 0.55}) == schedule.NEAR_S["analytic"]
+    assert schedule.run_cost("analytic", {**point, "s_ft": 0.85}) == \
         schedule.EXPLICIT_S["analytic"]
     assert schedule.run_cost("my_module:model", point) == schedule.UNIT_S
 
@@ -44,8 +50,8 @@ def test_longest_first_puts_the_stiff_runs_first_and_keeps_ties_in_order():
 
 
 def test_time_left_is_the_cost_left_at_the_measured_rate():
-    """Two runs of cost 3 and 1 (mbs stiff d_rs and explicit, scaled): after the first one,
-    taking 6 s, the time left is 6 s x cost left / cost done."""
+    """A stiff and an explicit MBS run: after the stiff one, taking 6 s, the time left is
+    6 s x cost left / cost done."""
     point = nominal().to_dict()
 
     class Task:
@@ -58,7 +64,7 @@ def test_time_left_is_the_cost_left_at_the_measured_rate():
     assert progress.left_s() is None and "estimating" in progress.postfix()
     progress.finished(stiff)
     left = progress.left_s(now=progress.began + 6.0)
-    assert left == pytest.approx(6.0 * schedule.EXPLICIT_S["mbs"] / schedule.STIFF_S["mbs"]["d_rs"])
+    assert left == pytest.approx(6.0 * schedule.task_cost(explicit) / schedule.task_cost(stiff))
 
 
 def test_default_jobs_is_the_affinity(monkeypatch):

@@ -5,7 +5,9 @@ A run's expected cost follows from its model and its parameter point: the two tr
 their stiff path (a DELTA continuation, seconds per run) where the smallest force-law
 exponent is below the model's STIFF_BELOW (0.5 analytic, 0.6 MBS: the models' own path
 choice, `tests/test_schedule.py` checks they agree), and that cost depends on which law has
-it; everything else is the model's explicit run. A model of yours costs one unit per run
+it and on its exponent (a straight line: the MBS's smallest exponents cost about twice
+the largest of the band); just above it, up to NEAR_BELOW, the explicit check halves its step or hands the run
+to the stiff path (seconds too); everything else is the model's explicit run. A model of yours costs one unit per run
 (its order is the table's).
 
 The coefficients are means of one process's run walls, measured by
@@ -28,14 +30,18 @@ from firetruck_core.modes import DAMPER_EXPONENTS, SPRING_EXPONENTS
 EXPONENTS = SPRING_EXPONENTS + DAMPER_EXPONENTS
 # The smallest exponent below which a truck takes its stiff path (the models' STIFF_BELOW).
 STIFF_BELOW = {"analytic": 0.5, "mbs": 0.6}
-# Mean wall of an explicit run (s), and of a stiff run by the law with the smallest exponent
+# Mean wall of an explicit run (s), of a run whose smallest exponent is in [STIFF_BELOW,
+# NEAR_BELOW), and of a stiff run by the law with the smallest exponent n: the least-squares
+# line (s0, s1) with wall = s0 + s1 n, at least the explicit run's
 # (benchmarks/bench_schedule.py on docs/reproduction/study).
-EXPLICIT_S = {"analytic": 0.0278, "mbs": 0.265}
+NEAR_BELOW = 0.8
+EXPLICIT_S = {"analytic": 0.0271, "mbs": 0.231}
+NEAR_S = {"analytic": 0.054, "mbs": 2.01}
 STIFF_S = {
-    "analytic": {"s_fs": 0.98, "s_rs": 2.40, "s_ft": 1.12, "s_rt": 1.28, "d_fs": 0.22,
-                 "d_rs": 0.31},
-    "mbs": {"s_fs": 8.57, "s_rs": 8.38, "s_ft": 6.55, "s_rt": 5.52, "d_fs": 6.33,
-            "d_rs": 10.35},
+    "analytic": {"s_fs": (-0.39, 5.42), "s_rs": (1.32, 4.25), "s_ft": (1.19, -0.29),
+                 "s_rt": (1.39, -0.44), "d_fs": (0.23, -0.06), "d_rs": (0.44, -0.52)},
+    "mbs": {"s_fs": (12.14, -11.69), "s_rs": (12.90, -14.86), "s_ft": (9.77, -10.65),
+            "s_rt": (7.13, -5.33), "d_fs": (7.03, -2.28), "d_rs": (14.75, -14.26)},
 }
 UNIT_S = 1.0  # a model of yours: every run alike
 # Starting a pool of spawned workers (their imports, Exudyn's too) costs about a second more
@@ -70,7 +76,10 @@ def run_cost(model: str, point: Mapping[str, float]) -> float:
     present = [n for n in EXPONENTS if n in point]
     law = min(present, key=lambda n: point[n], default=None)
     if law is not None and point[law] < STIFF_BELOW[model]:
-        return STIFF_S[model][law]
+        s0, s1 = STIFF_S[model][law]
+        return max(EXPLICIT_S[model], s0 + s1 * point[law])
+    if law is not None and point[law] < NEAR_BELOW:
+        return NEAR_S[model]
     return EXPLICIT_S[model]
 
 
