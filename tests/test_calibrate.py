@@ -77,7 +77,7 @@ def test_an_interrupt_keeps_the_finished_points_and_the_same_command_resumes(
     err = capsys.readouterr().err
     assert err == (f"interrupted: finished points are kept in {out / calibrate.POINTS}; "
                    "rerun the same command to resume\n")
-    assert point_files(out) == ["A0.02_lambda20_v50_nogravity_as-written_K199.json"]
+    assert point_files(out) == ["A0.02_lambda20_v50_nogravity_as-written_K199_S100000.json"]
     runs.n, runs.stop_after = 0, None
     assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_OK
     assert runs.n == PER_POINT  # the second point only
@@ -95,7 +95,7 @@ def test_a_full_disk_is_exit_3_and_keeps_the_finished_points(tmp_path, runs, cap
     one_line_error(err)
     assert os.strerror(errno.ENOSPC) in err and "lambda30" in err
     assert "finished points are kept" in err and runs.n == 2 * PER_POINT
-    assert point_files(out) == ["A0.02_lambda20_v50_nogravity_as-written_K199.json"]
+    assert point_files(out) == ["A0.02_lambda20_v50_nogravity_as-written_K199_S100000.json"]
     assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_OK  # space again
     assert runs.n == 3 * PER_POINT
 
@@ -118,12 +118,12 @@ def test_an_unusable_out_is_one_line_before_any_run(tmp_path, monkeypatch, runs,
 def test_a_damaged_point_file_is_rerun_or_refused(tmp_path, runs, capsys):
     out = tmp_path / "cal"
     (out / calibrate.POINTS).mkdir(parents=True)
-    ours = out / calibrate.POINTS / "A0.02_lambda20_v50_nogravity_as-written_K199.json"
+    ours = out / calibrate.POINTS / "A0.02_lambda20_v50_nogravity_as-written_K199_S100000.json"
     ours.write_text('{"point": {"A": 0.02')  # cut short: a point of this search, rerun
     assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_OK
-    assert runs.n == 2 * PER_POINT and calibrate.read_point(ours, 199) is not None
+    assert runs.n == 2 * PER_POINT and calibrate.read_point(ours, 199, 100_000) is not None
     capsys.readouterr()
-    other = out / calibrate.POINTS / "A0.02_lambda99_v50_nogravity_as-written_K199.json"
+    other = out / calibrate.POINTS / "A0.02_lambda99_v50_nogravity_as-written_K199_S100000.json"
     other.write_text("[]")  # not of this search: it would be in the landscape, refused
     runs.n = 0
     assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_BAD_INPUT
@@ -142,3 +142,27 @@ def test_a_result_file_that_cannot_be_written_is_one_line_exit_3(tmp_path, runs,
     one_line_error(err)
     assert f"cannot write {out / blocked}: it is a directory" in err
     assert len(point_files(out)) == 2  # the points are kept: the same command resumes
+
+
+def test_a_point_made_with_another_max_steps_is_not_reused(tmp_path, runs):
+    """The step budget is in a point file's name (its failed runs depend on it): a search
+    with another --max-steps runs its points again, the same one reuses them; a file named
+    before the name held it counts where its record's max_steps is the one asked for."""
+    out = tmp_path / "cal"
+    assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_OK  # default --max-steps 100000
+    assert runs.n == 2 * PER_POINT
+    assert point_files(out) == [f"A0.02_lambda{x}_v50_nogravity_as-written_K199_S100000.json"
+                                for x in (20, 30)]
+    runs.n = 0
+    assert cli.main([*SEARCH, "--max-steps", "5000", "--out", str(out)]) == cli.EXIT_OK
+    assert runs.n == 2 * PER_POINT  # not the 100000-step points
+    runs.n = 0
+    assert cli.main([*SEARCH, "--max-steps", "5000", "--out", str(out)]) == cli.EXIT_OK
+    assert runs.n == 0  # resumed: nothing to run
+    # the old name (docs/calibration's points): used for its own max_steps only
+    points = out / calibrate.POINTS
+    for x in (20, 30):
+        new = points / f"A0.02_lambda{x}_v50_nogravity_as-written_K199_S100000.json"
+        new.rename(points / f"A0.02_lambda{x}_v50_nogravity_as-written_K199.json")
+    assert cli.main([*SEARCH, "--out", str(out)]) == cli.EXIT_OK
+    assert runs.n == 0

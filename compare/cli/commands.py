@@ -145,7 +145,7 @@ def cmd_calibrate(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     try:  # before any run: DIR/points, and a file there that is not a point
-        calibrate.prepare(out, points, args.pairs_every)
+        calibrate.prepare(out, points, args.pairs_every, args.max_steps)
     except api.WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_STORE_WRITE

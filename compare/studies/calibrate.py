@@ -51,7 +51,7 @@ from compare.analysis.sensitivity import SETS, fuzzy_set, step_si
 
 T_STARTS = (0.0, 5.0, 10.0)  # seconds of start-up left out of the RMS
 SI_BASES = ("previous", "nominal")
-POINTS = "points"  # DIR/points/KEY_KK.json: one finished point each
+POINTS = "points"  # DIR/points/KEY_KK_SMAX_STEPS.json: one finished point each
 PAGE, TABLE, FIGURE = "calibration.md", "calibration.csv", "landscape.png"
 MAX_POINT_BYTES = 1 << 22  # a point's file is a few kB (200/K x 23 runs)
 GRID = OutputGrid()  # the spec's 50 s at 0.01 s (the model's default)
@@ -128,7 +128,7 @@ def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: i
     The landscape covers all points DIR/points holds for this `pairs_every`, so
     successive searches (another speed, a gravity variant) add to one landscape.
     """
-    directory, wanted, finished = prepare(out, points, pairs_every)
+    directory, wanted, finished = prepare(out, points, pairs_every, max_steps)
     for path, point in tqdm(wanted.items(), disable=not progress, unit="point",
                             file=sys.stderr):
         if path not in finished:  # missing, or unreadable: (re)run it
@@ -150,33 +150,60 @@ def calibrate(out: Path, points: list[Point], pairs_every: int = 5, max_steps: i
     return rows
 
 
-def prepare(out, points: list[Point], pairs_every: int) -> tuple[Path, dict, dict]:
+def prepare(out, points: list[Point], pairs_every: int,
+            max_steps: int = 300_000) -> tuple[Path, dict, dict]:
     """Before any run: create DIR/points (WriteError if it cannot be) and read the finished
-    points in it (this `pairs_every`'s); a file there that is not one is rerun if it is a
-    point of `points`, and refused (DamagedPoint) otherwise. Returns the directory, the
-    points' files -> points, and the finished files -> their data."""
+    points in it (this `pairs_every`'s and `max_steps`'); a file there that is not one is
+    rerun if it is a point of `points`, and refused (DamagedPoint) otherwise. A file named
+    without its max_steps (written before the name held it, `_legacy_file`) counts where
+    its record's max_steps is this one. Returns the directory, the points' files -> points,
+    and the finished files -> their data."""
     if not str(out).strip():  # Path("") would be the current directory
         raise ValueError("out is empty: give a directory")
     directory = make_dir(Path(out) / POINTS)
-    wanted = {_point_file(directory, point, pairs_every): point for point in points}
+    wanted = {_point_file(directory, point, pairs_every, max_steps): point for point in points}
+    legacy = {_legacy_file(directory, point, pairs_every): path for path, point in wanted.items()}
     finished = {}
+    for path in sorted(directory.glob(f"*_K{pairs_every}_S{max_steps}.json")):
+        _read_into(finished, path, path, pairs_every, max_steps, path in wanted)
     for path in sorted(directory.glob(f"*_K{pairs_every}.json")):
         data = read_point(path, pairs_every)
-        if data is not None:
-            finished[path] = data
-        elif path not in wanted:
-            raise DamagedPoint(f"{path} is not a point file of this tool (unreadable, or "
-                               "not what it writes); delete it, or use another --out")
+        if data is not None and data.get("max_steps") != max_steps:
+            continue  # another search's (another --max-steps): not this landscape's
+        name = _point_file(directory, Point(**data["point"]), pairs_every, max_steps) \
+            if data is not None else legacy.get(path, path)
+        if name not in finished:
+            _read_into(finished, path, name, pairs_every, max_steps, path in legacy)
     return directory, wanted, finished
 
 
-def _point_file(directory: Path, point: Point, pairs_every: int) -> Path:
+def _read_into(finished: dict, path: Path, name: Path, pairs_every: int, max_steps: int,
+               wanted: bool) -> None:
+    """finished[name] = the point in `path`; a file that is not one is rerun if `wanted`,
+    else refused (DamagedPoint)."""
+    data = read_point(path, pairs_every, max_steps)
+    if data is not None:
+        finished[name] = data
+    elif not wanted:
+        raise DamagedPoint(f"{path} is not a point file of this tool (unreadable, or "
+                           "not what it writes); delete it, or use another --out")
+
+
+def _point_file(directory: Path, point: Point, pairs_every: int, max_steps: int) -> Path:
+    """A point's file: its key, K and the step budget its runs had (a point made with another
+    --max-steps is another point: its failed runs may differ)."""
+    return directory / f"{point.key}_K{pairs_every}_S{max_steps}.json"
+
+
+def _legacy_file(directory: Path, point: Point, pairs_every: int) -> Path:
+    """The name points had before it held the step budget (docs/calibration's)."""
     return directory / f"{point.key}_K{pairs_every}.json"
 
 
-def read_point(path: Path, pairs_every: int) -> dict | None:
+def read_point(path: Path, pairs_every: int, max_steps: int | None = None) -> dict | None:
     """A finished point's data (`run_point`'s), or None if the file is not one: unreadable,
-    not JSON, or without the point, its K or an RMS for every sampled run."""
+    not JSON, or without the point, its K (its max_steps, when given) or an RMS for every
+    sampled run."""
     try:
         data = json.loads(read_text(path, MAX_POINT_BYTES))
         point = Point(**data["point"])
@@ -187,9 +214,12 @@ def read_point(path: Path, pairs_every: int) -> dict | None:
                 isinstance(x, (int, float)) and not isinstance(x, bool)
                 for x in rms[f"{n}:{lvl}"]))
             for n in NAMES for lvl in levels)
+        names = (f"{point.key}_K{pairs_every}_S{data['max_steps']}.json",
+                 f"{point.key}_K{pairs_every}.json")
     except (ValueError, TypeError, KeyError, AttributeError):
         return None
-    return data if whole and path.name == f"{point.key}_K{pairs_every}.json" else None
+    same_budget = max_steps is None or data["max_steps"] == max_steps
+    return data if whole and same_budget and path.name in names else None
 
 
 def write_landscape(out: Path, rows: list[dict]) -> None:
