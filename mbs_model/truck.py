@@ -445,7 +445,9 @@ class Truck:
             acc = data["body_a"][:, 2].copy()
         else:  # the body's equation of motion: m x_m'' = -F_sf - F_sr (+ weight); columns t, x, y
             weight = -self.mass * G if self.gravity else 0.0
-            acc = (weight - data["front_force"][:, 2] - data["rear_force"][:, 2]) / self.mass
+            with np.errstate(invalid="ignore", over="ignore"):  # an unstable step: inf - inf,
+                # reported as Diverged just below (a numpy warning would reach a quiet run)
+                acc = (weight - data["front_force"][:, 2] - data["rear_force"][:, 2]) / self.mass
         if not (np.all(np.isfinite(states)) and np.all(np.isfinite(acc))):
             bad = np.flatnonzero(~np.isfinite(acc) | ~np.all(np.isfinite(states), axis=1))[0]
             raise Diverged(f"non-finite state or acceleration at t = {t[bad]:.6g} s ({label})")
