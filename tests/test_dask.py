@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import Future
 
@@ -25,7 +26,7 @@ from compare.engine import executors
 
 from compare import store
 from compare.engine.executors import InlineExecutor, executor_factory
-from compare.engine.sweep import run_sweep
+from compare.engine.sweep import run_sweep, run_task
 
 
 @pytest.fixture(scope="module")
@@ -244,3 +245,50 @@ def test_a_pair_of_user_models_runs_on_dask_workers_by_name(tmp_path, results, w
     assert done.new == 4 and all(r["status"] == "ok" for r in done.rows)
     assert without_timing(results(tmp_path / "dask")) == without_timing(
         results(tmp_path / "serial"))
+
+
+def slow_task(task):
+    """A run that takes at least half a second (so that the cluster can lose its workers
+    while the sweep is under way)."""
+    time.sleep(0.5)
+    return run_task(task)
+
+
+def test_a_cluster_that_lost_every_worker_fails_the_sweep_and_the_store_resumes(
+        tmp_path, monkeypatch, serial, small_plan, results, without_timing):
+    """The truth is the serial table: after the cluster lost its one worker the sweep stops
+    (a bounded wait, ExecutorUnavailable in one line), the finished rows are in the store,
+    and the same sweep on a cluster with workers again completes it."""
+
+    monkeypatch.setattr(executors, "NO_WORKER_WAIT_S", 2.0)
+    with dask.config.set({"distributed.scheduler.allowed-failures": executors.ALLOWED_FAILURES}):
+        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, scheduler_kwargs=executors.NO_FIXED_PORT,
+                               silence_logs=logging.ERROR)
+    try:
+        address = "dask://" + cluster.scheduler_address.removeprefix("tcp://")
+        store_dir = tmp_path / "store"
+
+        def lose_the_workers():  # once the first rows are saved
+            deadline = time.time() + 60
+            table = store_dir / "results.csv"
+            while time.time() < deadline and not (
+                    table.exists() and len(table.read_text().splitlines()) >= 3):  # 2 rows
+                time.sleep(0.05)
+            cluster.scale(0)
+
+        threading.Thread(target=lose_the_workers, daemon=True).start()
+        started = time.perf_counter()
+        with pytest.raises(executors.ExecutorUnavailable, match="no worker for 2 s"):
+            run_sweep(small_plan, store_dir, make_executor=executor_factory(executor=address),
+                      task_fn=slow_task, flush_s=0.0)
+        assert time.perf_counter() - started < 30  # bounded, not for ever
+        kept = store.load_rows(store_dir, store.read_provenance(store_dir))[0]
+        assert 1 <= len(kept) < small_plan.n_runs()
+        cluster.scale(1)
+        cluster.wait_for_workers(1, timeout=60)
+        done = run_sweep(small_plan, store_dir, make_executor=executor_factory(executor=address))
+        assert done.new == small_plan.n_runs() - len(kept)
+        assert without_timing(results(store_dir)) == serial
+    finally:
+        cluster.close()

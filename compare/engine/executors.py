@@ -127,6 +127,11 @@ CONNECT_TIMEOUT_S = 20
 # No dashboard, and the scheduler's HTTP server (health, metrics) on a free port
 # rather than 8787, which another cluster on this machine may hold.
 NO_FIXED_PORT = {"dashboard_address": ":0"}
+# A cluster without a single worker for this long (all lost, or none ever joined) fails the
+# tasks in flight with ExecutorUnavailable: the sweep saves what finished and stops, and the
+# same command resumes once the cluster has workers (Dask itself would wait for ever).
+NO_WORKER_WAIT_S = 60.0
+WATCH_EVERY_S = 1.0
 
 
 def dask_factory(spec: str) -> ExecutorFactory:
@@ -188,7 +193,9 @@ class DaskExecutor(Executor):
     tasks rerun by Dask on other workers; after ALLOWED_FAILURES deaths (the
     scheduler's setting on an existing cluster) the task ends as WorkerDied.
     That is the only crash mechanism on Dask: its futures never raise
-    BrokenExecutor, so the engine's suspect reruns do not apply.
+    BrokenExecutor, so the engine's suspect reruns do not apply. A cluster with no worker
+    at all for NO_WORKER_WAIT_S fails every task in flight with ExecutorUnavailable
+    (`_watch_workers`).
     """
 
     def __init__(self, address: str | None, n_workers: int | None = None):
@@ -214,12 +221,50 @@ class DaskExecutor(Executor):
         if self.cluster is not None:
             self.client.register_plugin(_ignore_ctrl_c())
         self._executor = self.client.get_executor(pure=False)  # every task is a new run
+        self._in_flight: set[Future] = set()
+        self._lock = threading.Lock()
+        self._closed = threading.Event()
+        threading.Thread(target=self._watch_workers, daemon=True).start()
 
     def submit(self, fn, /, *args, **kwargs):
         future = Future()
+        with self._lock:
+            self._in_flight.add(future)
+        future.add_done_callback(self._forget)
         inner = self._executor.submit(_alone_in_process, fn, *args, **kwargs)
         inner.add_done_callback(lambda f: _settle(future, f))
         return future
+
+    def _forget(self, future: Future) -> None:
+        with self._lock:
+            self._in_flight.discard(future)
+
+    def _workers(self) -> int:
+        try:
+            return len(self.client.nthreads())
+        except Exception:  # the scheduler is gone too
+            return 0
+
+    def _watch_workers(self) -> None:
+        """Fail the tasks in flight once the cluster has had no worker for NO_WORKER_WAIT_S."""
+        since = None
+        while not self._closed.wait(WATCH_EVERY_S):
+            if self._workers():
+                since = None
+                continue
+            since = time.monotonic() if since is None else since
+            if time.monotonic() - since < NO_WORKER_WAIT_S:
+                continue
+            with self._lock:
+                lost = list(self._in_flight)
+            error = ExecutorUnavailable(
+                f"the Dask cluster has had no worker for {NO_WORKER_WAIT_S:g} s (all lost?): "
+                "finished runs are saved; rerun the same command once it has workers")
+            for future in lost:
+                try:
+                    future.set_exception(error)
+                except Exception:  # settled meanwhile (InvalidStateError)
+                    pass
 
     def n_threads(self) -> int:
         return sum(self.client.nthreads().values())
@@ -230,6 +275,7 @@ class DaskExecutor(Executor):
         # logging config gives tornado.application a level of its own, so it is named too.
         for name in ("tornado", "tornado.application", "distributed"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
+        self._closed.set()
         try:
             self._executor.shutdown(wait=wait and not cancel_futures)
             self.client.close()
@@ -241,7 +287,7 @@ class DaskExecutor(Executor):
 def _settle(future: Future, inner: Future) -> None:
     """Pass a Dask task's outcome on; KilledWorker as WorkerDied (with no random task key
     or worker address in it, so that the table stays deterministic)."""
-    if future.cancelled():  # by the engine, on an interrupt
+    if future.done():  # cancelled by the engine on an interrupt, or failed by the watch
         return
     if inner.cancelled():
         future.cancel()

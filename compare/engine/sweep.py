@@ -381,6 +381,8 @@ class _Run:
                 self._add(future.result(), task)
             except BrokenExecutor:
                 lost.append(task)
+            except executors.ExecutorUnavailable:
+                raise  # no worker left: stop, the store resumes (not a row)
             except executors.WorkerDied as exc:
                 # Dask also counts the deaths of a worker against the tasks queued on it or
                 # whose results it held: an innocent task can be given up beside a culprit.
@@ -464,7 +466,8 @@ class _Run:
         write): keep what finished, stop the pool, save."""
         # A future holding e.g. the interrupt itself is not a result.
         self._collect([f for f in self.pending if f.done() and not f.cancelled() and
-                       isinstance(f.exception(), (Exception, type(None)))])
+                       isinstance(f.exception(), (Exception, type(None))) and
+                       not isinstance(f.exception(), executors.ExecutorUnavailable)])
         self.bar.close()
         if self.owned and executors.can_kill(self.pool):
             executors.shutdown(self.pool, kill=True)  # its queued tasks fail with it
