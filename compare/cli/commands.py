@@ -28,7 +28,7 @@ from compare.cli.options import (EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, 
 from compare.cli.study_commands import (base_of, cmd_gsa, cmd_reproduce, cmd_sweep,
                                          command_line, guarded)
 from compare.cli.parser import build_parser as _build_parser
-from compare.studies import calibrate, ride
+from compare.studies import calibrate, regenerate, ride
 
 
 def cmd_simulate(args) -> int:
@@ -329,10 +329,35 @@ def cmd_explore(args) -> int:
     return EXIT_OK
 
 
+def cmd_regenerate(args) -> int:
+    """Rebuild the committed results (compare.studies.regenerate), check or list them."""
+    try:
+        chosen = regenerate.selected(args.only)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.list:
+        for result in chosen:
+            print(f"{result.name} ({result.path}):")
+            print("".join(f"    {regenerate.command_line(c)}\n" for c in result.commands), end="")
+        return EXIT_OK
+    if not args.check:
+        try:
+            regenerate.regenerate(args.only)
+        except RuntimeError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_FAILED
+        return EXIT_OK
+    problems = regenerate.check(args.only)
+    print("".join(f"{p}\n" for p in problems), end="")
+    print(f"regenerate --check: {len(chosen)} result(s), {len(problems)} problem(s)",
+          file=sys.stderr if problems else sys.stdout)
+    return EXIT_FAILED if problems else EXIT_OK
+
+
 HANDLERS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "gsa": cmd_gsa,
             "reproduce": cmd_reproduce, "ride": cmd_ride, "calibrate": cmd_calibrate,
             "road": cmd_road, "report": cmd_report, "verify": cmd_verify, "modes": cmd_modes,
-            "animate": cmd_animate, "explore": cmd_explore}
+            "animate": cmd_animate, "explore": cmd_explore, "regenerate": cmd_regenerate}
 
 
 def build_parser():

@@ -296,9 +296,20 @@ def _explore(sub) -> None:
     p.add_argument("--show", action="store_true", help="open the page in a browser")
 
 
+def _regenerate(sub) -> None:
+    p = sub.add_parser("regenerate", help="rebuild every result committed under docs/ by the "
+                                          "commands that made them, or check them")
+    p.add_argument("--only", metavar="NAME", help="one result (see --list)")
+    p.add_argument("--check", action="store_true",
+                   help="run no model: is every committed report what its store gives today, "
+                        "and does no committed provenance name a dirty revision? (exit 1 if not)")
+    p.add_argument("--list", action="store_true", help="print the results and their commands")
+
+
 COMMANDS = {"simulate": _simulate, "sweep": _sweep, "gsa": _gsa, "reproduce": _reproduce,
             "ride": _ride, "calibrate": _calibrate, "road": _road, "report": _report,
-            "verify": _verify, "modes": _modes, "animate": _animate, "explore": _explore}
+            "verify": _verify, "modes": _modes, "animate": _animate, "explore": _explore,
+            "regenerate": _regenerate}
 
 
 def build_parser(handlers: dict) -> Parser:

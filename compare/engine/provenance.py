@@ -34,14 +34,18 @@ def versions(models=None, global_design: bool = False) -> dict[str, str | None]:
 
 
 def git_revision() -> str | None:
-    """The checkout's commit (with '+dirty' when it has uncommitted changes), or None."""
+    """The checkout's commit (with '+dirty' when its code has uncommitted changes), or None.
+
+    Changes under docs/ are results, not code (`python -m compare regenerate` rewrites them
+    one after the other): they do not make a revision dirty."""
     root = Path(__file__).resolve().parents[2]
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                              text=True, timeout=10)
         if rev.returncode != 0:
             return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":(exclude)docs"],
                                cwd=root, capture_output=True, text=True, timeout=10)
         return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
