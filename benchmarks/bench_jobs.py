@@ -2,6 +2,12 @@
 
     python benchmarks/bench_jobs.py [--model analytic|mbs] [--params b,k_ft] [--levels 1:200:1]
                                     [--jobs 2] [--repeat 2]
+    python benchmarks/bench_jobs.py --startup [--repeat 5]
+
+--startup: the cost of starting a pool (compare/engine/schedule.py's POOL_START_S): a sweep of
+two MBS runs (--params m --levels 50:51) with --jobs 1 and --jobs 2, alternately; the
+difference of the medians is what the workers' start-up (spawn, imports, Exudyn) costs beyond
+the runs themselves.
 
 Runs `python -m compare sweep --model M --params P --levels L --jobs J --quiet` into a fresh
 store for J = 1 and J = N, alternately (1, N, 1, N, ...: the machine's load hits both), and
@@ -45,7 +51,10 @@ def main() -> None:
     ap.add_argument("--levels", default="1:200:1")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--startup", action="store_true")
     args = ap.parse_args()
+    if args.startup:
+        args.model, args.params, args.levels, args.jobs = "mbs", "m", "50:51", 2
     walls = {1: [], args.jobs: []}
     stores = {}
     for _ in range(args.repeat):
@@ -57,6 +66,9 @@ def main() -> None:
                   f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}]", flush=True)
     one, many = statistics.median(walls[1]), statistics.median(walls[args.jobs])
     same = stores[1] == stores[args.jobs]
+    if args.startup:
+        print(f"pool start-up: --jobs 2 median {many:.2f} s - --jobs 1 median {one:.2f} s = "
+              f"{many - one:.2f} s (2 MBS runs)")
     print(f"sweep --model {args.model} --params {args.params} --levels {args.levels} "
           f"({len(stores[1])} runs): --jobs 1 median {one:.1f} s, --jobs {args.jobs} median "
           f"{many:.1f} s, speed-up {one / many:.2f}x on {os.cpu_count()} CPUs; RMS columns "

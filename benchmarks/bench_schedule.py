@@ -14,6 +14,12 @@
 
 Replayed walls are one process's (the committed study ran with --jobs 1); two processes on
 two cores each run about as fast when the machine is otherwise idle.
+
+    python benchmarks/bench_schedule.py --live mbs:s_rs,s_ft,k_fs,lambda:1:200:10 [--jobs 2]
+
+4. A live sweep (MODEL:PARAMS:LEVELS, at the study accuracy, into a temporary store, on
+   --jobs processes): the time left the sweep's own Progress gives at every finished run,
+   against the true time left once it has ended; the same figures as in 3.
 """
 
 from __future__ import annotations
@@ -61,6 +67,17 @@ def fit(rows: pd.DataFrame) -> None:
                 fitted = f"({s0:6.2f}, {s1:6.2f})"
                 ours = "({:6.2f}, {:6.2f})".format(*schedule.STIFF_S[model][law])
             print(f"   {model:8s} {law:8s} {len(runs):5d} runs  {fitted} | {ours}")
+    explicit = rows[(rows.model == "mbs") & (rows.law == "explicit")]
+    if len(explicit):
+        first = explicit.steps.min()  # h + 2h at the first step: the run passed at once
+        check = first / 3  # the 2h run's steps: a third of h + 2h
+        print(f"   mbs explicit band: {int((explicit.steps == first).sum())} of {len(explicit)} "
+              f"runs passed at the first step ({int(first)} steps), "
+              f"{int((explicit.steps == 7 * check).sum())} after one halving; the first 2h "
+              f"run is {check * len(explicit) / explicit.steps.sum():.0%} of the band's steps; "
+              f"walls: band {explicit.wall_s.sum():.0f} s, stiff "
+              f"{rows[(rows.model == 'mbs') & ~rows.law.isin(['explicit', 'near'])].wall_s.sum():.0f}"
+              f" s, near {rows[(rows.model == 'mbs') & (rows.law == 'near')].wall_s.sum():.0f} s")
 
 
 def replay(walls: list[float], jobs: int) -> tuple[float, list[tuple[float, int]]]:
@@ -92,11 +109,50 @@ def time_left(rows: pd.DataFrame, jobs: int) -> tuple[float, float]:
     return worst, last
 
 
+def live(spec: str, jobs: int) -> None:
+    """Part 4: a real sweep's time left against the truth."""
+    import tempfile
+    import time
+
+    from compare import api
+    from compare.engine import executors
+    from compare.engine.sweep import run_sweep
+
+    model, params, levels = spec.split(":", 2)
+    start, stop, step = (int(x) for x in levels.split(":"))
+    study = api.OAT(models=[model], params=params.split(","),
+                    levels=list(range(start, stop + 1, step)))
+    log, finished = [], schedule.Progress.finished
+
+    def logged(self, task):
+        finished(self, task)
+        log.append((time.perf_counter(), self.left_s()))
+
+    schedule.Progress.finished = logged
+    began = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="bench-schedule-") as out:
+        done = run_sweep(study.plan(), out, make_executor=executors.executor_factory(jobs))
+    end = time.perf_counter()
+    worst = max((abs(left - (end - t)) / (end - t) for t, left in log
+                 if t - began >= 60.0 and end - t >= 60.0), default=None)
+    last = max((abs(left - (end - t)) for t, left in log if end - t < 60.0), default=0.0)
+    print(f"4. live: {done.new} runs of {spec} on {jobs} processes in {end - began:.0f} s; "
+          f"the first estimate {log[0][1]:.0f} s left at {log[0][0] - began:.0f} s (truth "
+          f"{end - log[0][0]:.0f} s); worst relative error "
+          + ("n/a (under two minutes)" if worst is None else f"{worst:.0%}")
+          + f" while >= 60 s are left, from the first minute on; worst {last:.0f} s in the "
+            "last minute")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--store", type=Path, default=ROOT / "docs" / "reproduction" / "study")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--live", metavar="MODEL:PARAMS:START:STOP:STEP")
     args = ap.parse_args()
+    if args.live:
+        live(args.live, args.jobs)
+        return
     rows = load(args.store)
     fit(rows)
     print(f"2. replay on {args.jobs} processes (the store's walls, s):")
