@@ -60,8 +60,10 @@ def test_time_left_is_the_cost_left_at_the_measured_rate():
             self.sample = type("S", (), {"point": p})()
 
     stiff, explicit = Task({**point, "d_rs": 0.3}), Task(point)
-    progress = schedule.Progress([stiff, explicit])
-    assert progress.left_s() is None and "estimating" in progress.postfix()
+    progress = schedule.Progress([stiff, explicit], workers=2)
+    # before a run has ended: the cost model's seconds, shared by the two workers
+    assert progress.left_s() == pytest.approx((schedule.task_cost(stiff)
+                                               + schedule.task_cost(explicit)) / 2)
     progress.finished(stiff)
     left = progress.left_s(now=progress.began + 6.0)
     assert left == pytest.approx(6.0 * schedule.task_cost(explicit) / schedule.task_cost(stiff))

@@ -313,6 +313,13 @@ def max_in_flight(executor: Executor) -> int:
     return local
 
 
+def workers(executor: Executor) -> int:
+    """How many tasks the executor runs at once (1 for InlineExecutor)."""
+    if isinstance(executor, DaskExecutor):
+        return max(1, executor.n_threads())
+    return max(1, getattr(executor, "_max_workers", 1))
+
+
 def in_process(executor: Executor) -> bool:
     """Whether the executor runs its tasks in this process (inline or in threads): nothing
     it runs has to be sent to another process."""

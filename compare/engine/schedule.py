@@ -138,22 +138,26 @@ def jobs_for(expected_s: float, jobs: int | None = None) -> int:
 
 class Progress:
     """The time left of a sweep from the cost model: the expected cost still to run times
-    the wall seconds per unit of expected cost measured since the sweep began.
+    the wall seconds per unit of expected cost measured since the sweep began (before the
+    first run ends: the cost model's seconds shared among the workers).
 
     Parameters
     ----------
     tasks : sequence
         The sweep's tasks still to run.
+    workers : int
+        The runs that go at once.
 
     Example
     -------
     >>> p = Progress([])
-    >>> p.left_s() is None
-    True
+    >>> p.left_s()
+    0.0
     """
 
-    def __init__(self, tasks: Sequence):
+    def __init__(self, tasks: Sequence, workers: int = 1):
         self.total = float(sum(task_cost(t) for t in tasks))
+        self.workers = max(1, workers)
         self.done = 0.0
         self.began = time.perf_counter()
 
@@ -161,17 +165,14 @@ class Progress:
         """One task has its row."""
         self.done += task_cost(task)
 
-    def left_s(self, now: float | None = None) -> float | None:
-        """Seconds left (None until a task has finished)."""
+    def left_s(self, now: float | None = None) -> float:
+        """Seconds left."""
         elapsed = (time.perf_counter() if now is None else now) - self.began
         if self.done <= 0.0:
-            return None
+            return self.total / self.workers
         return max(0.0, (self.total - self.done) * elapsed / self.done)
 
     def postfix(self) -> str:
         """The bar's text: the time left the cost model gives."""
-        left = self.left_s()
-        if left is None:
-            return "left: estimating"
-        minutes, seconds = divmod(int(round(left)), 60)
+        minutes, seconds = divmod(int(round(self.left_s())), 60)
         return f"left {minutes}:{seconds:02d} (cost model)"

@@ -295,7 +295,7 @@ class _Run:
         self.rows = {self.table.key(r): r for r in on_disk}
         # The costliest first (compare.engine.schedule), so that the processes finish together.
         self.todo = deque(schedule.longest_first(tasks(plan, set(self.rows), self.table)))
-        self.progress = schedule.Progress(self.todo)  # the bar's time left
+        self.progress = schedule.Progress(self.todo, executors.workers(self.pool))
         self.suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
         self.owned = executor is None
         self.factory = make_executor or InlineExecutor
@@ -310,7 +310,7 @@ class _Run:
         self.new, self.deaths, self.last_flush = 0, 0, time.perf_counter()
         self.bar = tqdm(total=len(self.todo), disable=not progress, unit="run",
                         file=sys.stderr, postfix=self.progress.postfix(),
-                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {postfix}]")
+                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]")
 
     # -- the loop -----------------------------------------------------------------------
 
