@@ -295,11 +295,11 @@ class _Run:
         self.rows = {self.table.key(r): r for r in on_disk}
         # The costliest first (compare.engine.schedule), so that the processes finish together.
         self.todo = deque(schedule.longest_first(tasks(plan, set(self.rows), self.table)))
-        self.progress = schedule.Progress(self.todo, executors.workers(self.pool))
         self.suspects: deque[Task] = deque()  # in flight when a worker died: each rerun alone
         self.owned = executor is None
         self.factory = make_executor or InlineExecutor
         self.pool = executor if executor is not None else self.factory()
+        self.progress = schedule.Progress(self.todo, executors.workers(self.pool))  # time left
         self.limit = default_hard_wall_s(plan) if hard_wall_s is None else hard_wall_s
         # A bounded number of tasks in flight: results are saved as they come, and an
         # interrupt does not leave thousands of queued tasks behind.
