@@ -12,8 +12,8 @@
    against the true time left of the replay; the worst relative error while at least a
    minute is left, and the worst absolute error in the last minute.
 
-Replayed walls are one process's (the committed study ran with --jobs 1); two processes on
-two cores each run about as fast when the machine is otherwise idle.
+The committed study ran with --jobs 2 (its session record: ProcessPoolExecutor, 28 min),
+so its walls are those of two processes sharing the two cores, as in the replay on 2.
 
     python benchmarks/bench_schedule.py --live mbs:s_rs,s_ft,k_fs,lambda:1:200:10 [--jobs 2]
 
@@ -55,17 +55,18 @@ def _stiff_law(model, param, value, base) -> str:
 
 
 def fit(rows: pd.DataFrame) -> None:
-    print("1. fit: mean run wall (s), or the line s0 + s1 n of a stiff law, in the store | in "
-          "schedule.py")
+    print("1. fit: mean run wall (s), or the line s0 + s1 n (near band, stiff laws), in the "
+          "store | in schedule.py")
     for model, group in rows.groupby("model"):
         for law, runs in group.groupby("law"):
-            bands = {"explicit": schedule.EXPLICIT_S, "near": schedule.NEAR_S}
-            if law in bands:
-                fitted, ours = f"{runs.wall_s.mean():7.3f}", f"{bands[law][model]:7.3f}"
+            if law == "explicit":
+                fitted = f"{runs.wall_s.mean():7.3f}"
+                ours = f"{schedule.EXPLICIT_S[model]:7.3f}"
             else:
                 s1, s0 = np.polyfit(runs.value, runs.wall_s, 1)
                 fitted = f"({s0:6.2f}, {s1:6.2f})"
-                ours = "({:6.2f}, {:6.2f})".format(*schedule.STIFF_S[model][law])
+                line = schedule.NEAR_S[model] if law == "near" else schedule.STIFF_S[model][law]
+                ours = "({:6.2f}, {:6.2f})".format(*line)
             print(f"   {model:8s} {law:8s} {len(runs):5d} runs  {fitted} | {ours}")
     explicit = rows[(rows.model == "mbs") & (rows.law == "explicit")]
     if len(explicit):
@@ -133,6 +134,11 @@ def live(spec: str, jobs: int) -> None:
     with tempfile.TemporaryDirectory(prefix="bench-schedule-") as out:
         done = run_sweep(study.plan(), out, make_executor=executors.executor_factory(jobs))
     end = time.perf_counter()
+    shown = -1e9
+    for t, left in log:  # the estimate against the truth, every 15 s or so
+        if t - shown >= 15.0:
+            print(f"   at {t - began:5.0f} s: {left:5.0f} s left estimated, {end - t:5.0f} s true")
+            shown = t
     worst = max((abs(left - (end - t)) / (end - t) for t, left in log
                  if t - began >= 60.0 and end - t >= 60.0), default=None)
     last = max((abs(left - (end - t)) for t, left in log if end - t < 60.0), default=0.0)

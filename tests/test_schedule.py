@@ -36,7 +36,9 @@ def test_run_cost_by_path_and_law():
     # 0.55 is stiff for the MBS (below 0.6), just above the stiff band for the analytic model
     s0, s1 = schedule.STIFF_S["mbs"]["s_ft"]
     assert schedule.run_cost("mbs", {**point, "s_ft": 0.55}) == pytest.approx(s0 + 0.55 * s1)
-    assert schedule.run_cost("analytic", {**point, "s_ft": 0.55}) == schedule.NEAR_S["analytic"]
+    s0, s1 = schedule.NEAR_S["analytic"]
+    assert schedule.run_cost("analytic", {**point, "s_ft": 0.55}) == pytest.approx(
+        max(schedule.EXPLICIT_S["analytic"], s0 + 0.55 * s1))
     assert schedule.run_cost("analytic", {**point, "s_ft": 0.85}) == \
         schedule.EXPLICIT_S["analytic"]
     assert schedule.run_cost("my_module:model", point) == schedule.UNIT_S

@@ -6,13 +6,14 @@ their stiff path (a DELTA continuation, seconds per run) where the smallest forc
 exponent is below the model's STIFF_BELOW (0.5 analytic, 0.6 MBS: the models' own path
 choice, `tests/test_schedule.py` checks they agree), and that cost depends on which law has
 it and on its exponent (a straight line: the MBS's smallest exponents cost about twice
-the largest of the band); just above it, up to NEAR_BELOW, the explicit check halves its step or hands the run
-to the stiff path (seconds too); everything else is the model's explicit run. A model of yours costs one unit per run
-(its order is the table's).
+the largest of the band); just above it, up to NEAR_BELOW, the explicit check halves its
+step or hands the run to the stiff path (a line too: seconds at 0.6, tenths at 0.8);
+everything else is the model's explicit run. A model of yours costs one unit per run (its
+order is the table's).
 
-The coefficients are means of one process's run walls, measured by
-`python benchmarks/bench_schedule.py` on the committed reproduction study
-(docs/reproduction/study, 9200 runs at the study accuracy 1e-5, one process): it prints the
+The coefficients are fitted to the run walls of the committed reproduction study by
+`python benchmarks/bench_schedule.py` (docs/reproduction/study: 9200 runs at the study
+accuracy 1e-5, run with two processes on the two cores): it prints the
 fit beside these numbers, the two-process finish of table order against longest first, and
 how far the time left this module estimates is from the truth. Only ratios matter: the time
 left is the cost still to run times the seconds per unit of cost measured so far
@@ -30,13 +31,13 @@ from firetruck_core.modes import DAMPER_EXPONENTS, SPRING_EXPONENTS
 EXPONENTS = SPRING_EXPONENTS + DAMPER_EXPONENTS
 # The smallest exponent below which a truck takes its stiff path (the models' STIFF_BELOW).
 STIFF_BELOW = {"analytic": 0.5, "mbs": 0.6}
-# Mean wall of an explicit run (s), of a run whose smallest exponent is in [STIFF_BELOW,
-# NEAR_BELOW), and of a stiff run by the law with the smallest exponent n: the least-squares
-# line (s0, s1) with wall = s0 + s1 n, at least the explicit run's
+# Mean wall of an explicit run (s); of a run whose smallest exponent n is in [STIFF_BELOW,
+# NEAR_BELOW), and of a stiff run by the law with the smallest exponent n: least-squares
+# lines (s0, s1) with wall = s0 + s1 n, at least the explicit run's
 # (benchmarks/bench_schedule.py on docs/reproduction/study).
 NEAR_BELOW = 0.8
 EXPLICIT_S = {"analytic": 0.0271, "mbs": 0.231}
-NEAR_S = {"analytic": 0.054, "mbs": 2.01}
+NEAR_S = {"analytic": (0.22, -0.25), "mbs": (15.27, -18.91)}
 STIFF_S = {
     "analytic": {"s_fs": (-0.39, 5.42), "s_rs": (1.32, 4.25), "s_ft": (1.19, -0.29),
                  "s_rt": (1.39, -0.44), "d_fs": (0.23, -0.06), "d_rs": (0.44, -0.52)},
@@ -75,12 +76,10 @@ def run_cost(model: str, point: Mapping[str, float]) -> float:
         return UNIT_S
     present = [n for n in EXPONENTS if n in point]
     law = min(present, key=lambda n: point[n], default=None)
-    if law is not None and point[law] < STIFF_BELOW[model]:
-        s0, s1 = STIFF_S[model][law]
-        return max(EXPLICIT_S[model], s0 + s1 * point[law])
-    if law is not None and point[law] < NEAR_BELOW:
-        return NEAR_S[model]
-    return EXPLICIT_S[model]
+    if law is None or point[law] >= NEAR_BELOW:
+        return EXPLICIT_S[model]
+    s0, s1 = STIFF_S[model][law] if point[law] < STIFF_BELOW[model] else NEAR_S[model]
+    return max(EXPLICIT_S[model], s0 + s1 * point[law])
 
 
 def task_cost(task) -> float:
