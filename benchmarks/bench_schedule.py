@@ -8,7 +8,8 @@
    free (what the sweep's pool does), in table order (today's) against longest first by the
    cost model: the finish of each, against the ideal sum / J.
 3. The time left: at every finish of a run from the first minute on, the cost model's
-   estimate (schedule.Progress: the cost left times the seconds per unit of cost so far)
+   estimate (schedule.Progress: the cost left times the finished runs' seconds per unit of
+   cost, shared by the processes)
    against the true time left of the replay; the worst relative error while at least a
    minute is left, and the worst absolute error in the last minute.
 
@@ -99,10 +100,10 @@ def time_left(rows: pd.DataFrame, jobs: int) -> tuple[float, float]:
     and the worst absolute error (s) in the last minute."""
     costs, walls = list(rows.cost), list(rows.wall_s)
     end, finished = replay(walls, jobs)
-    total, done, worst, last = sum(costs), 0.0, 0.0, 0.0
-    for t, i in finished:
-        done += costs[i]
-        estimate, truth = (total - done) * t / done, end - t
+    total, done, ran, worst, last = sum(costs), 0.0, 0.0, 0.0, 0.0
+    for t, i in finished:  # schedule.Progress's estimate at each finished run
+        done, ran = done + costs[i], ran + walls[i]
+        estimate, truth = (total - done) * ran / done / jobs, end - t
         if t >= 60.0 and truth >= 60.0:
             worst = max(worst, abs(estimate - truth) / truth)
         elif truth < 60.0:
@@ -125,8 +126,8 @@ def live(spec: str, jobs: int) -> None:
                     levels=list(range(start, stop + 1, step)))
     log, finished = [], schedule.Progress.finished
 
-    def logged(self, task):
-        finished(self, task)
+    def logged(self, task, wall_s):
+        finished(self, task, wall_s)
         log.append((time.perf_counter(), self.left_s()))
 
     schedule.Progress.finished = logged

@@ -52,8 +52,8 @@ def test_longest_first_puts_the_stiff_runs_first_and_keeps_ties_in_order():
 
 
 def test_time_left_is_the_cost_left_at_the_measured_rate():
-    """A stiff and an explicit MBS run: after the stiff one, taking 6 s, the time left is
-    6 s x cost left / cost done."""
+    """A stiff and an explicit MBS run on two workers: after the stiff one, whose run took
+    6 s, the time left is 6 s x cost left / cost done, shared by the two."""
     point = nominal().to_dict()
 
     class Task:
@@ -66,9 +66,9 @@ def test_time_left_is_the_cost_left_at_the_measured_rate():
     # before a run has ended: the cost model's seconds, shared by the two workers
     assert progress.left_s() == pytest.approx((schedule.task_cost(stiff)
                                                + schedule.task_cost(explicit)) / 2)
-    progress.finished(stiff)
-    left = progress.left_s(now=progress.began + 6.0)
-    assert left == pytest.approx(6.0 * schedule.task_cost(explicit) / schedule.task_cost(stiff))
+    progress.finished(stiff, 6.0)
+    assert progress.left_s() == pytest.approx(
+        6.0 * schedule.task_cost(explicit) / schedule.task_cost(stiff) / 2)
 
 
 def test_default_jobs_is_the_affinity(monkeypatch):

@@ -137,8 +137,11 @@ def jobs_for(expected_s: float, jobs: int | None = None) -> int:
 
 class Progress:
     """The time left of a sweep from the cost model: the expected cost still to run times
-    the wall seconds per unit of expected cost measured since the sweep began (before the
-    first run ends: the cost model's seconds shared among the workers).
+    the run wall seconds per unit of expected cost of the runs finished so far, shared among
+    the workers (before the first run ends: the cost model's seconds). The finished runs'
+    own walls, not the time since the start: that would count the runs in flight, whose cost
+    is not done yet, and overstate the rate while the first, costliest runs go (measured:
+    twice the time left at one minute into an 80-run MBS sweep, `bench_schedule.py --live`).
 
     Parameters
     ----------
@@ -157,19 +160,19 @@ class Progress:
     def __init__(self, tasks: Sequence, workers: int = 1):
         self.total = float(sum(task_cost(t) for t in tasks))
         self.workers = max(1, workers)
-        self.done = 0.0
-        self.began = time.perf_counter()
+        self.done = 0.0  # expected cost of the finished runs
+        self.walls = 0.0  # their run walls (s)
 
-    def finished(self, task) -> None:
-        """One task has its row."""
+    def finished(self, task, wall_s: float) -> None:
+        """One task has its row, which took `wall_s` (its run's wall)."""
         self.done += task_cost(task)
+        self.walls += max(0.0, wall_s)
 
-    def left_s(self, now: float | None = None) -> float:
+    def left_s(self) -> float:
         """Seconds left."""
-        elapsed = (time.perf_counter() if now is None else now) - self.began
-        if self.done <= 0.0:
-            return self.total / self.workers
-        return max(0.0, (self.total - self.done) * elapsed / self.done)
+        if self.done <= 0.0 or self.walls <= 0.0:
+            return (self.total - self.done) / self.workers
+        return max(0.0, (self.total - self.done) * self.walls / self.done / self.workers)
 
     def postfix(self) -> str:
         """The bar's text: the time left the cost model gives."""

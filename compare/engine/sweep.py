@@ -367,7 +367,7 @@ class _Run:
     def _add(self, row: dict, task: Task) -> None:
         self.rows[self.table.key(row)] = row
         self.new += 1
-        self.progress.finished(task)
+        self.progress.finished(task, row.get("wall_s") or 0.0)
         self.bar.set_postfix_str(self.progress.postfix(), refresh=False)
         self.bar.update(1)
 
