@@ -45,10 +45,11 @@ STIFF_S = {
             "s_rt": (7.13, -5.33), "d_fs": (7.03, -2.28), "d_rs": (14.75, -14.26)},
 }
 UNIT_S = 1.0  # a model of yours: every run alike
-# Starting a pool of spawned workers (their imports, Exudyn's too) costs about a second more
-# than running in this process (`benchmarks/bench_jobs.py --startup`): a plan expected to
-# take less than this in one process runs there.
-POOL_START_S = 1.0
+# Starting a pool of spawned workers (their imports, Exudyn's too) costs about this much more
+# than running in this process (`python benchmarks/bench_jobs.py --startup --repeat 3`: 1.31 s
+# on 2 MBS runs, load average 2, 2026-12-24): a plan expected to take less than
+# POOL_START_S x jobs / (jobs - 1) in one process runs there.
+POOL_START_S = 1.3
 
 
 def run_cost(model: str, point: Mapping[str, float]) -> float:
