@@ -6,8 +6,8 @@ to the full study (run by hand).
 
 The sample is `python -m compare sweep --model both --levels L` (every parameter, the
 study's accuracy 1e-5: the runs of `reproduce`, without its page). Each sweep's wall is
-printed beside the one-process run walls of the same sample in the committed study (DIR,
-default docs/reproduction/study), split into the six exponent rows' MBS runs, the other MBS
+printed beside the run walls of the same sample in the committed study (DIR, default
+docs/reproduction/study, run on two processes), split into the six exponent rows' MBS runs, the other MBS
 rows and the analytic model; the full study is extrapolated as
 
     wall(sample) x sum(committed walls, all 9200 runs) / sum(committed walls, the sample),
@@ -75,7 +75,7 @@ def main() -> None:
     sample = [committed[tuple(r[k] for k in KEY)] for r in rows]
     in_sample = sum(float(r["wall_s"]) for r in sample)
     print(f"sample: sweep --model both --levels {args.levels}, {len(rows)} runs; committed "
-          f"one-process walls of the same runs {in_sample:.0f} s of {full:.0f} s in all")
+          f"run walls (two processes) of the same runs {in_sample:.0f} s of {full:.0f} s in all")
     for part in ("mbs exponent rows", "mbs other rows", "analytic"):
         ours = [float(r["wall_s"]) for r in rows if _part(r) == part]
         theirs = [float(r["wall_s"]) for r in sample if _part(r) == part]
