@@ -5,7 +5,9 @@ executor, because it must be able to replace a pool whose worker died or was
 killed. Everything that depends on the kind of executor lives here:
 
 - `executor_factory(jobs, executor)`: `--jobs 1` runs in this process
-  (InlineExecutor), `--jobs N` in N spawned worker processes, `--executor
+  (InlineExecutor), `--jobs N` in N spawned worker processes, `--jobs` not given
+  (None) `AutoJobs`: the processors this process may use, or this process for a plan
+  too small to pay for a pool (`compare.engine.schedule.jobs_for`), `--executor
   dask://HOST:PORT` on an existing Dask cluster and `--executor dask-local[:N]`
   on a LocalCluster of N worker processes started for the sweep (DaskExecutor).
 - `kill_workers(executor)`: stop the workers of a pool at once (for a run that
@@ -27,6 +29,8 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
+
+from compare.engine import schedule
 
 ExecutorFactory = Callable[[], Executor]
 
@@ -67,20 +71,45 @@ def process_pool(jobs: int) -> ProcessPoolExecutor:
 MAX_JOBS = 4 * (os.cpu_count() or 1)  # more workers than that only thrash
 
 
-def executor_factory(jobs: int = 1, executor: str | None = None) -> ExecutorFactory:
-    """`--jobs N` or `--executor SPEC` as a function that makes a fresh executor each call.
+def executor_factory(jobs: int | None = 1, executor: str | None = None) -> ExecutorFactory:
+    """`--jobs N` or `--executor SPEC` as a function that makes a fresh executor each call;
+    jobs None: `AutoJobs` (the sweep picks the number from the plan's expected cost).
 
     Raises ValueError (one line, for the command line) on a bad value, or when
     Dask is asked for but not installed.
     """
     if executor is not None:
         return dask_factory(executor)
+    if jobs is None:
+        return AutoJobs()
     if not 1 <= jobs <= MAX_JOBS:
         raise ValueError(f"--jobs {jobs}: need at least 1 and at most {MAX_JOBS} "
                          f"(4 x the {os.cpu_count() or 1} cores here)")
     if jobs == 1:
         return InlineExecutor
     return lambda: process_pool(jobs)
+
+
+class AutoJobs:
+    """`--jobs` not given: `schedule.default_jobs()` processes (os.sched_getaffinity), or one
+    (this process) for a plan expected to take too little to pay for a pool
+    (`schedule.jobs_for`). `run_sweep` calls `for_cost` with the plan's expected cost; called
+    itself (as a factory), it makes the pool of every processor.
+
+    Example
+    -------
+    >>> AutoJobs().for_cost(0.1) is InlineExecutor
+    True
+    """
+
+    def for_cost(self, expected_s: float) -> ExecutorFactory:
+        """The factory for a plan expected to take `expected_s` in one process."""
+        jobs = schedule.jobs_for(expected_s)
+        return InlineExecutor if jobs == 1 else (lambda: process_pool(jobs))
+
+    def __call__(self) -> Executor:
+        jobs = schedule.default_jobs()
+        return InlineExecutor() if jobs == 1 else process_pool(jobs)
 
 
 # -- Dask ---------------------------------------------------------------------
@@ -98,6 +127,11 @@ CONNECT_TIMEOUT_S = 20
 # No dashboard, and the scheduler's HTTP server (health, metrics) on a free port
 # rather than 8787, which another cluster on this machine may hold.
 NO_FIXED_PORT = {"dashboard_address": ":0"}
+# A cluster without a single worker for this long (all lost, or none ever joined) fails the
+# tasks in flight with ExecutorUnavailable: the sweep saves what finished and stops, and the
+# same command resumes once the cluster has workers (Dask itself would wait for ever).
+NO_WORKER_WAIT_S = 60.0
+WATCH_EVERY_S = 1.0
 
 
 def dask_factory(spec: str) -> ExecutorFactory:
@@ -159,7 +193,9 @@ class DaskExecutor(Executor):
     tasks rerun by Dask on other workers; after ALLOWED_FAILURES deaths (the
     scheduler's setting on an existing cluster) the task ends as WorkerDied.
     That is the only crash mechanism on Dask: its futures never raise
-    BrokenExecutor, so the engine's suspect reruns do not apply.
+    BrokenExecutor, so the engine's suspect reruns do not apply. A cluster with no worker
+    at all for NO_WORKER_WAIT_S fails every task in flight with ExecutorUnavailable
+    (`_watch_workers`).
     """
 
     def __init__(self, address: str | None, n_workers: int | None = None):
@@ -185,12 +221,50 @@ class DaskExecutor(Executor):
         if self.cluster is not None:
             self.client.register_plugin(_ignore_ctrl_c())
         self._executor = self.client.get_executor(pure=False)  # every task is a new run
+        self._in_flight: set[Future] = set()
+        self._lock = threading.Lock()
+        self._closed = threading.Event()
+        threading.Thread(target=self._watch_workers, daemon=True).start()
 
     def submit(self, fn, /, *args, **kwargs):
         future = Future()
+        with self._lock:
+            self._in_flight.add(future)
+        future.add_done_callback(self._forget)
         inner = self._executor.submit(_alone_in_process, fn, *args, **kwargs)
         inner.add_done_callback(lambda f: _settle(future, f))
         return future
+
+    def _forget(self, future: Future) -> None:
+        with self._lock:
+            self._in_flight.discard(future)
+
+    def _workers(self) -> int:
+        try:
+            return len(self.client.nthreads())
+        except Exception:  # the scheduler is gone too
+            return 0
+
+    def _watch_workers(self) -> None:
+        """Fail the tasks in flight once the cluster has had no worker for NO_WORKER_WAIT_S."""
+        since = None
+        while not self._closed.wait(WATCH_EVERY_S):
+            if self._workers():
+                since = None
+                continue
+            since = time.monotonic() if since is None else since
+            if time.monotonic() - since < NO_WORKER_WAIT_S:
+                continue
+            with self._lock:
+                lost = list(self._in_flight)
+            error = ExecutorUnavailable(
+                f"the Dask cluster has had no worker for {NO_WORKER_WAIT_S:g} s (all lost?): "
+                "finished runs are saved; rerun the same command once it has workers")
+            for future in lost:
+                try:
+                    future.set_exception(error)
+                except Exception:  # settled meanwhile (InvalidStateError)
+                    pass
 
     def n_threads(self) -> int:
         return sum(self.client.nthreads().values())
@@ -201,6 +275,7 @@ class DaskExecutor(Executor):
         # logging config gives tornado.application a level of its own, so it is named too.
         for name in ("tornado", "tornado.application", "distributed"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
+        self._closed.set()
         try:
             self._executor.shutdown(wait=wait and not cancel_futures)
             self.client.close()
@@ -212,7 +287,7 @@ class DaskExecutor(Executor):
 def _settle(future: Future, inner: Future) -> None:
     """Pass a Dask task's outcome on; KilledWorker as WorkerDied (with no random task key
     or worker address in it, so that the table stays deterministic)."""
-    if future.cancelled():  # by the engine, on an interrupt
+    if future.done():  # cancelled by the engine on an interrupt, or failed by the watch
         return
     if inner.cancelled():
         future.cancel()
@@ -236,6 +311,13 @@ def max_in_flight(executor: Executor) -> int:
     if isinstance(executor, DaskExecutor):
         return max(local, 2 * executor.n_threads())
     return local
+
+
+def workers(executor: Executor) -> int:
+    """How many tasks the executor runs at once (1 for InlineExecutor)."""
+    if isinstance(executor, DaskExecutor):
+        return max(1, executor.n_threads())
+    return max(1, getattr(executor, "_max_workers", 1))
 
 
 def in_process(executor: Executor) -> bool:
