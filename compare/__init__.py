@@ -4,14 +4,16 @@ agreement and reports.
 The Python API is `compare.api` (its names are here): `simulate`, `run_models`, `modes`,
 `ladder` and `verification_ladder`; the studies `OAT`, `Morris`, `Sobol`, `FAST`, `Delta`,
 `PAWN` and their results `StudyResult`, `GlobalResult` (`open_result`, `write_report`,
-`compare_stores`); `Truck` (a truck with options of its own) and `Outcome` (for a model
-that reports its own status). Loaded on first use, so that `python -m compare` can install
+`compare_stores`); `Model` (the protocol every model follows, the trucks included: see
+docs/models.md), `Truck` (a truck with options of its own) and `Outcome` (for a model that
+reports its own status and several outputs). Loaded on first use, so that `python -m compare` can install
 its signal handling before the models (numba, Exudyn) are imported.
 """
 
-__all__ = ["OAT", "Delta", "FAST", "GlobalResult", "Ladder", "Morris", "Outcome", "PAWN",
-           "Sobol", "StudyResult", "Truck", "compare_stores", "ladder", "modes", "open_result",
-           "parameters", "run_models", "simulate", "verification_ladder", "write_report"]
+__all__ = ["Delta", "FAST", "GlobalResult", "Ladder", "Model", "Morris", "OAT", "Outcome",
+           "PAWN", "Sobol", "StudyResult", "Truck", "compare_stores", "ladder", "modes",
+           "open_result", "parameters", "run_models", "simulate", "verification_ladder",
+           "write_report"]
 
 
 def __getattr__(name):

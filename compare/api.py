@@ -37,48 +37,42 @@ from pathlib import Path
 
 from firetruck_core import ParameterSet, Response
 from firetruck_core.parameters import as_parameter_set as parameters
-from firetruck_core.files import WriteError
 
 from compare import store
 from compare.analysis import problem
 from compare.analysis import methods
-from compare.analysis.problem import ArgumentError
 from compare.engine import executors, models, verify
 from compare.engine.verification import Ladder, verification_ladder, verify_models as ladder
 from compare.engine.runs import modes, run_models
 from compare.engine.studies import ProblemField, common, design_size, levels_of, run_into
-from compare.engine.executors import ExecutorUnavailable
-from compare.engine.models import Outcome, RunFailed, Truck
-from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
-                                 parse_levels)
-from compare.engine.provenance import versions
-from compare.engine.sweep import SweepResult, default_hard_wall_s
+from compare.engine.executors import ExecutorUnavailable  # noqa: F401 (for the command line)
+from compare.engine.models import Model, Outcome, Truck
+from compare.analysis.designs import MAX_LEVEL_PCT  # noqa: F401 (for the command line)
+from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan,  # noqa: F401
+                                 check_param_names, check_size_arguments, model_names)
+from compare.engine.models import outputs_of, registered  # noqa: F401 (for the command line)
+from compare.engine.provenance import versions  # noqa: F401 (for the command line)
+from compare.engine.sweep import SweepResult, default_hard_wall_s  # noqa: F401
 from compare.reports.results import (GlobalResult, StudyResult, compare_stores, open_result,
                                      write_report)
-from compare.store import StoreError, StoreLocked, StoreWriteError
+from compare.errors import (ArgumentError, ModelError, RunFailed, StoreError,  # noqa: F401
+                            StoreLocked, StoreWriteError, WriteError)
 
-# What the command line takes from here (it imports nothing else of the engine).
+# What the command line takes from here (it imports nothing else of the engine): module
+# attributes, not the public API (`__all__`, the names of `compare`).
 GSA_METHODS = tuple(methods.METHODS)
 DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = GlobalPlan.DEFAULT_TRAJECTORIES, GlobalPlan.DEFAULT_SAMPLES
 DEFAULT_SIZES = GlobalPlan.DEFAULT_SIZES
-parse_groups, groups_from_toml = problem.parse_groups, problem.groups_from_toml
 DEFAULT_RANGE = problem.DEFAULT_RANGE
 LADDER_MODELS = tuple(verify.MODELS)
-TRUCKS = models.MODELS
 T_STUDY = verify.T_STUDY
-parse_range, parse_bounds, describe_holder = problem.parse_range, problem.parse_bounds, \
-    store.describe_holder
+describe_holder = store.describe_holder
 executor_factory = executors.executor_factory
 
-__all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_SIZES",
-           "DEFAULT_TRAJECTORIES", "GLOBAL_STUDIES", "GSA_METHODS", "LADDER_MODELS",
-           "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "Delta", "ExecutorUnavailable", "FAST",
-           "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "PAWN", "RunFailed", "Sobol",
-           "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
-           "T_STUDY", "Truck", "WriteError", "compare_stores", "default_hard_wall_s", "model_names", "describe_holder",
-           "executor_factory", "groups_from_toml", "ladder", "modes", "open_result", "run_models",
-           "parameters", "parse_bounds", "parse_groups",
-           "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
+# The public API: the names of `compare` (compare/__init__.py), the same list.
+__all__ = ["Delta", "FAST", "GlobalResult", "Ladder", "Model", "Morris", "OAT", "Outcome",
+           "PAWN", "Sobol", "StudyResult", "Truck", "compare_stores", "ladder", "modes",
+           "open_result", "parameters", "run_models", "simulate", "verification_ladder",
            "write_report"]
 
 
@@ -113,8 +107,7 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
     """
     if not (isinstance(model, str) and model in models.MODELS):
         raise ValueError(f"model {model!r}: choose from {', '.join(models.MODELS)}")
-    settings = models.make_settings(model, kinematics, **models.options_from_python(options))
-    return models.simulate(model, parameters(params), settings)
+    return models.resolve(model, parameters(params), kinematics, options).simulate()
 
 
 @dataclass
@@ -153,7 +146,7 @@ class OAT:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
-    output: str = "rms"
+    output: str | None = None
 
     def plan(self) -> Plan:
         """The plan (validated: a bad value is a ValueError naming it).
@@ -230,7 +223,7 @@ class _Global:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
-    output: str = "rms"
+    output: str | None = None
     groups: object = None
     problem: Mapping | None = ProblemField()
 

@@ -22,9 +22,9 @@ os.umask(_UMASK)
 _FILE_MODE = 0o666 & ~_UMASK  # what open() would give a new file
 
 
-class WriteError(ValueError):
+class WriteError(OSError):
     """A file could not be written (disk full, read-only, not a directory); the previous
-    file, if any, is intact."""
+    file, if any, is intact. An OSError: what failed is the file system, not a value."""
 
 
 class _Exists(Exception):

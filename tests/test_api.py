@@ -6,6 +6,8 @@ import sys
 
 import pytest
 
+from compare.cli.options import flag_message
+
 import compare
 from analytic_model import Settings, simulate
 from compare.engine.plan import Plan
@@ -112,4 +114,4 @@ def test_the_command_line_names_its_option_for_the_same_error():
     with pytest.raises(ArgumentError) as info:
         compare.Morris(params=["m"], trajectories=1).plan()
     assert info.value.argument == "trajectories"
-    assert info.value.cli().startswith("--trajectories 1: need a whole number from 2 to")
+    assert flag_message(info.value).startswith("--trajectories 1: need a whole number from 2 to")

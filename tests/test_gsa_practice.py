@@ -18,6 +18,8 @@ import math
 import numpy as np
 import pytest
 
+from compare.cli.options import flag_message
+
 import compare
 import models_for_tests
 from compare import cli, store
@@ -455,7 +457,7 @@ def test_python_errors_name_python_arguments(study, python, cli_text):
     with pytest.raises(compare.api.ArgumentError) as info:
         study().plan()
     assert python in str(info.value) and "--" not in str(info.value)
-    assert info.value.cli().startswith(cli_text)
+    assert flag_message(info.value).startswith(cli_text)
 
 
 def test_every_figure_draws_on_the_callers_axes(tmp_path):

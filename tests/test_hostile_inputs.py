@@ -23,7 +23,8 @@ from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.reports import oat as report
 from compare import store
-from compare.engine.plan import Plan, parse_levels
+from compare.engine.plan import Plan
+from compare.cli.parsing import parse_levels
 from compare.analysis.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
 from helpers import disk_fills_after, one_line_error
 

@@ -3,7 +3,8 @@
 Top level: a shared core, two models that never import each other, one engine. Inside the
 engine, layers: cli -> studies -> api -> reports | engine -> store -> analysis; a layer
 imports only layers below it (reports and engine never each other), and only the engine
-imports the model packages.
+imports the model packages. `compare/errors.py` (the engine's errors) is a leaf every layer
+may import: it imports nothing of compare.
 """
 
 import ast
@@ -31,7 +32,8 @@ LAYERS = {
     "cli": {"api", "studies"},
 }
 MODELS = {"analytic_model", "mbs_model"}
-TOP_LEVEL = {"__init__.py", "__main__.py", "api.py"}
+TOP_LEVEL = {"__init__.py", "__main__.py", "api.py", "errors.py"}
+LEAVES = {"errors"}  # modules of compare every layer may import, which import none of it
 
 
 def imports(path: Path) -> set[str]:
@@ -85,9 +87,16 @@ def test_each_layer_of_compare_imports_only_the_layers_below(layer):
                 offending.add(f"{f.relative_to(ROOT)} imports the model package {parts[0]}")
             if parts[0] == "compare" and len(parts) > 1:
                 target = parts[1]
-                if target in LAYERS and target != layer and target not in LAYERS[layer]:
+                if target in LAYERS and target != layer and target not in LAYERS[layer] \
+                        and target not in LEAVES:
                     offending.add(f"{f.relative_to(ROOT)} imports compare.{target}")
     assert not offending, sorted(offending)
+
+
+def test_the_errors_module_is_a_leaf():
+    """compare/errors.py imports nothing of compare: every layer may import it."""
+    names = imports(ROOT / "compare" / "errors.py")
+    assert not [n for n in names if n.split(".")[0] == "compare"], sorted(names)
 
 
 def test_compare_top_level_holds_only_the_front_door():
@@ -101,8 +110,9 @@ def test_compare_top_level_holds_only_the_front_door():
 def _module_graph() -> dict[str, set[str]]:
     modules = {}
     for f in ROOT.glob("*/**/*.py"):
-        if f.parts[len(ROOT.parts)] in ("tests", "benchmarks", "docs", "examples"):
-            continue
+        top = f.parts[len(ROOT.parts)]
+        if top in ("tests", "benchmarks", "docs", "examples") or top.startswith("."):
+            continue  # the project's own modules only (not a .venv/ inside the clone)
         name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
         modules[name.removesuffix(".__init__")] = f
     graph = {}

@@ -21,7 +21,8 @@ from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.engine import models, sweep
 from compare import store
-from compare.engine.plan import Plan, parse_levels, parse_param_names
+from compare.engine.plan import Plan
+from compare.cli.parsing import parse_levels, parse_param_names
 from compare.engine.sweep import InlineExecutor, run_sweep, tasks
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}

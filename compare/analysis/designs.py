@@ -61,7 +61,8 @@ from functools import cached_property
 
 import numpy as np
 
-from compare.analysis.problem import ArgumentError, Problem
+from compare.analysis.problem import Problem
+from compare.errors import ArgumentError
 
 CONF_LEVEL = 0.95  # of every interval reported
 RESAMPLES = 1000  # bootstrap resamples for the intervals (SALib's default is 100)

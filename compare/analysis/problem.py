@@ -10,40 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 DEFAULT_RANGE = (50.0, 150.0)  # percent of the base value
-_NO_VALUE = object()
-
-
-class ArgumentError(ValueError):
-    """A bad value of one argument of a study, named as Python names it.
-
-    `argument`: the name (params, levels, bounds, range, trajectories, samples, seed,
-    method); `problem`: what is wrong; `value`: the value given, where the message shows
-    it. ``str()`` is ``"ARGUMENT=VALUE: PROBLEM"`` (``"ARGUMENT: PROBLEM"`` without a
-    value), in Python's terms; `cli()` the same in the command line's (``--ARGUMENT
-    VALUE: PROBLEM``).
-
-    Example
-    -------
-    >>> str(ArgumentError("seed", "need a whole number from 0 to 9", -1))
-    'seed=-1: need a whole number from 0 to 9'
-    >>> ArgumentError("seed", "need a whole number from 0 to 9", -1).cli()
-    '--seed -1: need a whole number from 0 to 9'
-    """
-
-    def __init__(self, argument: str, problem: str, value=_NO_VALUE):
-        self.argument, self.problem, self.value = argument, problem, value
-        given = value is not _NO_VALUE
-        super().__init__(f"{argument}={value!r}: {problem}" if given
-                         else f"{argument}: {problem}")
-
-    def cli(self, option: str | None = None) -> str:
-        """The message naming the command line's option (default ``--ARGUMENT``)."""
-        option = option or f"--{self.argument}"
-        value = "" if self.value is _NO_VALUE else f" {self.value}"
-        return f"{option}{value}: {self.problem}"
-
-    def __reduce__(self):
-        return type(self), (self.argument, self.problem, self.value)
+from compare.errors import ArgumentError  # noqa: F401 (this module's errors, for its callers)
 
 
 # -- the problem of a global design ------------------------------------------------------
@@ -211,84 +178,4 @@ def assign_groups(names: tuple[str, ...], groups) -> tuple[str, ...] | None:
     if list(out) == list(names):
         return None
     _check_groups(names, out)
-    return out
-
-
-def parse_groups(text: str) -> dict[str, tuple[str, ...]]:
-    """'front=k_fs,c_fs;rear=k_rs,c_rs' -> {'front': ('k_fs', 'c_fs'), 'rear': (...)}."""
-    out = {}
-    for part in text.split(";"):
-        if not part.strip():
-            continue
-        name, sep, members = part.partition("=")
-        name = name.strip()
-        listed = tuple(m.strip() for m in members.split(",") if m.strip())
-        if not (sep and name and listed):
-            raise ValueError(f"--groups {text!r}: expected NAME=PARAM,PARAM;NAME=PARAM,..., "
-                             "e.g. front=k_fs,c_fs;rear=k_rs,c_rs (or a FILE.toml with a "
-                             "[groups] table, or truck)")
-        if name in out:
-            raise ValueError(f"--groups: group {name!r} is given twice")
-        out[name] = listed
-    if not out:
-        raise ValueError(f"--groups {text!r}: no group given")
-    return out
-
-
-def groups_from_toml(text: str, where: str) -> dict[str, tuple[str, ...]]:
-    """A [groups] table (NAME = ["PARAM", ...]) of a TOML file's text; ValueError naming
-    `where` otherwise."""
-    import tomllib
-
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{where}: not TOML ({exc})") from None
-    table = data.get("groups")
-    if not isinstance(table, dict) or not table:
-        raise ValueError(f"{where}: expected a [groups] table of NAME = [\"PARAM\", ...]")
-    out = {}
-    for name, members in table.items():
-        if not (isinstance(members, list) and members
-                and all(isinstance(m, str) and m.strip() for m in members)):
-            raise ValueError(f"{where}: groups.{name} must be a list of parameter names")
-        out[name] = tuple(m.strip() for m in members)
-    return out
-
-
-def parse_range(text: str) -> tuple[float, float]:
-    """'50:150' (percent of the base value) -> (50.0, 150.0)."""
-    low, sep, high = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        low_f, high_f = float(low), float(high)
-    except ValueError:
-        raise ValueError(f"--range {text!r}: expected LOW:HIGH in percent of the base value, "
-                         "e.g. 50:150") from None
-    if not (math.isfinite(low_f) and math.isfinite(high_f) and 0 <= low_f < high_f):
-        raise ValueError(f"--range {text!r}: need 0 <= LOW < HIGH (percent of the base value)")
-    return low_f, high_f
-
-
-def parse_bounds(texts: Sequence[str]) -> dict[str, tuple[float, float]]:
-    """['k_rs=2e5:6e5', ...] -> {'k_rs': (2e5, 6e5), ...}."""
-    out = {}
-    for text in texts:
-        name, sep, rest = text.partition("=")
-        low, sep2, high = rest.partition(":")
-        name = name.strip()
-        try:
-            if not (sep and sep2 and name):
-                raise ValueError
-            pair = (float(low), float(high))
-        except ValueError:
-            raise ValueError(f"--bounds {text!r}: expected NAME=LOW:HIGH, e.g. "
-                             "k_rs=2e5:6e5") from None
-        if name in out:
-            raise ValueError(f"--bounds {name}: given twice")
-        if not (math.isfinite(pair[0]) and math.isfinite(pair[1]) and pair[0] < pair[1]):
-            raise ValueError(f"--bounds {text!r}: parameter {name!r} needs finite "
-                             "LOW < HIGH")
-        out[name] = pair
     return out

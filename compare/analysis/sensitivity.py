@@ -158,8 +158,9 @@ def si_bounds(rms_i: float, rms_next: float, err_i: float, err_next: float,
     return (0.0 if crosses else min(corners)), max(corners)
 
 
-def uncertain_steps(rows, models, params, levels) -> dict:
-    """The steps whose fuzzy set could change within the runs' error estimates.
+def uncertain_steps(rows, models, params, levels, column: str = "rms") -> dict:
+    """The steps whose fuzzy set could change within the runs' error estimates (of the
+    output in `column`).
 
     Returns {"steps": [{model, param, level_pct, level_next, si, si_low, si_high, sets}...],
     "judged": steps with both error estimates, "not_judged": steps with an SI but an
@@ -178,11 +179,11 @@ def uncertain_steps(rows, models, params, levels) -> dict:
                     not_judged += 1
                     continue
                 judged += 1
-                low, high = si_bounds(ra["rms"], rb["rms"], ra["error_estimate"],
+                low, high = si_bounds(ra[column], rb[column], ra["error_estimate"],
                                       rb["error_estimate"], b - a)
                 if fuzzy_set(low) != fuzzy_set(high):
                     found.append({"model": m, "param": p, "level_pct": a, "level_next": b,
-                                  "si": step_si(ra["rms"], rb["rms"], b - a),
+                                  "si": step_si(ra[column], rb[column], b - a),
                                   "si_low": low, "si_high": high,
                                   "sets": [fuzzy_set(low), fuzzy_set(high)]})
     return {"steps": found, "judged": judged, "not_judged": not_judged}

@@ -33,48 +33,71 @@ from compare.studies import calibrate, ride
 
 def cmd_simulate(args) -> int:
     specs = model_list(args.model)
-    if specs != (args.model,) or args.model not in api.TRUCKS:
+    if len(specs) != 1 or not api.registered(specs):
         return simulate_models(args, specs)
     params = opt.base_parameters(args.params_file, args.assignments)
     options = opt.model_options(args)
     response = usage(api.simulate, args.model, params, kinematics=args.kinematics, **options)
+    output, unit = _truck_output(args.model, args.output)
     if args.json:
-        text = json.dumps({**response.summary(), "versions": api.versions(args.model)})
+        text = json.dumps({**response.summary(), "versions": api.versions(args.model),
+                           **({"output": {"name": output, "unit": unit,
+                                          "value": _value_of(response.summary(), output)}}
+                              if args.output is not None else {})})
         print(text, flush=True)
+        return EXIT_OK if response.ok else EXIT_FAILED
+    print(f"model {response.model} ({response.kinematics} kinematics), "
+          f"parameter set {params.name}")
+    what = "RMS of body acceleration" if output == "rms" else output
+    value = _value_of(response.summary(), output) if response.ok else None
+    if response.uncertain:
+        print(f"{what}: {value:.9g} {unit}, UNCERTAIN: the accuracy check did not reach the "
+              f"accuracy asked for (error estimate {response.error_estimate:.3g})")
+    elif response.ok:
+        print(f"{what}: {value:.9g} {unit}")
     else:
-        print(f"model {response.model} ({response.kinematics} kinematics), "
-              f"parameter set {params.name}")
-        if response.uncertain:
-            print(f"RMS of body acceleration: {response.rms:.9g} m/s^2, UNCERTAIN: the "
-                  f"accuracy check did not reach the accuracy asked for (error estimate "
-                  f"{response.error_estimate:.3g})")
-        elif response.ok:
-            print(f"RMS of body acceleration: {response.rms:.9g} m/s^2")
-        else:
-            print(f"FAILED: {response.reason}")
-        s = response.stats
-        print(f"solver {response.solver.get('method')}: {s.steps} steps, "
-              f"{s.function_evaluations} function evaluations, {s.wall_s:.3f} s")
+        print(f"FAILED: {response.reason}")
+    s = response.stats
+    print(f"solver {response.solver.get('method')}: {s.steps} steps, "
+          f"{s.function_evaluations} function evaluations, {s.wall_s:.3f} s")
     return EXIT_OK if response.ok else EXIT_FAILED
+
+
+def _truck_output(model: str, output: str | None) -> tuple[str, str]:
+    """The output `simulate` prints of a truck (default rms) and its unit; UsageError for
+    one the truck does not declare."""
+    outputs = api.outputs_of(model)
+    output = output or next(iter(outputs))
+    if output not in outputs:
+        raise UsageError(f"--output {output}: not an output of {model}; choose from "
+                         f"{', '.join(outputs)}")
+    return output, outputs[output].replace("m/s²", "m/s^2")
 
 
 def simulate_models(args, specs) -> int:
     """`simulate` of several models, or of a model of yours: one run each, side by side."""
-    options = {k: v for k, v in opt.model_options(args).items() if v is not None}
     result = usage(api.run_models, specs, base_of(args, specs), kinematics=args.kinematics,
-                    **options)
+                   output=args.output, **opt.model_options(args))
     if args.json:
         print(json.dumps(result, allow_nan=False), flush=True)
     else:
+        output, unit = result["output"], result["unit"]
         for m in result["models"]:
             run, d = result["runs"][m], result["rel_diff"][m]
-            value = run.get("rms", run.get("output"))
-            print(f"{m}: " + (f"{value:.9g}" if run["status"] != "failed" else
-                              f"FAILED: {run['reason']}")
+            value = _value_of(run, output)
+            print(f"{m}: " + (f"{output} {value:.9g}{' ' + unit if unit else ''}"
+                              if run["status"] != "failed" else f"FAILED: {run['reason']}")
                   + ("" if m == result["models"][0] or d is None
                      else f" (relative difference from {result['models'][0]}: {d:.3g})"))
     return EXIT_OK if all(r["status"] != "failed" for r in result["runs"].values()) \
         else EXIT_FAILED
+
+
+def _value_of(run: dict, output: str):
+    """The value of `output` in one run's record (a truck's summary holds its metrics)."""
+    if "outputs" in run:
+        return run["outputs"].get(output)
+    return run["rms"] if output == "rms" else (run.get("metrics") or {}).get(output)
 
 
 def _output_directory(text: str, option: str = "--out") -> Path:

@@ -13,6 +13,8 @@ from firetruck_core.files import read_text
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 from firetruck_core.road import ISO8608_GD0, parse_road
 
+from compare.cli import parsing
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_STORE_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 MAX_PARAMETER_FILE_BYTES = 1 << 20  # a parameter set is a few hundred bytes
 MAX_STEPS_LIMIT = 10**12  # the compiled solver counts steps in a 64-bit integer
@@ -118,12 +120,15 @@ def road_option(args):
 
 
 def model_options(args) -> dict:
-    """The model/solver options of the trucks (None = the model's default)."""
-    return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
+    """The model/solver options of the trucks given on the command line (those not given
+    are left out: the model's default). The one place the command line's options are
+    gathered; the model object (compare.engine.models.Truck) is the one that reads them."""
+    given = dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
                 road=road_option(args), accuracy=args.accuracy,
                 linear_core=args.linear_core, method=args.solver_method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
+    return {k: v for k, v in given.items() if v is not None}
 
 
 def names(text: str | None) -> tuple[str, ...] | None:
@@ -177,12 +182,10 @@ def road_classes(text: str) -> str:
 
 
 def levels(text: str, option: str | None = None) -> tuple[int, ...]:
-    """START:STOP:STEP in whole percent (api.parse_levels), as a UsageError (naming `option`
+    """START:STOP:STEP in whole percent (parsing.parse_levels), as a UsageError (naming `option`
     where given)."""
-    from compare import api  # (lazily: `python -m compare` loads the models after its signals)
-
     try:
-        return api.parse_levels(text)
+        return parsing.parse_levels(text)
     except ValueError as exc:
         raise UsageError(f"{option}: {exc}" if option else str(exc)) from None
 
@@ -212,6 +215,21 @@ def model_list(text: str) -> tuple:
         raise UsageError(f"--model {str(exc).removeprefix('model ')}") from None
 
 
+def flag_message(exc, option: str | None = None) -> str:
+    """An argument's error (compare.errors.ArgumentError) in the command line's words: the
+    option it comes from (default ``--ARGUMENT``), the value given, the problem.
+
+    Example
+    -------
+    >>> from compare.errors import ArgumentError
+    >>> flag_message(ArgumentError("seed", "need a whole number from 0 to 9", -1))
+    '--seed -1: need a whole number from 0 to 9'
+    """
+    option = option or f"--{exc.argument}"
+    value = f" {exc.value}" if exc.given else ""
+    return f"{option}{value}: {exc.problem}"
+
+
 def usage(call, *args, **kwargs):
     """`call(...)`, a ValueError or TypeError from it as a UsageError (exit 2, one line); an
     argument's error names its command-line option."""
@@ -220,7 +238,7 @@ def usage(call, *args, **kwargs):
     try:
         return call(*args, **kwargs)
     except api.ArgumentError as exc:
-        raise UsageError(exc.cli()) from None
+        raise UsageError(flag_message(exc)) from None
     except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -231,8 +249,6 @@ MAX_GROUPS_FILE_BYTES = 1 << 20
 def groups(text: str | None):
     """--groups: None, "truck", a FILE.toml's [groups] table, or NAME=P,P;NAME=P (a mapping
     group -> parameters); UsageError naming the option or the file otherwise."""
-    from compare import api  # (lazily, as for levels)
-
     if text is None:
         return None
     if text.strip() == "truck":
@@ -240,10 +256,10 @@ def groups(text: str | None):
     if text.strip().endswith(".toml") and "=" not in text:
         try:
             content = read_text(text.strip(), MAX_GROUPS_FILE_BYTES)
-            return api.groups_from_toml(content, text.strip())
+            return parsing.groups_from_toml(content, text.strip())
         except ValueError as exc:
             raise UsageError(f"--groups: {exc}") from None
     try:
-        return api.parse_groups(text)
+        return parsing.parse_groups(text)
     except ValueError as exc:
         raise UsageError(str(exc)) from None

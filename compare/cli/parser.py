@@ -59,9 +59,9 @@ def add_model_options(p, method_flag: str = "--method") -> None:
 
 def add_output_option(p, what: str) -> None:
     """--output NAME."""
-    p.add_argument("--output", default="rms", metavar="NAME",
-                   help=f"the output {what}: {', '.join(METRICS)} (default rms, the spec's; "
-                        "a model of yours has one, rms)")
+    p.add_argument("--output", default=None, metavar="NAME",
+                   help=f"the output {what}: one the model declares (default its first; the "
+                        f"trucks': {', '.join(METRICS)}, default rms, the spec's)")
 
 
 def add_execution_options(p) -> None:
@@ -105,6 +105,7 @@ def _simulate(sub) -> None:
                         "comma-separated list; the first is the reference)")
     add_model_options(p)
     add_parameter_options(p)
+    add_output_option(p, "printed and compared between the models")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 from compare import api
 from compare.cli import interrupts
 from compare.cli import options as opt
+from compare.cli import parsing
 from compare.cli.options import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_STORE_WRITE,
                                  UsageError, model_list, usage)
 from compare.studies import reproduce
@@ -20,7 +21,7 @@ from compare.studies import reproduce
 def base_of(args, specs) -> object:
     """The base point of the command's models: the trucks' parameter set (nominal, FILE.toml,
     --set), or --set changes over a model of yours' nominal values."""
-    if all(isinstance(m, str) and m in api.TRUCKS for m in specs):
+    if api.registered(specs):
         return opt.base_parameters(args.params_file, args.assignments)
     if args.params_file:
         raise UsageError("--param-file is a truck parameter set; change a user model's "
@@ -48,15 +49,10 @@ def global_study(args):
     """The global study of `gsa` (Morris, Sobol', FAST, Delta or PAWN), validated (UsageError
     otherwise)."""
     common = study_common(args)
-    name = {"morris": "Morris", "sobol": "Sobol'", "fast": "eFAST", "delta": "delta",
-            "pawn": "PAWN"}[args.method]
-    if args.method == "morris" and args.samples is not None:
-        raise UsageError("--samples is the N of sobol, fast, delta and pawn; Morris takes "
-                         "--trajectories")
-    if args.method != "morris" and args.trajectories is not None:
-        raise UsageError(f"--trajectories is Morris'; {name} takes --samples")
-    ranges = dict(range=usage(api.parse_range, args.range),
-                  bounds=usage(api.parse_bounds, args.bounds), seed=args.seed,
+    # --samples for Morris, --trajectories for the others: refused by the one check
+    usage(api.check_size_arguments, args.method, args.trajectories, args.samples)
+    ranges = dict(range=usage(parsing.parse_range, args.range),
+                  bounds=usage(parsing.parse_bounds, args.bounds), seed=args.seed,
                   groups=opt.groups(args.groups))
     study_class = api.GLOBAL_STUDIES[args.method]
     if args.method == "morris":

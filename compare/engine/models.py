@@ -1,364 +1,60 @@
-"""The models a study runs: objects with a small protocol, whatever they compute.
+"""The registry: the names `analytic` and `mbs` resolve here, and only here, to model
+objects (compare.engine.protocol), as a model of yours does to a `UserModel`.
 
-A model has
+A truck is `Truck("analytic" | "mbs", base, kinematics, options)`: its options,
+kinematics and road are that object's settings. It answers what the engine asks of any
+model (`parameters`, `outputs` with their units: every metric of
+firetruck_core.metrics.METRICS, `nonnegative`, `thread_safe`, `max_wall_s`, `validate`,
+`default_params`, `groups`, `record`, `accuracy` / `with_accuracy`, `evaluate`), so that
+nothing outside this module (and the trucks' own studies, `compare/studies/`) asks
+whether a model is a truck. The model packages provide `Settings`, a frozen dataclass,
+and `simulate(params, settings) -> Response`; imports are lazy so that the analytic model
+never loads Exudyn.
 
-- `name`: its name in the results table;
-- `parameters`: a mapping parameter name -> nominal value (the point a study
-  varies from);
-- a call `model(point) -> float`: the output at `point`, a dict of parameter
-  values (the engine always passes every parameter).
-
-A model may also offer `evaluate(point) -> Outcome`, which reports what a bare
-float cannot: a failed run with its reason, an error estimate, solver counts, a
-result whose accuracy check fell short ("uncertain"). The engine uses it where it
-exists (`evaluate` below); a model that raises, returns something that is not a
-finite number, or an `evaluate` that returns anything but an Outcome with a finite
-output, gives a failed run with the reason, never a number.
-
-The two trucks are `Truck("analytic" | "mbs", ...)`, wrapping the model
-packages (each provides `Settings`, a frozen dataclass, and `simulate(params,
-settings) -> Response`; imports are lazy so that the analytic model never loads
-Exudyn). `TRUCKS` is the one place their names live. Each truck owns its
-settings: an option belongs to the models whose Settings have a field of that
-name (`rtol` is the analytic integrator's tolerance, the MBS has none), and a
-plan of several models hands each model only its own.
-
-A user's model is `UserModel.load("MODULE:NAME")` (NAME in the importable
-MODULE has `parameters` and is called with a dict of values, returning a float)
-or `UserModel.wrap(obj)` for an object at hand. It travels to pool and Dask
-workers as its "MODULE:NAME" string; they import it.
+`resolve(spec, ...)` turns one model as given (a truck name, "MODULE:NAME", a model
+object) into its model object; `resolve_all(specs, base, kinematics, options)` the models
+of a study, with each truck taking its own options (an option belongs to the models whose
+Settings have a field of that name: `rtol` is the analytic integrator's tolerance, the
+MBS has none), and the study's base point. Models are resolved once, at the edge; the
+rest of the engine receives the objects.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
-import importlib
-import math
-import numbers
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-
-from firetruck_core import Scenario
-from firetruck_core.constants import TRUCK_MODELS
-from firetruck_core.parameters import ParameterSet, nominal, validate_value
-from firetruck_core.response import STATUSES, WITH_RESULT, Response
-
-from compare.store.tables import METRIC_COLUMNS
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 from firetruck_core.jsonio import jsonable
+from firetruck_core.parameters import GROUPS, NAMES, SPEC_BY_NAME, ParameterSet, \
+    as_parameter_set, nominal, validate_value
 
-# name -> (package, the kinematics it offers (the first is its default), the distributions
-# beyond the engine's whose versions its results depend on)
-TRUCKS = {"analytic": ("analytic_model", TRUCK_MODELS["analytic"], ()),
-          "mbs": ("mbs_model", TRUCK_MODELS["mbs"], ("exudyn",))}
-MODELS = tuple(TRUCKS)
-PACKAGE = {m: pkg for m, (pkg, _, _) in TRUCKS.items()}
-KINEMATICS = {m: kin for m, (_, kin, _) in TRUCKS.items()}
-DISTRIBUTIONS = {m: dists for m, (_, _, dists) in TRUCKS.items()}
-# Options that say what is simulated (not how), the fields of the Scenario both trucks'
-# Settings build on: in a plan of several models each must take them, or the models would
-# answer different questions.
-MODEL_DEFINING = tuple(f.name for f in dataclasses.fields(Scenario))
+from compare.engine.trucks import (DISTRIBUTIONS, KINEMATICS, MODEL_DEFINING, MODELS,
+                                   PACKAGE, SINE_ROAD_PARAMS, TRUCKS, _settings,
+                                   make_settings, modes, option_names, options_from_python,
+                                   own_options, simulate, truck_outputs_of)
+from compare.engine.protocol import Model, Outcome, checked  # noqa: F401 (re-exported)
+from compare.engine.protocol import evaluate  # noqa: F401 (re-exported)
+from compare.engine.user_models import UserModel
+from compare.errors import ArgumentError, ModelError, RunFailed
 
+__all__ = ["DISTRIBUTIONS", "KINEMATICS", "MODEL_CHOICES", "MODELS", "PACKAGE",
+           "STUDY_ACCURACY", "TRUCKS", "Truck", "as_user_model", "make_settings",
+           "model_names", "modes", "options_from_python", "resolve", "resolve_all",
+           "simulate"]
 
-def package(model: str):
-    if model not in PACKAGE:
-        raise ValueError(f"unknown model {model!r}; choose from {', '.join(MODELS)}")
-    return importlib.import_module(PACKAGE[model])
+# The names a study's models may be given by: each truck, or both.
+MODEL_CHOICES = {**{m: (m,) for m in MODELS}, "both": MODELS}
+# The relative RMS error a study run needs: an error e per RMS moves an SI by at most about
+# 200 e, so 1e-5 moves it by 0.002, fifty times below the smallest set threshold (0.1).
+STUDY_ACCURACY = 1e-5
 
-
-def _fields(model: str) -> frozenset[str]:
-    return frozenset(f.name for f in dataclasses.fields(package(model).Settings))
-
-
-def option_names(model: str) -> frozenset[str]:
-    """The settings options `model` takes (its Settings' fields, kinematics aside)."""
-    return _fields(model) - {"kinematics"}
-
-
-def own_options(model: str, options: dict) -> dict:
-    """The part of `options` that belongs to `model` (None values left out: defaults)."""
-    names = option_names(model)
-    return {k: v for k, v in options.items() if k in names and v is not None}
-
-
-def options_from_python(options) -> dict:
-    """Settings options as a Python caller gives them: a road may be its text ("sine",
-    "iso8608:C", "csv:FILE"), read as the command line reads `--road`.
-
-    Parameters
-    ----------
-    options : mapping
-        Settings options.
-
-    Returns
-    -------
-    dict
-        The options, a road as a RoadSpec.
-
-    Example
-    -------
-    >>> options_from_python({"road": "iso8608:C"})["road"].text()
-    'iso8608:C'
-    """
-    from firetruck_core.road import parse_road
-
-    options = dict(options)
-    if isinstance(options.get("road"), str):
-        options["road"] = parse_road(options["road"])
-    return options
-
-
-def make_settings(model: str, kinematics: str | None = None, **options):
-    """The model's Settings with the given options (None values are left at their defaults).
-
-    Strict: an option the model does not take is an error naming it.
-    """
-    allowed = KINEMATICS[model] if model in KINEMATICS else ()
-    kinematics = kinematics or (allowed[0] if allowed else None)
-    if kinematics not in allowed:
-        raise ValueError(f"kinematics {kinematics!r} is not available for model {model!r}; "
-                         f"allowed: {', '.join(allowed)}")
-    pkg = package(model)
-    options = {k: v for k, v in options.items() if v is not None}
-    foreign = sorted(set(options) - option_names(model))
-    if foreign:
-        owners = {o: [m for m in MODELS if o in option_names(m)] for o in foreign}
-        raise ValueError("; ".join(
-            f"option {o!r} is not an option of model {model!r}"
-            + (f" (it belongs to {', '.join(owners[o])})" if owners[o] else "")
-            for o in foreign))
-    if "kinematics" in _fields(model):  # a model with one kinematics has no such field
-        options["kinematics"] = kinematics
-    return pkg.Settings(**options)
-
-
-def simulate(model: str, params, settings):
-    """One run of truck `model` with its Settings (a firetruck_core.Response)."""
-    return package(model).simulate(params, settings)
-
-
-def modes(model: str, params, gravity: bool) -> dict:
-    """The modes of truck `model` linearised at rest (its package's `modes` module).
-
-    Parameters
-    ----------
-    model : {"analytic", "mbs"}
-        The truck.
-    params : ParameterSet
-        The point.
-    gravity : bool
-        About the static equilibrium under gravity (True) or zero deflection (False: the
-        linear limit, spring exponents 1).
-
-    Returns
-    -------
-    dict
-        frequencies_hz, damping_ratios, shapes (over x_m, phi, x_f, x_r), names,
-        linearisation, and the model's own extras.
-
-    Example
-    -------
-    >>> modes("analytic", None, True)["names"][0]   # doctest: +SKIP
-    'body pitch'
-    """
-    package(model)  # a known model, or the one-line error
-    return importlib.import_module(f"{PACKAGE[model]}.modes").modes(params, gravity=gravity)
-
-
-@functools.lru_cache(maxsize=None)
-def _settings(model: str, kinematics: str, options: tuple):
-    """Once per process and model (a worker builds each truck's Settings once)."""
-    return make_settings(model, kinematics, **dict(options))
-
-
-# -- what one run gives ------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Outcome:
-    """One run's result: the output (None when failed), and what the model says about it.
-
-    A model of yours may return one from `evaluate(point)` (or from its call) to report
-    what a bare float cannot: a failure with its reason, an error estimate, solver counts.
-
-    Parameters
-    ----------
-    output : float or None
-        The model's output (None when failed).
-    status : {"ok", "uncertain", "failed"}
-        "uncertain": a result whose accuracy check did not reach the accuracy asked for
-        (it needs its `error_estimate`); "failed": no result (with its `reason`).
-    reason : str
-        Why it failed, or why it is uncertain.
-    error_estimate : float, optional
-        The output's estimated relative error.
-    steps, function_evaluations : int, optional
-        Solver counts.
-    metrics : mapping
-        A truck's metrics beside its RMS.
-
-    Example
-    -------
-    >>> Outcome(0.42, error_estimate=1e-7).ok, Outcome.failed("no convergence").ok
-    (True, False)
-    """
-
-    output: float | None
-    status: str = "ok"  # "ok", "uncertain" or "failed"
-    reason: str = ""
-    error_estimate: float | None = None
-    steps: int | None = None
-    function_evaluations: int | None = None
-    # A truck's metrics beside its RMS (firetruck_core.metrics.METRICS): the store records
-    # them for the trucks only.
-    metrics: Mapping[str, float] = field(default_factory=dict, hash=False)
-
-    @property
-    def ok(self) -> bool:
-        """Whether the run has a result (status "ok" or "uncertain")."""
-        return self.status in WITH_RESULT
-
-    @property
-    def uncertain(self) -> bool:
-        """Whether the result is uncertain (its accuracy check short of the accuracy)."""
-        return self.status == "uncertain"
-
-    @classmethod
-    def failed(cls, reason: str) -> "Outcome":
-        """A failed run with its reason.
-
-        Parameters
-        ----------
-        reason : str
-
-        Returns
-        -------
-        Outcome
-        """
-        return cls(None, "failed", reason)
-
-    @classmethod
-    def of_response(cls, r) -> "Outcome":
-        """A `firetruck_core.Response` (a model's labelled time series) as an outcome: its
-        RMS, status, reason, error estimate, counts and metrics.
-
-        Parameters
-        ----------
-        r : firetruck_core.Response
-
-        Returns
-        -------
-        Outcome
-        """
-        return cls(r.rms if r.ok else None, r.status, r.reason, r.error_estimate,
-                   r.stats.steps, r.stats.function_evaluations, dict(r.metrics) if r.ok else {})
-
-    @classmethod
-    def of_value(cls, value) -> "Outcome":
-        """A bare model's return value: ok if it is a finite real number (a Response or an
-        Outcome is taken as it is).
-
-        Parameters
-        ----------
-        value : object
-            What the model's call returned.
-
-        Returns
-        -------
-        Outcome
-        """
-        if isinstance(value, Outcome):
-            return value
-        if isinstance(value, Response):
-            return cls.of_response(value)
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            return cls.failed(f"the model returned {type(value).__name__} {value!r:.60}, "
-                              "not a number")
-        if not math.isfinite(value):
-            return cls.failed(f"the model returned {float(value)!r}, not a finite number")
-        return cls(float(value))
-
-
-def evaluate(model, point: Mapping[str, float]) -> Outcome:
-    """`model`'s outcome at `point` (its `evaluate` if it has one, else its call), checked:
-    whatever is not a valid result is a failed outcome saying why (`checked`)."""
-    if hasattr(model, "evaluate"):
-        return checked(model.evaluate(point), truck=isinstance(model, Truck))
-    return Outcome.of_value(model(dict(point)))
-
-
-def _finite(x) -> bool:
-    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _count(x) -> int | None:
-    """A solver count as a whole number >= 0 (None if it is none)."""
-    if isinstance(x, numbers.Integral) and not isinstance(x, bool) and x >= 0:
-        return int(x)
-    if _finite(x) and x >= 0 and float(x).is_integer():
-        return int(x)
-    return None
-
-
-def checked(outcome, truck: bool = False) -> Outcome:
-    """What an `evaluate` returned, as an Outcome the store can hold: anything else, a
-    status other than STATUSES, a result whose output is not a finite number (a truck's:
-    >= 0, with every metric finite and >= 0), or an uncertain one without an error
-    estimate becomes a failed outcome whose reason says which."""
-    if isinstance(outcome, Response):  # a model's labelled time series: its RMS and status
-        outcome = Outcome.of_response(outcome)
-    if not isinstance(outcome, Outcome):
-        return Outcome.failed(f"evaluate() returned {type(outcome).__name__} "
-                              f"{outcome!r:.60}, not an Outcome")
-    status = outcome.status
-    if status not in STATUSES:
-        return Outcome.failed(f"evaluate() returned status {status!r:.40}; expected one of "
-                              f"{', '.join(STATUSES)}")
-    counts = dict(steps=_count(outcome.steps),
-                  function_evaluations=_count(outcome.function_evaluations))
-    if status == "failed":
-        reason = " ".join(str(outcome.reason).split()) or "the model reported a failure " \
-                                                         "without a reason"
-        return Outcome(None, "failed", reason, outcome.error_estimate, **counts)
-    problem = _result_problem(outcome, truck)
-    if problem:
-        return Outcome(None, "failed", problem, None, **counts)
-    metrics = {c: float(outcome.metrics[c]) for c in METRIC_COLUMNS} if truck else {}
-    return Outcome(float(outcome.output), status, str(outcome.reason), outcome.error_estimate,
-                   metrics=metrics, **counts)
-
-
-def _result_problem(outcome: Outcome, truck: bool) -> str | None:
-    """Why an ok or uncertain outcome is not a result the store can hold (None: it is)."""
-    y = outcome.output
-    if not _finite(y):
-        return (f"the model returned status {outcome.status} with the output "
-                f"{y!r:.60}, not a finite number")
-    if truck and y < 0:
-        return f"the model returned a negative RMS {y!r}"
-    if truck:
-        metrics = outcome.metrics if isinstance(outcome.metrics, Mapping) else {}
-        for c in METRIC_COLUMNS:
-            x = metrics.get(c)
-            if not (_finite(x) and x >= 0):
-                return f"the run's metric {c} is {x!r}, not a finite number >= 0"
-    e = outcome.error_estimate
-    if outcome.status == "uncertain" and not (_finite(e) and e >= 0):
-        return (f"the model returned status uncertain without an error estimate (got "
-                f"{e!r:.40})")
-    return None
-
-
-class RunFailed(RuntimeError):
-    """A truck's run failed (called as a bare model, it has no number to return)."""
-
-
-# -- the trucks --------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class Truck:
-    """One of the two truck models with its base parameter set, kinematics and options.
+    """One of the two truck models with its base parameter set, kinematics and options: a
+    model of the protocol (compare.engine.protocol.Model) whose outputs are every metric of
+    firetruck_core.metrics.METRICS.
 
     Small and picklable (a task carries it to the workers); the Settings are built once
     per process.
@@ -377,7 +73,8 @@ class Truck:
     Example
     -------
     >>> truck = Truck("analytic", kinematics="exact", options={"gravity": True})
-    >>> round(truck({"v": 40.0}), 3)   # doctest: +SKIP
+    >>> list(truck.outputs)[:2]
+    ['rms', 'rms_wk']
     """
 
     name: str
@@ -387,23 +84,96 @@ class Truck:
 
     def __post_init__(self):
         if self.name not in TRUCKS:
-            raise ValueError(f"unknown model {self.name!r}; choose from {', '.join(MODELS)} "
+            raise ModelError(f"unknown model {self.name!r}; choose from {', '.join(MODELS)} "
                              "or give MODULE:NAME")
         base = nominal() if self.base is None else self.base
         if not isinstance(base, ParameterSet):
             base = ParameterSet(dict(base))  # validated
-        # Stored as tuples: a ParameterSet does not pickle, and a tuple hashes.
+        # Normalised once here (a frozen dataclass's own fields, set before first use):
+        # stored as tuples, since a ParameterSet does not pickle, and a tuple hashes.
         object.__setattr__(self, "base", tuple(base.to_dict().items()))
         object.__setattr__(self, "kinematics", self.kinematics or KINEMATICS[self.name][0])
-        options = dict(self.options)
+        # The one place an option as given becomes the truck's: None (the default) left
+        # out, a road given as its text read as `--road` reads it.
         object.__setattr__(self, "options", tuple(sorted(
-            (k, v) for k, v in options.items() if v is not None)))
+            (k, v) for k, v in options_from_python(dict(self.options)).items()
+            if v is not None)))
         self.settings()  # bad kinematics or options fail here, naming them
+
+    # -- what the engine asks of every model ----------------------------------------------
 
     @property
     def parameters(self) -> dict[str, float]:
         """The base parameter set, name -> value."""
         return dict(self.base)
+
+    @property
+    def outputs(self) -> dict[str, str]:
+        """Every metric of METRICS, name -> unit; the first (the spec's RMS) is the
+        default."""
+        return truck_outputs_of()
+
+    @property
+    def nonnegative(self) -> tuple[str, ...]:
+        """The outputs that are never negative: all of a truck's."""
+        return tuple(self.outputs)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """The parameters' units (the spec's)."""
+        return {n: SPEC_BY_NAME[n].unit for n in NAMES}
+
+    @property
+    def thread_safe(self) -> bool:
+        """Whether two runs may go at once in threads of one process (the MBS re-parameterises
+        one Exudyn system per process: no)."""
+        return self.name != "mbs"
+
+    @property
+    def max_wall_s(self) -> float | None:
+        return getattr(self.settings(), "max_wall_s", None)
+
+    # The truck's solver stops itself at its max_wall_s (the engine sets no alarm).
+    stops_itself = True
+
+    @property
+    def distributions(self) -> tuple[str, ...]:
+        """The distributions beyond the engine's whose versions its results depend on."""
+        return DISTRIBUTIONS[self.name]
+
+    @property
+    def groups(self) -> dict[str, tuple[str, ...]]:
+        """The trucks' natural groups of parameters (`gsa --groups truck`)."""
+        return dict(GROUPS)
+
+    @property
+    def accuracy(self) -> float | None:
+        """The accuracy it runs at (its Settings')."""
+        return getattr(self.settings(), "accuracy", None)
+
+    def with_accuracy(self, accuracy: float) -> "Truck":
+        """The same truck at `accuracy`."""
+        return Truck(self.name, self.base, self.kinematics,
+                     {**dict(self.options), "accuracy": accuracy})
+
+    def default_params(self) -> tuple[str, ...]:
+        """All 23 parameters in Table 2 order; without A and lambda on a road that is not the
+        sine (they mean nothing there)."""
+        road = self.settings().road if hasattr(self.settings(), "road") else None
+        if road is None or road.uses_sine_parameters:
+            return NAMES
+        return tuple(n for n in NAMES if n not in SINE_ROAD_PARAMS)
+
+    def check_params(self, params) -> None:
+        """ValueError for a parameter of `params` that means nothing in this truck's
+        settings (A and lambda on a road that is not the sine)."""
+        road = getattr(self.settings(), "road", None)
+        if road is not None and not road.uses_sine_parameters:
+            for name in SINE_ROAD_PARAMS:
+                if name in params:
+                    raise ArgumentError("params", f"parameter {name!r} belongs to the sine "
+                                                  f"road and means nothing on road "
+                                                  f"{road.text()!r}; leave it out")
 
     def settings(self):
         """The model's Settings with this truck's kinematics and options.
@@ -424,6 +194,11 @@ class Truck:
         """
         return validate_value(name, value)
 
+    def parameter_set_record(self, base) -> dict:
+        """The store's record of the base point (the set's name and citation)."""
+        base = as_parameter_set(base if base is not None else dict(self.base))
+        return {"name": base.name, "citation": base.citation, "values": base.to_dict()}
+
     def simulate(self, point: Mapping[str, float] | None = None):
         """The full run at `point` (parameters not in it stay at the base value).
 
@@ -434,36 +209,34 @@ class Truck:
         params = ParameterSet({**dict(self.base), **dict(point or {})})
         return simulate(self.name, params, self.settings())
 
+    def response(self, point: Mapping[str, float] | None = None):
+        """The run's labelled time series at `point` (a firetruck_core.Response)."""
+        return self.simulate(point)
+
     def evaluate(self, point: Mapping[str, float]) -> Outcome:
-        """The run at `point` as an outcome (an uncertain run says why).
+        """The run at `point` as an outcome: every output, an uncertain run saying why.
 
         Returns
         -------
         Outcome
         """
         r = self.simulate(point)
-        outcome = Outcome.of_response(r)
+        outcome = Outcome.of_response(r, tuple(self.outputs))
         if r.uncertain and not r.reason:
-            asked = getattr(self.settings(), "accuracy", None)
+            asked = self.accuracy
             outcome = dataclasses.replace(outcome, reason=(
                 f"accuracy check not passed: error estimate {r.error_estimate!r}"
                 + (f", accuracy asked for {asked!r}" if asked is not None else "")))
         return outcome
 
-    @property
-    def thread_safe(self) -> bool:
-        """Whether two runs may go at once in threads of one process (the MBS re-parameterises
-        one Exudyn system per process: no)."""
-        return self.name != "mbs"
-
-    def __call__(self, point: Mapping[str, float]) -> float:
-        """The RMS of the body acceleration (an uncertain run's too: its value, whose error
+    def __call__(self, point: Mapping[str, float]) -> dict[str, float]:
+        """Every output at `point` (an uncertain run's too: its values, whose error
         estimate is above the accuracy asked for); RunFailed (with the reason) if the run
         failed."""
         outcome = self.evaluate(point)
         if not outcome.ok:
             raise RunFailed(outcome.reason)
-        return outcome.output
+        return dict(outcome.values)
 
     def record(self) -> dict:
         """The settings in the provenance (what makes two runs the same run).
@@ -476,6 +249,234 @@ class Truck:
         solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
         return jsonable({"kinematics": self.kinematics, **solver})
 
-    @property
-    def max_wall_s(self) -> float | None:
-        return getattr(self.settings(), "max_wall_s", None)
+
+# -- resolving models, once, at the edge -----------------------------------------------
+
+def model_names(spec) -> tuple:
+    """A study's models from 'analytic', 'mbs', 'both', 'MODULE:NAME', a comma-separated
+    list of those ('analytic,mypkg.ode:model'; the first is the reference), or a sequence
+    of names and model objects (one object alone is one model).
+
+    Parameters
+    ----------
+    spec : str, model object or sequence
+        The models as given.
+
+    Returns
+    -------
+    tuple
+        Truck names, "MODULE:NAME" strings and model objects, in order.
+
+    Example
+    -------
+    >>> model_names("both,tests.m:f")
+    ('analytic', 'mbs', 'tests.m:f')
+    """
+    if isinstance(spec, str):
+        parts = [s.strip() for s in spec.split(",")]
+        if len(parts) > 1:
+            if not all(parts):
+                raise ModelError(f"model {spec!r}: an empty name in the list")
+            return tuple(m for part in parts for m in model_names(part))
+        if spec in MODEL_CHOICES:
+            return MODEL_CHOICES[spec]
+        if ":" not in spec:
+            raise ModelError(f"model {spec!r}: choose from {', '.join(MODEL_CHOICES)} or give "
+                             "MODULE:NAME (or a comma-separated list of those)")
+        return (spec,)
+    if isinstance(spec, Sequence):
+        return tuple(spec)
+    return (spec,)
+
+
+def registered(specs) -> bool:
+    """Whether every model of `specs` is one this registry names (the trucks): they take a
+    parameter set (a file of the 23 parameters), kinematics and Settings options.
+
+    Parameters
+    ----------
+    specs : str, model object or sequence
+        As `model_names` takes them.
+
+    Returns
+    -------
+    bool
+    """
+    return all(isinstance(m, Truck) or (isinstance(m, str) and m in TRUCKS)
+               for m in model_names(specs))
+
+
+def outputs_of(spec) -> dict[str, str]:
+    """The outputs the model `spec` declares (name -> unit; the first the default).
+
+    Example
+    -------
+    >>> list(outputs_of("analytic"))[0]
+    'rms'
+    """
+    return dict(resolve(spec).outputs)
+
+
+def resolve(spec, base=None, kinematics: str | None = None, options: dict | None = None):
+    """A model object from a truck name, "MODULE:NAME", or an object (a model, or a callable
+    with `parameters`). `base`, `kinematics`, `options` are a truck's.
+
+    Parameters
+    ----------
+    spec : str or object
+    base, kinematics, options
+        A truck's base point, kinematics and Settings options.
+
+    Returns
+    -------
+    Truck or UserModel
+    """
+    if isinstance(spec, (Truck, UserModel)):
+        return spec
+    if isinstance(spec, str) and spec in TRUCKS:
+        return Truck(spec, base, kinematics, options or {})
+    if isinstance(spec, str):
+        if ":" not in spec:
+            raise ModelError(f"unknown model {spec!r}; choose from {', '.join(MODELS)} "
+                             "or give MODULE:NAME")
+        return UserModel.load(spec)
+    return UserModel.wrap(spec)
+
+
+def as_user_model(model) -> UserModel:
+    """Any model behind the user-model wrapper (a Truck is wrapped by its name)."""
+    return model if isinstance(model, UserModel) else UserModel._of(model, model.name, None)
+
+
+def with_study_accuracy(specs, options: dict) -> dict:
+    """`options` with accuracy = STUDY_ACCURACY unless given, where every model is a truck
+    that takes it (a study's default; a single run keeps the model's own)."""
+    if options.get("accuracy") is None and all(
+            isinstance(m, str) and m in TRUCKS and "accuracy" in option_names(m)
+            for m in specs):
+        return {**options, "accuracy": STUDY_ACCURACY}
+    return options
+
+
+def resolve_all(specs, base=None, kinematics: str | None = None,
+                options: Mapping | None = None, study: bool = False) -> tuple[tuple, object]:
+    """The models of a study as objects, and the study's base point.
+
+    Parameters
+    ----------
+    specs : str, model object or sequence
+        As `model_names` takes them.
+    base : ParameterSet, mapping or None
+        The trucks' base set (or changes over nominal); a model of yours' changes over its
+        nominal values.
+    kinematics : str, optional
+        The trucks' kinematics (each truck takes it where it offers it).
+    options : mapping, optional
+        The trucks' Settings options (each truck its own; a road may be its text).
+    study : bool
+        A study's models: `accuracy` defaults to STUDY_ACCURACY.
+
+    Returns
+    -------
+    (tuple, ParameterSet or dict)
+        The model objects (distinct names, the reference first) and the base point.
+
+    Example
+    -------
+    >>> objects, base = resolve_all("both")
+    >>> [m.name for m in objects], base.name   # doctest: +SKIP
+    (['analytic', 'mbs'], 'nominal')
+    """
+    specs = model_names(specs)
+    if not specs:
+        raise ModelError("a study needs one or more models")
+    options = {k: v for k, v in options_from_python(options or {}).items() if v is not None}
+    if study:
+        options = with_study_accuracy(specs, options)
+    named = [s for s in specs if isinstance(s, str) and s in TRUCKS]
+    if len(named) == len(specs) or any(isinstance(s, Truck) for s in specs):
+        return _trucks(specs, base, kinematics, options)
+    users = [resolve(s) for s in specs]
+    if not all(isinstance(u, UserModel) for u in users):
+        raise ModelError(f"models {', '.join(str(getattr(u, 'name', u)) for u in users)}: a "
+                         "model of yours shares a study only with models of the same "
+                         "parameters, not with the trucks")
+    _distinct(users)
+    _same_parameters(users)
+    if kinematics or options:
+        given = ", ".join(["kinematics"] * bool(kinematics) + sorted(options))
+        raise ModelError(f"model {users[0].name!r} takes no {given}: kinematics and model "
+                         f"options are the trucks' ({', '.join(MODELS)})")
+    return tuple(users), users[0].base_point(base)
+
+
+def _distinct(objects) -> None:
+    names = [o.name for o in objects]
+    for n in names:
+        if names.count(n) > 1:
+            raise ModelError(f"model {n!r} is given twice; need distinct models")
+
+
+def _same_parameters(users) -> None:
+    parameters = users[0].parameters
+    for u in users[1:]:
+        lacks = [p for p in parameters if p not in u.parameters]
+        extra = [p for p in u.parameters if p not in parameters]
+        if lacks or extra:
+            which = (f"model {u.name!r} lacks parameter {lacks[0]!r} of {users[0].name!r}"
+                     if lacks else f"model {u.name!r} has parameter {extra[0]!r}, which "
+                     f"{users[0].name!r} lacks")
+            raise ModelError(f"{which}: the models of one study must have the same "
+                             "parameters")
+
+
+def _trucks(specs, base, kinematics, options) -> tuple[tuple, ParameterSet]:
+    """The trucks of a study: those given by name take the study's base, kinematics (where
+    they offer it) and their own options; a Truck object keeps its own."""
+    given = [s for s in specs if isinstance(s, Truck)]
+    others = [s for s in specs if not isinstance(s, (Truck, str))]
+    if others or any(isinstance(s, str) and s not in TRUCKS for s in specs):
+        raise ModelError(f"models {', '.join(str(getattr(s, 'name', s)) for s in specs)}: a "
+                         "model of yours shares a study only with models of the same "
+                         "parameters, not with the trucks")
+    base = as_parameter_set(base) if base is not None or not given \
+        else ParameterSet(given[0].parameters)
+    for truck in given:
+        if truck.parameters != base.to_dict():
+            raise ModelError(f"model {truck.name!r} has another base parameter set than the "
+                             "study's: give all trucks of a study the same base")
+    names = [s.name if isinstance(s, Truck) else s for s in specs]
+    if len(names) > 1:
+        _check_shared_options(names, kinematics, options)
+    objects = tuple(s if isinstance(s, Truck) else
+                    Truck(s, base, _kinematics_of(s, kinematics, len(names)),
+                          options if len(names) == 1 else own_options(s, options))
+                    for s in specs)
+    _distinct(objects)
+    return objects, base
+
+
+def _kinematics_of(model: str, kinematics: str | None, n_models: int) -> str:
+    """The study's kinematics where the truck offers it (always, for a one-model study: the
+    truck's own error names it), else the truck's default."""
+    offered = KINEMATICS[model]
+    if kinematics and (kinematics in offered or n_models == 1):
+        return kinematics
+    return offered[0]
+
+
+def _check_shared_options(names, kinematics, options) -> None:
+    """An option goes to the trucks it belongs to; one that belongs to none of the study's,
+    or that changes what is simulated and one of them lacks, is an error."""
+    for option in options:
+        takers = [m for m in names if option in option_names(m)]
+        if not takers:
+            raise ModelError(f"option {option!r} is not an option of any model of the plan "
+                             f"({', '.join(names)})")
+        if option in MODEL_DEFINING and len(takers) < len(names):
+            raise ModelError(f"option {option!r} changes what is simulated, and model "
+                             f"{', '.join(m for m in names if m not in takers)} does not "
+                             "offer it")
+    if kinematics and not any(kinematics in KINEMATICS[m] for m in names):
+        raise ModelError(f"kinematics {kinematics!r} is not available for any model of the "
+                         f"plan ({', '.join(names)})")

@@ -18,14 +18,15 @@ def _version(dist: str) -> str | None:
         return None
 
 
-def versions(models=None, global_design: bool = False) -> dict[str, str | None]:
+def versions(models=None, global_design: bool = False, imports=()) -> dict[str, str | None]:
     """Versions of the packages that produce a result: the engine's, those of the models
-    run (a name or names; None: every truck's; exudyn only where the MBS runs), and SALib
-    for a global design."""
+    run (a name or names; None: every truck's; exudyn only where the MBS runs), those a
+    model of yours imports (`imports`: its record's), and SALib for a global design."""
     names = ["firetruck-oat", "numpy", "scipy", "numba"]
     models = DISTRIBUTIONS if models is None else [models] if isinstance(models, str) else models
     for m in models:
         names += [d for d in DISTRIBUTIONS.get(m, ()) if d not in names]
+    names += [d for d in imports if d not in names]
     if global_design:
         names.append("SALib")
     out = {n: _version(n) for n in names}
@@ -72,7 +73,11 @@ def study_versions(record: dict) -> dict[str, str | None]:
     >>> "numpy" in study_versions({"plan": {"models": ["analytic"]}})
     True
     """
-    return versions(record["plan"]["models"], global_design=is_global(record))
+    settings = record.get("settings", {})
+    imports = [d for m in record["plan"]["models"]
+               for d in (settings.get(m, {}) or {}).get("imports", [])]
+    return versions(record["plan"]["models"], global_design=is_global(record),
+                    imports=imports)
 
 
 def origin(record: dict) -> dict:

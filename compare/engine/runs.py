@@ -1,7 +1,8 @@
 """Single runs of one or more models side by side, and the modes of the trucks.
 
-`run_models` runs each model once at its base point and compares it with the first;
-`modes` linearises the trucks at rest and pairs their modes by shape.
+`run_models` runs each model once at its base point and compares it with the first (the
+models resolved once, by the registry: no plan is built); `modes` linearises the trucks
+at rest and pairs their modes by shape.
 """
 
 from __future__ import annotations
@@ -9,39 +10,33 @@ from __future__ import annotations
 from firetruck_core.jsonio import jsonable, null_nonfinite
 from firetruck_core.parameters import as_parameter_set
 
-from compare.engine import ladder, models
-from compare.engine.plan import MODEL_CHOICES, Plan, model_names
+from compare.engine import models
+from compare.engine.protocol import Outcome, evaluate
 
 
-def base_point(models_, base):
-    """The base point of a study's models: the trucks' as a parameter set (a set, changes
-    over nominal, or None), a user model's as the changes to its parameters.
-
-    Parameters
-    ----------
-    models_ : str, model object or sequence
-        The models (`model_names`).
-    base : ParameterSet, mapping or None
-        As given.
-
-    Returns
-    -------
-    ParameterSet or mapping or None
-
-    Example
-    -------
-    >>> base_point("both", {"m": 7000.0}).m
-    7000.0
-    """
-    specs = model_names(models_)
-    if all(isinstance(m, str) and m in models.TRUCKS for m in specs):
-        return as_parameter_set(base)
-    return base
+def run_record(model, point) -> tuple[dict, Outcome]:
+    """One run of `model` at `point`: the record ``simulate --json`` prints of it (a model
+    with `response` whose result has a `summary`, the trucks': that summary; any other
+    model: its status, outputs, reason and error estimate) and its outcome."""
+    response = getattr(model, "response", None)
+    if response is not None and hasattr(model, "simulate"):
+        r = response(point)
+        outcome = Outcome.of_response(r, tuple(model.outputs))
+        return r.summary(), outcome
+    try:
+        outcome = evaluate(model, point)
+    except Exception as exc:  # the model's own error is its run's failure, not a crash
+        outcome = Outcome.failed(f"{type(exc).__name__}: {exc}")
+    return {"model": model.name, "status": outcome.status, "output": outcome.output,
+            "outputs": dict(outcome.values), "units": dict(model.outputs),
+            "reason": outcome.reason, "error_estimate": outcome.error_estimate,
+            "params": dict(point)}, outcome
 
 
-def run_models(model, params=None, *, kinematics: str | None = None, **options) -> dict:
-    """One run of each model named, side by side: the trucks' full record, a model of yours'
-    outcome, and each model's relative difference from the first (the reference).
+def run_models(model, params=None, *, kinematics: str | None = None, output: str | None = None,
+               **options) -> dict:
+    """One run of each model named, side by side: each model's record, and each model's
+    relative difference from the first (the reference) in `output`.
 
     Parameters
     ----------
@@ -52,41 +47,37 @@ def run_models(model, params=None, *, kinematics: str | None = None, **options) 
         values.
     kinematics, **options
         The trucks' (as for `simulate`).
+    output : str, optional
+        The output compared (default: the models' first).
 
     Returns
     -------
     dict
-        ``models`` (names, the reference first), ``runs`` (name -> the record ``simulate
-        --json`` prints: a truck's `Response.summary`, a model of yours' status, output,
-        reason, error estimate) and ``rel_diff`` (name -> relative difference from the
-        reference's output; None where either failed).
+        ``models`` (names, the reference first), ``output`` and ``unit`` (the output
+        compared), ``runs`` (name -> the record ``simulate --json`` prints: a truck's
+        `Response.summary`, a model of yours' status, outputs, reason, error estimate) and
+        ``rel_diff`` (name -> relative difference from the reference's output; None where
+        either failed).
 
     Example
     -------
     >>> run_models("quarter_car.ode:model,quarter_car.mbs:model")["rel_diff"]  # doctest: +SKIP
     """
-    # The plan resolves the models, their base point and options as a study does (its
-    # levels are not used: each model runs once, at the base point).
-    plan = Plan(models=model_names(model), params=None, levels=(99, 100),
-                base=base_point(model, params), kinematics=kinematics,
-                options=models.options_from_python(options))
+    objects, base = models.resolve_all(model, params, kinematics, options)
+    outputs = dict(objects[0].outputs)
+    output = output or next(iter(outputs))
+    if output not in outputs:
+        raise ValueError(f"unknown output {output!r}; the models' outputs: "
+                         f"{', '.join(outputs)}")
     runs, values = {}, {}
-    for name in plan.models:
-        obj = plan.model(name)
-        if isinstance(obj, models.Truck):
-            response = obj.simulate()
-            runs[name] = response.summary()
-            values[name] = response.rms if response.ok else None
-            continue
-        outcome = ladder.value(obj, dict(plan.base))
-        runs[name] = {"model": name, "status": outcome.status, "output": outcome.output,
-                      "reason": outcome.reason, "error_estimate": outcome.error_estimate,
-                      "params": dict(plan.base)}
-        values[name] = outcome.output if outcome.ok else None
-    ref = values[plan.models[0]]
+    for obj in objects:
+        runs[obj.name], outcome = run_record(obj, dict(base))
+        values[obj.name] = outcome.values.get(output) if outcome.ok else None
+    ref = values[objects[0].name]
     rel = {m: (None if ref is None or v is None else abs(v - ref) / abs(ref) if ref else
                abs(v)) for m, v in values.items()}
-    return jsonable({"models": list(plan.models), "runs": runs, "rel_diff": rel},
+    return jsonable({"models": [o.name for o in objects], "output": output,
+                     "unit": outputs[output], "runs": runs, "rel_diff": rel},
                     null_nonfinite)
 
 
@@ -123,9 +114,9 @@ def modes(model: str = "both", params=None, *, gravity: bool = False) -> dict:
     """
     from firetruck_core.modes import compare_modes
 
-    names = MODEL_CHOICES.get(model) if isinstance(model, str) else None
+    names = models.MODEL_CHOICES.get(model) if isinstance(model, str) else None
     if names is None:
-        raise ValueError(f"model {model!r}: choose from {', '.join(MODEL_CHOICES)}")
+        raise ValueError(f"model {model!r}: choose from {', '.join(models.MODEL_CHOICES)}")
     params = as_parameter_set(params)
     out = {}
     for m in names:

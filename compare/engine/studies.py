@@ -11,10 +11,9 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from compare import store
-from compare.analysis.problem import ArgumentError
+from compare.errors import ArgumentError
 from compare.engine import executors, models
-from compare.engine.plan import check_levels, model_names, with_study_accuracy
-from compare.engine.runs import base_point
+from compare.engine.plan import check_levels
 from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
 
 
@@ -39,9 +38,10 @@ def store_dir(out) -> Path:
     return Path(out)
 
 
-def run_into(plan, out, output: str, *, jobs: int, executor, progress: bool,
+def run_into(plan, out, output: str | None, *, jobs: int, executor, progress: bool,
          hard_wall_s: float | None, make_executor) -> tuple[Path, SweepResult]:
-    """Run a plan into the store `out`, after checking that it will hold `output`."""
+    """Run a plan into the store `out`, after checking that it will hold `output` (None:
+    the models' default output)."""
     check_jobs(jobs, executor)
     out = store_dir(out)
     store.output_column(output, plan.record(), out)
@@ -64,7 +64,7 @@ def levels_of(levels) -> tuple[int, ...]:
 def common(study) -> dict:
     """What the plan of every study (OAT, Morris, Sobol') takes from it: models, parameters,
     base, kinematics, options (`accuracy` defaulting to the study accuracy)."""
-    names = model_names(study.models)
+    names = models.model_names(study.models)
     if isinstance(study.params, str):
         raise TypeError(f"params must be a sequence of names, e.g. [{study.params!r}]; got "
                         "a string")
@@ -72,8 +72,8 @@ def common(study) -> dict:
         raise TypeError(f"options must be a mapping of settings options; got "
                         f"{type(study.options).__name__}")
     return dict(models=names, params=None if study.params is None else tuple(study.params),
-                base=base_point(study.models, study.base), kinematics=study.kinematics,
-                options=with_study_accuracy(names, models.options_from_python(study.options)))
+                base=study.base, kinematics=study.kinematics,
+                options=models.with_study_accuracy(names, dict(study.options)))
 
 
 class Problem:

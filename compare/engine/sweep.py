@@ -67,8 +67,9 @@ from dataclasses import dataclass, field
 from tqdm import tqdm
 
 from compare.engine import executors
-from compare.engine import models
 from compare import store
+from compare.engine.protocol import evaluate
+from compare.errors import RunTimedOut
 from compare.analysis.designs import Sample
 from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
 from compare.engine.plan import GlobalPlan, Plan
@@ -81,10 +82,11 @@ from firetruck_core.response import STATUSES, WITH_RESULT
 class Task:
     """One run: a model at one sample, with the row's cells that come from the design."""
 
-    model: object  # a Truck or a user_models.UserModel
+    model: object  # a model object (compare.engine.models.resolve)
     sample: Sample
     columns: tuple[tuple[str, object], ...]  # the design's cells (store.table_of(...))
-    output: str  # the name of the output column
+    # output name -> the store column holding it (store.table_of(...).value_columns)
+    outputs: tuple[tuple[str, str], ...]
 
     # The OAT sample's parameter, level, kinematics and base (tests and fault helpers pick
     # tasks by them).
@@ -105,26 +107,28 @@ class Task:
         return tuple(self.model.parameters.items())
 
 
-def _row(task: Task, **fields) -> dict:
-    row = {"model": task.model.name, **dict(task.columns), task.output: None,
+def _row(task: Task, outcome=None, **fields) -> dict:
+    """The row of a task: its design's cells, each output's column (empty without a
+    result; the output None is the model's default one), what the run says."""
+    values = dict(outcome.values) if outcome is not None else {}
+    if outcome is not None:
+        values[None] = outcome.output
+    row = {"model": task.model.name, **dict(task.columns),
+           **{column: values.get(name) for name, column in task.outputs},
            "status": "failed", "reason": "", "wall_s": 0.0, "steps": None,
-           "function_evaluations": None, "error_estimate": None,
-           **dict.fromkeys(store.METRIC_COLUMNS)}
+           "function_evaluations": None, "error_estimate": None}
     row.update(fields)
     return row
 
 
-class RunTimedOut(Exception):
-    """A model of yours ran past its wall budget (its `max_wall_s`)."""
-
-
 @contextlib.contextmanager
 def _wall_limit(model):
-    """A model of yours in a process's main thread is stopped at its `max_wall_s` (SIGALRM:
-    a Python loop or a sleep is interrupted; a call deep in C code only when it returns).
-    The trucks have budgets of their own; elsewhere (a thread) nothing is set."""
-    seconds = getattr(model, "max_wall_s", None) if not isinstance(model, models.Truck) \
-        else None
+    """A model in a process's main thread is stopped at its `max_wall_s` (SIGALRM: a Python
+    loop or a sleep is interrupted; a call deep in C code only when it returns). A model
+    that `stops_itself` (the trucks' solvers) has its own; elsewhere (a thread) nothing is
+    set."""
+    seconds = None if getattr(model, "stops_itself", False) else \
+        getattr(model, "max_wall_s", None)
     if not seconds or threading.current_thread() is not threading.main_thread() \
             or not hasattr(signal, "SIGALRM"):
         yield
@@ -147,16 +151,13 @@ def run_task(task: Task) -> dict:
     start = time.perf_counter()
     try:
         with _wall_limit(task.model):
-            outcome = models.evaluate(task.model, task.sample.point)
+            outcome = evaluate(task.model, task.sample.point)
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
-    # `evaluate` checked the outcome: a result (ok, or uncertain with its estimate) has a
-    # finite output, a truck's its metrics too (a user's model has its output only).
-    metrics = ({c: outcome.metrics[c] for c in store.METRIC_COLUMNS}
-               if outcome.ok and isinstance(task.model, models.Truck) else {})
-    return _row(task, **{task.output: outcome.output if outcome.ok else None}, **metrics,
-                status=outcome.status, reason=outcome.reason,
+    # `evaluate` checked the outcome: a result (ok, or uncertain with its estimate) has
+    # every declared output finite.
+    return _row(task, outcome if outcome.ok else None, status=outcome.status, reason=outcome.reason,
                 wall_s=time.perf_counter() - start, steps=outcome.steps,
                 function_evaluations=outcome.function_evaluations,
                 error_estimate=_error_estimate(outcome))
@@ -177,7 +178,8 @@ def tasks(plan: Plan | GlobalPlan, done: set = frozenset(),
           table: store.OATTable | store.GlobalTable | None = None) -> list[Task]:
     """The plan's tasks in table order, leaving out those whose store key is in `done`."""
     table = table or store.table_of(plan.record())
-    every = [Task(plan.model(m), s, tuple(table.task_columns(m, s).items()), table.output)
+    every = [Task(plan.model(m), s, tuple(table.task_columns(m, s).items()),
+                  tuple(table.value_columns.items()))
              for m in plan.models for s in plan.samples()]
     return [t for t in every if table.key(_row(t)) not in done]
 

@@ -11,7 +11,7 @@ from firetruck_core.parameters import ParameterSet, as_parameter_set
 from compare.engine import verify
 from compare.engine.ladder import AGREEMENT_RTOL, run_ladder, to_json
 from compare.engine.plan import model_names
-from compare.engine.user_models import as_user_model, resolve
+from compare.engine.models import as_user_model, resolve
 
 
 @dataclass

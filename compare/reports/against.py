@@ -65,7 +65,7 @@ def _labels(models_a, models_b, directory, other) -> list[tuple[str, str]]:
     return [(ref_label, f"{m} ({other})" if m in models_a else m) for m in models_b]
 
 
-def build(directory, other, output: str = "rms") -> dict:
+def build(directory, other, output: str | None = None) -> dict:
     """The agreement of every model of the store `other` with the reference (the first
     model) of the store `directory`.
 

@@ -41,7 +41,7 @@ class GlobalResult(StoreResult):
     _global = True
 
     def __init__(self, directory: str | Path, oat: str | Path | None = None,
-                 output: str = "rms", sweep=None):
+                 output: str | None = None, sweep=None):
         self.oat = oat
         super().__init__(directory, output, sweep)
 

@@ -34,7 +34,7 @@ from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports.markdown import number, table as _table
 from compare.reports.oat import REPORT_JSON, REPORT_MD, output_line, runs_line, uncertain_note
 from compare.reports.oat import build as build_oat
-from compare.reports.outputs import OUTPUTS, declared
+from compare.reports.outputs import describe, rename_keys
 
 FIGURE = {m: f"{m}.png" for m in methods.METHODS}
 CONVERGENCE_PNG, S2_PNG = "convergence.png", "s2.png"
@@ -51,7 +51,7 @@ def find_oat(directory, oat=None) -> Path | None:
     return candidate if (candidate / store.PROVENANCE).exists() else None
 
 
-def build(directory, oat=None, output: str = "rms") -> dict:
+def build(directory, oat=None, output: str | None = None) -> dict:
     """Everything the report says of the global store at `directory`, of `output` (one of
     the store's outputs: the spec's RMS by default); an OAT store beside it is read for the
     same output."""
@@ -62,6 +62,7 @@ def build(directory, oat=None, output: str = "rms") -> dict:
                                "compare.StudyResult or python -m compare report")
     table = store.table_of(provenance)
     column = table.column(output)
+    output = output or table.outputs[0]
     rows = store.read_rows(directory, provenance)
     method = provenance["design"]["method"]
     models = provenance["plan"]["models"]
@@ -98,16 +99,9 @@ def build(directory, oat=None, output: str = "rms") -> dict:
               "in_progress": in_progress,
               "groups": design.problem.members if design.problem.groups else None,
               "warnings": gsa.warnings(method, results)}
-    report["unit"] = output_unit(report)
+    report["described"] = describe(provenance, output, table.trucks)
+    report["unit"] = report["described"]["unit"] or None
     return report
-
-
-def output_unit(report: dict) -> str | None:
-    """The unit of the output analysed: the spec's for the trucks, the model's declaration
-    otherwise (None: none declared)."""
-    if report["trucks"]:
-        return OUTPUTS[report["output"]][1]
-    return declared(report).get("output_unit")
 
 
 def _convergence_json(conv: dict | None, factor: str) -> dict | None:
@@ -123,6 +117,7 @@ def to_json(report: dict) -> dict:
     out = {
         "method": report["method"],
         "output": report["output"],
+        "output_unit": report["described"]["unit"],
         "design": report["provenance"]["design"],
         "models": {m: None if r["indices"] is None else
                    {p: {**x, "convergence": _convergence_json(r["convergence"], p)}
@@ -143,7 +138,7 @@ def to_json(report: dict) -> dict:
     }
     if report["method"] == "sobol":
         out["S2"] = {m: r["S2"] for m, r in results.items()}
-    return jsonable(out, text_infinity)
+    return rename_keys(jsonable(out, text_infinity), report["output"])
 
 
 def _convergence_summary(conv: dict | None) -> dict | None:
@@ -384,7 +379,7 @@ def markdown(report: dict) -> str:
     prov, method = report["provenance"], report["method"]
     pset = prov["parameter_set"]
     lines = [
-        f"# Global sensitivity report: {report['directory']}", "",
+        f"# compare: global sensitivity report of {report['directory']}", "",
         f"- Design: {_design_line(prov['design'])}",
         "- Models: " + ", ".join(prov["plan"]["models"]),
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"]
@@ -393,7 +388,7 @@ def markdown(report: dict) -> str:
         "low and high bound; the others at their base value",
         f"- Runs: {runs_line(report['rows'])}",
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
-        output_line(report["output"], report["outputs"], report["trucks"], declared(report)),
+        output_line(report["described"], report["outputs"]),
     ]
     if report["groups"]:
         lines.append(f"- Groups ({len(report['groups'])}; each group's members move together, "
@@ -427,7 +422,7 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(directory, oat=None, output: str = "rms") -> tuple[dict, str]:
+def write(directory, oat=None, output: str | None = None) -> tuple[dict, str]:
     """Build the report of the global store at `directory` (of `output`) and write its files
     there."""
     report = build(directory, oat, output)

@@ -22,7 +22,7 @@ from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports import figures as figures_
 from compare.reports.oat_figures import RMS_PNG, SI_PNG, figures
-from compare.reports.outputs import OUTPUTS, declared, symbol
+from compare.reports.outputs import describe, rename_keys, symbol
 from compare.reports.markdown import fraction as _f, number as _g, table as _table
 from compare.analysis.sensitivity import (analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
@@ -37,20 +37,28 @@ def model_label(model: str, plan: dict) -> str:
     return f"{model} ({kinematics} kinematics)" if kinematics else model
 
 
-def output_line(output: str, outputs, trucks: bool, own: dict | None = None) -> str:
-    """The report's line saying which output was analysed (and which others the store has);
-    `own`: what a model of yours declares of its output (name, unit)."""
-    own = own or {}
-    mine = ", ".join(x for x in (own.get("output"), own.get("output_unit")) if x)
-    what = (f"{OUTPUTS[output][0]}, {OUTPUTS[output][1]}" if trucks
-            else f"the model's value: {mine}" if mine else "the model's value")
-    others = [o for o in outputs if o != output]
-    return (f"- Output analysed: `{output}` ({what})"
+def output_line(described: dict, outputs) -> str:
+    """The report's line saying which output was analysed, in its declared words (and which
+    others the store has)."""
+    what = ", ".join(x for x in (described["about"], described["unit"]) if x)
+    others = [o for o in outputs if o != described["name"]]
+    return (f"- Output analysed: `{described['name']}`" + (f" ({what})" if what else "")
             + (f"; the store also holds {', '.join(f'`{o}`' for o in others)} "
                "(`report --output NAME`)" if others else ""))
 
 
-def build(directory, output: str = "rms") -> dict:
+def reach(r: dict) -> str:
+    """What a parameter's result reaches, in words: its set-4 membership, or, when no step
+    reaches set 4, the highest set a step reaches and the worst SI."""
+    mem = r["membership"]
+    if mem[3] > 0:
+        return f"set 4 membership {_f(mem[3])}"
+    highest = max((i for i, x in enumerate(mem) if x > 0), default=0) + 1
+    return (f"no step in set 4; its steps reach set {highest} at most (membership "
+            f"{_f(mem[highest - 1])}), SI worst {_g(r['si_worst'])}")
+
+
+def build(directory, output: str | None = None) -> dict:
     """Everything the report says of the OAT store at `directory`, of `output` (one of the
     store's outputs: the spec's RMS by default)."""
     in_progress = store.writer(directory)  # before reading: a snapshot of a running sweep
@@ -60,6 +68,7 @@ def build(directory, output: str = "rms") -> dict:
                                "): read it with compare.GlobalResult or python -m compare report")
     table = store.table_of(provenance)
     column = table.column(output)
+    output = output or table.outputs[0]
     rows = store.read_rows(directory, provenance)
     plan = provenance["plan"]
     results = analyze_table(rows, plan["models"], plan["params"], plan["levels"], column)
@@ -69,15 +78,16 @@ def build(directory, output: str = "rms") -> dict:
         "directory": str(directory),
         "provenance": provenance,
         "output": output,
+        "described": describe(provenance, output, table.trucks),
         "outputs": table.outputs,
         "trucks": table.trucks,
         "rows": rows,
         "results": results,
         "in_progress": in_progress,
-        # The runs' error estimates are of their RMS (the model's output): other outputs
+        # The runs' error estimates are of their default output (the first): other outputs
         # are not judged.
-        "uncertain": (uncertain_steps(rows, plan["models"], plan["params"], plan["levels"])
-                      if output == "rms" else None),
+        "uncertain": (uncertain_steps(rows, plan["models"], plan["params"], plan["levels"],
+                                      column) if output == table.outputs[0] else None),
         # every model against the first, the reference; "agreement" the first of them
         "agreements": agreements,
         "agreement": agreements[0] if agreements else None,
@@ -109,9 +119,11 @@ def runs_line(rows) -> str:
 
 
 def to_json(report: dict) -> dict:
-    """The `report --json` object."""
+    """The `report --json` object: its keys name the output analysed (``output``,
+    ``output_unit``; ``max_OUTPUT_rel_diff``), ``paper`` only where the paper applies (the
+    trucks' RMS)."""
     results = report["results"]
-    return jsonable({
+    out = jsonable({
         "models": {m: {p: {"si_worst": r["si_worst"], "membership": r["membership"],
                            "failed": r["failed"]}
                        for p, r in by_param.items()}
@@ -119,14 +131,16 @@ def to_json(report: dict) -> dict:
         "most_sensitive": {m: most_sensitive(by_param) for m, by_param in results.items()},
         "agreement": report["agreement"],
         "agreements": report["agreements"],
-        "paper": ({p: {"si_worst": si, "membership": mem}
-                   for p, (si, mem) in paper.TABLE2.items()} if report["trucks"] else None),
+        **({"paper": {p: {"si_worst": si, "membership": mem}
+                      for p, (si, mem) in paper.TABLE2.items()}} if report["trucks"] else {}),
         "missing_runs": report["missing"],
         "in_progress": report["in_progress"],
         "output": report["output"],
+        "output_unit": report["described"]["unit"],
         "uncertain_steps": report["uncertain"]["steps"] if report["uncertain"] else None,
         "runs": report["runs"],
     }, text_infinity)
+    return rename_keys(out, report["output"])
 
 
 # --- Markdown ---------------------------------------------------------------------------
@@ -153,7 +167,7 @@ def model_table(results: dict, with_paper: bool = True) -> list[str]:
                    "dominant (ours / paper)"], rows)
 
 
-def agreement_table(agr: dict, output: str = "rms") -> list[str]:
+def agreement_table(agr: dict, output: str | None = None) -> list[str]:
     rows = []
     for p, r in agr["params"].items():
         a, b = r["dominant"]
@@ -166,15 +180,16 @@ def agreement_table(agr: dict, output: str = "rms") -> list[str]:
     return _table(header, rows)
 
 
-def uncertain_section(uncertain: dict | None, output: str = "rms") -> list[str]:
+def uncertain_section(uncertain: dict | None, output: str | None = None,
+                      default: str = "RMS", y: str = "RMS") -> list[str]:
     """The steps whose fuzzy set could change within the runs' error estimates (None: not
-    judged, the estimates are of the RMS and `output` is another)."""
+    judged, the estimates are of the `default` output and `output` is another)."""
     lines = ["", "## Steps whose set could change within the error estimates", ""]
     if uncertain is None:
-        return lines + [f"Not judged: the runs' error estimates are of their RMS, not of "
-                        f"{output}."]
+        return lines + [f"Not judged: the runs' error estimates are of their {default}, not "
+                        f"of {output}."]
     steps, judged, not_judged = uncertain["steps"], uncertain["judged"], uncertain["not_judged"]
-    lines += [f"{len(steps)} of {judged} steps with error estimates (SI from RMS (1 +- "
+    lines += [f"{len(steps)} of {judged} steps with error estimates (SI from {y} (1 +- "
              "error_estimate) spans more than one set)"
              + (f"; {not_judged} steps have a run without an error estimate and are not "
                 "judged" if not_judged else "") + "."]
@@ -212,9 +227,9 @@ def markdown(report: dict) -> str:
     prov, results = report["provenance"], report["results"]
     plan, pset = prov["plan"], prov["parameter_set"]
     levels, output = plan["levels"], report["output"]
-    y = symbol(output)
+    y = report["described"]["symbol"]
     lines = [
-        f"# OAT sweep report: {report['directory']}", "",
+        f"# compare: OAT report of {report['directory']}", "",
         f"- Parameter set: {pset['name']}" + (f" ({pset['citation']})" if pset["citation"] else ""),
         "- Models: " + ", ".join(model_label(m, plan) for m in plan["models"])
         + " (the first is the reference)" * (len(plan["models"]) > 1),
@@ -223,7 +238,7 @@ def markdown(report: dict) -> str:
         f"- Runs: {runs_line(report['rows'])}"
         + (f", **{report['missing']} missing (sweep incomplete)**" if report["missing"] else ""),
         f"- Created {prov['created']}, git revision {prov['git_revision'] or 'unknown'}",
-        output_line(output, report["outputs"], report["trucks"], declared(report)),
+        output_line(report["described"], report["outputs"]),
     ]
     if report["in_progress"] is not None:
         lines.append(f"- **In progress**: a sweep is writing into this store "
@@ -243,8 +258,7 @@ def markdown(report: dict) -> str:
         top = most_sensitive(by_param)
         lines += ["", f"## {model_label(m, plan)}", ""]
         if top:
-            lines += [f"Most sensitive parameter: `{top}` (set 4 membership "
-                      f"{_f(by_param[top]['membership'][3])})"
+            lines += [f"Most sensitive parameter: `{top}` ({reach(by_param[top])})"
                       + ("; the paper's is `s_rs` (0.7)." if report["trucks"]
                          and output == "rms" else "."), ""]
         elif any(r["membership"] is not None for r in by_param.values()):
@@ -261,7 +275,9 @@ def markdown(report: dict) -> str:
                   f"{_g(agr['max_rms_rel_diff'], 3)}; worst parameter (largest membership "
                   f"difference): `{agr['worst_param']}`." + flag_line(agr), ""]
         lines += agreement_table(agr, output)
-    lines += uncertain_section(report["uncertain"], output)
+    default = report["outputs"][0]
+    lines += uncertain_section(report["uncertain"], output,
+                               "RMS" if default == "rms" else default, y)
     lines += ["", "## Figures", "", f"![{y} against parameter value]({RMS_PNG})", "",
               f"![SI per step with the set thresholds]({SI_PNG})"]
     if report["trucks"]:
@@ -269,7 +285,7 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(directory, output: str = "rms", *, dpi: float = figures_.DPI,
+def write(directory, output: str | None = None, *, dpi: float = figures_.DPI,
           style: str | None = None) -> tuple[dict, str]:
     """Build the report of the store at `directory` (of `output`) and write its files there
     (figures at `dpi`, in matplotlib style `style`)."""
@@ -284,12 +300,13 @@ def write(directory, output: str = "rms", *, dpi: float = figures_.DPI,
 
 
 
-def report_command(directory: str, output: str) -> str:
-    """The command that prints the report of the store at `directory` (of `output`)."""
+def report_command(directory: str, output: str | None) -> str:
+    """The command that prints the report of the store at `directory` (of `output`; None:
+    the default output)."""
     import shlex
 
     return (f"python -m compare report {shlex.quote(directory)}"
-            + (f" --output {output}" if output != "rms" else ""))
+            + (f" --output {output}" if output not in (None, "rms") else ""))
 
 
 def summary_line(report: dict, command: str) -> str:
@@ -298,10 +315,18 @@ def summary_line(report: dict, command: str) -> str:
     results, output = report["results"], report["output"]
     tops = {m: most_sensitive(by_param) for m, by_param in results.items()}
     return (f"most sensitive by {output}: "
-            + "; ".join(f"{m} {top} (set 4 membership "
-                        f"{results[m][top]['membership'][3]:.3f})" if top
+            + "; ".join(f"{m} {top} ({_reach_short(results[m][top])})" if top
                         else f"{m} none" for m, top in tops.items())
             + uncertain_note(report["runs"]) + f"; the report: {command}")
+
+
+def _reach_short(r: dict) -> str:
+    """`reach` for a summary line (three decimals)."""
+    mem = r["membership"]
+    if mem[3] > 0:
+        return f"set 4 membership {mem[3]:.3f}"
+    highest = max((i for i, x in enumerate(mem) if x > 0), default=0) + 1
+    return f"highest set {highest}, SI worst {_g(r['si_worst'])}"
 
 
 def uncertain_note(runs: dict) -> str:

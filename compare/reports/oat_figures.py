@@ -14,7 +14,7 @@ from firetruck_core.files import save_figure
 from compare.analysis.designs import level_value
 from compare.analysis.sensitivity import THRESHOLDS
 from compare.reports import figures as figures_
-from compare.reports.outputs import OUTPUTS, declared, symbol, unit_of
+from compare.reports.outputs import unit_of
 
 RMS_PNG, SI_PNG = "rms.png", "si.png"
 STYLES = ("-", "--", ":", "-.")  # the reference solid, then dashed...: visible where they coincide
@@ -26,12 +26,12 @@ def _values(prov: dict, param: str, levels) -> list[float]:
 
 
 def output_label(report: dict) -> str:
-    """The output axis' label: the trucks' metric and unit, or what a model declares."""
-    output = report["output"]
-    if report["trucks"]:
-        return figures_.label(symbol(output), OUTPUTS[output][1])
-    own = declared(report)
-    return figures_.label(own.get("output", "output"), own.get("output_unit"))
+    """The output axis' label: the output's declared name (RMS for the spec's) and unit."""
+    d = report["described"]
+    if d["name"] == "output" and not report["trucks"]:  # a model that declares no name
+        own = report["provenance"]["settings"][report["provenance"]["plan"]["models"][0]]
+        return figures_.label(own.get("output", "output"), d["unit"] or None)
+    return figures_.label(d["symbol"], d["unit"] or None)
 
 
 def _axis(ax, report: dict, param: str, percent: bool) -> None:
@@ -116,7 +116,7 @@ def si_panel(report: dict, param: str, ax=None, *, percent: bool = False):
     ax.set_yscale("symlog", linthresh=0.01)  # SI spans 0 to 100s: linear near 0
     ax.set_ylim(bottom=0)
     _axis(ax, report, param, percent)
-    ax.set_ylabel(f"SI [% of {symbol(report['output'])} per 1 % step]", fontsize=8)
+    ax.set_ylabel(f"SI [% of {report['described']['symbol']} per 1 % step]", fontsize=8)
     return ax
 
 

@@ -1,32 +1,66 @@
-"""What a study's outputs and parameters are, for the reports: names, units, declarations.
+"""What a study's outputs and parameters are, for the reports: names, units, words.
 
-The trucks' outputs (firetruck_core.metrics.METRICS) and parameters have the spec's names
-and units; a model of yours has what it declares of itself (`units`, `output`,
-`output_unit`, recorded in the store's settings).
+A store of format 4 records its outputs (name -> unit) as the models declared them; an
+older store's are the trucks' (firetruck_core.outputs: the spec's names and units) or, for a
+model of yours, what it declared of its one output (`output`, `output_unit`, in the
+store's settings). Every word a report says of an output comes from here: its name, its
+unit, what it is, and the symbol its formulas use ("RMS" only for the trucks' RMS).
 """
 
 from __future__ import annotations
 
+from firetruck_core import outputs as truck_outputs
 from firetruck_core.parameters import SPEC_BY_NAME
 
-# The outputs a study can be analysed by (firetruck_core.metrics.METRICS): what each is, its unit.
-OUTPUTS = {"rms": ("the spec's RMS of x_m''", "m/s²"),
-           "rms_wk": ("the ISO 2631-1 Wk-weighted RMS of x_m''", "m/s²"),
-           "vdv_wk": ("the Wk-weighted vibration dose value of x_m''", "m/s^1.75"),
-           "crest_wk": ("the crest factor of the Wk-weighted x_m'' (peak over RMS)", "1"),
-           "peak": ("the largest |x_m''|", "m/s²")}
+# The trucks' outputs: name -> (what it is, unit) (firetruck_core.outputs, the one table).
+OUTPUTS = {name: (about, unit) for name, (unit, about) in truck_outputs.OUTPUTS.items()}
 
 
-def symbol(output: str) -> str:
-    """The output's name in the report's formulas: RMS (the spec's) or the metric's name."""
-    return "RMS" if output == "rms" else output
+def symbol(output: str | None) -> str:
+    """The output's name in the report's formulas: RMS for the spec's RMS, else its name."""
+    return "RMS" if output in (None, "rms") else output
 
 
 def declared(report: dict) -> dict:
     """What the reference model declares of itself in the store (a user's model: `units`,
-    `output`, `output_unit`; empty for the trucks, whose units are the spec's)."""
+    `outputs` or `output` and `output_unit`; empty for the trucks, whose units are the
+    spec's)."""
     prov = report["provenance"]
     return {} if report["trucks"] else prov["settings"][prov["plan"]["models"][0]]
+
+
+def describe(provenance: dict, output: str, trucks: bool) -> dict:
+    """The output `output` of a store: ``name``, ``unit`` (may be ""), ``about`` (what it
+    is, in words; "" where nothing says), ``symbol`` (its name in formulas).
+
+    Parameters
+    ----------
+    provenance : dict
+        The store's record.
+    output : str
+        One of its outputs.
+    trucks : bool
+        Whether it is a store of the trucks (their table says what each output is).
+
+    Returns
+    -------
+    dict
+
+    Example
+    -------
+    >>> describe({"outputs": {"angle": {"unit": "rad", "nonnegative": False}}}, "angle",
+    ...          False)["unit"]
+    'rad'
+    """
+    about, unit = OUTPUTS.get(output, ("", "")) if trucks else ("", "")
+    if "outputs" in provenance:
+        unit = provenance["outputs"][output]["unit"]
+    elif not trucks:
+        own = provenance["settings"][provenance["plan"]["models"][0]]
+        name = own.get("output")
+        unit = own.get("output_unit") or ""
+        about = f"the model's value: {name}" if name else "the model's value"
+    return {"name": output, "unit": unit, "about": about, "symbol": symbol(output)}
 
 
 def unit_of(param: str, report: dict) -> str | None:
@@ -34,3 +68,24 @@ def unit_of(param: str, report: dict) -> str | None:
     if report["trucks"]:
         return SPEC_BY_NAME[param].unit if param in SPEC_BY_NAME else None
     return declared(report).get("units", {}).get(param)
+
+
+def rename_keys(data, output: str):
+    """`data` (a report's JSON) with its keys named after `output`: ``max_rms_rel_diff`` and
+    ``rms_rel_diff`` become ``max_OUTPUT_rel_diff`` and ``OUTPUT_rel_diff`` (unchanged for
+    the RMS)."""
+    if output == "rms":
+        return data
+    if isinstance(data, dict):
+        return {_renamed(k, output): rename_keys(v, output) for k, v in data.items()}
+    if isinstance(data, list):
+        return [rename_keys(v, output) for v in data]
+    return data
+
+
+def _renamed(key, output: str):
+    if key == "max_rms_rel_diff":
+        return f"max_{output}_rel_diff"
+    if key == "rms_rel_diff":
+        return f"{output}_rel_diff"
+    return key

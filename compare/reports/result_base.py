@@ -15,7 +15,7 @@ class StoreResult:
     the table, the output analysed, the report (built on first use by `_build`), and
     `sweep`, what the run that made it did (None when read from a store)."""
 
-    def __init__(self, directory: str | Path, output: str = "rms",
+    def __init__(self, directory: str | Path, output: str | None = None,
                  sweep=None):
         self.directory = Path(directory)
         self._output = output

@@ -163,7 +163,7 @@ class StudyResult(StoreResult):
         return self.directory / report.REPORT_MD
 
 
-def open_result(directory: str | Path, output: str = "rms",
+def open_result(directory: str | Path, output: str | None = None,
                 oat: str | Path | None = None) -> StudyResult | GlobalResult:
     """The result of the store at `directory`, whatever its design.
 
@@ -199,7 +199,7 @@ def open_result(directory: str | Path, output: str = "rms",
     return StudyResult(directory, output)
 
 
-def write_report(directory: str | Path, output: str = "rms",
+def write_report(directory: str | Path, output: str | None = None,
                  oat: str | Path | None = None, *, dpi: float = 150) -> dict:
     """Write the report of a store into it (report.md, report.json, figures).
 
@@ -233,7 +233,7 @@ def write_report(directory: str | Path, output: str = "rms",
             "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}
 
 
-def compare_stores(directory: str | Path, other: str | Path, output: str = "rms") -> dict:
+def compare_stores(directory: str | Path, other: str | Path, output: str | None = None) -> dict:
     """Two stores of the same plan compared as one: every model of `other` against the
     first model (the reference) of `directory`.
 

@@ -39,14 +39,18 @@ Guarantees (docs/faults.md says the same for users):
 A write that fails (disk full, read-only file system) raises StoreWriteError
 and leaves the previous complete file in place.
 
-Formats: "firetruck-oat sweep store 3" (this one: a truck's run records every
-metric of firetruck_core.metrics.METRICS, `rms` and one column each for
-`METRIC_COLUMNS`, so that a report can analyse any of them: `--output NAME`),
+Formats: "compare oat store 4" (this one: one column per output the study's models
+declare, named by it, and nothing else; the record's `outputs` holds each output's unit
+and whether it is never negative; no kinematics column, the plan holds each model's),
+"firetruck-oat sweep store 3" (a truck's run records `rms` and one column each for
+`METRIC_COLUMNS`, a model of yours its output in `rms`, so that a report can analyse any
+of them: `--output NAME`),
 "... 2" (before: rms only; check column mandatory, the check covers the sweep
 identity, `error_estimate` column) and "... 1" (checks over the cells only, or no
 check column in its first version). A store keeps the layout it was created
 with: a format 2 store is read and resumed as it is (rms only), a format 1 store
 is upgraded to format 2 on its next resume. A global study's store is
+"compare global sensitivity store 4" (a column per declared output, as the OAT's),
 "firetruck global sensitivity store 3" (with the metric columns; the size of a design
 that grows is not part of its identity), "... 2" (the metric columns, the size in the
 identity) or "... 1" (without the metric columns); its rows must also match the
@@ -60,7 +64,8 @@ samples run; a smaller size is refused (it would leave runs out).
 from __future__ import annotations
 
 __all__ = ["COLUMNS", "COLUMNS_1", "COLUMNS_2", "DATA_COLUMNS", "DATA_COLUMNS_2", "FORMAT", "FORMAT_1",
-           "FORMAT_2", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "GLOBAL_FORMAT_2", "LOCK", "METRIC_COLUMNS",
+           "FORMAT_2", "FORMAT_3", "GLOBAL_FORMAT", "GLOBAL_FORMAT_1", "GLOBAL_FORMAT_2",
+           "GLOBAL_FORMAT_3", "LOCK", "METRIC_COLUMNS",
            "PROVENANCE", "RESULTS", "GlobalTable", "Lock", "OATTable", "StoreError",
            "StoreLocked", "StoreWriteError", "Study", "accepted_digests", "acquire", "check", "describe_holder",
            "difference", "digest", "format_rows", "growth", "is_global", "load_rows", "locked",
@@ -75,8 +80,8 @@ from firetruck_core.files import now
 
 from .errors import StoreError, StoreLocked, StoreWriteError
 from .lock import LOCK, Lock, acquire, describe_holder, locked, make_store_dir, writer
-from .record import (FORMAT, FORMAT_1, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
-                     GLOBAL_FORMAT_2, PROVENANCE,
+from .record import (FORMAT, FORMAT_1, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
+                     GLOBAL_FORMAT_2, GLOBAL_FORMAT_3, PROVENANCE,
                      Study, is_global, read_provenance, validate_provenance)
 from .rows import load_rows, read_rows, write_rows, write_table
 from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS, RESULTS,
@@ -85,7 +90,7 @@ from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS
 from .tables import DATA_COLUMNS_2  # noqa: F401 (format 2, for readers of old stores)
 
 
-def output_column(output: str, record: dict, directory: str | Path | None = None) -> str:
+def output_column(output: str | None, record: dict, directory: str | Path | None = None) -> str:
     """The column holding `output` in the store a study of `record` writes: the store at
     `directory` if it holds this study (an older one may hold rms only), else a new one.
     StoreError (a ValueError) naming the outputs it holds otherwise: said before a sweep

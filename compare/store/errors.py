@@ -1,17 +1,7 @@
-"""What a store refuses, and why: the errors every part of the store raises."""
+"""What a store refuses, and why: the errors of `compare.errors` the store raises."""
 
 from __future__ import annotations
 
-from firetruck_core.files import WriteError
+from compare.errors import StoreError, StoreLocked, StoreWriteError
 
-
-class StoreError(ValueError):
-    """The directory holds something other than this sweep, or a damaged one (refused)."""
-
-
-class StoreWriteError(StoreError, WriteError):
-    """A store file could not be written (disk full, read-only); the previous file is intact."""
-
-
-class StoreLocked(StoreError):
-    """Another sweep is writing into the store (its holder is named)."""
+__all__ = ["StoreError", "StoreLocked", "StoreWriteError"]

@@ -23,18 +23,25 @@ from compare.analysis.designs import MAX_LEVEL_PCT, level_value
 from .errors import StoreError
 
 PROVENANCE = "provenance.json"
-FORMAT = "firetruck-oat sweep store 3"
+# Format 4 (the newest): the columns are the outputs the models declare (the record's
+# `outputs`: name -> unit and whether it is never negative), and nothing else; the name
+# names the tool (compare), not the truck. Formats 1-3 are read, resumed and grown as they
+# are (see tables.accepted_digests).
+FORMAT = "compare oat store 4"
+GLOBAL_FORMAT = "compare global sensitivity store 4"
+FORMAT_3 = "firetruck-oat sweep store 3"
 FORMAT_2 = "firetruck-oat sweep store 2"
 FORMAT_1 = "firetruck-oat sweep store 1"
 # A global store of format 3 has the metric columns, and a design that grows (Morris'
 # trajectories, Sobol's base samples) keeps its rows' checks as it grows: its identity
 # leaves the size out. Format 2 (the metric columns; the size in the identity) and 1 (rms
 # only) are read, resumed and grown as they are (see tables.accepted_digests).
-GLOBAL_FORMAT = "firetruck global sensitivity store 3"
+GLOBAL_FORMAT_3 = "firetruck global sensitivity store 3"
 GLOBAL_FORMAT_2 = "firetruck global sensitivity store 2"
 GLOBAL_FORMAT_1 = "firetruck global sensitivity store 1"
-OAT_FORMATS = (FORMAT, FORMAT_2, FORMAT_1)
-GLOBAL_FORMATS = (GLOBAL_FORMAT, GLOBAL_FORMAT_2, GLOBAL_FORMAT_1)
+OAT_FORMATS = (FORMAT, FORMAT_3, FORMAT_2, FORMAT_1)
+GLOBAL_FORMATS = (GLOBAL_FORMAT, GLOBAL_FORMAT_3, GLOBAL_FORMAT_2, GLOBAL_FORMAT_1)
+NEWEST = (FORMAT, GLOBAL_FORMAT)  # the formats whose record holds `outputs`
 
 
 def is_global(record: dict) -> bool:
@@ -148,12 +155,30 @@ def validate_provenance(data, path: Path) -> dict:
     elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
         raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
     _validate_models(data, path, plan)
+    if data["format"] in NEWEST:
+        _validate_outputs(data, path)
     sessions = _expect(path, "sessions", data["sessions"], (list,), "a list")
     for s in sessions:
         _expect(path, "a session", s, (dict,), "an object")
     _expect(path, "created", data["created"], (str,), "a string")
     _expect(path, "git_revision", data["git_revision"], (str, type(None)), "a string or null")
     return data
+
+
+def _validate_outputs(data: dict, path: Path) -> None:
+    """The outputs of a store of format 4: one or more, each named as a column can be, with
+    its unit (a string) and whether it is never negative."""
+    outputs = _expect(path, "outputs", data.get("outputs"), (dict,), "an object")
+    if not outputs:
+        raise StoreError(f"{path}: outputs is empty (a study has one output or more)")
+    for name, info in outputs.items():
+        problem = name_problem(name)
+        if problem:
+            raise StoreError(f"{path}: the output name {name!r} {problem}")
+        _expect(path, f"outputs.{name}", info, (dict,), "an object")
+        _expect(path, f"outputs.{name}.unit", info.get("unit"), (str,), "a string")
+        _expect(path, f"outputs.{name}.nonnegative", info.get("nonnegative"), (bool,),
+                "a boolean")
 
 
 def _validate_shape(data: dict, path: Path, global_design: bool) -> dict:

@@ -16,7 +16,6 @@ import math
 import zlib
 
 from firetruck_core.constants import TRUCK_MODELS
-from firetruck_core.metrics import METRICS
 from firetruck_core.response import STATUSES, WITH_RESULT
 
 
@@ -24,12 +23,15 @@ from compare.analysis import methods
 from compare.analysis.designs import level_value
 
 from .errors import StoreError
-from .record import FORMAT, FORMAT_2, GLOBAL_FORMAT, GLOBAL_FORMAT_1, is_global
+from .record import (FORMAT, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
+                     GLOBAL_FORMAT_3, is_global)
 
 RESULTS = "results.csv"
-# The metrics a truck's run records beside the spec's RMS (firetruck_core.metrics), one
-# column each from format 3 on (a user's model leaves them empty).
-METRIC_COLUMNS = tuple(m for m in METRICS if m != "rms")
+# Formats 1-3 (the stores before the models declared their outputs): the metrics a truck's
+# run recorded beside the spec's RMS, one column each in format 3 (a user's model left them
+# empty). Written out, not taken from METRICS: a metric added since is not in those stores.
+METRIC_COLUMNS = ("rms_wk", "vdv_wk", "crest_wk", "peak")
+LEGACY_OUTPUTS = ("rms", *METRIC_COLUMNS)
 COLUMNS_1 = ("model", "kinematics", "param", "level_pct", "value", "rms", "status",
              "reason", "wall_s", "steps", "function_evaluations")
 DATA_COLUMNS_2 = (*COLUMNS_1, "error_estimate")
@@ -95,40 +97,58 @@ OUTCOME_COLUMNS = ("status", "reason", "wall_s", "steps", "function_evaluations"
 
 
 class _Table:
-    """What both table layouts share: the outcome cells of a row, and the metric columns.
+    """What both table layouts share: the outcome cells of a row, and the output columns.
 
-    A store keeps the layout it was created with: one written before the metric columns
-    (`legacy`, or older) holds the spec's RMS only (`outputs`), and a resume keeps it so.
-    `output` is the column of the model's own output (a truck's RMS).
+    Format 4 (`newest`): one column per output the models declare (the record's
+    `outputs`), named by it. A store of an older format keeps its layout, and a resume
+    keeps it so: format 3 holds a truck's `rms` (`output`: the column of the model's own
+    output) and its METRIC_COLUMNS, formats before it (`legacy`) the RMS only.
     """
 
-    newest: str  # the format with the metric columns
-    legacy: str  # the format before them
-    output: str
+    newest: str  # format 4: the declared outputs
+    previous: str  # format 3: rms and the metric columns
+    legacy: str  # the format before the metric columns
+    output: str  # formats 1-3: the column of the model's own output
 
     def __init__(self, record: dict):
         self.record = record
         # A plan's record (no format yet) is a new store: the newest layout.
-        self.metrics = record.get("format", self.newest) == self.newest
-        self.format = self.newest if self.metrics else self.legacy
+        fmt = record.get("format", self.newest)
+        self.declared = fmt == self.newest
+        self.metrics = fmt == self.previous or (self.previous is None and fmt != self.legacy
+                                                and not self.declared)
+        self.format = fmt if self.declared or self.metrics else self.legacy
         self.metric_columns = METRIC_COLUMNS if self.metrics else ()
+        if self.declared:
+            self.output_info = dict(record["outputs"])
+            self.value_columns = {o: o for o in self.output_info}
+        else:
+            self.output_info = None
+            self.value_columns = {None: self.output, **{c: c for c in self.metric_columns}}
+        self.output_columns = tuple(self.value_columns.values())
 
     @property
     def trucks(self) -> bool:
+        """Whether a store of formats 1-3 is of the trucks (their metric columns)."""
         return all(m in TRUCK_MODELS for m in self.record["plan"]["models"])
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        """The outputs a study in this layout can be analysed by (`--output NAME`)."""
-        return METRICS if self.metrics and self.trucks else ("rms",)
+        """The outputs a study in this layout can be analysed by (`--output NAME`), the
+        default first."""
+        if self.declared:
+            return tuple(self.output_info)
+        return LEGACY_OUTPUTS if self.metrics and self.trucks else ("rms",)
 
-    def column(self, output: str) -> str:
-        """The column holding `output`; StoreError (a ValueError) naming the outputs this
-        store holds otherwise."""
+    def column(self, output: str | None) -> str:
+        """The column holding `output` (None: the default output); StoreError (a ValueError)
+        naming the outputs this store holds otherwise."""
+        output = self.outputs[0] if output is None else output
         if output in self.outputs:
-            return self.output if output == "rms" else output
-        if output not in METRICS:
-            raise StoreError(f"unknown output {output!r}; choose from {', '.join(METRICS)}")
+            return output if self.declared or output != "rms" else self.output
+        if self.declared or output not in LEGACY_OUTPUTS:
+            raise StoreError(f"unknown output {output!r}; this store holds "
+                             f"{', '.join(self.outputs)}")
         if not self.trucks:
             raise StoreError(f"output {output!r} is a truck's metric; model "
                              f"{self.record['plan']['models'][0]!r} has one output (its "
@@ -138,20 +158,36 @@ class _Table:
                          f"{', '.join(METRIC_COLUMNS)}, and holds rms only; sweep into a new "
                          "--out for the other outputs")
 
+    def _clash(self, names, fixed) -> None:
+        """ValueError for an output or parameter named as another column of the table."""
+        seen = set(fixed)
+        for n in names:
+            if n in seen:
+                raise ValueError(f"{n!r} names two columns of the store (an output, a "
+                                 "parameter or one of the table's own); rename it")
+            seen.add(n)
+
     def _outcome(self, cells: dict) -> dict:
-        """The cells every table has after its design's: the output, what the run says,
-        the metrics."""
-        return {self.output: _optional(cells[self.output], float), "status": cells["status"],
+        """The cells every table has after its design's: the outputs, what the run says."""
+        return {**{c: _optional(cells[c], float) for c in self.output_columns},
+                "status": cells["status"],
                 "reason": cells["reason"], "wall_s": float(cells["wall_s"]),
                 "steps": _optional(cells["steps"], int),
                 "function_evaluations": _optional(cells["function_evaluations"], int),
-                "error_estimate": _optional(cells.get("error_estimate", ""), float),
-                **{c: _optional(cells[c], float) for c in self.metric_columns}}
+                "error_estimate": _optional(cells.get("error_estimate", ""), float)}
 
     def _check(self, row: dict) -> None:
-        """The rules of a row. An RMS is never negative; a user model's output, in its place,
-        may be. A truck's run with a result (ok, uncertain) has every metric (finite, >= 0);
-        any other run none."""
+        """The rules of a row: a result (ok, uncertain) has every output finite (those
+        declared never negative >= 0), a failed run none. Formats 1-3: an RMS is never
+        negative (a user model's output, in its place, may be); a truck's run with a
+        result has every metric (finite, >= 0), any other run none."""
+        if self.declared:
+            first = self.output_columns[0]
+            _check_outcome(row, first, self.output_info[first]["nonnegative"])
+            for c in self.output_columns[1:]:
+                _check_value(row, c, self.output_info[c]["nonnegative"],
+                             row["status"] in WITH_RESULT)
+            return
         truck = row["model"] in TRUCK_MODELS
         _check_outcome(row, self.output, nonnegative=truck)
         for c in self.metric_columns:
@@ -163,17 +199,39 @@ class _Table:
                 raise ValueError(f"a {c} in a row of a failed run or of a model that is no "
                                  "truck")
 
+    def _identity_outputs(self) -> dict:
+        return {"outputs": self.record["outputs"]} if self.declared else {}
+
+
+def _check_value(row: dict, column: str, nonnegative: bool, result: bool) -> None:
+    """One more output of a row of format 4: finite (>= 0 if so declared) with a result,
+    empty without."""
+    x = row[column]
+    if result and (x is None or not math.isfinite(x) or (nonnegative and x < 0)):
+        raise ValueError(f"status {row['status']} without a finite {column}"
+                         + (" >= 0" if nonnegative else ""))
+    if not result and x is not None:
+        raise ValueError(f"status failed with a {column}")
+
 
 class OATTable(_Table):
     """The OAT table: one row per model x parameter x level, sorted by model and parameter
-    in plan order, then level; the output column is `rms` (a user model's output)."""
+    in plan order, then level. Format 4: a column per declared output; formats 1-3: the
+    output in `rms` (a user model's too) and a kinematics column."""
 
-    newest, legacy, output = FORMAT, FORMAT_2, "rms"
+    newest, previous, legacy, output = FORMAT, FORMAT_3, FORMAT_2, "rms"
 
     def __init__(self, record: dict):
         super().__init__(record)
-        self.columns = DATA_COLUMNS if self.metrics else DATA_COLUMNS_2
-        self.headers = HEADERS if self.metrics else HEADERS_2
+        if self.declared:
+            fixed = ("model", "param", "level_pct", "value", *OUTCOME_COLUMNS, "check")
+            self._clash(self.output_columns, fixed)
+            self.columns = ("model", "param", "level_pct", "value", *self.output_columns,
+                            *OUTCOME_COLUMNS)
+            self.headers = {(*self.columns, "check"): (self.columns, True, True)}
+        else:
+            self.columns = DATA_COLUMNS if self.metrics else DATA_COLUMNS_2
+            self.headers = HEADERS if self.metrics else HEADERS_2
 
     def key(self, row: dict) -> tuple:
         """The key of a row: a sweep has one row per key (model, param, level)."""
@@ -188,20 +246,25 @@ class OATTable(_Table):
 
     def task_columns(self, model: str, sample) -> dict:
         """The design's cells of the row a run of `model` at `sample` makes."""
+        if self.declared:
+            return dict(sample.descriptor)
         return {"kinematics": self.record["plan"]["kinematics"][model], **sample.descriptor}
 
     def identity(self) -> dict:
         """What makes two records the same sweep: the plan (without the options as given:
-        their effect is in the settings), the parameter values and the effective settings."""
+        their effect is in the settings), the parameter values, the effective settings and
+        (format 4) the outputs."""
         plan = self.record["plan"]
         return {"plan": {k: plan[k] for k in ("models", "kinematics", "params", "levels")},
                 "parameter_set": self.record["parameter_set"]["values"],
-                "settings": self.record["settings"]}
+                "settings": self.record["settings"], **self._identity_outputs()}
 
     def parse(self, cells: dict) -> dict:
-        row = {"model": cells["model"], "kinematics": cells["kinematics"],
-               "param": cells["param"], "level_pct": int(cells["level_pct"]),
-               "value": float(cells["value"]), **self._outcome(cells)}
+        row = {"model": cells["model"], "param": cells["param"],
+               "level_pct": int(cells["level_pct"]), "value": float(cells["value"]),
+               **self._outcome(cells)}
+        if not self.declared:
+            row["kinematics"] = cells["kinematics"]
         self._check(row)
         return row
 
@@ -215,7 +278,7 @@ class OATTable(_Table):
             return f"row {key}: parameter {row['param']!r} is not in the plan"
         if row["level_pct"] not in plan["levels"]:
             return f"row {key}: level {row['level_pct']} % is not in the plan"
-        if row["kinematics"] != plan["kinematics"][row["model"]]:
+        if not self.declared and row["kinematics"] != plan["kinematics"][row["model"]]:
             return (f"row {key}: kinematics {row['kinematics']!r}, the plan's are "
                     f"{plan['kinematics'][row['model']]!r}")
         value = level_value(record["parameter_set"]["values"][row["param"]], row["level_pct"])
@@ -228,24 +291,27 @@ class OATTable(_Table):
 class GlobalTable(_Table):
     """The table of a global design (Morris, Sobol'): one row per model x sample, keyed by
     (model, sample id), sorted by model, then sample; a column per varied parameter holds
-    the sample's value, `output` the model's output (a truck's RMS)."""
+    the sample's value, then a column per declared output (formats 1-3: `output`, the
+    model's output, a truck's RMS, and the metric columns)."""
 
-    newest, legacy, output = GLOBAL_FORMAT, GLOBAL_FORMAT_1, "output"
+    newest, previous, legacy, output = GLOBAL_FORMAT, None, GLOBAL_FORMAT_1, "output"
 
     def __init__(self, record: dict):
         super().__init__(record)
-        # Format 2 has the metric columns too (its identity holds the design's size).
-        self.format = record.get("format", self.newest)
-        self.metrics = self.format != self.legacy
-        self.metric_columns = METRIC_COLUMNS if self.metrics else ()
         self.params = tuple(record["design"]["params"])
-        clash = sorted(set(self.params) & {"model", "sample", "output", "check",
-                                           *OUTCOME_COLUMNS, *self.metric_columns})
-        if clash:
+        fixed = ("model", "sample", "check", *OUTCOME_COLUMNS)
+        if not self.declared:
+            fixed = (*fixed, "output", *self.metric_columns)
+        try:
+            self._clash((*self.params, *(self.output_columns if self.declared else ())),
+                        fixed)
+        except ValueError:
+            clash = sorted(set(self.params) & set(fixed)) or sorted(
+                set(self.params) & set(self.output_columns))
             raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
-                             "rename it")
-        self.columns = ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS,
-                        *self.metric_columns)
+                             "rename it") from None
+        self.columns = ("model", "sample", *self.params, *self.output_columns,
+                        *OUTCOME_COLUMNS)
         self.headers = {(*self.columns, "check"): (self.columns, True, True)}
 
     @functools.cached_property
@@ -264,17 +330,18 @@ class GlobalTable(_Table):
         return {"sample": sample.id, **sample.descriptor}
 
     def identity(self) -> dict:
-        """The design (in format 3 without the size of a design that grows: a larger one of
-        the same seed is the same study grown), the plan, the parameter values, the
-        settings."""
+        """The design (from format 3 on without the size of a design that grows: a larger
+        one of the same seed is the same study grown), the plan, the parameter values, the
+        settings, (format 4) the outputs."""
         plan = self.record["plan"]
         design = dict(self.record["design"])
-        if self.format == self.newest and methods.METHODS[design["method"]].GROWS:
+        if self.format in (self.newest, GLOBAL_FORMAT_3) \
+                and methods.METHODS[design["method"]].GROWS:
             design.pop(methods.METHODS[design["method"]].SIZE_KEY)
         return {"design": design,
                 "plan": {k: plan[k] for k in ("models", "kinematics", "params")},
                 "parameter_set": self.record["parameter_set"]["values"],
-                "settings": self.record["settings"]}
+                "settings": self.record["settings"], **self._identity_outputs()}
 
     def parse(self, cells: dict) -> dict:
         if not cells["sample"].isdigit() or cells["sample"] != str(int(cells["sample"])):
@@ -321,7 +388,7 @@ def accepted_digests(record: dict) -> list[str]:
     store of format 1 or 2 that grew (whose identity holds the size) those of the sizes it
     had (a row written before it grew, until the table is next written)."""
     out = [digest(record)]
-    if is_global(record) and record.get("format") != GLOBAL_FORMAT:
+    if is_global(record) and record.get("format") not in (GLOBAL_FORMAT, GLOBAL_FORMAT_3):
         for g in record.get("grown", []):
             out.append(digest({**record, "design": {**record["design"], g["key"]: g["from"]}}))
     return out
@@ -414,6 +481,9 @@ def difference(stored: dict, wanted: dict, grow: bool = False) -> str | None:
         if a["parameter_set"].get(name) != b["parameter_set"].get(name):
             return (f"parameter set differs: {name} = {a['parameter_set'].get(name)!r} stored, "
                     f"{b['parameter_set'].get(name)!r} requested")
+    if "outputs" in a and "outputs" in b and a["outputs"] != b["outputs"]:
+        return (f"the outputs differ (stored {', '.join(a['outputs'])}, requested "
+                f"{', '.join(b['outputs'])})")
     return _settings_difference(a["settings"], b["settings"])
 
 
@@ -435,10 +505,23 @@ def _plan_difference(key: str, old, new, what: str | None = None) -> str:
     return f"{what} (stored {_short(old)}, requested {_short(new)})"
 
 
+# What a model's record holds since format 4 that older stores lack (not a difference: a
+# store written before the record held them resumes as before).
+ADDED_KEYS = ("sources", "imports")
+
+
 def _settings_difference(a: dict, b: dict) -> str | None:
     for model in sorted(set(a) | set(b)):
         old, new = a.get(model, {}), b.get(model, {})
         for key in sorted(set(old) | set(new)):
+            if key in ADDED_KEYS and key not in old:
+                continue
+            if key == "sources" and old.get(key) != new.get(key):
+                changed = sorted(f for f in set(old[key]) | set(new.get(key) or {})
+                                 if old[key].get(f) != (new.get(key) or {}).get(f))
+                return (f"the source file {changed[0]} of model {model} has changed since "
+                        "the store was made (the stored runs ran on its former content); "
+                        "restore it")
             if key == "road_digest" and old.get(key) != new.get(key):
                 return (f"the road file {old.get('road', '').removeprefix('csv:')} has "
                         "changed since the store was made (its content is not what the "

@@ -46,7 +46,8 @@ from compare.analysis import gsa
 from compare.analysis import sensitivity
 from compare.analysis.designs import MAX_LEVEL_PCT
 from compare.engine import models as engine_models
-from compare.engine.plan import SINE_ROAD_PARAMS, default_params
+from compare.engine.trucks import SINE_ROAD_PARAMS
+from firetruck_core.parameters import NAMES
 from compare.engine.provenance import git_revision, versions
 from compare.studies import ride_page
 from compare.studies.ride_page import (COMFORT_DIR, DATA, OAT_CLASS, PAGE, RANKING_FIGURE,
@@ -115,7 +116,7 @@ def ranking_studies(model: str, levels) -> dict:
     class-C road's (seed 0), on every parameter but the sine's A and lambda."""
     from compare.api import OAT
 
-    params = tuple(p for p in default_params() if p not in SINE_ROAD_PARAMS)
+    params = tuple(p for p in NAMES if p not in SINE_ROAD_PARAMS)
     roads = {"sine": None, f"iso8608-{OAT_CLASS}": RoadSpec("iso8608", road_class=OAT_CLASS)}
     return {label: OAT(models=model, params=params, levels=tuple(levels),
                        options={} if road is None else {"road": road})

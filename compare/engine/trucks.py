@@ -1,0 +1,153 @@
+"""What reaches the trucks' packages (`analytic_model`, `mbs_model`: each provides
+`Settings`, a frozen dataclass, and `simulate(params, settings) -> Response`; imported
+lazily, so that the analytic model never loads Exudyn): their names, kinematics, options,
+Settings, runs and modes.
+
+Part of the registry (compare.engine.models, whose `Truck` model objects use these): with
+the trucks' own studies (`compare/studies/`), the only code that names the trucks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import importlib
+
+from firetruck_core import Scenario
+from firetruck_core import outputs as truck_outputs
+from firetruck_core.constants import TRUCK_MODELS
+from firetruck_core.metrics import METRICS
+
+# name -> (package, the kinematics it offers (the first is its default), the distributions
+# beyond the engine's whose versions its results depend on)
+TRUCKS = {"analytic": ("analytic_model", TRUCK_MODELS["analytic"], ()),
+          "mbs": ("mbs_model", TRUCK_MODELS["mbs"], ("exudyn",))}
+MODELS = tuple(TRUCKS)
+PACKAGE = {m: pkg for m, (pkg, _, _) in TRUCKS.items()}
+KINEMATICS = {m: kin for m, (_, kin, _) in TRUCKS.items()}
+DISTRIBUTIONS = {m: dists for m, (_, _, dists) in TRUCKS.items()}
+# Options that say what is simulated (not how), the fields of the Scenario both trucks'
+# Settings build on: in a plan of several models each must take them, or the models would
+# answer different questions.
+MODEL_DEFINING = tuple(f.name for f in dataclasses.fields(Scenario))
+SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless on any other
+
+
+def truck_outputs_of() -> dict[str, str]:
+    """The trucks' outputs: every metric of METRICS, name -> unit (firetruck_core.outputs)."""
+    return {m: truck_outputs.unit(m) for m in METRICS}
+
+
+def package(model: str):
+    if model not in PACKAGE:
+        raise ValueError(f"unknown model {model!r}; choose from {', '.join(MODELS)}")
+    return importlib.import_module(PACKAGE[model])
+
+
+def _fields(model: str) -> frozenset[str]:
+    return frozenset(f.name for f in dataclasses.fields(package(model).Settings))
+
+
+def option_names(model: str) -> frozenset[str]:
+    """The settings options `model` takes (its Settings' fields, kinematics aside)."""
+    return _fields(model) - {"kinematics"}
+
+
+def own_options(model: str, options: dict) -> dict:
+    """The part of `options` that belongs to `model` (None values left out: defaults)."""
+    names = option_names(model)
+    return {k: v for k, v in options.items() if k in names and v is not None}
+
+
+def options_from_python(options) -> dict:
+    """Settings options as a Python caller gives them: a road may be its text ("sine",
+    "iso8608:C", "csv:FILE"), read as the command line reads `--road`.
+
+    Parameters
+    ----------
+    options : mapping
+        Settings options.
+
+    Returns
+    -------
+    dict
+        The options, a road as a RoadSpec.
+
+    Example
+    -------
+    >>> options_from_python({"road": "iso8608:C"})["road"].text()
+    'iso8608:C'
+    """
+    from firetruck_core.road import parse_road
+
+    options = dict(options)
+    if isinstance(options.get("road"), str):
+        options["road"] = parse_road(options["road"])
+    return options
+
+
+def make_settings(model: str, kinematics: str | None = None, **options):
+    """The model's Settings with the given options (as a `Truck` normalises them: None
+    values left out, a road as its RoadSpec; the Truck is the one path from an option as
+    given to the Settings).
+
+    Strict: an option the model does not take is an error naming it.
+    """
+    allowed = KINEMATICS[model] if model in KINEMATICS else ()
+    kinematics = kinematics or (allowed[0] if allowed else None)
+    if kinematics not in allowed:
+        raise ValueError(f"kinematics {kinematics!r} is not available for model {model!r}; "
+                         f"allowed: {', '.join(allowed)}")
+    pkg = package(model)
+    foreign = sorted(set(options) - option_names(model))
+    if foreign:
+        owners = {o: [m for m in MODELS if o in option_names(m)] for o in foreign}
+        raise ValueError("; ".join(
+            f"option {o!r} is not an option of model {model!r}"
+            + (f" (it belongs to {', '.join(owners[o])})" if owners[o] else "")
+            for o in foreign))
+    if "kinematics" in _fields(model):  # a model with one kinematics has no such field
+        options["kinematics"] = kinematics
+    return pkg.Settings(**options)
+
+
+def simulate(model: str, params, settings):
+    """One run of truck `model` with its Settings (a firetruck_core.Response)."""
+    return package(model).simulate(params, settings)
+
+
+def modes(model: str, params, gravity: bool) -> dict:
+    """The modes of truck `model` linearised at rest (its package's `modes` module).
+
+    Parameters
+    ----------
+    model : {"analytic", "mbs"}
+        The truck.
+    params : ParameterSet
+        The point.
+    gravity : bool
+        About the static equilibrium under gravity (True) or zero deflection (False: the
+        linear limit, spring exponents 1).
+
+    Returns
+    -------
+    dict
+        frequencies_hz, damping_ratios, shapes (over x_m, phi, x_f, x_r), names,
+        linearisation, and the model's own extras.
+
+    Example
+    -------
+    >>> modes("analytic", None, True)["names"][0]   # doctest: +SKIP
+    'body pitch'
+    """
+    package(model)  # a known model, or the one-line error
+    return importlib.import_module(f"{PACKAGE[model]}.modes").modes(params, gravity=gravity)
+
+
+@functools.lru_cache(maxsize=None)
+def _settings(model: str, kinematics: str, options: tuple):
+    """Once per process and model (a worker builds each truck's Settings once)."""
+    return make_settings(model, kinematics, **dict(options))
+
+
+# -- the trucks --------------------------------------------------------------------------
