@@ -195,8 +195,8 @@ def test_the_global_table_holds_the_samples_varied_values(tmp_path):
                    bounds={"x1": (-1, 1), "x3": (0, 2)}).run(tmp_path)
     header = results(tmp_path).splitlines()[0].split(",")
     assert header == ["model", "sample", "x1", "x3", "output", "status", "reason", "wall_s",
-                      "steps", "function_evaluations", "error_estimate", *store.METRIC_COLUMNS,
-                      "check"]  # (the trucks' metrics: empty for a user's model)
+                      "steps", "function_evaluations", "error_estimate",
+                      "check"]  # (format 4: the model's declared outputs only, no truck column)
     rows = store.read_rows(tmp_path)
     assert [r["sample"] for r in rows] == [str(i) for i in range(6)]
     grid = (-1, -1 / 3, 1 / 3, 1)  # Morris' 4-level grid on [-1, 1]
@@ -212,7 +212,7 @@ def test_a_user_model_runs_through_the_oat_sweep(tmp_path, capsys):
         ("x1", 50), ("x1", 100), ("x1", 150), ("x3", 50), ("x3", 100), ("x3", 150)]
     for r in rows:
         point = {**models_for_tests.linear.parameters, r["param"]: r["value"]}
-        assert r["rms"] == models_for_tests.linear(point) and r["kinematics"] == ""
+        assert r["output"] == models_for_tests.linear(point) and "kinematics" not in r
     assert cli.main(["report", str(tmp_path), "--json"]) == cli.EXIT_OK
     assert json.loads(capsys.readouterr().out)["models"]["models_for_tests:linear"]["x3"][
         "si_worst"] == pytest.approx(100 * (3 - 1) / 1 / 50)  # x3 0.5 -> 1: output 1 -> 3
@@ -226,7 +226,7 @@ def test_a_user_model_runs_through_the_oat_sweep(tmp_path, capsys):
     (["--method", "morris", "--params", "m,nope"], "unknown parameter 'nope'"),
     (["--method", "morris", "--params", "m", "--bounds", "k_rs=1:2"],
      "not one of the parameters varied"),
-    (["--method", "sobol", "--trajectories", "5"], "Sobol' takes --samples"),
+    (["--method", "sobol", "--trajectories", "5"], "Sobol' takes samples"),
     (["--method", "morris", "--trajectories", "1"], "--trajectories 1"),
     (["--method", "morris", "--model", "no_such_module:f"], "cannot import module"),
     (["--method", "morris", "--model", "models_for_tests:ishigami"],
@@ -308,6 +308,6 @@ def test_a_truck_object_keeps_its_own_kinematics_and_options(tmp_path):
     truck = compare.Truck("analytic", kinematics="exact", options={"grid": OutputGrid(t_end=2.0)})
     result = compare.OAT(models=[truck], params=["m"], levels=[50, 100]).run(tmp_path)
     assert list(result.table["kinematics"]) == ["exact", "exact"]
-    assert result.table["rms"].iloc[1] == truck({})  # the base point, through the same truck
+    assert result.table["rms"].iloc[1] == truck({})["rms"]  # the base point, the same truck
     settings = store.read_provenance(tmp_path)["settings"]["analytic"]
     assert settings["kinematics"] == "exact" and settings["grid"]["t_end"] == 2.0

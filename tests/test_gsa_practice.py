@@ -363,7 +363,7 @@ def as_global_format_2(directory) -> None:
     w = csv.writer(out, lineterminator="\n")
     w.writerow((*columns, "check"))
     for r in csv.DictReader(io.StringIO(results(directory))):
-        cells = {c: r[c] for c in columns}
+        cells = {c: r.get(c, "") for c in columns}  # (format 2: a user model's empty metrics)
         w.writerow([*cells.values(), store.check(cells, sweep, columns)])
     (directory / store.RESULTS).write_text(out.getvalue())
 

@@ -43,9 +43,10 @@ def test_the_report_of_a_pair_has_the_agreement_keys(pair_store, capsys):
     code, out, _ = run(["report", str(pair_store), "--json"], capsys)
     agr = json.loads(out)["agreement"]
     assert code == cli.EXIT_OK
-    assert {"models", "same_set_fraction", "steps_compared", "max_rms_rel_diff",
+    # (the keys name the output, the quarter car's rms_a_s: issue 29)
+    assert {"models", "same_set_fraction", "steps_compared", "max_rms_a_s_rel_diff",
             "worst_param", "params"} <= set(agr)
-    assert agr["models"] == list(model_names(PAIR)) and agr["max_rms_rel_diff"] < 1e-6
+    assert agr["models"] == list(model_names(PAIR)) and agr["max_rms_a_s_rel_diff"] < 1e-6
     assert not agr["flagged"] and agr["same_set_fraction"] == 1.0
 
 
@@ -53,13 +54,13 @@ def test_a_user_model_report_uses_only_what_the_model_declares(pair_store, capsy
     code, out, _ = run(["report", str(pair_store)], capsys)
     assert code == cli.EXIT_OK
     assert "paper" not in out and "kinematics" not in out and "Table 2" not in out
-    assert "rms_a_s, m/s^2" in out
+    assert "`rms_a_s` (m/s^2)" in out
     from compare.reports import oat
     from compare.reports.outputs import unit_of
 
     rep = oat.build(pair_store)
     assert unit_of("m_s", rep) == "kg" and unit_of("s", rep) == "-"
-    assert json.loads(json.dumps(oat.to_json(rep)))["paper"] is None
+    assert "paper" not in json.loads(json.dumps(oat.to_json(rep)))
 
 
 def test_a_model_two_percent_heavy_is_flagged_by_the_report(tmp_path, capsys):
@@ -67,7 +68,7 @@ def test_a_model_two_percent_heavy_is_flagged_by_the_report(tmp_path, capsys):
     assert cli.main([*SWEEP, "--model", BROKEN, "--out", str(directory)]) == cli.EXIT_OK
     code, out, _ = run(["report", str(directory), "--json"], capsys)
     agr = json.loads(out)["agreement"]
-    assert agr["flagged"] and agr["max_rms_rel_diff"] > 1e-2
+    assert agr["flagged"] and agr["max_rms_a_s_rel_diff"] > 1e-2
     _, text, _ = run(["report", str(directory)], capsys)
     assert "Flagged: the models disagree" in text
 
@@ -165,8 +166,11 @@ def test_a_model_that_raises_is_a_failed_run_with_its_reason(tmp_path):
 def test_a_declared_unit_is_recorded_and_a_bare_function_declares_nothing():
     declared = user_models.UserModel.load("quarter_car.mbs:model").record()
     assert declared["units"]["k_s"] == "N/m^s" and declared["output_unit"] == "m/s^2"
-    assert user_models.UserModel.load("models_for_tests:linear").record() == {
+    record = user_models.UserModel.load("models_for_tests:linear").record()
+    # what it declares (nothing), the SHA-256 of its source and what it imports that matters
+    assert {k: v for k, v in record.items() if k not in ("sources", "imports")} == {
         "model": "models_for_tests:linear"}
+    assert list(record["sources"]) == ["models_for_tests.py"] and record["imports"] == []
 
 
 def test_a_model_may_return_a_response(tmp_path):
@@ -177,7 +181,8 @@ def test_a_model_may_return_a_response(tmp_path):
                          levels=[80, 100]).run(tmp_path / "s")
     rows = {r["level_pct"]: r for r in result.report["rows"]}
     assert rows[100]["status"] == "ok"
-    assert rows[100]["rms"] == compare.simulate("analytic").rms
+    assert rows[100]["output"] == compare.simulate("analytic").rms  # (its one output, named
+    # `output`: it declares none; issue 29)
 
 
 def test_a_model_that_hangs_is_a_failed_run_with_its_reason(tmp_path, capsys):

@@ -105,16 +105,18 @@ def test_an_unknown_output_is_refused_naming_the_allowed_ones(swept, capsys, tmp
 
 
 def test_a_user_model_has_one_output(tmp_path, capsys):
+    """A model of yours that declares no outputs has one, `output` (issue 29: not `rms`),
+    and its store no truck column."""
     argv = ["sweep", "--model", "models_for_tests:linear", "--params", "x1", "--levels",
             "50:100:50", "--quiet", "--out", str(tmp_path / "s")]
     code, _, err = run([*argv, "--output", "rms_wk"], capsys)
-    assert code == cli.EXIT_BAD_INPUT and "has one output" in err
+    assert code == cli.EXIT_BAD_INPUT and "this store holds output" in err
     assert not (tmp_path / "s" / store.RESULTS).exists()
     assert run(argv, capsys)[0] == cli.EXIT_OK
     rows = list(csv.DictReader(io.StringIO(results(tmp_path / "s"))))
-    assert all(r[c] == "" for r in rows for c in store.METRIC_COLUMNS)  # no metrics of its own
+    assert not set(rows[0]) & {"kinematics", "rms", *store.METRIC_COLUMNS}
     code, out, _ = run(["report", str(tmp_path / "s"), "--json"], capsys)
-    assert code == cli.EXIT_OK and json.loads(out)["output"] == "rms"
+    assert code == cli.EXIT_OK and json.loads(out)["output"] == "output"
 
 
 def as_format_2(directory) -> None:
@@ -127,6 +129,7 @@ def as_format_2(directory) -> None:
     w = csv.writer(out, lineterminator="\n")
     w.writerow(store.COLUMNS_2)
     for r in csv.DictReader(io.StringIO(results(directory))):
+        r = {"kinematics": prov["plan"]["kinematics"][r["model"]], **r}  # format 2 had it
         cells = {c: r[c] for c in store.DATA_COLUMNS_2}
         w.writerow([*cells.values(), store.check(cells, sweep, store.DATA_COLUMNS_2)])
     (directory / store.RESULTS).write_text(out.getvalue())

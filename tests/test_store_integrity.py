@@ -148,7 +148,16 @@ def _rows(directory: Path) -> list[dict]:
     return list(csv.DictReader(io.StringIO((directory / store.RESULTS).read_text())))
 
 
-def _write_rows(directory: Path, rows: list[dict], header=store.COLUMNS) -> None:
+def _header(directory: Path) -> tuple:
+    """The header of the store's format (format 4: its declared outputs' columns)."""
+    return (*store.table_of(store.read_provenance(directory)).columns, "check")
+
+
+def _write_rows(directory: Path, rows: list[dict], header=None) -> None:
+    header = header or _header(directory)
+    if "kinematics" in header:  # a layout before format 4: each row says its kinematics
+        kinematics = store.read_provenance(directory)["plan"]["kinematics"]
+        rows = [{"kinematics": kinematics[r["model"]], **r} for r in rows]
     out = io.StringIO()
     w = csv.DictWriter(out, header, lineterminator="\n", extrasaction="ignore")
     w.writeheader()
@@ -161,7 +170,8 @@ def forge(directory: Path, change) -> None:
     hand edit that knows the check would leave."""
     rows = _rows(directory)
     change(rows[0])
-    rows[0]["check"] = store.check(rows[0], store.digest(store.read_provenance(directory)))
+    prov = store.read_provenance(directory)
+    rows[0]["check"] = store.check(rows[0], store.digest(prov), store.table_of(prov).columns)
     _write_rows(directory, rows)
 
 
@@ -170,7 +180,7 @@ RESULTS_DAMAGE = {
     "non-UTF-8 byte": ("row", lambda d: (d / store.RESULTS).write_bytes(
         (d / store.RESULTS).read_bytes().replace(b",ok,", b",\xffk,", 1))),
     "forged value": ("row", lambda d: forge(d, lambda r: r.update(value="1.5"))),
-    "forged kinematics": ("row", lambda d: forge(d, lambda r: r.update(kinematics="exact"))),
+    "forged parameter": ("row", lambda d: forge(d, lambda r: r.update(param="k_fs"))),
     "forged level": ("row", lambda d: forge(d, lambda r: r.update(level_pct="98"))),
     "forged model": ("row", lambda d: forge(d, lambda r: r.update(model="mbs"))),
     "negative error estimate": ("row", lambda d: forge(d, lambda r: r.update(
@@ -179,7 +189,7 @@ RESULTS_DAMAGE = {
     # damage that refuses the table
     "byte-order mark": ("table", lambda d: (d / store.RESULTS).write_bytes(
         b"\xef\xbb\xbf" + (d / store.RESULTS).read_bytes())),
-    "no check column": ("table", lambda d: _write_rows(d, _rows(d), store.DATA_COLUMNS)),
+    "no check column": ("table", lambda d: _write_rows(d, _rows(d), _header(d)[:-1])),
     "format 1 header in a format 2 store": ("table", lambda d: _write_rows(
         d, _rows(d), (*store.COLUMNS_1, "check"))),
     "a directory": ("table", lambda d: ((d / store.RESULTS).unlink(), (d / store.RESULTS).mkdir())),

@@ -257,7 +257,7 @@ def test_a_thread_pool_is_an_executor_that_runs_here(tmp_path):
 
     with ThreadPoolExecutor(2) as pool:
         result = compare.OAT(models=Local(), levels=[50, 100]).run(tmp_path / "a", executor=pool)
-        assert list(result.table["rms"]) == [1.0, 2.0]
+        assert list(result.table["output"]) == [1.0, 2.0]
         trucks = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(
             tmp_path / "b", executor=pool)
     serial = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(tmp_path / "c")

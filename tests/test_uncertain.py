@@ -161,15 +161,21 @@ def test_stores_written_before_the_status_read_as_before(tmp_path):
 
 
 def test_a_truck_result_with_a_non_finite_metric_is_a_failed_run():
-    metrics = {c: 0.1 for c in store.METRIC_COLUMNS}
-    good = models.checked(models.Outcome(0.5, "uncertain", error_estimate=0.01,
-                                         metrics=metrics), truck=True)
-    assert good.status == "uncertain" and good.metrics == metrics
-    bad = models.checked(models.Outcome(0.5, metrics={**metrics, "peak": float("nan")}),
-                         truck=True)
-    assert bad.status == "failed" and bad.reason == "the run's metric peak is nan, not a " \
-                                                    "finite number >= 0"
-    assert models.checked(models.Outcome(-1.0, metrics=metrics), truck=True).status == "failed"
+    """(issue 29: `checked` takes the model's declared outputs and those never negative,
+    not `truck=True`; the outcome's `values` hold every output)"""
+    truck = models.Truck("analytic")
+    outputs, nonnegative = tuple(truck.outputs), truck.nonnegative
+    values = {c: 0.1 for c in outputs}
+    good = models.checked(models.Outcome(0.1, "uncertain", error_estimate=0.01,
+                                         values=values), outputs, nonnegative)
+    assert good.status == "uncertain" and good.values == values
+    bad = models.checked(models.Outcome(0.1, values={**values, "peak": float("nan")}),
+                         outputs, nonnegative)
+    assert bad.status == "failed" and bad.reason == "the model returned status ok with the " \
+                                                    "output peak nan, not a finite number"
+    negative = models.checked(models.Outcome(-1.0, values={**values, "rms": -1.0}), outputs,
+                              nonnegative)
+    assert negative.status == "failed" and "negative rms" in negative.reason
 
 
 def test_an_uncertain_truck_run_is_still_a_number_to_call(monkeypatch):
@@ -186,4 +192,4 @@ def test_an_uncertain_truck_run_is_still_a_number_to_call(monkeypatch):
     truck = models.Truck("analytic", options={"grid": OutputGrid(t_end=2.0)})
     outcome = truck.evaluate({})
     assert outcome.status == "uncertain" and "accuracy check not passed" in outcome.reason
-    assert truck({}) == outcome.output
+    assert truck({}) == outcome.values and truck({})["rms"] == outcome.output

@@ -140,6 +140,10 @@ class _Models:
         """A model's kinematics ("" for a model without any)."""
         return getattr(self._objects[model], "kinematics", "")
 
+    def settings(self, model: str):
+        """A truck's Settings in this plan (a model of yours has none: AttributeError)."""
+        return self.model(model).settings()
+
     def max_wall_s(self) -> list[float]:
         """The per-run wall budgets of the plan's models (those that have one)."""
         budgets = [getattr(self.model(m), "max_wall_s", None) for m in self.models]

@@ -164,7 +164,9 @@ class Outcome:
         if not r.ok:
             return cls(None, r.status, r.reason, r.error_estimate, r.stats.steps,
                        r.stats.function_evaluations)
-        values = {name: (r.rms if name == "rms" else r.metrics.get(name)) for name in outputs}
+        # A model of yours returning a Response without naming its outputs: its RMS.
+        values = {name: (r.rms if name == "rms" or (i == 0 and name not in r.metrics)
+                         else r.metrics.get(name)) for i, name in enumerate(outputs)}
         return cls(values[outputs[0]], r.status, r.reason, r.error_estimate, r.stats.steps,
                    r.stats.function_evaluations, values)
 

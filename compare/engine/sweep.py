@@ -248,7 +248,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
         on_disk, rejected = store.open_store(directory, record, origin(record))
-        run = _Run(plan, directory, record, on_disk, executor=executor,
+        # The store keeps the layout it was made with (an older format: its own columns).
+        run = _Run(plan, directory, store.read_provenance(directory), on_disk, executor=executor,
                    make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
                    progress=progress, flush_s=flush_s, max_pending=max_pending)
         session = {"started": started, "lock": lock, "output": output,

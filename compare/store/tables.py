@@ -246,9 +246,10 @@ class OATTable(_Table):
 
     def task_columns(self, model: str, sample) -> dict:
         """The design's cells of the row a run of `model` at `sample` makes."""
-        if self.declared:
+        kinematics = self.record["plan"]["kinematics"][model]
+        if self.declared and not kinematics:  # a model without kinematics: none in its rows
             return dict(sample.descriptor)
-        return {"kinematics": self.record["plan"]["kinematics"][model], **sample.descriptor}
+        return {"kinematics": kinematics, **sample.descriptor}
 
     def identity(self) -> dict:
         """What makes two records the same sweep: the plan (without the options as given:
@@ -265,6 +266,9 @@ class OATTable(_Table):
                **self._outcome(cells)}
         if not self.declared:
             row["kinematics"] = cells["kinematics"]
+        elif self.record["plan"]["kinematics"].get(row["model"]):
+            # format 4 has no kinematics column: a truck's row says the plan's (in memory)
+            row["kinematics"] = self.record["plan"]["kinematics"][row["model"]]
         self._check(row)
         return row
 
