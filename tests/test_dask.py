@@ -91,7 +91,7 @@ def _only_the_bad_task_failed(done, directory, serial, faults, results, without_
     good = [line for line in without_timing(results(directory)).splitlines()
             if ",failed," not in line]
     assert good == [line for line in serial.splitlines()
-                    if not line.startswith("analytic,small-angle,{},{},".format(*faults.BAD))]
+                    if not line.startswith("analytic,{},{},".format(*faults.BAD))]  # (format 4)
     return bad[0]["reason"]
 
 

@@ -155,6 +155,7 @@ def as_format_1(directory, n_rows: int, with_check: bool, results) -> None:
     w = csv.writer(out, lineterminator="\n")
     w.writerow(header)
     for r in rows:
+        r = {"kinematics": prov["plan"]["kinematics"][r["model"]], **r}  # format 1 had it
         cells = {c: r[c] for c in store.COLUMNS_1}
         w.writerow([*cells.values(), *([store.check(cells, None, store.COLUMNS_1)]
                                        if with_check else [])])

@@ -152,21 +152,38 @@ class Truck:
         return getattr(self.settings(), "accuracy", None)
 
     def with_accuracy(self, accuracy: float) -> "Truck":
-        """The same truck at `accuracy`."""
+        """The same truck at `accuracy`.
+
+        Returns
+        -------
+        Truck
+        """
         return Truck(self.name, self.base, self.kinematics,
                      {**dict(self.options), "accuracy": accuracy})
 
     def default_params(self) -> tuple[str, ...]:
-        """All 23 parameters in Table 2 order; without A and lambda on a road that is not the
-        sine (they mean nothing there)."""
+        """The parameters a study varies unless told.
+
+        Returns
+        -------
+        tuple of str
+            All 23 in Table 2 order; without A and lambda on a road that is not the sine
+            (they mean nothing there).
+        """
         road = self.settings().road if hasattr(self.settings(), "road") else None
         if road is None or road.uses_sine_parameters:
             return NAMES
         return tuple(n for n in NAMES if n not in SINE_ROAD_PARAMS)
 
     def check_params(self, params) -> None:
-        """ValueError for a parameter of `params` that means nothing in this truck's
-        settings (A and lambda on a road that is not the sine)."""
+        """Check the parameters a study varies against this truck's settings.
+
+        Returns
+        -------
+        None
+            ArgumentError (params) for one that means nothing here (A and lambda on a road
+            that is not the sine).
+        """
         road = getattr(self.settings(), "road", None)
         if road is not None and not road.uses_sine_parameters:
             for name in SINE_ROAD_PARAMS:
@@ -195,7 +212,13 @@ class Truck:
         return validate_value(name, value)
 
     def parameter_set_record(self, base) -> dict:
-        """The store's record of the base point (the set's name and citation)."""
+        """The store's record of the base point.
+
+        Returns
+        -------
+        dict
+            The set's name, citation and values.
+        """
         base = as_parameter_set(base if base is not None else dict(self.base))
         return {"name": base.name, "citation": base.citation, "values": base.to_dict()}
 
@@ -210,7 +233,12 @@ class Truck:
         return simulate(self.name, params, self.settings())
 
     def response(self, point: Mapping[str, float] | None = None):
-        """The run's labelled time series at `point` (a firetruck_core.Response)."""
+        """The run's labelled time series at `point`.
+
+        Returns
+        -------
+        firetruck_core.Response
+        """
         return self.simulate(point)
 
     def evaluate(self, point: Mapping[str, float]) -> Outcome:

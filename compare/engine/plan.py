@@ -140,6 +140,10 @@ class _Models:
         """A model's kinematics ("" for a model without any)."""
         return getattr(self._objects[model], "kinematics", "")
 
+    def options_of(self, model: str) -> dict:
+        """The options the model object took (a model without options: none)."""
+        return dict(getattr(self.model(model), "options", ()))
+
     def settings(self, model: str):
         """A truck's Settings in this plan (a model of yours has none: AttributeError)."""
         return self.model(model).settings()

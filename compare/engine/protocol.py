@@ -37,13 +37,15 @@ DEFAULT_OUTPUT = "output"  # the name of the one output of a model that declares
 class Model(Protocol):
     """A model the engine can study: `parameters` and a call.
 
-    Required:
+    Attributes
+    ----------
+    parameters : mapping
+        Required: parameter name -> nominal value.
+    __call__(point: dict)
+        Required: a float, a mapping output name -> float, an `Outcome` or a
+        `firetruck_core.Response`.
 
-    - ``parameters``: mapping name -> nominal value;
-    - ``__call__(point: dict)``: a float, a mapping output name -> float, an `Outcome`
-      or a `firetruck_core.Response`.
-
-    Optional, read where present:
+    Optional members, read where present:
 
     - ``name`` (str): its name in the results (default: its ``MODULE:NAME``);
     - ``units``: mapping parameter -> unit (for reports and figures);

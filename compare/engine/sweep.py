@@ -68,7 +68,7 @@ from tqdm import tqdm
 
 from compare.engine import executors
 from compare import store
-from compare.engine.protocol import evaluate
+from compare.engine import models  # its `evaluate` (the protocol's): one seam for tests
 from compare.errors import RunTimedOut
 from compare.analysis.designs import Sample
 from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
@@ -151,7 +151,7 @@ def run_task(task: Task) -> dict:
     start = time.perf_counter()
     try:
         with _wall_limit(task.model):
-            outcome = evaluate(task.model, task.sample.point)
+            outcome = models.evaluate(task.model, task.sample.point)
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)

@@ -314,8 +314,11 @@ class GlobalTable(_Table):
                 set(self.params) & set(self.output_columns))
             raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
                              "rename it") from None
-        self.columns = ("model", "sample", *self.params, *self.output_columns,
-                        *OUTCOME_COLUMNS)
+        # (formats 1-3: the metric columns after the outcome's, as they were written)
+        self.columns = (("model", "sample", *self.params, *self.output_columns,
+                         *OUTCOME_COLUMNS) if self.declared else
+                        ("model", "sample", *self.params, "output", *OUTCOME_COLUMNS,
+                         *self.metric_columns))
         self.headers = {(*self.columns, "check"): (self.columns, True, True)}
 
     @functools.cached_property
