@@ -24,6 +24,7 @@ import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
 from firetruck_core import Drive, ParameterSet, Response, Scenario, SolverStats, failed
+from firetruck_core.constants import MAX_STEPS_LIMIT
 from firetruck_core.metrics import metrics_of
 from firetruck_core.parameters import EXPONENT_NAMES
 from firetruck_core.road import ProfileRoad, SineRoad
@@ -166,7 +167,7 @@ class Settings(Scenario):
             raise ValueError(f"max_wall_s = {self.max_wall_s!r} must be in (0, 1e7] s")
         # the compiled solver counts steps in a 64-bit integer
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
-                or not 1 <= self.max_steps <= 10**12:
+                or not 1 <= self.max_steps <= MAX_STEPS_LIMIT:
             raise ValueError(f"max_steps = {self.max_steps!r} must be a whole number in [1, 1e12]")
 
     def solver_record(self) -> dict:

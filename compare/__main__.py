@@ -2,9 +2,9 @@ import errno
 import os
 import sys
 
-from compare.cli.interrupts import EXIT_INTERRUPTED, install
+from compare.cli.exits import EXIT_INTERRUPTED, EXIT_STORE_WRITE
+from compare.cli.interrupts import install
 
-EXIT_STORE_WRITE = 3
 # Output that cannot be written (stdout on a full disk, a device error): exit 3, one line.
 NO_ROOM = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS)
 

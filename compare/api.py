@@ -109,7 +109,6 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
         raise ValueError(f"model {model!r}: choose from {', '.join(models.MODELS)}")
     return models.resolve(model, parameters(params), kinematics, options).simulate()
 
-
 @dataclass
 class OAT:
     """The one-at-a-time study of the paper (spec section 7) on one or more models.
@@ -199,7 +198,6 @@ class OAT:
                           make_executor=make_executor)
         return StudyResult(out, output=self.output, sweep=sweep)
 
-
 @dataclass
 class _Global:
     """What every global study shares: models, parameters, ranges, groups, seed, settings.
@@ -243,6 +241,12 @@ class _Global:
                                           "SALib's list of a group per parameter", groups)
         return GlobalPlan(method=self.method, range_pct=self.range, bounds=bounds,
                           seed=self.seed, groups=groups, **self._size(), **shared)
+
+    def _size(self) -> dict:
+        """The design's size as the plan takes it: Morris' trajectories, the others' N."""
+        if self.method == "morris":
+            return {"trajectories": design_size("trajectories", self.trajectories)}
+        return {"n": design_size("samples", self.samples)}
 
     def _problem_arguments(self) -> tuple:
         """(params, bounds, groups) from `problem`, or as given."""
@@ -351,7 +355,6 @@ class _Global:
                           make_executor=make_executor)
         return GlobalResult(out, oat, output=self.output, sweep=sweep)
 
-
 @dataclass
 class Morris(_Global):
     """Morris' elementary effects (SALib) on `trajectories` trajectories: r (D + 1) runs
@@ -373,9 +376,6 @@ class Morris(_Global):
     trajectories: int = GlobalPlan.DEFAULT_TRAJECTORIES
 
     method = "morris"
-
-    def _size(self) -> dict:
-        return {"trajectories": design_size("trajectories", self.trajectories)}
 
 
 @dataclass
@@ -402,9 +402,6 @@ class Sobol(_Global):
 
     method = "sobol"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
-
 
 @dataclass
 class FAST(_Global):
@@ -428,9 +425,6 @@ class FAST(_Global):
 
     method = "fast"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
-
 
 @dataclass
 class Delta(_Global):
@@ -453,9 +447,6 @@ class Delta(_Global):
     samples: int = GlobalPlan.DEFAULT_SIZES["delta"]
 
     method = "delta"
-
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
 
 
 @dataclass
@@ -481,8 +472,6 @@ class PAWN(_Global):
 
     method = "pawn"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
 
 
 GLOBAL_STUDIES = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}

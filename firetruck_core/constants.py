@@ -10,6 +10,10 @@ KINEMATICS = ("small-angle", "exact")
 # default; the rear tire starts pre-deflected) or zero until T_d.
 REAR_ROAD = ("as-written", "zero-before-delay")
 
+# The largest step budget (max_steps) a truck's run takes: the compiled solver counts steps
+# in a 64-bit integer.
+MAX_STEPS_LIMIT = 10**12
+
 # The two truck models and the kinematics each offers (the first its default): the one
 # place their names live; the engine maps them to their packages.
 TRUCK_MODELS = {"analytic": KINEMATICS, "mbs": ("exact",)}

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import signal
 
-EXIT_INTERRUPTED = 130
+from compare.cli.exits import EXIT_INTERRUPTED
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _received = 0
 

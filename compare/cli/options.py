@@ -9,15 +9,17 @@ from __future__ import annotations
 import argparse
 import math
 
+from firetruck_core.constants import MAX_STEPS_LIMIT
 from firetruck_core.files import read_text
 from firetruck_core.parameters import ParameterSet, nominal, validate_value
 from firetruck_core.road import ISO8608_GD0, parse_road
 
 from compare.cli import parsing
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_STORE_WRITE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+from compare.cli.exits import (EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED,  # noqa: F401
+                               EXIT_OK, EXIT_STORE_WRITE)
+
 MAX_PARAMETER_FILE_BYTES = 1 << 20  # a parameter set is a few hundred bytes
-MAX_STEPS_LIMIT = 10**12  # the compiled solver counts steps in a 64-bit integer
 
 
 class UsageError(Exception):
