@@ -229,3 +229,17 @@ def test_the_checker_sees_a_truck_name(tmp_path):
     f = tmp_path / "m.py"
     f.write_text("from compare.engine.models import Truck\nx = models.TRUCKS\n")
     assert {"Truck", "TRUCKS"} <= _names(f)
+
+
+def test_a_model_of_yours_records_the_versions_of_what_it_imports():
+    """The quarter car's MBS imports exudyn (its source says so): its record names it, and a
+    study of it records exudyn's version (as a study of the trucks' MBS does)."""
+    from compare.engine.provenance import study_versions
+    from compare.engine.user_models import UserModel
+
+    record = UserModel.load("quarter_car.mbs:model").record()
+    assert "exudyn" in record["imports"]
+    assert all(len(h) == 64 for h in record["sources"].values())
+    versions = study_versions({"plan": {"models": ["quarter_car.mbs:model"]},
+                               "settings": {"quarter_car.mbs:model": record}})
+    assert "exudyn" in versions and versions["exudyn"]

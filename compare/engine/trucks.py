@@ -34,8 +34,10 @@ SINE_ROAD_PARAMS = ("A", "lambda")  # parameters of the sine road, meaningless o
 
 
 def truck_outputs_of() -> dict[str, str]:
-    """The trucks' outputs: every metric of METRICS, name -> unit (firetruck_core.outputs)."""
-    return {m: truck_outputs.unit(m) for m in METRICS}
+    """The trucks' outputs: every metric of METRICS, name -> unit (firetruck_core.outputs;
+    a metric without its line there has no unit, "", which tests/test_protocol.py
+    refuses)."""
+    return {m: truck_outputs.OUTPUTS.get(m, ("", ""))[0] for m in METRICS}
 
 
 def package(model: str):
