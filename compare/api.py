@@ -19,9 +19,10 @@
     result.versus_oat()                                  # beside the OAT fuzzy ranking
     compare.Sobol(models=my_model, bounds={"x": (0, 1)}, samples=1024).run().indices()
 
-A model of your own is an object with `parameters` (name -> nominal value) that
-is called with a dict of values and returns a float (compare.models); pass it
-as `models=` directly, or as "MODULE:NAME".
+A model of your own follows `compare.Model`: an object with `parameters` (name ->
+nominal value) that is called with a dict of values and returns a float, or a mapping of
+the outputs it declares (`outputs`: name -> unit; docs/models.md); pass it as `models=`
+directly, or as "MODULE:NAME". The trucks are models of the same protocol.
 
 The command line is a thin layer over the same functions: `python -m compare sweep
 ... --out DIR` and `compare.OAT(...).run(DIR)` write the same store, and
@@ -129,8 +130,9 @@ class OAT:
     options : dict
         The trucks' settings options (each model takes its own; ``accuracy`` defaults to
         `STUDY_ACCURACY`).
-    output : str
-        What the result analyses (``"rms"``, or a metric the store records).
+    output : str, optional
+        The output the result analyses: one the models declare (default their first; the
+        trucks' ``"rms"``, or another metric of theirs).
 
     Example
     -------

@@ -32,7 +32,7 @@ def check_jobs(jobs, executor) -> None:
 def store_dir(out) -> Path:
     """The store directory of a run (a new temporary one if None); "" is refused."""
     if out is None:
-        return Path(tempfile.mkdtemp(prefix="firetruck-oat-"))
+        return Path(tempfile.mkdtemp(prefix="compare-study-"))
     if not str(out).strip():
         raise ValueError("out is empty: give a directory (or None for a temporary one)")
     return Path(out)
@@ -44,7 +44,7 @@ def run_into(plan, out, output: str | None, *, jobs: int, executor, progress: bo
     the models' default output)."""
     check_jobs(jobs, executor)
     out = store_dir(out)
-    store.output_column(output, plan.record(), out)
+    store.output_column(output, plan.record(), out)  # one the store holds, or refused now
     given = executor if isinstance(executor, Executor) else None
     if given is None and make_executor is None:
         make_executor = executors.executor_factory(int(jobs), executor)
