@@ -76,15 +76,20 @@ def _resolves(module, qualname: str, obj) -> bool:
     return target is obj
 
 
+def _check_name(where: str, kind: str, name) -> None:
+    """ModelError (a ValueError) for a parameter's or output's name a store cannot hold."""
+    problem = name_problem(name)
+    if problem:
+        raise ModelError(f"model {where}: {kind} name {name!r} {problem}; rename it")
+
+
 def _check_parameters(where: str, parameters) -> dict[str, float]:
     if not isinstance(parameters, Mapping) or not parameters:
         raise ValueError(f"model {where}: `parameters` must be a non-empty mapping "
                          "name -> nominal value")
     out = {}
     for name, value in parameters.items():
-        problem = name_problem(name)
-        if problem:
-            raise ValueError(f"model {where}: parameter name {name!r} {problem}; rename it")
+        _check_name(where, "parameter", name)
         if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                 or not math.isfinite(value):
             raise ValueError(f"model {where}: nominal value of {name!r} is {value!r}, "
@@ -122,9 +127,7 @@ def declared_outputs(obj, where: str) -> dict[str, str]:
                          "-> unit (the first is the default output)")
     out = {}
     for name, unit in outputs.items():
-        problem = name_problem(name)
-        if problem:
-            raise ModelError(f"model {where}: output name {name!r} {problem}; rename it")
+        _check_name(where, "output", name)
         if not isinstance(unit, str):
             raise ModelError(f"model {where}: the unit of output {name!r} is {unit!r}, not "
                              "a string")
