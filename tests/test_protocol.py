@@ -243,3 +243,19 @@ def test_a_model_of_yours_records_the_versions_of_what_it_imports():
     versions = study_versions({"plan": {"models": ["quarter_car.mbs:model"]},
                                "settings": {"quarter_car.mbs:model": record}})
     assert "exudyn" in versions and versions["exudyn"]
+
+
+def test_an_output_named_as_a_column_of_the_store_is_refused(tmp_path, monkeypatch):
+    """One line, exit 2, before any run: an output called `status` would be two columns."""
+    (tmp_path / "clash.py").write_text(
+        "def model(p):\n    return {'status': p['x'], 'y': 1.0}\n"
+        "model.parameters = {'x': 1.0}\nmodel.outputs = {'status': 'm', 'y': 's'}\n")
+    env = {"PYTHONPATH": f"{tmp_path}:{ROOT}", "PATH": "/usr/bin:/bin"}
+    for argv in (["sweep", "--levels", "50:100"], ["gsa", "--method", "morris"]):
+        done = subprocess.run([sys.executable, "-m", "compare", *argv, "--model", "clash:model",
+                               "--out", str(tmp_path / argv[0])], capture_output=True,
+                              text=True, env=env, cwd=tmp_path, timeout=300)
+        assert done.returncode == 2, done.stderr
+        assert done.stderr.strip() == ("error: output 'status' has the name of another "
+                                       "column of the store; rename it")
+        assert not (tmp_path / argv[0]).exists()

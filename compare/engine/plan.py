@@ -199,6 +199,7 @@ class Plan(_Models):
         self.levels = check_levels(self.levels)
         self._resolve_models()
         self._check_params()
+        store.table_of(self.record())  # an output named as another column of the table fails
         for p in self.params:  # e.g. a huge base value whose top level overflows to inf
             try:
                 self.validate(p, self.value(p, self.levels[-1]))

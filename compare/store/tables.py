@@ -163,8 +163,8 @@ class _Table:
         seen = set(fixed)
         for n in names:
             if n in seen:
-                raise ValueError(f"{n!r} names two columns of the store (an output, a "
-                                 "parameter or one of the table's own); rename it")
+                raise ValueError(f"output {n!r} has the name of another column of the store; "
+                                 "rename it")
             seen.add(n)
 
     def _outcome(self, cells: dict) -> dict:
@@ -224,7 +224,8 @@ class OATTable(_Table):
     def __init__(self, record: dict):
         super().__init__(record)
         if self.declared:
-            fixed = ("model", "param", "level_pct", "value", *OUTCOME_COLUMNS, "check")
+            fixed = ("model", "param", "level_pct", "value", "kinematics", *OUTCOME_COLUMNS,
+                     "check")
             self._clash(self.output_columns, fixed)
             self.columns = ("model", "param", "level_pct", "value", *self.output_columns,
                             *OUTCOME_COLUMNS)
@@ -306,14 +307,12 @@ class GlobalTable(_Table):
         fixed = ("model", "sample", "check", *OUTCOME_COLUMNS)
         if not self.declared:
             fixed = (*fixed, "output", *self.metric_columns)
-        try:
-            self._clash((*self.params, *(self.output_columns if self.declared else ())),
-                        fixed)
-        except ValueError:
-            clash = sorted(set(self.params) & set(fixed)) or sorted(
-                set(self.params) & set(self.output_columns))
+        clash = sorted(set(self.params) & {*fixed, *self.output_columns})
+        if clash:
             raise ValueError(f"parameter {clash[0]!r} has the name of a column of the store; "
-                             "rename it") from None
+                             "rename it")
+        if self.declared:
+            self._clash(self.output_columns, fixed)
         # (formats 1-3: the metric columns after the outcome's, as they were written)
         self.columns = (("model", "sample", *self.params, *self.output_columns,
                          *OUTCOME_COLUMNS) if self.declared else
