@@ -127,7 +127,8 @@ def _gsa(sub) -> None:
     p.add_argument("--model", default="analytic", metavar="analytic|mbs|both|MODULE:NAME",
                    help="the trucks, or a model of yours: NAME in the importable MODULE, with "
                         "`parameters` (name -> nominal value), called with a dict of values "
-                        "and returning a float (default analytic)")
+                        "and returning a float or a mapping of its declared outputs "
+                        "(docs/models.md; default analytic)")
     p.add_argument("--params", metavar="NAME,NAME...",
                    help="parameters to vary (default all of the model's)")
     p.add_argument("--range", default="50:150", metavar="LOW:HIGH",
