@@ -30,9 +30,10 @@ from firetruck_core.parameters import GROUPS, NAMES, SPEC_BY_NAME, ParameterSet,
     as_parameter_set, nominal, validate_value
 
 from compare.engine.trucks import (DISTRIBUTIONS, KINEMATICS, MODEL_DEFINING, MODELS,
-                                   PACKAGE, SINE_ROAD_PARAMS, TRUCKS, _settings,
-                                   make_settings, modes, option_names, options_from_python,
-                                   own_options, simulate, truck_outputs_of)
+                                   PACKAGE, SINE_ROAD_PARAMS, TRUCKS, _check_shared_options,
+                                   _kinematics_of, _settings, make_settings, modes,
+                                   option_names, options_from_python, own_options, simulate,
+                                   truck_outputs_of)
 from compare.engine.protocol import Model, Outcome, checked  # noqa: F401 (re-exported)
 from compare.engine.protocol import evaluate  # noqa: F401 (re-exported)
 from compare.engine.user_models import UserModel
@@ -482,29 +483,3 @@ def _trucks(specs, base, kinematics, options) -> tuple[tuple, ParameterSet]:
                     for s in specs)
     _distinct(objects)
     return objects, base
-
-
-def _kinematics_of(model: str, kinematics: str | None, n_models: int) -> str:
-    """The study's kinematics where the truck offers it (always, for a one-model study: the
-    truck's own error names it), else the truck's default."""
-    offered = KINEMATICS[model]
-    if kinematics and (kinematics in offered or n_models == 1):
-        return kinematics
-    return offered[0]
-
-
-def _check_shared_options(names, kinematics, options) -> None:
-    """An option goes to the trucks it belongs to; one that belongs to none of the study's,
-    or that changes what is simulated and one of them lacks, is an error."""
-    for option in options:
-        takers = [m for m in names if option in option_names(m)]
-        if not takers:
-            raise ModelError(f"option {option!r} is not an option of any model of the plan "
-                             f"({', '.join(names)})")
-        if option in MODEL_DEFINING and len(takers) < len(names):
-            raise ModelError(f"option {option!r} changes what is simulated, and model "
-                             f"{', '.join(m for m in names if m not in takers)} does not "
-                             "offer it")
-    if kinematics and not any(kinematics in KINEMATICS[m] for m in names):
-        raise ModelError(f"kinematics {kinematics!r} is not available for any model of the "
-                         f"plan ({', '.join(names)})")

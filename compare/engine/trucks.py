@@ -18,6 +18,8 @@ from firetruck_core import outputs as truck_outputs
 from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.metrics import METRICS
 
+from compare.errors import ModelError
+
 # name -> (package, the kinematics it offers (the first is its default), the distributions
 # beyond the engine's whose versions its results depend on)
 TRUCKS = {"analytic": ("analytic_model", TRUCK_MODELS["analytic"], ()),
@@ -153,3 +155,29 @@ def _settings(model: str, kinematics: str, options: tuple):
 
 
 # -- the trucks --------------------------------------------------------------------------
+
+
+def _kinematics_of(model: str, kinematics: str | None, n_models: int) -> str:
+    """The study's kinematics where the truck offers it (always, for a one-model study: the
+    truck's own error names it), else the truck's default."""
+    offered = KINEMATICS[model]
+    if kinematics and (kinematics in offered or n_models == 1):
+        return kinematics
+    return offered[0]
+
+
+def _check_shared_options(names, kinematics, options) -> None:
+    """An option goes to the trucks it belongs to; one that belongs to none of the study's,
+    or that changes what is simulated and one of them lacks, is an error."""
+    for option in options:
+        takers = [m for m in names if option in option_names(m)]
+        if not takers:
+            raise ModelError(f"option {option!r} is not an option of any model of the plan "
+                             f"({', '.join(names)})")
+        if option in MODEL_DEFINING and len(takers) < len(names):
+            raise ModelError(f"option {option!r} changes what is simulated, and model "
+                             f"{', '.join(m for m in names if m not in takers)} does not "
+                             "offer it")
+    if kinematics and not any(kinematics in KINEMATICS[m] for m in names):
+        raise ModelError(f"kinematics {kinematics!r} is not available for any model of the "
+                         f"plan ({', '.join(names)})")

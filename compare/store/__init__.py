@@ -84,9 +84,10 @@ from .record import (FORMAT, FORMAT_1, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL
                      GLOBAL_FORMAT_2, GLOBAL_FORMAT_3, PROVENANCE,
                      Study, is_global, read_provenance, validate_provenance)
 from .rows import load_rows, read_rows, write_rows, write_table
+from .differences import difference, growth
 from .tables import (COLUMNS, COLUMNS_1, COLUMNS_2, DATA_COLUMNS, METRIC_COLUMNS, RESULTS,
                      GlobalTable, OATTable, accepted_digests,
-                     check, difference, digest, format_rows, growth, sort_rows, table_of)
+                     check, digest, format_rows, sort_rows, table_of)
 from .tables import DATA_COLUMNS_2  # noqa: F401 (format 2, for readers of old stores)
 
 

@@ -10,8 +10,8 @@ from firetruck_core.files import WriteError, read_regular_file, write_text
 
 from .errors import StoreError, StoreWriteError
 from .record import FORMAT_1, PROVENANCE, read_provenance
-from .tables import (RESULTS, accepted_digests, check, difference, digest, format_rows,
-                     table_of)
+from .differences import difference
+from .tables import RESULTS, accepted_digests, check, digest, format_rows, table_of
 
 
 def write_table(path: Path, text: str, *, exclusive: bool = False) -> bool:
