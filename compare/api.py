@@ -19,9 +19,10 @@
     result.versus_oat()                                  # beside the OAT fuzzy ranking
     compare.Sobol(models=my_model, bounds={"x": (0, 1)}, samples=1024).run().indices()
 
-A model of your own is an object with `parameters` (name -> nominal value) that
-is called with a dict of values and returns a float (compare.models); pass it
-as `models=` directly, or as "MODULE:NAME".
+A model of your own follows `compare.Model`: an object with `parameters` (name ->
+nominal value) that is called with a dict of values and returns a float, or a mapping of
+the outputs it declares (`outputs`: name -> unit; docs/models.md); pass it as `models=`
+directly, or as "MODULE:NAME". The trucks are models of the same protocol.
 
 The command line is a thin layer over the same functions: `python -m compare sweep
 ... --out DIR` and `compare.OAT(...).run(DIR)` write the same store, and
@@ -37,52 +38,45 @@ from pathlib import Path
 
 from firetruck_core import ParameterSet, Response
 from firetruck_core.parameters import as_parameter_set as parameters
-from firetruck_core.files import WriteError
 
 from compare import store
 from compare.analysis import problem
 from compare.analysis import methods
-from compare.analysis.problem import ArgumentError
 from compare.engine import executors, models, schedule, truck_rungs
 from compare.engine.verification import Ladder, verification_ladder, verify_models as ladder
 from compare.engine.runs import modes, run_models
 from compare.engine.studies import ProblemField, common, design_size, levels_of, run_into
-from compare.engine.executors import ExecutorUnavailable
-from compare.engine.models import Outcome, RunFailed, Truck
-from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan, model_names,
-                                 parse_levels)
-from compare.engine.provenance import versions
-from compare.engine.sweep import SweepResult, default_hard_wall_s
-from compare.reports.ladder_figures import write_ladder_csv, write_ladder_plots
+from compare.engine.executors import ExecutorUnavailable  # noqa: F401 (for the command line)
+from compare.engine.models import Model, Outcome, Truck
+from compare.analysis.designs import MAX_LEVEL_PCT  # noqa: F401 (for the command line)
+from compare.engine.plan import (MODEL_CHOICES, STUDY_ACCURACY, GlobalPlan, Plan,  # noqa: F401
+                                 check_param_names, check_size_arguments, model_names)
+from compare.engine.models import outputs_of, registered  # noqa: F401 (for the command line)
+from compare.engine.provenance import versions  # noqa: F401 (for the command line)
+from compare.engine.sweep import SweepResult, default_hard_wall_s  # noqa: F401
+from compare.reports.ladder_figures import write_ladder_csv, write_ladder_plots  # noqa: F401
 from compare.reports.results import (GlobalResult, StudyResult, compare_stores, open_result,
                                      write_report)
-from compare.store import StoreError, StoreLocked, StoreWriteError
+from compare.errors import (ArgumentError, ModelError, RunFailed, StoreError,  # noqa: F401
+                            StoreLocked, StoreWriteError, WriteError)
 
-# What the command line takes from here (it imports nothing else of the engine).
+# What the command line takes from here (it imports nothing else of the engine): module
+# attributes, not the public API (`__all__`, the names of `compare`).
 GSA_METHODS = tuple(methods.METHODS)
 DEFAULT_TRAJECTORIES, DEFAULT_SAMPLES = GlobalPlan.DEFAULT_TRAJECTORIES, GlobalPlan.DEFAULT_SAMPLES
 DEFAULT_SIZES = GlobalPlan.DEFAULT_SIZES
-parse_groups, groups_from_toml = problem.parse_groups, problem.groups_from_toml
 DEFAULT_RANGE = problem.DEFAULT_RANGE
 LADDER_MODELS = tuple(truck_rungs.MODELS)
-TRUCKS = models.MODELS
 T_STUDY = truck_rungs.T_STUDY
-parse_range, parse_bounds, describe_holder = problem.parse_range, problem.parse_bounds, \
-    store.describe_holder
+describe_holder = store.describe_holder
 executor_factory = executors.executor_factory
 default_jobs = schedule.default_jobs
 
-__all__ = ["ArgumentError", "DEFAULT_RANGE", "DEFAULT_SAMPLES", "DEFAULT_SIZES",
-           "DEFAULT_TRAJECTORIES", "GLOBAL_STUDIES", "GSA_METHODS", "LADDER_MODELS",
-           "MODEL_CHOICES", "STUDY_ACCURACY", "TRUCKS", "Delta", "ExecutorUnavailable", "FAST",
-           "GlobalResult", "Ladder", "Morris", "OAT", "Outcome", "PAWN", "RunFailed", "Sobol",
-           "StoreError", "StoreLocked", "StoreWriteError", "StudyResult", "SweepResult",
-           "T_STUDY", "Truck", "WriteError", "compare_stores", "default_hard_wall_s", "model_names", "describe_holder",
-           "executor_factory", "groups_from_toml", "ladder", "modes", "open_result", "run_models",
-           "parameters", "parse_bounds", "parse_groups",
-           "parse_levels", "parse_range", "simulate", "verification_ladder", "versions",
-           "write_ladder_csv", "write_ladder_plots", "write_report"]
-
+# The public API: the names of `compare` (compare/__init__.py), the same list.
+__all__ = ["Delta", "FAST", "GlobalResult", "Ladder", "Model", "Morris", "OAT", "Outcome",
+           "PAWN", "Sobol", "StudyResult", "Truck", "compare_stores", "ladder", "modes",
+           "open_result", "parameters", "run_models", "simulate", "verification_ladder",
+           "write_report"]
 
 
 def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float] | None = None,
@@ -116,9 +110,7 @@ def simulate(model: str = "analytic", params: ParameterSet | Mapping[str, float]
     """
     if not (isinstance(model, str) and model in models.MODELS):
         raise ValueError(f"model {model!r}: choose from {', '.join(models.MODELS)}")
-    settings = models.make_settings(model, kinematics, **models.options_from_python(options))
-    return models.simulate(model, parameters(params), settings)
-
+    return models.resolve(model, parameters(params), kinematics, options).simulate()
 
 @dataclass
 class OAT:
@@ -140,8 +132,9 @@ class OAT:
     options : dict
         The trucks' settings options (each model takes its own; ``accuracy`` defaults to
         `STUDY_ACCURACY`).
-    output : str
-        What the result analyses (``"rms"``, or a metric the store records).
+    output : str, optional
+        The output the result analyses: one the models declare (default their first; the
+        trucks' ``"rms"``, or another metric of theirs).
 
     Example
     -------
@@ -156,7 +149,7 @@ class OAT:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
-    output: str = "rms"
+    output: str | None = None
 
     def plan(self) -> Plan:
         """The plan (validated: a bad value is a ValueError naming it).
@@ -211,7 +204,6 @@ class OAT:
                           make_executor=make_executor)
         return StudyResult(out, output=self.output, sweep=sweep)
 
-
 @dataclass
 class _Global:
     """What every global study shares: models, parameters, ranges, groups, seed, settings.
@@ -235,7 +227,7 @@ class _Global:
     base: ParameterSet | Mapping[str, float] | None = None
     kinematics: str | None = None
     options: dict = field(default_factory=dict)
-    output: str = "rms"
+    output: str | None = None
     groups: object = None
     problem: Mapping | None = ProblemField()
 
@@ -255,6 +247,12 @@ class _Global:
                                           "SALib's list of a group per parameter", groups)
         return GlobalPlan(method=self.method, range_pct=self.range, bounds=bounds,
                           seed=self.seed, groups=groups, **self._size(), **shared)
+
+    def _size(self) -> dict:
+        """The design's size as the plan takes it: Morris' trajectories, the others' N."""
+        if self.method == "morris":
+            return {"trajectories": design_size("trajectories", self.trajectories)}
+        return {"n": design_size("samples", self.samples)}
 
     def _problem_arguments(self) -> tuple:
         """(params, bounds, groups) from `problem`, or as given."""
@@ -363,7 +361,6 @@ class _Global:
                           make_executor=make_executor)
         return GlobalResult(out, oat, output=self.output, sweep=sweep)
 
-
 @dataclass
 class Morris(_Global):
     """Morris' elementary effects (SALib) on `trajectories` trajectories: r (D + 1) runs
@@ -385,9 +382,6 @@ class Morris(_Global):
     trajectories: int = GlobalPlan.DEFAULT_TRAJECTORIES
 
     method = "morris"
-
-    def _size(self) -> dict:
-        return {"trajectories": design_size("trajectories", self.trajectories)}
 
 
 @dataclass
@@ -414,9 +408,6 @@ class Sobol(_Global):
 
     method = "sobol"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
-
 
 @dataclass
 class FAST(_Global):
@@ -440,9 +431,6 @@ class FAST(_Global):
 
     method = "fast"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
-
 
 @dataclass
 class Delta(_Global):
@@ -465,9 +453,6 @@ class Delta(_Global):
     samples: int = GlobalPlan.DEFAULT_SIZES["delta"]
 
     method = "delta"
-
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
 
 
 @dataclass
@@ -493,8 +478,6 @@ class PAWN(_Global):
 
     method = "pawn"
 
-    def _size(self) -> dict:
-        return {"n": design_size("samples", self.samples)}
 
 
 GLOBAL_STUDIES = {"morris": Morris, "sobol": Sobol, "fast": FAST, "delta": Delta, "pawn": PAWN}

@@ -9,7 +9,8 @@ the suspension designer's road holding and rattle space.
   the static wheel load of that axle (`suspension_metrics`).
 - `travel_f`, `travel_r` (rattle space): the largest |suspension deflection - static| (m).
 
-Every metric has its unit in METRIC_UNITS (the one table of them).
+Every metric has its unit in METRIC_UNITS, read from the one table of the trucks' outputs
+(firetruck_core.outputs).
 
 The Wk weighting is the standard's analog transfer function (band limiting 0.4-100 Hz,
 acceleration-velocity transition at 12.5 Hz, upward step 2.37/3.35 Hz), applied to the
@@ -28,6 +29,8 @@ import math
 
 import numpy as np
 
+from firetruck_core import outputs
+
 from .statics import static_deflections, static_forces, static_wheel_loads
 
 # Samples at t >= t_start - T_START_SLACK count as "from t_start on": grid times are
@@ -41,9 +44,7 @@ ACCELERATION_METRICS = ("rms", "rms_wk", "vdv_wk", "crest_wk", "peak")
 SUSPENSION_METRICS = ("tire_load_f", "tire_load_r", "travel_f", "travel_r")
 METRICS = ACCELERATION_METRICS + SUSPENSION_METRICS
 # The unit of each metric (SI; "1": dimensionless).
-METRIC_UNITS = {"rms": "m/s²", "rms_wk": "m/s²", "vdv_wk": "m/s^1.75", "crest_wk": "1",
-                "peak": "m/s²", "tire_load_f": "1", "tire_load_r": "1", "travel_f": "m",
-                "travel_r": "m"}
+METRIC_UNITS = {name: outputs.unit(name) for name in METRICS}  # firetruck_core.outputs' table
 # ISO 2631-1 Annex C: likely reactions to the weighted RMS (m/s^2), public transport.
 COMFORT_BANDS = (
     (0.0, 0.315, "not uncomfortable"),

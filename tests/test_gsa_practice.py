@@ -18,6 +18,8 @@ import math
 import numpy as np
 import pytest
 
+from compare.cli.options import flag_message
+
 import compare
 import models_for_tests
 from compare import cli, store
@@ -362,7 +364,7 @@ def as_global_format_2(directory) -> None:
     w = csv.writer(out, lineterminator="\n")
     w.writerow((*columns, "check"))
     for r in csv.DictReader(io.StringIO(results(directory))):
-        cells = {c: r[c] for c in columns}
+        cells = {c: r.get(c, "") for c in columns}  # (format 2: a user model's empty metrics)
         w.writerow([*cells.values(), store.check(cells, sweep, columns)])
     (directory / store.RESULTS).write_text(out.getvalue())
 
@@ -456,7 +458,7 @@ def test_python_errors_name_python_arguments(study, python, cli_text):
     with pytest.raises(compare.api.ArgumentError) as info:
         study().plan()
     assert python in str(info.value) and "--" not in str(info.value)
-    assert info.value.cli().startswith(cli_text)
+    assert flag_message(info.value).startswith(cli_text)
 
 
 def test_every_figure_draws_on_the_callers_axes(tmp_path):

@@ -177,7 +177,7 @@ def test_a_model_that_closes_stdout_cannot_take_the_tools_output(tmp_path, argv)
     if out:
         assert len(store.read_rows(tmp_path / "s")) == 2
     else:
-        assert proc.stdout.strip() == "models_hostile:closes_stdout: 1"
+        assert proc.stdout.strip() == "models_hostile:closes_stdout: output 1"
 
 
 def test_a_models_sys_exit_3_in_simulate_is_a_failed_run(capsys):
@@ -304,7 +304,7 @@ def test_the_figures_of_many_parameters_show_the_most_sensitive_and_say_so(tmp_p
 
     assert run(["sweep", "--model", "models_hostile:wide_100", "--levels", "99:100",
                 "--quiet", "--out", str(tmp_path)], capsys)[0] == cli.EXIT_OK
-    report = oat.build(tmp_path, "rms")
+    report = oat.build(tmp_path, "output")
     assert oat_figures.shown_params(report) == [f"x{i}" for i in range(99, 75, -1)]
     fig = oat_figures.rms_figure(report)
     assert len([ax for ax in fig.axes if ax.get_visible()]) == oat_figures.MAX_PANELS

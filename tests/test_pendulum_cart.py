@@ -98,7 +98,7 @@ def test_exudyn_index3_holds_the_joints_and_undamped_its_velocities_run_away():
     runaway = measure.runaway(replace(undamped, spectral_radius=0.9))
     assert runaway["growth"] < 3.0 and runaway["pivot"] < 1e-10 and runaway["last_4s"] < 1e-5
     assert runaway["at_20s"] == "ok"
-    assert undamped({}) == pytest.approx(mbs.model({}), rel=1e-5)
+    assert undamped({})["rms_x"] == pytest.approx(mbs.model({})["rms_x"], rel=1e-5)
 
 
 def test_each_model_writes_the_spring_damper_law_of_the_table():
@@ -201,9 +201,9 @@ def test_ode_and_mbs_agree(point):
 def test_the_broken_twins_are_far_off():
     """Truth: the real models, against their planted errors (measured 20 % and 45 % on
     the cart's RMS): far beyond the pair's agreement."""
-    reference = ode.model({})
-    assert abs(broken.centrifugal_sign({}) / reference - 1.0) > 0.05
-    assert abs(broken.inertia_about_pivot({}) / reference - 1.0) > 0.05
+    reference = ode.model({})["rms_x"]
+    assert abs(broken.centrifugal_sign({})["rms_x"] / reference - 1.0) > 0.05
+    assert abs(broken.inertia_about_pivot({})["rms_x"] / reference - 1.0) > 0.05
     assert broken.centrifugal_sign.parameters == ode.model.parameters
     assert broken.inertia_about_pivot.outputs == mbs.model.outputs
 
@@ -232,7 +232,7 @@ def test_the_default_output_keeps_its_order_off_nominal(model):
     runs, because its differences change sign (the docs' example of three runs outside
     the asymptotic range): the check is of an output at a point, not of an integrator."""
     point = measure.OFF_NOMINAL
-    f1, f2, f4 = (model.refine(r)(point) for r in (1, 2, 4))
+    f1, f2, f4 = (model.refine(r)(point)["rms_x"] for r in (1, 2, 4))
     p = math.log((f1 - f2) / (f2 - f4)) / math.log(2.0)
     assert abs(p - model.formal_order) <= 0.5, p
     if model is ode.model:
@@ -266,7 +266,7 @@ def test_both_models_say_the_same_of_themselves():
         assert type(finer) is type(model) and finer.h == model.h / 4
         assert pickle.loads(pickle.dumps(model)) == model
     assert (ode.model.formal_order, mbs.model.formal_order) == (5.0, 2.0)
-    assert mbs.model({"phi0": 0.3}) == mbs.model.outputs_at({"phi0": 0.3})["rms_x"]
+    assert mbs.model({"phi0": 0.3}) == mbs.model.outputs_at({"phi0": 0.3})
     assert ode.model.with_accuracy(2e-3).accuracy == 2e-3
     assert not hasattr(mbs.model, "accuracy")  # its convergence is the order's to check
 

@@ -21,7 +21,8 @@ from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.engine import models, sweep
 from compare import store
-from compare.engine.plan import Plan, parse_levels, parse_param_names
+from compare.engine.plan import Plan
+from compare.cli.parsing import parse_levels, parse_param_names
 from compare.engine.sweep import InlineExecutor, run_sweep, tasks
 
 SHORT = {"grid": OutputGrid(t_end=2.0)}
@@ -256,7 +257,7 @@ def test_a_thread_pool_is_an_executor_that_runs_here(tmp_path):
 
     with ThreadPoolExecutor(2) as pool:
         result = compare.OAT(models=Local(), levels=[50, 100]).run(tmp_path / "a", executor=pool)
-        assert list(result.table["rms"]) == [1.0, 2.0]
+        assert list(result.table["output"]) == [1.0, 2.0]
         trucks = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(
             tmp_path / "b", executor=pool)
     serial = compare.OAT(params=["m"], levels=[50, 100], options=SHORT).run(tmp_path / "c")

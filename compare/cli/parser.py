@@ -59,9 +59,9 @@ def add_model_options(p, method_flag: str = "--method") -> None:
 
 def add_output_option(p, what: str) -> None:
     """--output NAME."""
-    p.add_argument("--output", default="rms", metavar="NAME",
-                   help=f"the output {what}: {', '.join(METRICS)} (default rms, the spec's; "
-                        "a model of yours has one, rms)")
+    p.add_argument("--output", default=None, metavar="NAME",
+                   help=f"the output {what}: one the model declares (default its first; the "
+                        f"trucks': {', '.join(METRICS)}, default rms, the spec's)")
 
 
 JOBS_HELP = ("worker processes (default: the processors this process may use, "
@@ -109,6 +109,7 @@ def _simulate(sub) -> None:
                         "comma-separated list; the first is the reference)")
     add_model_options(p)
     add_parameter_options(p)
+    add_output_option(p, "printed and compared between the models")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -130,7 +131,8 @@ def _gsa(sub) -> None:
     p.add_argument("--model", default="analytic", metavar="analytic|mbs|both|MODULE:NAME",
                    help="the trucks, or a model of yours: NAME in the importable MODULE, with "
                         "`parameters` (name -> nominal value), called with a dict of values "
-                        "and returning a float (default analytic)")
+                        "and returning a float or a mapping of its declared outputs "
+                        "(docs/models.md; default analytic)")
     p.add_argument("--params", metavar="NAME,NAME...",
                    help="parameters to vary (default all of the model's)")
     p.add_argument("--range", default="50:150", metavar="LOW:HIGH",

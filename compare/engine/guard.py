@@ -24,27 +24,24 @@ import signal
 import sys
 import threading
 
-
-class RunTimedOut(Exception):
-    """A model ran past its wall budget (its `max_wall_s`)."""
-
-
-class ModelExited(Exception):
-    """A model called sys.exit or os._exit during a run."""
+from compare.errors import ModelExited, RunTimedOut
 
 
 def wall_budget(model) -> float | None:
-    """The model's own `max_wall_s` (s) if it is a number > 0; None otherwise.
+    """The model's own `max_wall_s` (s) if it is a number > 0 and the model does not stop
+    itself (`stops_itself`: the trucks' solvers keep their own budgets); None otherwise.
 
     Parameters
     ----------
     model : object
-        A model (a UserModel reads its target's; a Truck has its own budgets).
+        A model (a UserModel reads its target's).
 
     Returns
     -------
     float or None
     """
+    if getattr(model, "stops_itself", False):
+        return None
     seconds = getattr(model, "max_wall_s", None)
     if isinstance(seconds, numbers.Real) and not isinstance(seconds, bool) \
             and math.isfinite(seconds) and seconds > 0:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ import numpy as np
 from compare.analysis.designs import check_count
 from compare.analysis.problem import ArgumentError
 from compare.engine import guard
-from compare.engine.models import Outcome, Truck, checked
+from compare.engine.protocol import Outcome, evaluate
 from compare.engine.rungs import Rung
 
 AGREEMENT_RTOL = 1e-4  # relative: a pair that is the same system solved well agrees far better
@@ -50,62 +51,41 @@ def _target(model):
 
 
 def declared_outputs(model) -> tuple[str, ...]:
-    """The output names a model declares (`outputs` mapping, else `output`), maybe none.
+    """The output names a model declares (its `outputs`, the first the default).
 
     Parameters
     ----------
-    model : UserModel, Truck or object
+    model : a model object (compare.engine.models.resolve)
 
     Returns
     -------
     tuple of str
     """
-    if isinstance(model, Truck):
-        from compare.store.tables import METRIC_COLUMNS
-
-        return ("rms", *METRIC_COLUMNS)
-    target = _target(model)
-    outputs = getattr(target, "outputs", None)
-    if isinstance(outputs, Mapping) and outputs:
-        return tuple(str(k) for k in outputs)
-    single = getattr(target, "output", None)
-    return (single,) if isinstance(single, str) else ()
+    return tuple(getattr(model, "outputs", None) or ())
 
 
-def _raw(model, point: dict):
-    """What one call of the model gives (its evaluate, else its call)."""
-    if isinstance(model, Truck):
-        return model.evaluate(point)
-    target = _target(model)
-    if hasattr(target, "evaluate"):
-        return target.evaluate(dict(point))
-    return target(dict(point))
+def named(outcome: Outcome, output: str | None, model) -> Outcome:
+    """The outcome of one named output (None: the model's first) from a run's outcome.
 
+    Parameters
+    ----------
+    outcome : Outcome
+        As `compare.engine.protocol.evaluate` gives it (every output in `values`).
+    output : str or None
+    model : a model object
 
-def _named(raw, output: str | None, model) -> Outcome:
-    """The outcome of `output` from what the model returned (a mapping, an Outcome that
-    carries named outputs or metrics, or a single number)."""
-    named = raw if isinstance(raw, Mapping) else getattr(raw, "outputs", None)
-    if isinstance(model, Truck) and isinstance(raw, Outcome) and output not in (None, "rms"):
-        named = raw.metrics if raw.ok else None
-        if named is None:
-            return raw
-    if isinstance(named, Mapping) and named:
-        default = declared_outputs(model)
-        name = output or (default[0] if default else next(iter(named)))
-        if name not in named:
-            return Outcome.failed(f"the model returned no output {name!r} (it returned "
-                                  f"{', '.join(map(str, named))})")
-        base = raw if isinstance(raw, Outcome) else None
-        y = Outcome.of_value(named[name])
-        if base is not None and y.ok:
-            return checked(Outcome(y.output, base.status, base.reason, base.error_estimate,
-                                   base.steps, base.function_evaluations))
-        return y
-    if isinstance(model, Truck) or hasattr(_target(model), "evaluate") \
-            or isinstance(raw, Outcome):
-        return checked(raw, truck=isinstance(model, Truck))
-    return Outcome.of_value(raw)
+    Returns
+    -------
+    Outcome
+        With `output` the named one's value; a failed outcome if the run gave no such
+        output.
+    """
+    if not outcome.ok or output is None:
+        return outcome
+    if output not in outcome.values:
+        return Outcome.failed(f"the model returned no output {output!r} (it returned "
+                              f"{', '.join(map(str, outcome.values))})")
+    return dataclasses.replace(outcome, output=outcome.values[output])
 
 
 def value(model, point: dict, output: str | None = None) -> Outcome:
@@ -114,7 +94,7 @@ def value(model, point: dict, output: str | None = None) -> Outcome:
 
     Parameters
     ----------
-    model : UserModel or Truck
+    model : a model object
     point : dict
         Every parameter's value.
     output : str, optional
@@ -130,11 +110,11 @@ def value(model, point: dict, output: str | None = None) -> Outcome:
     True
     """
     try:
-        with guard.model_call(model, wall=not isinstance(model, Truck)):
-            raw = _raw(model, point)
-            return _named(raw, output, model)
+        with guard.model_call(model):
+            outcome = evaluate(model, point)
     except (Exception, guard.ModelExited) as exc:  # the model's error is the rung's finding
         return Outcome.failed(f"{type(exc).__name__}: {exc}")
+    return named(outcome, output, model)
 
 
 # -- the sample ---------------------------------------------------------------------------
@@ -145,7 +125,7 @@ def sample_points(model, n: int, seed: int = 0, *, bounds: Mapping | None = None
 
     Parameters
     ----------
-    model : UserModel or Truck
+    model : a model object
         Its `parameters` set the box.
     n : int
         Points besides the nominal one, at most MAX_POINTS.

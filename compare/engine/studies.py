@@ -10,14 +10,11 @@ from collections.abc import Mapping
 from concurrent.futures import Executor
 from pathlib import Path
 
-from firetruck_core.parameters import ParameterSet
-from firetruck_core.road import Drive
 
 from compare import store
-from compare.analysis.problem import ArgumentError
+from compare.errors import ArgumentError
 from compare.engine import executors, models
-from compare.engine.plan import check_levels, model_names, with_study_accuracy
-from compare.engine.runs import base_point
+from compare.engine.plan import check_levels
 from compare.engine.sweep import SweepResult, default_hard_wall_s, run_sweep
 
 
@@ -37,46 +34,30 @@ def check_jobs(jobs, executor) -> None:
 def store_dir(out) -> Path:
     """The store directory of a run (a new temporary one if None); "" is refused."""
     if out is None:
-        return Path(tempfile.mkdtemp(prefix="firetruck-oat-"))
+        return Path(tempfile.mkdtemp(prefix="compare-study-"))
     if not str(out).strip():
         raise ValueError("out is empty: give a directory (or None for a temporary one)")
     return Path(out)
 
 
-def check_roads(plan) -> None:
-    """An ArgumentError (road) before any run where a truck's road profile (a CSV file, an
-    ISO 8608 profile) is shorter than a run of the plan drives (its speed and wheelbase):
-    each such run would fail, so the whole study is refused at once."""
+def check_inputs(plan) -> None:
+    """Before any run: each model that can check its runs' inputs (`check_points`: a truck's
+    road covers every run) does, on every sample of the plan; an ArgumentError otherwise."""
+    points = [(sample.id, sample.point) for sample in plan.samples()]
     for name in plan.models:
-        truck = plan.model(name)
-        if not isinstance(truck, models.Truck):
-            continue
-        settings = truck.settings()
-        if settings.road.uses_sine_parameters:  # the sine is defined everywhere
-            continue
-        seen = set()
-        for sample in plan.samples():
-            key = tuple(sample.point[k] for k in ("v", "a", "b"))
-            if key in seen:
-                continue
-            seen.add(key)
-            p = ParameterSet(dict(sample.point))
-            try:
-                Drive.of(p, settings.rear_road, settings.road.road(p)).check_covers(
-                    settings.grid.t_end)
-            except ValueError as exc:
-                raise ArgumentError("road", f"{settings.road.text()}: {exc}; the first run "
-                                            f"that needs more is {name} {sample.id}") from None
+        check = getattr(plan.model(name), "check_points", None)
+        if check is not None:
+            check(points)
 
 
-def run_into(plan, out, output: str, *, jobs: int, executor, progress: bool,
+def run_into(plan, out, output: str | None, *, jobs: int, executor, progress: bool,
          hard_wall_s: float | None, make_executor) -> tuple[Path, SweepResult]:
-    """Run a plan into the store `out`, after checking that it will hold `output` and that
-    every run's road covers it."""
+    """Run a plan into the store `out`, after checking that it will hold `output` (None:
+    the models' default output) and that every run's inputs are there (`check_inputs`)."""
     check_jobs(jobs, executor)
-    check_roads(plan)
+    check_inputs(plan)
     out = store_dir(out)
-    store.output_column(output, plan.record(), out)
+    store.output_column(output, plan.record(), out)  # one the store holds, or refused now
     given = executor if isinstance(executor, Executor) else None
     if given is None and make_executor is None:
         make_executor = executors.executor_factory(None if jobs is None else int(jobs),
@@ -97,7 +78,7 @@ def levels_of(levels) -> tuple[int, ...]:
 def common(study) -> dict:
     """What the plan of every study (OAT, Morris, Sobol') takes from it: models, parameters,
     base, kinematics, options (`accuracy` defaulting to the study accuracy)."""
-    names = model_names(study.models)
+    names = models.model_names(study.models)
     if isinstance(study.params, str):
         raise TypeError(f"params must be a sequence of names, e.g. [{study.params!r}]; got "
                         "a string")
@@ -105,8 +86,8 @@ def common(study) -> dict:
         raise TypeError(f"options must be a mapping of settings options; got "
                         f"{type(study.options).__name__}")
     return dict(models=names, params=None if study.params is None else tuple(study.params),
-                base=base_point(study.models, study.base), kinematics=study.kinematics,
-                options=with_study_accuracy(names, models.options_from_python(study.options)))
+                base=study.base, kinematics=study.kinematics,
+                options=models.with_study_accuracy(names, dict(study.options)))
 
 
 class Problem:

@@ -66,6 +66,8 @@ from compare.engine import executors, guard
 from compare.engine import models
 from compare.engine import schedule
 from compare import store
+from compare.engine import models  # its `evaluate` (the protocol's): one seam for tests
+from compare.errors import RunTimedOut
 from compare.analysis.designs import Sample
 from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
 from compare.engine.plan import GlobalPlan, Plan
@@ -78,10 +80,11 @@ from firetruck_core.response import STATUSES, WITH_RESULT
 class Task:
     """One run: a model at one sample, with the row's cells that come from the design."""
 
-    model: object  # a Truck or a user_models.UserModel
+    model: object  # a model object (compare.engine.models.resolve)
     sample: Sample
     columns: tuple[tuple[str, object], ...]  # the design's cells (store.table_of(...))
-    output: str  # the name of the output column
+    # output name -> the store column holding it (store.table_of(...).value_columns)
+    outputs: tuple[tuple[str, str], ...]
 
     # The OAT sample's parameter, level, kinematics and base (tests and fault helpers pick
     # tasks by them).
@@ -102,11 +105,16 @@ class Task:
         return tuple(self.model.parameters.items())
 
 
-def _row(task: Task, **fields) -> dict:
-    row = {"model": task.model.name, **dict(task.columns), task.output: None,
+def _row(task: Task, outcome=None, **fields) -> dict:
+    """The row of a task: its design's cells, each output's column (empty without a
+    result; the output None is the model's default one), what the run says."""
+    values = dict(outcome.values) if outcome is not None else {}
+    if outcome is not None:
+        values[None] = outcome.output
+    row = {"model": task.model.name, **dict(task.columns),
+           **{column: values.get(name) for name, column in task.outputs},
            "status": "failed", "reason": "", "wall_s": 0.0, "steps": None,
-           "function_evaluations": None, "error_estimate": None,
-           **dict.fromkeys(store.METRIC_COLUMNS)}
+           "function_evaluations": None, "error_estimate": None}
     row.update(fields)
     return row
 
@@ -116,17 +124,14 @@ def run_task(task: Task) -> dict:
     start = time.perf_counter()
     try:
         # the trucks have budgets of their own; a model's exit or prints are its fault
-        with guard.model_call(task.model, wall=not isinstance(task.model, models.Truck)):
+        with guard.model_call(task.model):
             outcome = models.evaluate(task.model, task.sample.point)
     except (Exception, SystemExit) as exc:  # a crash in a run is a result, not the end of the sweep
         return _row(task, reason=f"{type(exc).__name__}: {exc}",
                     wall_s=time.perf_counter() - start)
-    # `evaluate` checked the outcome: a result (ok, or uncertain with its estimate) has a
-    # finite output, a truck's its metrics too (a user's model has its output only).
-    metrics = ({c: outcome.metrics[c] for c in store.METRIC_COLUMNS}
-               if outcome.ok and isinstance(task.model, models.Truck) else {})
-    return _row(task, **{task.output: outcome.output if outcome.ok else None}, **metrics,
-                status=outcome.status, reason=outcome.reason,
+    # `evaluate` checked the outcome: a result (ok, or uncertain with its estimate) has
+    # every declared output finite.
+    return _row(task, outcome if outcome.ok else None, status=outcome.status, reason=outcome.reason,
                 wall_s=time.perf_counter() - start, steps=outcome.steps,
                 function_evaluations=outcome.function_evaluations,
                 error_estimate=_error_estimate(outcome))
@@ -142,7 +147,8 @@ def tasks(plan: Plan | GlobalPlan, done: set = frozenset(),
           table: store.OATTable | store.GlobalTable | None = None) -> list[Task]:
     """The plan's tasks in table order, leaving out those whose store key is in `done`."""
     table = table or store.table_of(plan.record())
-    every = [Task(plan.model(m), s, tuple(table.task_columns(m, s).items()), table.output)
+    every = [Task(plan.model(m), s, tuple(table.task_columns(m, s).items()),
+                  tuple(table.value_columns.items()))
              for m in plan.models for s in plan.samples()]
     return [t for t in every if table.key(_row(t)) not in done]
 
@@ -213,7 +219,8 @@ def run_sweep(plan: Plan, directory, executor: Executor | None = None, *,
     # One writer at a time, for the whole sweep: the existing-store check, the runs, the saves.
     with store.locked(directory) as lock:
         on_disk, rejected = store.open_store(directory, record, origin(record))
-        run = _Run(plan, directory, record, on_disk, executor=executor,
+        # The store keeps the layout it was made with (an older format: its own columns).
+        run = _Run(plan, directory, store.read_provenance(directory), on_disk, executor=executor,
                    make_executor=make_executor, hard_wall_s=hard_wall_s, task_fn=task_fn,
                    progress=progress, flush_s=flush_s, max_pending=max_pending)
         session = {"started": started, "lock": lock, "output": output,

@@ -13,9 +13,9 @@ from firetruck_core.jsonio import jsonable, null_nonfinite
 
 from compare.analysis.problem import ArgumentError
 from compare.engine import model_checks, model_rungs, order_rung, truck_rungs
-from compare.engine.models import Truck
 from compare.engine.plan import model_names
-from compare.engine.user_models import UserModel, resolve
+from compare.engine.models import as_user_model, resolve
+from compare.engine.user_models import UserModel
 
 # The tolerances `--tol RUNG=VALUE` sets, and their defaults (None: the rung's own rule,
 # said in its docstring). `gci` is the order rung's bound on the GCI of the finest run.
@@ -272,18 +272,13 @@ def verify_models(model: str = "mbs", params=None, *, reference: str | None = No
 
 
 def check_matching(objects: list) -> None:
-    """ValueError (one line) unless the models share their parameters (no truck beside a
-    model of yours).
+    """ValueError (one line) unless the models share their parameters (a truck beside a
+    model of yours has others: refused).
 
     Parameters
     ----------
     objects : list of model
     """
-    trucks = [o.name for o in objects if isinstance(o, Truck)]
-    if trucks and len(trucks) < len(objects):
-        raise ValueError(f"models {', '.join(o.name for o in objects)}: a model of yours is "
-                         "verified only beside models of the same parameters, not beside the "
-                         f"trucks ({', '.join(trucks)})")
     first = objects[0]
     for o in objects[1:]:
         lacks = [p for p in first.parameters if p not in o.parameters]
@@ -376,7 +371,7 @@ def _trucks_ladder(model, names: tuple, params, reference, tols, output) -> Ladd
         raise ValueError("the ladder needs a road (A > 0): with A = 0 there is nothing to "
                          "compare")
     truck = truck_rungs.MODELS[under_test[0]]()
-    runner = Truck(under_test[0], params, kinematics=truck.kinematics)
+    runner = resolve(under_test[0], params, truck.kinematics)
     if output is not None and reference is None:
         raise ArgumentError("output", "the trucks' rungs check the body acceleration x_m'' "
                             "and its RMS; an output is read by the reference rung only "

@@ -411,7 +411,7 @@ class PendulumCartMBS(ModelProtocol):
     Example
     -------
     >>> from pendulum_cart.mbs import model
-    >>> round(model({}), 5)  # the RMS of the cart position at the nominal point, m
+    >>> round(model({})["rms_x"], 5)  # the RMS of the cart position at the nominal point, m
     0.01856
     """
 

@@ -214,8 +214,9 @@ def measure() -> dict:
                     for name in ("mbs_index3_rho1", "mbs_index3_rho0.9")},
         "frequencies": frequencies(),
         "agreement": {k: abs(b[k] / a[k] - 1.0) for k in a},
-        "broken": {"centrifugal_sign": broken.centrifugal_sign({}) / reference - 1.0,
-                   "inertia_about_pivot": broken.inertia_about_pivot({}) / reference - 1.0},
+        "broken": {"centrifugal_sign": broken.centrifugal_sign({})["rms_x"] / reference - 1.0,
+                   "inertia_about_pivot":
+                       broken.inertia_about_pivot({})["rms_x"] / reference - 1.0},
     }
 
 

@@ -21,7 +21,8 @@ accepts every step. A fixed step gives the model a discretisation to refine (`re
 h / r) and a formal order of accuracy, 5; an adaptive step would give neither. h divides
 the sample interval, so the samples (read from RK45's dense output) fall on step ends.
 
-The module-level `model` is the protocol object: ``model(point)`` is the RMS of x (m).
+The module-level `model` is the protocol object: ``model(point)`` gives its three outputs by name
+(the RMS of x in m first).
 """
 
 from __future__ import annotations
@@ -125,7 +126,7 @@ class PendulumCartODE(ModelProtocol):
     Example
     -------
     >>> from pendulum_cart.ode import model
-    >>> round(model({}), 5)  # the RMS of the cart position at the nominal point, m
+    >>> round(model({})["rms_x"], 5)  # the RMS of the cart position at the nominal point, m
     0.01856
     """
 

@@ -297,8 +297,9 @@ class ModelProtocol:
         """
         return outputs_of(*self.motion(point))
 
-    def __call__(self, point) -> float:
-        """The default output, the RMS of the cart position x (m).
+    def __call__(self, point) -> dict[str, float]:
+        """Every declared output at `point` (the model protocol's call for several outputs:
+        a mapping of named floats, `outputs`' names; the first, rms_x, the default).
 
         Parameters
         ----------
@@ -307,16 +308,16 @@ class ModelProtocol:
 
         Returns
         -------
-        float
-            rms_x.
+        dict
+            rms_x (m), rms_phi (rad), phi_end (rad).
 
         Example
         -------
         >>> from pendulum_cart.ode import model
-        >>> 0.0 < model({}) < 0.1
+        >>> 0.0 < model({})["rms_x"] < 0.1
         True
         """
-        return self.outputs_at(point)[OUTPUT]
+        return self.outputs_at(point)
 
     def response(self, point) -> tuple[np.ndarray, np.ndarray]:
         """The cart position x(t) on the output grid (the default output's series).
