@@ -6,7 +6,7 @@
 
 Prints per-run wall time of a checked 50 s `simulate()` at nominal for
   - the default (`mbs_model.Settings()`, accuracy 1e-6),
-  - the default at the study's accuracy (--accuracy, default compare.plan.STUDY_ACCURACY),
+  - the default at the study's accuracy (--accuracy, default compare.engine.models.STUDY_ACCURACY),
     and the same with Python user functions,
   - the reference path (`Settings(**mbs_model.REFERENCE)`, the previous default),
   - the same model with Python user functions at the default's solver setting,

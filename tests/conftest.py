@@ -12,7 +12,7 @@ sys.path and on PYTHONPATH (for the processes the tests start).
 The misbehaving task functions are module-level functions of this file so that spawned
 pool workers and Dask workers can import them by name (`conftest.exit_on_bad`: pytest
 puts tests/ on sys.path, and spawned processes inherit it). Everything else they do is
-the real `compare.sweep.run_task`.
+the real `compare.engine.sweep.run_task`.
 """
 
 import ctypes

@@ -3,7 +3,7 @@
 A module of its own (not a test file) so that pool and Dask workers import the
 models by name, as they would a user's. Each model has `parameters` (name ->
 nominal value) and is called with a dict of values, returning a float: the
-protocol of compare.models, nothing more. Their indices are known in closed form
+protocol of compare.engine.protocol, nothing more. Their indices are known in closed form
 (see the tests).
 """
 

@@ -28,6 +28,11 @@ from compare.cli.parsing import parse_levels
 from compare.analysis.sensitivity import fuzzy_set, si_bounds, step_si, uncertain_steps
 from helpers import disk_fills_after, one_line_error
 
+from firetruck_core.metrics import METRICS
+
+# a truck row's outputs beside its RMS (format 4: every metric)
+TRUCK_METRICS = tuple(m for m in METRICS if m != "rms")
+
 SWEEP = ["sweep", "--params", "m_f", "--levels", "99:100", "--quiet"]
 
 
@@ -192,7 +197,7 @@ def test_the_report_lists_steps_whose_set_could_change(tmp_path):
         {"model": "analytic", "kinematics": "small-angle", "param": "m", "level_pct": lv,
          "value": plan.value("m", lv), "rms": r, "status": "ok", "reason": "", "wall_s": 0.0,
          "steps": 1, "function_evaluations": 1, "error_estimate": e,
-         **dict.fromkeys(store.METRIC_COLUMNS, r)}
+         **dict.fromkeys(TRUCK_METRICS, r)}
         for lv, (r, e) in values.items()], record)
     rep, text = report.write(tmp_path)
     steps = json.loads((tmp_path / report.REPORT_JSON).read_text())["uncertain_steps"]

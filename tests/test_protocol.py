@@ -193,7 +193,7 @@ def test_a_resume_after_the_model_source_changed_is_refused(tmp_path, monkeypatc
 REGISTRY = {"compare/engine/models.py", "compare/engine/trucks.py",
             "compare/api.py"}  # the front door re-exports the registry's public names
 TRUCK_STUDIES = "compare/studies/"
-# The trucks' ladder (compare/engine/verify.py) is the trucks' own verification; the
+# The trucks' ladder (compare/engine/truck_rungs.py) is the trucks' own verification; the
 # store's readers of formats 1-3 know the trucks' columns of those formats (TRUCK_MODELS).
 TRUCK_NAMES = ("Truck", "TRUCKS", "compare.engine.trucks")
 

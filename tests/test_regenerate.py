@@ -109,7 +109,7 @@ def test_check_from_the_command_line_exits_1_and_says_which(root, monkeypatch, c
 def test_every_committed_result_is_in_the_table():
     """Every store and page under docs/ that a command writes has its row (so --check and
     the rebuild miss none), and every row's result is committed."""
-    covered = [ROOT / r.path for r in regenerate.RESULTS]
+    covered = [ROOT / path for r in regenerate.RESULTS for path in (r.path, *r.also)]
     stores = [p.parent for p in (ROOT / "docs").rglob("provenance.json")]
     pages = [ROOT / "docs" / n for n in ("teaching.md", "truck.gif", "teaching.ipynb")]
     for path in stores + pages + list((ROOT / "docs" / "modes").glob("*.json")):

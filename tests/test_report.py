@@ -13,6 +13,11 @@ from compare.reports import oat as report
 from compare import store
 from compare.engine.plan import Plan
 
+from firetruck_core.metrics import METRICS
+
+# a truck row's outputs beside its RMS (format 4: every metric)
+TRUCK_METRICS = tuple(m for m in METRICS if m != "rms")
+
 
 def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "compare", *args], capture_output=True,
@@ -20,7 +25,7 @@ def run_cli(*args):
 
 
 def si_from_csv(path):
-    """SI per step and memberships recomputed here, independently of compare.sensitivity."""
+    """SI per step and memberships recomputed here, independently of compare.analysis.sensitivity."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     series = {}
@@ -101,7 +106,7 @@ def test_report_of_a_store_with_failures_and_zero_rms(tmp_path):
     rows = [{"model": "analytic", "kinematics": "small-angle", "param": p, "level_pct": lv,
              "value": plan.value(p, lv), "rms": r, "status": "ok" if r is not None else "failed",
              "reason": "" if r is not None else "step budget exceeded", "wall_s": 0.0,
-             "steps": 1, "function_evaluations": 1, **dict.fromkeys(store.METRIC_COLUMNS, r)}
+             "steps": 1, "function_evaluations": 1, **dict.fromkeys(TRUCK_METRICS, r)}
             for (p, lv), r in rms.items()]
     store.write_rows(tmp_path, rows, record)
 

@@ -1,4 +1,4 @@
-"""The ride-comfort page (compare.ride, `python -m compare ride`)."""
+"""The ride-comfort page (compare.studies.ride, `python -m compare ride`)."""
 
 import json
 import math

@@ -23,6 +23,11 @@ from compare.reports import oat as report
 from firetruck_core import OutputGrid, nominal
 from firetruck_core.response import Response
 
+from firetruck_core.metrics import METRICS
+
+# a truck row's outputs beside its RMS (format 4: every metric)
+TRUCK_METRICS = tuple(m for m in METRICS if m != "rms")
+
 DOCS_STUDY = Path(__file__).resolve().parent.parent / "docs" / "reproduction" / "study"
 
 
@@ -114,7 +119,7 @@ def test_an_uncertain_row_needs_its_error_estimate(tmp_path):
     cells = {"model": "analytic", "kinematics": "small-angle", "param": "m", "level_pct": "50",
              "value": "3600.0", "rms": "0.5", "status": "uncertain", "reason": "",
              "wall_s": "1.0", "steps": "10", "function_evaluations": "20",
-             "error_estimate": "0.001", **{c: "0.1" for c in store.METRIC_COLUMNS}}
+             "error_estimate": "0.001", **{c: "0.1" for c in TRUCK_METRICS}}
     assert table.parse(cells)["status"] == "uncertain"
     for change, message in ((dict(error_estimate=""), "uncertain without an error_estimate"),
                             (dict(rms=""), "status uncertain without a finite rms"),

@@ -3,7 +3,7 @@
 Plain functions on plain data (a store's record and rows, as in compare.store):
 
 - `analyze(record, rows)`: per model, the design's indices (SALib, see
-  compare.designs) from the outputs in sample order, failed and missing runs
+  compare.analysis.designs) from the outputs in sample order, failed and missing runs
   left out with the groups (trajectories, blocks) they belong to, and counted;
   and their convergence on growing subsets of the runs.
 - `ranking(indices, method)`: parameters (or groups) from most to least influential
@@ -18,7 +18,7 @@ Plain functions on plain data (a store's record and rows, as in compare.store):
   differences, whether they lie within the combined intervals, the two rankings
   and their rank correlations (Spearman's rho, Kendall's tau).
 - `versus_oat(indices, oat_results, method)`: the global ranking beside the OAT
-  fuzzy ranking (compare.sensitivity.ranking) of the same parameters: rank
+  fuzzy ranking (compare.analysis.sensitivity.ranking) of the same parameters: rank
   correlations and the parameters on which they disagree (one ranking puts it in
   the top half, the other in the bottom half). `oat_within(...)` gives the OAT
   results on the levels inside the global bounds only, so that the two methods

@@ -1,6 +1,6 @@
 """How far a study reproduces the paper: distance to its Table 2 and its headline findings.
 
-Plain functions on the per-parameter results of `compare.sensitivity.analyze`
+Plain functions on the per-parameter results of `compare.analysis.sensitivity.analyze`
 ({param: {"membership": [...], "si": [...], "sets": [...], "levels": [...]}}).
 
 - `membership_distance`: the objective used throughout: the mean absolute

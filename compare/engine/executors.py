@@ -1,6 +1,6 @@
 """Where the sweep's executors come from: the one place that turns `--jobs` into one.
 
-The engine (`compare.sweep.run_sweep`) asks for an executor *factory*, not an
+The engine (`compare.engine.sweep.run_sweep`) asks for an executor *factory*, not an
 executor, because it must be able to replace a pool whose worker died or was
 killed. Everything that depends on the kind of executor lives here:
 

@@ -4,16 +4,16 @@
 parameters to vary (in plan order; default all of the model's, for the trucks
 the 23 in the order of the paper's Table 2), the levels in percent of the base
 value (default 1..200 % in 1 % steps), the base parameter set, and the settings
-options passed to `compare.models.make_settings`. Level i of parameter p is
+options passed to `compare.engine.trucks.make_settings`. Level i of parameter p is
 p_i = i/100 * p0, all other parameters at their base value; L = a + b follows a
 and b inside the models.
 
-`GlobalPlan` is a global study (Morris or Sobol', `compare.designs`) on the same
+`GlobalPlan` is a global study (Morris, Sobol', eFAST, delta or PAWN: `compare.analysis.designs`) on the same
 kinds of models: the parameters to vary, each uniformly between bounds (a range
 in percent of its base value, or absolute bounds), the design's size and seed.
 
 Both hold their models as names (`models`) and objects (`model(name)`); a model
-is given as a truck name, "MODULE:NAME", or a model object (`compare.models`).
+is given as a truck name, "MODULE:NAME", or a model object (`compare.engine.models`).
 """
 
 from __future__ import annotations

@@ -2,10 +2,10 @@
 concurrent.futures.Executor, into a store.
 
 A task is one model at one sample of the plan's design: the model object (small
-and picklable, compare.models: a truck carries its name, base and options and
+and picklable, compare.engine.models: a truck carries its name, base and options and
 builds its Settings once per process; a user's model travels as its
 "MODULE:NAME" and the worker imports it) and the sample (its full parameter
-point). The worker calls `compare.models.evaluate` and writes the row the
+point). The worker calls `compare.engine.protocol.evaluate` and writes the row the
 store's table layout asks for (`store.table_of`): a model that caches its
 system per process (the MBS model) reuses it across tasks.
 
@@ -17,7 +17,7 @@ interrupted, so a rerun resumes. The sweep holds the store's lock throughout
 (`compare.store.locked`): a second sweep into the same directory is refused.
 
 Faults the engine survives when it owns its executor (`make_executor`, see
-`compare.executors`):
+`compare.engine.executors`):
 
 - A worker process dies (os._exit, a segfault in compiled code, the OOM
   killer). A broken ProcessPoolExecutor fails every task in flight without
@@ -69,7 +69,7 @@ from compare import store
 from compare.engine import models  # its `evaluate` (the protocol's): one seam for tests
 from compare.errors import RunTimedOut
 from compare.analysis.designs import Sample
-from compare.engine.executors import InlineExecutor  # (also compare.sweep.InlineExecutor, for callers)
+from compare.engine.executors import InlineExecutor  # (also here, for callers)
 from compare.engine.plan import GlobalPlan, Plan
 from compare.engine.provenance import git_revision, origin, study_versions
 from firetruck_core.files import now

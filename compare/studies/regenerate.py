@@ -47,13 +47,15 @@ CALIBRATION_STEPS = 100_000  # the committed points' --max-steps (their records 
 class Result:
     """One committed result: `name` (for --only), `path` (from the repository root), the
     `commands` that make it (`python -m ARGS...`; in order), the stores it holds (removed
-    before a rebuild), and where a command's standard output goes (`stdout`)."""
+    before a rebuild), where a command's standard output goes (`stdout`), and the other
+    files its commands write (`also`)."""
 
     name: str
     path: str
     commands: tuple[tuple[str, ...], ...]
     stores: tuple[str, ...] = ()
     stdout: str | None = None
+    also: tuple[str, ...] = ()
 
 
 def _c(*args: str) -> tuple[str, ...]:
@@ -115,7 +117,9 @@ RESULTS = (
                "--json"),), stdout="docs/modes/linear-limit.json"),
     # teaching.md, its figures and measurements.json, mbs-step-by-step.md (from the notebook's
     # outputs); then the notebook, which quotes measurements.json, is run on them
-    Result("teaching", "docs/teaching.md", (("compare.studies.teaching", "docs/"),)),
+    Result("teaching", "docs/teaching.md", (("compare.studies.teaching", "docs/"),),
+           also=("docs/teaching", "docs/modes/equivalent-linear.json", "docs/tutorial.ipynb",
+                 "docs/teaching-plan.md", "docs/mbs-step-by-step.md")),
     Result("animation", "docs/truck.gif", (_c("animate", "--out", "docs/truck.gif"),)),
     Result("notebook", "docs/teaching.ipynb", (
         ("jupyter", "execute", "--inplace", "docs/teaching.ipynb"),)),

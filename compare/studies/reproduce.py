@@ -16,7 +16,7 @@ analytic model in the paper's small-angle form and the MBS; then
 - physics or numerics: the steps of the analytic study that jump most, rerun at
   other tolerances and simulated times, so a reader can tell a real sensitivity
   from a numerical one;
-- with --calibration, the best points of a road calibration (compare.calibrate).
+- with --calibration, the best points of a road calibration (compare.studies.calibrate).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ Two studies, both through the public API (`compare.OAT`), each run into resumabl
 - the OAT ranking on a class-C road beside the sine road's: the same one-at-a-time plan
   (`--oat-levels`, percent of the base value; A and lambda, parameters of the sine only,
   left out on both so the two rankings cover the same parameters) on both roads, ranked
-  by the fuzzy memberships (compare.sensitivity.ranking), with Spearman's and Kendall's
+  by the fuzzy memberships (compare.analysis.sensitivity.ranking), with Spearman's and Kendall's
   rank correlation. Its stores are DIR/oat-sine and DIR/oat-iso8608-C.
 
 `Ride(...)` holds both studies, validated when made (a bad option is a ValueError before
