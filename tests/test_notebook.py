@@ -23,14 +23,16 @@ DOCS = ROOT / "docs"
 NOTEBOOK = DOCS / "teaching.ipynb"
 # What a reader of the notebook may import: the project's public API, Exudyn (part 1
 # builds multibody models with it), the quarter car's package, the usual stack, and the
-# project's figure rules (compare.reports.figures: one place for colours, styles, dpi).
+# project's figure rules (compare.reports.figures: one place for colours, styles, dpi), and
+# part 7's constrained worked pair (examples/pendulum_cart, put on sys.path by the set-up cell).
 ALLOWED_MODULES = {"compare", "firetruck_core", "numpy", "matplotlib.pyplot", "pandas", "math",
-                   "json", "time", "pathlib", "exudyn", "exudyn.itemInterface",
+                   "json", "sys", "time", "pathlib", "exudyn", "exudyn.itemInterface",
                    "scipy.integrate", "quarter_car", "quarter_car.system",
-                   "compare.reports.figures"}
+                   "compare.reports.figures", "pendulum_cart", "pendulum_cart.system",
+                   "pendulum_cart.measure"}
 PUBLIC = {"compare": set(compare.__all__) | {"api", "__file__"}, "api": set(compare.api.__all__),
           "firetruck_core": set(firetruck_core.__all__)}
-EXERCISES = 4
+EXERCISES = 5
 # The reproduction's figures the notebook used to type in by hand (stale since).
 STALE = ("0.267", "0.272", "0.143")
 
@@ -94,7 +96,7 @@ def test_a_lecture_goals_parts_exercises_summary(nb):
     text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
     assert "**Goals.**" in text and "**Plan** (minutes)" in text
     parts = [h for h in headings if re.match(r"## \d\. ", h)]
-    assert [h.split()[1] for h in parts] == [f"{k}." for k in range(1, 8)], parts
+    assert [h.split()[1] for h in parts] == [f"{k}." for k in range(1, 9)], parts
     assert "## Summary" in headings
     assert sum(h.startswith("### Exercise ") for h in headings) == EXERCISES
     # the plan's minutes add up to the 90-minute session

@@ -317,13 +317,16 @@ def _choice(m: dict) -> list[str]:
 def _teach() -> list[str]:
     """Where the lecture material is."""
     return [
-        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, seven parts, exercises with "
+        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, eight parts, exercises with "
         "check cells, a summary) that builds the quarter car and then the truck in Exudyn "
         "item by item beside their equations, runs both against the analytic model, shows "
         "every state, the deflections, forces and energy flow (`Response.deflections`, "
         "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
         "over road frequency (with the modes' equivalent-linear damping, and why the "
-        "study's speed curve peaks elsewhere), and quotes the costs of section 4 from "
+        "study's speed curve peaks elsewhere), builds a constrained pair (the pendulum on a "
+        "cart of `examples/pendulum_cart`: minimal coordinates against redundant ones, an "
+        "ODE against a DAE, with its energy, joint drift, orders, frequencies and ladder), "
+        "and quotes the costs of section 4 from "
         f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
         "(`tests/test_notebook.py`).",
         f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "

@@ -14,11 +14,13 @@ from firetruck_core.files import write_text
 
 PLAN = "teaching-plan.md"
 LECTURE = [  # (minutes, part) of docs/teaching.ipynb: its own "Plan" says the same
-    (5, "goals and set-up"), (25, "1 the multibody model step by step: the quarter car, "
+    (5, "goals and set-up"), (22, "1 the multibody model step by step: the quarter car, "
      "then the truck (free-body sketches, items, both runs)"),
-    (10, "2 where the two models differ, the verification ladder"), (10, "3 more of the motion"),
-    (10, "4 frequencies and modes"), (8, "5 a small sensitivity study"),
-    (15, "6 exercises 1-4 (predict, then check)"), (5, "7 which approach when"), (2, "summary")]
+    (10, "2 where the two models differ, the verification ladder"), (8, "3 more of the motion"),
+    (9, "4 frequencies and modes"), (8, "5 a small sensitivity study"),
+    (13, "6 exercises 1-4 (predict, then check)"),
+    (8, "7 a constrained pair: the pendulum on a cart (a DAE), exercise 5"),
+    (5, "8 which approach when"), (2, "summary")]
 TUTORIAL = [  # (minutes, part) of docs/tutorial.ipynb
     (5, "set-up: the lecture's quarter car as a function"),
     (25, "exercise 1: tire damping in the ODE and in the Exudyn build"),
