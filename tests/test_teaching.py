@@ -204,12 +204,25 @@ def test_static_equilibrium_check(reference):
 
 
 def test_cab_check(reference):
+    """Truth: `workshop.cab_reference`, a tight DOP853 solve of the quarter car with the cab
+    written from its free-body diagram (exact rigid-body kinematics), sharing no code with
+    the tutorial's Exudyn build. The reference build passes; builds with a wrong mount
+    stiffness, with both mounts at the cab's centre (no pitch moment), with the cab's
+    inertia about the front mount (Steiner's term added) fail."""
     r = reference
-    assert workshop.check_cab(r["cab_series"])[0]
-    stiff_mount = workshop.reference_series(cab={**workshop.CAB, "k_c": 2 * workshop.CAB["k_c"]})
-    ok, hint = workshop.check_cab(stiff_mount)
+    assert workshop.check_cab(r["heave_series"], r["pitch_series"])[0]
+    heave, pitch = workshop.cab_reference()
+    assert np.abs(pitch).max() > 1e-3 * np.abs(heave).max()  # the check sees the pitch
+    stiff = workshop.cab_reference({**workshop.CAB, "k_cf": 2 * workshop.CAB["k_cf"]})
+    ok, hint = workshop.check_cab(*stiff)
     assert not ok and "mount" in hint
-    assert not workshop.check_cab(np.zeros(5))[0]
+    centred = workshop.cab_reference({**workshop.CAB, "a_f": 0.0, "a_r": 0.0})
+    assert not workshop.check_cab(*centred)[0]
+    cab = workshop.CAB
+    steiner = {**cab, "J_c": cab["J_c"] + cab["m_c"] * cab["a_f"] ** 2}
+    assert not workshop.check_cab(*workshop.cab_reference(steiner))[0]
+    assert not workshop.check_cab(r["heave_series"], np.zeros_like(pitch))[0]
+    assert not workshop.check_cab(np.zeros(5), ...)[0]
 
 
 def test_wheel_hop_check(reference):

@@ -9,7 +9,8 @@ on the reference.
 
 1. tire damping c_t in the quarter car, in the ODE and in the Exudyn build;
 2. gravity with LoadCoordinate, and the static equilibrium (closed form);
-3. a cab on mounts: a third mass on a linear spring-damper on the sprung mass;
+3. a cab on mounts: a second rigid body (heave and pitch) on front and rear linear
+   spring-dampers on the sprung mass;
 4. modes: wheel hop from sqrt((k_t + k_s) / m_u) / 2 pi against `compare.modes`.
 """
 
@@ -23,7 +24,10 @@ NOTEBOOK = "tutorial.ipynb"
 G = 9.81  # m/s^2
 T = np.arange(501) * 0.01  # the exercises' record: 0-5 s every 0.01 s
 C_T = 800.0  # N s/m, the tire damping of exercise 1
-CAB = {"m_c": 60.0, "k_c": 30000.0, "c_c": 1500.0}  # exercise 3: the cab and its mount
+# exercise 3: the cab (mass, pitch inertia about its centre of mass) and its two mounts, at
+# a_f ahead of and a_r behind its centre; unequal, so that the road's heave also pitches it
+CAB = {"m_c": 60.0, "J_c": 25.0, "a_f": 0.5, "a_r": 0.8, "k_cf": 30000.0, "c_cf": 1500.0,
+       "k_cr": 20000.0, "c_cr": 1000.0}
 SERIES_RTOL = 1e-4  # of the reference's peak: RK44 at 1 ms is far better, a wrong term far worse
 
 
@@ -39,25 +43,51 @@ def law(k, n, x):
     return k * math.copysign(abs(x) ** n, x)
 
 
-def reference_series(c_t: float = 0.0, cab: dict | None = None) -> np.ndarray:
-    """z_s'' (or, with a cab, the cab's acceleration) on T from a tight DOP853 solve."""
+def reference_series(c_t: float = 0.0) -> np.ndarray:
+    """z_s'' on T from a tight DOP853 solve of the quarter car (tire damping c_t)."""
+    return _reference(c_t=c_t)[:, 0]
+
+
+def cab_reference(cab: dict = CAB) -> tuple[np.ndarray, np.ndarray]:
+    """The cab's heave and pitch accelerations (z_c'', theta_c'') on T from a tight DOP853
+    solve of the quarter car with the cab on its two mounts (exact rigid-body kinematics:
+    a mount point at a_f ahead of the cab's centre rises by a_f sin(theta_c))."""
+    a = _reference(cab=cab)
+    return a[:, 1], a[:, 2]
+
+
+def _reference(c_t: float = 0.0, cab: dict | None = None) -> np.ndarray:
+    """(z_s'', z_c'', theta_c'') on T, shape (n, 3); the cab's columns zero without a cab.
+
+    Written from the free-body diagrams, not from anyone's Exudyn build: each mount's
+    force F = k D + c D' with D the vertical distance of its point on the cab from the
+    sprung mass (tension positive), pulling the cab down and the sprung mass up; its
+    moment about the cab's centre is the lever (+a_f cos(theta_c) ahead, -a_r cos behind)
+    times the force on the cab."""
     from scipy.integrate import solve_ivp
 
-    q = quarter_car()
+    q, c = quarter_car(), cab or {}
     omega = 2 * math.pi * q["v"] / q["lambda"]
 
     def rhs(t, y):
-        z_s, z_u, z_c, v_s, v_u, v_c = y
+        z_s, z_u, z_c, th, v_s, v_u, v_c, w = y
         road, road_t = q["A"] * math.sin(omega * t), q["A"] * omega * math.cos(omega * t)
         F_s = law(q["k_s"], q["s"], z_s - z_u) + law(q["c_s"], q["d"], v_s - v_u)
         F_t = q["k_t"] * (z_u - road) + c_t * (v_u - road_t)
-        F_c = (cab["k_c"] * (z_c - z_s) + cab["c_c"] * (v_c - v_s)) if cab else 0.0
-        a_c = -F_c / cab["m_c"] if cab else 0.0
-        return [v_s, v_u, v_c, (F_c - F_s) / q["m_s"], (F_s - F_t) / q["m_u"], a_c]
+        F_f = F_r = M_c = a_c = 0.0
+        if cab:
+            lever_f, lever_r = c["a_f"] * math.cos(th), -c["a_r"] * math.cos(th)
+            F_f = (c["k_cf"] * (z_c + c["a_f"] * math.sin(th) - z_s)
+                   + c["c_cf"] * (v_c + lever_f * w - v_s))
+            F_r = (c["k_cr"] * (z_c - c["a_r"] * math.sin(th) - z_s)
+                   + c["c_cr"] * (v_c + lever_r * w - v_s))
+            a_c, M_c = -(F_f + F_r) / c["m_c"], -(lever_f * F_f + lever_r * F_r) / c["J_c"]
+        return [v_s, v_u, v_c, w, (F_f + F_r - F_s) / q["m_s"], (F_s - F_t) / q["m_u"], a_c, M_c]
 
-    sol = solve_ivp(rhs, (0.0, T[-1]), [0.0] * 6, method="DOP853", t_eval=T, rtol=1e-11,
+    sol = solve_ivp(rhs, (0.0, T[-1]), [0.0] * 8, method="DOP853", t_eval=T, rtol=1e-11,
                     atol=1e-13)
-    return np.array([rhs(t, y)[5 if cab else 3] for t, y in zip(sol.t, sol.y.T)])
+    rates = [rhs(t, y) for t, y in zip(sol.t, sol.y.T)]
+    return np.array([[r[4], r[6], r[7]] for r in rates])  # z_s'', z_c'', theta_c''
 
 
 def _series_check(name: str, series, reference: np.ndarray, hint: str) -> tuple[bool, str]:
@@ -131,18 +161,33 @@ def check_static_equilibrium(z_s, z_u) -> tuple[bool, str]:
                   f"carries both weights, the suspension the body's ({worst:.0e} off)")
 
 
-def check_cab(cab_series) -> tuple[bool, str]:
-    """Exercise 3: the cab's acceleration (a third mass CAB["m_c"] on a linear mount
-    k_c, c_c on the sprung mass) against the tight reference.
+def check_cab(heave_series, pitch_series) -> tuple[bool, str]:
+    """Exercise 3: the cab's heave and pitch accelerations (a rigid body CAB["m_c"],
+    CAB["J_c"] on a front and a rear linear mount on the sprung mass) against the tight
+    reference `cab_reference`, each to SERIES_RTOL of its peak.
+
+    Parameters
+    ----------
+    heave_series, pitch_series : array
+        z_c'' (m/s^2) and theta_c'' (rad/s^2) on T from the student's Exudyn build.
+
+    Returns
+    -------
+    (bool, str)
 
     Example
     -------
-    >>> check_cab(None)[0]
+    >>> check_cab(None, None)[0]
     False
     """
-    return _series_check("the cab's acceleration", cab_series, reference_series(cab=CAB),
-                         "The mount connects the cab to the sprung mass (not to the "
-                         "ground): its force acts on both, equal and opposite.")
+    heave, pitch = cab_reference()
+    hint = ("Each mount connects a point on the cab (a_f ahead of its centre, a_r behind) "
+            "to the sprung mass (not to the ground), vertically: its force acts on both, "
+            "equal and opposite, and turns the cab about its centre.")
+    results = [_series_check(n, s, r, hint) for n, s, r in
+               (("the cab's heave acceleration", heave_series, heave),
+                ("the cab's pitch acceleration", pitch_series, pitch))]
+    return all(ok for ok, _ in results), "; ".join(text for _, text in results)
 
 
 def check_wheel_hop(predicted_hz) -> tuple[bool, str]:

@@ -25,11 +25,11 @@ TUTORIAL = [  # (minutes, part) of docs/tutorial.ipynb
     (5, "set-up: the lecture's quarter car as a function"),
     (25, "exercise 1: tire damping in the ODE and in the Exudyn build"),
     (20, "exercise 2: gravity with LoadCoordinate, the static equilibrium"),
-    (25, "exercise 3: a cab on a mount, a third mass"),
+    (25, "exercise 3: a cab on two mounts, a second rigid body (heave and pitch)"),
     (10, "exercise 4: predict the wheel hop, compare with compare.modes"),
     (5, "wrap-up: what each check compared with")]
 
-SETUP = 'import math\n\nimport exudyn as exu\nimport numpy as np\nfrom exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D,\n                                  NodePointGround, ObjectConnectorCoordinateSpringDamper,\n                                  ObjectMass1D, SensorNode)\nfrom scipy.integrate import solve_ivp\n\nfrom compare.studies import workshop\n\nq = workshop.quarter_car()  # the lecture\'s quarter car: m_s, m_u, k_s, s, c_s, d, k_t, A, ...\nomega = 2 * math.pi * q["v"] / q["lambda"]\nt = workshop.T  # 0-5 s every 0.01 s: every exercise\'s record\n\n\ndef law(k, n, x):  # k sgn(x) |x|**n\n    return k * math.copysign(abs(x) ** n, x)\n\n\ndef suspension(mbs, t, itemNumber, D, dD, stiffness, damping, offset):\n    return law(q["k_s"], q["s"], D) + law(q["c_s"], q["d"], dD)\n\n\ndef tire(mbs, t, itemNumber, D, dD, stiffness, damping, offset):\n    return q["k_t"] * (D - q["A"] * math.sin(omega * t))\n\n\ndef build(tire_law=tire, initial=(0.0, 0.0)):\n    # The lecture\'s quarter car in Exudyn (part 1.2), not yet assembled: returns the\n    # container, the system, its markers and nodes by name.\n    SC = exu.SystemContainer()\n    mbs = SC.AddSystem()\n    ground = mbs.AddNode(NodePointGround())\n    n_s = mbs.AddNode(Node1D(initialCoordinates=[initial[0]]))\n    n_u = mbs.AddNode(Node1D(initialCoordinates=[initial[1]]))\n    mbs.AddObject(ObjectMass1D(nodeNumber=n_s, mass=q["m_s"]))\n    mbs.AddObject(ObjectMass1D(nodeNumber=n_u, mass=q["m_u"]))\n    m_g, m_s, m_u = (mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n, coordinate=0))\n                     for n in (ground, n_s, n_u))\n    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_u, m_s],\n                                                        springForceUserFunction=suspension))\n    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_g, m_u],\n                                                        springForceUserFunction=tire_law))\n    return SC, mbs, {"ground": m_g, "sprung": m_s, "wheel": m_u}, {"sprung": n_s, "wheel": n_u}\n\n\ndef solve(mbs, node, h=0.001):\n    # Assemble, run RK44 at step h over the record, return the node\'s acceleration on t.\n    sensor = mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True,\n                                      outputVariableType=exu.OutputVariableType.Coordinates_tt))\n    mbs.Assemble()\n    settings = exu.SimulationSettings()\n    settings.timeIntegration.endTime = t[-1]\n    settings.timeIntegration.numberOfSteps = round(t[-1] / h)\n    settings.timeIntegration.verboseMode = 0\n    settings.solution.sensors.writePeriod = 0.01\n    settings.solution.file.write = False\n    exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.RK44)\n    return mbs.GetSensorStoredData(sensor)[:, 1]\n'
+SETUP = 'import math\nimport sys\nfrom pathlib import Path\n\nimport compare\n\n# the quarter car lives in the clone\'s examples/ folder, not in the installed package\nEXAMPLES = Path(compare.__file__).resolve().parent.parent / "examples"\nif str(EXAMPLES) not in sys.path:\n    sys.path.insert(0, str(EXAMPLES))\n\nimport exudyn as exu\nimport numpy as np\nfrom exudyn.itemInterface import (LoadCoordinate, MarkerBodyPosition, MarkerNodeCoordinate,\n                                  Node1D, NodePointGround, NodeRigidBody2D,\n                                  ObjectConnectorCartesianSpringDamper,\n                                  ObjectConnectorCoordinateSpringDamper, ObjectMass1D,\n                                  ObjectRigidBody2D, SensorNode)\nfrom scipy.integrate import solve_ivp\n\nfrom compare.studies import workshop\n\nq = workshop.quarter_car()  # the lecture\'s quarter car: m_s, m_u, k_s, s, c_s, d, k_t, A, ...\nomega = 2 * math.pi * q["v"] / q["lambda"]\nt = workshop.T  # 0-5 s every 0.01 s: every exercise\'s record\n\n\ndef law(k, n, x):  # k sgn(x) |x|**n\n    return k * math.copysign(abs(x) ** n, x)\n\n\ndef suspension(mbs, t, itemNumber, D, dD, stiffness, damping, offset):\n    return law(q["k_s"], q["s"], D) + law(q["c_s"], q["d"], dD)\n\n\ndef tire(mbs, t, itemNumber, D, dD, stiffness, damping, offset):\n    return q["k_t"] * (D - q["A"] * math.sin(omega * t))\n\n\nUP = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # a mass\'s coordinate along y\n\n\ndef build(tire_law=tire, initial=(0.0, 0.0)):\n    # The lecture\'s quarter car in Exudyn (part 1.2), not yet assembled: returns the\n    # container, the system, its markers, nodes and bodies by name. The sprung mass\'s\n    # coordinate points up (global y), so a position marker on it sees z_s as a height.\n    SC = exu.SystemContainer()\n    mbs = SC.AddSystem()\n    ground = mbs.AddNode(NodePointGround())\n    n_s = mbs.AddNode(Node1D(initialCoordinates=[initial[0]]))\n    n_u = mbs.AddNode(Node1D(initialCoordinates=[initial[1]]))\n    sprung = mbs.AddObject(ObjectMass1D(nodeNumber=n_s, mass=q["m_s"], referenceRotation=UP))\n    mbs.AddObject(ObjectMass1D(nodeNumber=n_u, mass=q["m_u"]))\n    m_g, m_s, m_u = (mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n, coordinate=0))\n                     for n in (ground, n_s, n_u))\n    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_u, m_s],\n                                                        springForceUserFunction=suspension))\n    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_g, m_u],\n                                                        springForceUserFunction=tire_law))\n    return (SC, mbs, {"ground": m_g, "sprung": m_s, "wheel": m_u}, {"sprung": n_s, "wheel": n_u},\n            {"sprung": sprung})\n\n\ndef solve(mbs, node, h=0.001):\n    # Assemble, run RK44 at step h over the record, return the node\'s accelerations on t\n    # (one column per coordinate; one coordinate: a 1-D array).\n    sensor = mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True,\n                                      outputVariableType=exu.OutputVariableType.Coordinates_tt))\n    mbs.Assemble()\n    settings = exu.SimulationSettings()\n    settings.timeIntegration.endTime = t[-1]\n    settings.timeIntegration.numberOfSteps = round(t[-1] / h)\n    settings.timeIntegration.verboseMode = 0\n    settings.solution.sensors.writePeriod = 0.01\n    settings.solution.file.write = False\n    exu.SolveDynamic(mbs, settings, solverType=exu.DynamicSolverType.RK44)\n    acceleration = mbs.GetSensorStoredData(sensor)[:, 1:]\n    return acceleration[:, 0] if acceleration.shape[1] == 1 else acceleration\n'
 
 EXERCISES = [
     ("Exercise 1: tire damping, in the ODE and in the Exudyn build", (
@@ -54,7 +54,7 @@ def damped_tire(mbs, time, itemNumber, D, dD, stiffness, damping, offset):
     return q["k_t"] * (D - u) + workshop.C_T * (dD - du)  # SOLUTION: D - u is the deflection
 
 
-SC1, mbs1, markers, nodes = build(damped_tire)
+SC1, mbs1, markers, nodes, bodies = build(damped_tire)
 exudyn_series = solve(mbs1, nodes["sprung"])''',
      '''ode_series = ...     # z_s'' on t from your ODE with the tire damper
 exudyn_series = ...  # z_s'' on t from build(tire_law=your_damped_tire), solve(...)''',
@@ -67,7 +67,7 @@ exudyn_series = ...  # z_s'' on t from build(tire_law=your_damped_tire), solve(.
         "there: `build(initial=(z_s0, z_u0))`). Give the heights `z_s`, `z_u` (m, from the "
         "unloaded position). Before you run it: which spring carries which weight?"),
      '''z_u0 = -(q["m_s"] + q["m_u"]) * workshop.G / q["k_t"]  # a guess: the tire carries both
-SC2, mbs2, markers, nodes = build(initial=(z_u0 - 0.05, z_u0))
+SC2, mbs2, markers, nodes, bodies = build(initial=(z_u0 - 0.05, z_u0))
 for name, mass in (("sprung", q["m_s"]), ("wheel", q["m_u"])):  # SOLUTION
     mbs2.AddLoad(LoadCoordinate(markerNumber=markers[name], load=-mass * workshop.G))
 mbs2.Assemble()
@@ -81,23 +81,31 @@ z_s, z_u = (float(mbs2.GetNodeOutput(nodes[n], exu.OutputVariableType.Coordinate
      '''z_s = ...  # the sprung mass's height at rest under gravity [m]
 z_u = ...  # the wheel's''',
      "ok, text = workshop.check_static_equilibrium(z_s, z_u)"),
-    ("Exercise 3: a cab on a mount", (
-        "Put a cab (`workshop.CAB`: mass `m_c`, a linear mount `k_c`, `c_c`) on the sprung "
-        "mass: one more `Node1D` and `ObjectMass1D`, a marker on its coordinate, and an "
-        "`ObjectConnectorCoordinateSpringDamper` with `stiffness`, `damping` (no user "
-        "function: the mount is linear) between the sprung mass and the cab. Give the cab's "
-        "acceleration on `t` (`solve(mbs, cab_node)`). In the equations: which right-hand "
-        "sides change?"),
-     '''SC3, mbs3, markers, nodes = build()
-n_c = mbs3.AddNode(Node1D())  # SOLUTION
-mbs3.AddObject(ObjectMass1D(nodeNumber=n_c, mass=workshop.CAB["m_c"]))
-m_c = mbs3.AddMarker(MarkerNodeCoordinate(nodeNumber=n_c, coordinate=0))
-mbs3.AddObject(ObjectConnectorCoordinateSpringDamper(
-    markerNumbers=[markers["sprung"], m_c], stiffness=workshop.CAB["k_c"],
-    damping=workshop.CAB["c_c"]))
-cab_series = solve(mbs3, n_c)''',
-     '''cab_series = ...  # the cab's acceleration on t''',
-     "ok, text = workshop.check_cab(cab_series)"),
+    ("Exercise 3: a cab on two mounts, a second rigid body", (
+        "Put a cab on the sprung mass: a rigid body that heaves and pitches "
+        "(`workshop.CAB`: mass `m_c`, pitch inertia `J_c` about its centre of mass), on a "
+        "front mount `a_f` ahead of its centre (`k_cf`, `c_cf`) and a rear mount `a_r` "
+        "behind it (`k_cr`, `c_cr`), both linear and vertical. In Exudyn: a "
+        "`NodeRigidBody2D` (x, y, theta) and an `ObjectRigidBody2D`, a `MarkerBodyPosition` "
+        "at each mount's point on the cab and one on the sprung mass (`bodies[\"sprung\"]`), "
+        "and per mount an `ObjectConnectorCartesianSpringDamper` with `stiffness=[0, k, 0]`, "
+        "`damping=[0, c, 0]` (vertical only). Give the cab's heave and pitch accelerations on "
+        "`t` (`solve(mbs, cab_node)` returns the columns x'', y'', theta''). Before you run "
+        "it: why does a road that only lifts the wheel pitch the cab?"),
+     '''SC3, mbs3, markers, nodes, bodies = build()
+cab = workshop.CAB
+n_c = mbs3.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0]))  # SOLUTION
+cab_body = mbs3.AddObject(ObjectRigidBody2D(nodeNumber=n_c, mass=cab["m_c"], inertia=cab["J_c"]))
+on_sprung = mbs3.AddMarker(MarkerBodyPosition(bodyNumber=bodies["sprung"]))
+for x, k, c in ((cab["a_f"], cab["k_cf"], cab["c_cf"]), (-cab["a_r"], cab["k_cr"], cab["c_cr"])):
+    on_cab = mbs3.AddMarker(MarkerBodyPosition(bodyNumber=cab_body, localPosition=[x, 0.0, 0.0]))
+    mbs3.AddObject(ObjectConnectorCartesianSpringDamper(
+        markerNumbers=[on_sprung, on_cab], stiffness=[0.0, k, 0.0], damping=[0.0, c, 0.0]))
+acceleration = solve(mbs3, n_c)
+heave_series, pitch_series = acceleration[:, 1], acceleration[:, 2]''',
+     '''heave_series = ...  # the cab's heave acceleration y'' on t [m/s^2]
+pitch_series = ...  # its pitch acceleration theta'' on t [rad/s^2]''',
+     "ok, text = workshop.check_cab(heave_series, pitch_series)"),
     ("Exercise 4: predict the wheel hop, then ask the modes", (
         "In the wheel-hop mode the axle bounces and the body hardly moves. Treat the body "
         "as standing still: the front axle `m_f` sits between the tire `k_ft` and the "
