@@ -235,6 +235,31 @@ def test_check_cells_hint_first_and_answer_once_right(nb, capsys):
         assert "if right:" in after.source and "to_pandas()" in after.source
 
 
+def test_constrained_pair_part_quotes_its_committed_measurements(nb):
+    """Part 7 (the pendulum on a cart): what it measures live agrees with what it reads
+    from examples/pendulum_cart/measured.json (truth: that file, which
+    `python -m pendulum_cart.measure` writes); the ladder on the pair passes every rung and
+    has an order rung for each model; the DAE has 6 coordinates and 4 joint equations."""
+    measured = json.loads((ROOT / "examples/pendulum_cart/measured.json").read_text())
+    text = stream_text(nb.cells)
+    assert "Exudyn: 6 coordinates" in text and "4 joint equations" in text
+    drift = measured["drift"]
+    for name, key in (("ODE, minimal coordinates", "ode_rk45"),
+                      ("Exudyn, redundant coordinates", "mbs_index2")):
+        assert f"{name}: largest |E / E(0) - 1| = {drift[key]['energy']:.2e}" in text
+    orders = measured["orders"]["mbs_index2"]["observed"]
+    assert f"mbs_index2 measured now: { {k: round(v, 3) for k, v in orders.items()} }" in text
+    assert measured["runaway"]["mbs_index3_rho1"]["at_20s"] in text
+    (cell,) = [c for c in code_cells(nb) if c.source.startswith("pc_ladder = compare.ladder(")]
+    table = next(o for o in cell.outputs if o.output_type == "execute_result")
+    # the first block of the printed frame: index, model, rung, passed, measured
+    block = table["data"]["text/plain"].split("\n\n")[0]
+    rows = [line.split() for line in block.splitlines()[1:]]
+    assert len(rows) >= 5 and all(row[3] == "True" for row in rows), rows
+    assert sorted(row[1] for row in rows if row[2] == "order") == [
+        "pendulum_cart.mbs:model", "pendulum_cart.ode:model"]
+
+
 def test_the_prose_types_no_result(nb):
     """The comparison's prose names no figure: the cell above it prints them."""
     (quoted,) = tagged(nb, "quoted")

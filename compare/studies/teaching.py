@@ -333,9 +333,9 @@ def _teach() -> list[str]:
         "step) as a page, generated with this one.",
         "- [tutorial.ipynb](tutorial.ipynb): a separate 90-minute tutorial in which "
         "students build in Exudyn (tire damping in the ODE and the MBS, gravity with "
-        "`LoadCoordinate` and the static equilibrium, a cab on a mount, the wheel hop "
-        "predicted and compared with `compare.modes`), each build checked against a "
-        "reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
+        "`LoadCoordinate` and the static equilibrium, a cab on two mounts as a second "
+        "rigid body, the wheel hop predicted and compared with `compare.modes`), each "
+        "build checked against a reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
         "both sessions. Free-body sketches: `teaching/free-body-quarter-car.png`, "
         "`teaching/free-body-truck.png` (also in [model.md](model.md)).",
         f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
