@@ -335,9 +335,10 @@ def _teach() -> list[str]:
         "students build in Exudyn (tire damping in the ODE and the MBS, gravity with "
         "`LoadCoordinate` and the static equilibrium, a cab on two mounts as a second "
         "rigid body, the wheel hop predicted and compared with `compare.modes`), each "
-        "build checked against a reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
-        "both sessions. Free-body sketches: `teaching/free-body-quarter-car.png`, "
-        "`teaching/free-body-truck.png` (also in [model.md](model.md)).",
+        "build checked against a reference it does not share code with; "
+        "[teaching-plan.md](teaching-plan.md) times both sessions. Free-body sketches: "
+        "`teaching/free-body-quarter-car.png`, `teaching/free-body-truck.png` (also in "
+        "[model.md](model.md)).",
         f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
         "notebook with each solution replaced by the cell a student fills in.",
         "- `python -m compare explore [--port N]`: a local page with a slider for every "
