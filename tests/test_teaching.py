@@ -225,6 +225,39 @@ def test_cab_check(reference):
     assert not workshop.check_cab(np.zeros(5), ...)[0]
 
 
+def _cab_build(r, rear_x_sign=-1.0, to_ground=False):
+    """The tutorial's cab solution rebuilt here with one planted error (a student's): the
+    rear mount's point on the wrong side of the cab's centre, or the mounts on the ground."""
+    SC, mbs, markers, nodes, bodies = r["build"]()
+    cab = workshop.CAB
+    n_c = mbs.AddNode(r["NodeRigidBody2D"](referenceCoordinates=[0.0, 0.0, 0.0]))
+    body = mbs.AddObject(r["ObjectRigidBody2D"](nodeNumber=n_c, mass=cab["m_c"],
+                                                inertia=cab["J_c"]))
+    below_body = mbs.AddObject(r["ObjectGround"]()) if to_ground else bodies["sprung"]
+    below = mbs.AddMarker(r["MarkerBodyPosition"](bodyNumber=below_body))
+    for x, k, c in ((cab["a_f"], cab["k_cf"], cab["c_cf"]),
+                    (rear_x_sign * cab["a_r"], cab["k_cr"], cab["c_cr"])):
+        on_cab = mbs.AddMarker(r["MarkerBodyPosition"](bodyNumber=body,
+                                                       localPosition=[x, 0.0, 0.0]))
+        mbs.AddObject(r["ObjectConnectorCartesianSpringDamper"](
+            markerNumbers=[below, on_cab], stiffness=[0.0, k, 0.0], damping=[0.0, c, 0.0]))
+    acceleration = r["solve"](mbs, n_c)
+    return acceleration[:, 1], acceleration[:, 2]
+
+
+def test_cab_check_on_exudyn_builds(reference):
+    """Truth: `workshop.cab_reference` (the free-body ODE). The tutorial's build rebuilt
+    here passes; the same build with the rear mount ahead of the centre (pitch wrong, heave
+    nearly right) or with the mounts on the ground fails."""
+    from exudyn.itemInterface import ObjectGround
+
+    r = {**reference, "ObjectGround": ObjectGround}
+    assert workshop.check_cab(*_cab_build(r))[0]
+    ok, text = workshop.check_cab(*_cab_build(r, rear_x_sign=+1.0))
+    assert not ok and "pitch acceleration differs" in text
+    assert not workshop.check_cab(*_cab_build(r, to_ground=True))[0]
+
+
 def test_wheel_hop_check(reference):
     assert workshop.check_wheel_hop(reference["predicted_hz"])[0]
     truck = reference["truck"]
