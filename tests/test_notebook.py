@@ -23,14 +23,16 @@ DOCS = ROOT / "docs"
 NOTEBOOK = DOCS / "teaching.ipynb"
 # What a reader of the notebook may import: the project's public API, Exudyn (part 1
 # builds multibody models with it), the quarter car's package, the usual stack, and the
-# project's figure rules (compare.reports.figures: one place for colours, styles, dpi).
+# project's figure rules (compare.reports.figures: one place for colours, styles, dpi), and
+# part 7's constrained worked pair (examples/pendulum_cart, put on sys.path by the set-up cell).
 ALLOWED_MODULES = {"compare", "firetruck_core", "numpy", "matplotlib.pyplot", "pandas", "math",
-                   "json", "time", "pathlib", "exudyn", "exudyn.itemInterface",
+                   "json", "sys", "time", "pathlib", "exudyn", "exudyn.itemInterface",
                    "scipy.integrate", "quarter_car", "quarter_car.system",
-                   "compare.reports.figures"}
+                   "compare.reports.figures", "pendulum_cart", "pendulum_cart.system",
+                   "pendulum_cart.measure"}
 PUBLIC = {"compare": set(compare.__all__) | {"api", "__file__"}, "api": set(compare.api.__all__),
           "firetruck_core": set(firetruck_core.__all__)}
-EXERCISES = 4
+EXERCISES = 5
 # The reproduction's figures the notebook used to type in by hand (stale since).
 STALE = ("0.267", "0.272", "0.143")
 
@@ -94,7 +96,7 @@ def test_a_lecture_goals_parts_exercises_summary(nb):
     text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
     assert "**Goals.**" in text and "**Plan** (minutes)" in text
     parts = [h for h in headings if re.match(r"## \d\. ", h)]
-    assert [h.split()[1] for h in parts] == [f"{k}." for k in range(1, 8)], parts
+    assert [h.split()[1] for h in parts] == [f"{k}." for k in range(1, 9)], parts
     assert "## Summary" in headings
     assert sum(h.startswith("### Exercise ") for h in headings) == EXERCISES
     # the plan's minutes add up to the 90-minute session
@@ -231,6 +233,31 @@ def test_check_cells_hint_first_and_answer_once_right(nb, capsys):
     for k in (0, 1):
         after = nb.cells[nb.cells.index(tagged(nb, teaching_notebook.SOLUTION_TAG)[k]) + 1]
         assert "if right:" in after.source and "to_pandas()" in after.source
+
+
+def test_constrained_pair_part_quotes_its_committed_measurements(nb):
+    """Part 7 (the pendulum on a cart): what it measures live agrees with what it reads
+    from examples/pendulum_cart/measured.json (truth: that file, which
+    `python -m pendulum_cart.measure` writes); the ladder on the pair passes every rung and
+    has an order rung for each model; the DAE has 6 coordinates and 4 joint equations."""
+    measured = json.loads((ROOT / "examples/pendulum_cart/measured.json").read_text())
+    text = stream_text(nb.cells)
+    assert "Exudyn: 6 coordinates" in text and "4 joint equations" in text
+    drift = measured["drift"]
+    for name, key in (("ODE, minimal coordinates", "ode_rk45"),
+                      ("Exudyn, redundant coordinates", "mbs_index2")):
+        assert f"{name}: largest |E / E(0) - 1| = {drift[key]['energy']:.2e}" in text
+    orders = measured["orders"]["mbs_index2"]["observed"]
+    assert f"mbs_index2 measured now: { {k: round(v, 3) for k, v in orders.items()} }" in text
+    assert measured["runaway"]["mbs_index3_rho1"]["at_20s"] in text
+    (cell,) = [c for c in code_cells(nb) if c.source.startswith("pc_ladder = compare.ladder(")]
+    table = next(o for o in cell.outputs if o.output_type == "execute_result")
+    # the first block of the printed frame: index, model, rung, passed, measured
+    block = table["data"]["text/plain"].split("\n\n")[0]
+    rows = [line.split() for line in block.splitlines()[1:]]
+    assert len(rows) >= 5 and all(row[3] == "True" for row in rows), rows
+    assert sorted(row[1] for row in rows if row[2] == "order") == [
+        "pendulum_cart.mbs:model", "pendulum_cart.ode:model"]
 
 
 def test_the_prose_types_no_result(nb):

@@ -317,24 +317,28 @@ def _choice(m: dict) -> list[str]:
 def _teach() -> list[str]:
     """Where the lecture material is."""
     return [
-        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, seven parts, exercises with "
+        f"- [{NOTEBOOK}]({NOTEBOOK}): a 90-minute lecture (goals, eight parts, exercises with "
         "check cells, a summary) that builds the quarter car and then the truck in Exudyn "
         "item by item beside their equations, runs both against the analytic model, shows "
         "every state, the deflections, forces and energy flow (`Response.deflections`, "
         "`forces`, `accelerations`, `energy`), the modes drawn on the truck and the response "
         "over road frequency (with the modes' equivalent-linear damping, and why the "
-        "study's speed curve peaks elsewhere), and quotes the costs of section 4 from "
+        "study's speed curve peaks elsewhere), builds a constrained pair (the pendulum on a "
+        "cart of `examples/pendulum_cart`: minimal coordinates against redundant ones, an "
+        "ODE against a DAE, with its energy, joint drift, orders, frequencies and ladder), "
+        "and quotes the costs of section 4 from "
         f"`{FIGURES}/{MEASUREMENTS}` (written with this page). It runs in CI "
         "(`tests/test_notebook.py`).",
         f"- [{STEP_PAGE}]({STEP_PAGE}): the notebook's part 1 (the multibody model step by "
         "step) as a page, generated with this one.",
         "- [tutorial.ipynb](tutorial.ipynb): a separate 90-minute tutorial in which "
         "students build in Exudyn (tire damping in the ODE and the MBS, gravity with "
-        "`LoadCoordinate` and the static equilibrium, a cab on a mount, the wheel hop "
-        "predicted and compared with `compare.modes`), each build checked against a "
-        "reference it does not share code with; [teaching-plan.md](teaching-plan.md) times "
-        "both sessions. Free-body sketches: `teaching/free-body-quarter-car.png`, "
-        "`teaching/free-body-truck.png` (also in [model.md](model.md)).",
+        "`LoadCoordinate` and the static equilibrium, a cab on two mounts as a second "
+        "rigid body, the wheel hop predicted and compared with `compare.modes`), each "
+        "build checked against a reference it does not share code with; "
+        "[teaching-plan.md](teaching-plan.md) times both sessions. Free-body sketches: "
+        "`teaching/free-body-quarter-car.png`, `teaching/free-body-truck.png` (also in "
+        "[model.md](model.md)).",
         f"- The hand-out: `{STUDENT_COMMAND} [--notebook tutorial.ipynb]` writes the "
         "notebook with each solution replaced by the cell a student fills in.",
         "- `python -m compare explore [--port N]`: a local page with a slider for every "
