@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.integrate import DOP853, LSODA, RK23, RK45, BDF, Radau
 
-from firetruck_core import Drive, ParameterSet, Response, Scenario, SolverStats, failed
+from firetruck_core import (AccuracyCheck, Drive, ParameterSet, Response, Scenario, SolverStats,
+                            failed)
 from firetruck_core.constants import MAX_STEPS_LIMIT
 from firetruck_core.metrics import response_metrics, rms_of
 from firetruck_core.parameters import EXPONENT_NAMES
@@ -262,7 +263,8 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     try:
         Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
     except ValueError as exc:
-        return failed("analytic", settings.kinematics, params, settings.solver_record(), str(exc))
+        return failed("analytic", settings.kinematics, params, settings.solver_record(), str(exc),
+                      accuracy=AccuracyCheck(asked=settings.accuracy))
     response = _solve(params, settings, road)
     if response.ok:  # from the run's final record (the stiff path's: its last DELTA)
         response.metrics = response_metrics(response, settings.rms_t_start)
@@ -302,21 +304,25 @@ def _explicit(params: ParameterSet, settings: Settings, road: SineRoad | Profile
               "error_estimate_basis": "the worst measured against DOP853 at rtol 1e-12 on study "
                                       f"points at this rtol, exponents "
                                       f"{'below 1' if below_1 else '>= 1'} (EXPLICIT_ERRORS)"}
+    # No check on this path: its estimate is the worst error measured at its tolerance,
+    # not a comparison with the accuracy, so it is not judged (reached None).
+    unchecked = AccuracyCheck(asked=settings.accuracy)
     if reason:
-        return failed("analytic", settings.kinematics, params, solver, reason, stats)
-    return _response(params, settings, q, t_grid, Y, stats, solver, estimate)
+        return failed("analytic", settings.kinematics, params, solver, reason, stats, unchecked)
+    return _response(params, settings, q, t_grid, Y, stats, solver, estimate, unchecked)
 
 
-def _response(params, settings, q, t_grid, Y, stats, solver, estimate) -> Response:
+def _response(params, settings, q, t_grid, Y, stats, solver, estimate,
+              accuracy: AccuracyCheck) -> Response:
     acc = equations.body_acceleration_series(t_grid, Y, q)
     if not np.all(np.isfinite(acc)):
         return failed("analytic", settings.kinematics, params, solver,
-                      "non-finite body acceleration", stats)
+                      "non-finite body acceleration", stats, accuracy)
     # the metrics follow in `simulate`, once the run's record is final
     return Response(model="analytic", kinematics=settings.kinematics, params=params,
                     solver=solver, status="ok", time=t_grid, body_acceleration=acc, states=Y,
                     rms=rms_of(t_grid, acc, settings.rms_t_start), stats=stats,
-                    error_estimate=estimate)
+                    error_estimate=estimate, accuracy=accuracy)
 
 
 def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoad, why: str,
@@ -350,7 +356,9 @@ def _stiff(params: ParameterSet, settings: Settings, road: SineRoad | ProfileRoa
         total.steps += stats.steps
         total.function_evaluations += stats.function_evaluations
         if not reason:
-            response = _response(params, settings, q, t_grid, Y, stats, {}, None)
+            # one rung's run; its check is the continuation's, `_stiff_result`
+            response = _response(params, settings, q, t_grid, Y, stats, {}, None,
+                                 AccuracyCheck(asked=settings.accuracy))
             reason = response.reason
         if reason:
             stop = f"{reason} (at DELTA {delta:g} m, rtol {level_rtol:g})"
@@ -415,11 +423,12 @@ def _stiff_result(params, settings, why, levels, stop, last, total) -> Response:
               "error_estimate": estimate}
     if estimate is None:
         return failed("analytic", settings.kinematics, params, solver,
-                      f"{stop}; {verdict}" if stop else verdict, total)
-    last.solver = solver
-    last.stats = total
-    last.error_estimate = estimate
-    return last
+                      f"{stop}; {verdict}" if stop else verdict, total,
+                      AccuracyCheck(asked=settings.accuracy))
+    # the check: the continuation's (or the tolerance check's) estimate against the accuracy
+    check = AccuracyCheck(asked=settings.accuracy, reached=bool(estimate <= settings.accuracy),
+                          estimate=estimate)
+    return replace(last, solver=solver, stats=total, error_estimate=estimate, accuracy=check)
 
 
 def _differences(levels) -> list[float]:

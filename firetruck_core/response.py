@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -51,20 +50,49 @@ class SolverStats:
     wall_s: float = 0.0
 
 
+@dataclass(frozen=True)
+class AccuracyCheck:
+    """A run's accuracy check, as the model that ran it records it.
+
+    Parameters
+    ----------
+    asked : float or None
+        The relative accuracy the run was asked for (None: none asked).
+    reached : bool or None
+        Whether the check reached it; None where the run made no check (the analytic
+        model's explicit path, whose error estimate is a worst case measured at its
+        tolerance, not a comparison; an MBS run with ``accuracy_check=False``) or the
+        check gave no verdict (a run that failed before it).
+    estimate : float or None
+        The check's estimate of the relative error it compared with `asked` (None: none).
+
+    Example
+    -------
+    >>> AccuracyCheck(asked=1e-5, reached=False, estimate=8.7e-5).reached
+    False
+    """
+
+    asked: float | None = None
+    reached: bool | None = None
+    estimate: float | None = None
+
+
 @dataclass
 class Response:
     """The result of one simulation: what the engine, the report and a notebook read.
 
     `status` is "ok", "uncertain" or "failed". When failed, `reason` says why and `rms`
     is None (never a number that could be mistaken for a result). "uncertain": the run
-    has its result, but its accuracy check did not reach the accuracy asked for
-    (`accuracy_reached`); its `error_estimate` says by how much. `error_estimate` is the
-    run's estimated relative error of `rms` (None where the model gives none). `ok` is
-    True for a run that has a result (ok or uncertain).
+    has its result, but its accuracy check did not reach the accuracy asked for; its
+    `error_estimate` says by how much. `error_estimate` is the run's estimated relative
+    error of `rms` (None where the model gives none). `ok` is True for a run that has a
+    result (ok or uncertain).
 
-    A model sets "ok" or "failed"; "uncertain" follows from what it records of its
-    accuracy check (`solver`, `error_estimate`), whenever it is read: a model may fill
-    in its solver record after making the response.
+    A model says "ok" or "failed" and fills in `accuracy`, its record of the accuracy
+    check (`AccuracyCheck`); an "ok" whose check did not reach the accuracy asked for
+    (``accuracy.reached is False``) is "uncertain", decided here when the response is
+    made (a model that completes its record later makes a new response with
+    ``dataclasses.replace``, which decides again).
     """
 
     model: str
@@ -80,6 +108,19 @@ class Response:
     error_estimate: float | None = None  # estimated relative error of rms (None: unknown)
     metrics: dict = field(default_factory=dict)  # firetruck_core.metrics.METRICS, when ok
     stats: SolverStats = field(default_factory=SolverStats)
+    accuracy: AccuracyCheck = field(default_factory=AccuracyCheck)  # the model's own record
+
+    def __post_init__(self):
+        if not isinstance(self.accuracy, AccuracyCheck):
+            raise TypeError(f"accuracy must be an AccuracyCheck, not "
+                            f"{type(self.accuracy).__name__}")
+        if self.status not in STATUSES:
+            raise ValueError(f"status {self.status!r} is not one of {', '.join(STATUSES)}")
+        if self.status == "uncertain" and self.accuracy.reached is not False:
+            raise ValueError("status 'uncertain' needs an accuracy check that did not reach "
+                             "the accuracy asked for (accuracy.reached False)")
+        if self.status == "ok" and self.accuracy.reached is False:
+            self.status = "uncertain"
 
     @property
     def ok(self) -> bool:
@@ -95,8 +136,8 @@ class Response:
     @property
     def accuracy_reached(self) -> bool | None:
         """Whether the run's accuracy check reached the accuracy asked for (None where the
-        run records no check): see `accuracy_reached`."""
-        return accuracy_reached(self.solver, self.error_estimate)
+        run made no check): `accuracy.reached`."""
+        return self.accuracy.reached
 
     @property
     def wall_s(self) -> float:
@@ -383,6 +424,7 @@ class Response:
             "rms": self.rms,
             "error_estimate": self.error_estimate,
             "accuracy_reached": self.accuracy_reached,
+            "accuracy": asdict(self.accuracy),
             "metrics": self.metrics,
             "params": self.params.to_dict(),
             "param_set": self.params.name,
@@ -392,55 +434,11 @@ class Response:
         }
 
 
-def _status(self) -> str:
-    said = self.__dict__["_status"]
-    if said == "ok" and accuracy_reached(self.solver, self.error_estimate) is False:
-        return "uncertain"
-    return said
-
-
-def _set_status(self, value: str) -> None:
-    self.__dict__["_status"] = value
-
-
-# The dataclass's `status` field read through the accuracy check: the model's own "ok"
-# becomes "uncertain" when its record says the check did not reach the accuracy asked for.
-Response.status = property(_status, _set_status, doc="ok, uncertain or failed (see Response)")
-
-
-def accuracy_reached(solver, error_estimate) -> bool | None:
-    """Whether a run's accuracy check reached the accuracy asked for, from the run's solver
-    record; None where it records no check.
-
-    How the models record it:
-
-    - the MBS (both paths): ``solver["accuracy"]`` is the check's record with ``passed``
-      (True or False); the stiff path returns its result also when the error it can bound
-      exceeds the accuracy, with ``passed`` False;
-    - the analytic model's stiff path (``solver["path"] == "stiff"``): ``solver["accuracy"]``
-      is the accuracy asked for, and the run's ``error_estimate`` the continuation's bound
-      (or the tolerance check's), which is above it when the continuation stopped before
-      converging.
-
-    The analytic model's explicit path has no check: its estimate is the worst error
-    measured at its tolerance, not a comparison with the accuracy, so it is not judged.
-    """
-    if not isinstance(solver, Mapping):
-        return None
-    check = solver.get("accuracy")
-    if isinstance(check, Mapping):
-        passed = check.get("passed")
-        return passed if isinstance(passed, bool) else None
-    if solver.get("path") == "stiff" and _number(check) and _number(error_estimate):
-        return error_estimate <= check
-    return None
-
-
-def _number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def failed(model: str, kinematics: str, params: ParameterSet, solver: dict, reason: str,
-           stats: SolverStats | None = None) -> Response:
+           stats: SolverStats | None = None,
+           accuracy: AccuracyCheck | None = None) -> Response:
+    """A failed run's Response: its `reason`, no result (`accuracy`: what its check recorded
+    before it failed, if anything)."""
     return Response(model=model, kinematics=kinematics, params=params, solver=solver,
-                    status="failed", reason=reason, stats=stats or SolverStats())
+                    status="failed", reason=reason, stats=stats or SolverStats(),
+                    accuracy=accuracy or AccuracyCheck())

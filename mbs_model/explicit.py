@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from firetruck_core import ParameterSet, rms_of
+from firetruck_core import AccuracyCheck, ParameterSet, rms_of
 from firetruck_core.metrics import T_START_SLACK
 
 from .runs import Budget, Diverged, SolveFailed, accepted, refused
@@ -96,7 +96,7 @@ def explicit_path(params: ParameterSet, settings: Settings, system: Truck, budge
 
     def fail(reason: str, refusal: bool = False):
         finest = (h, fine, estimates) if refusal and fine is not None else None
-        return refused(params, solver, reason, budget), refusal, finest
+        return refused(params, solver, reason, budget, _check(settings, solver)), refusal, finest
 
     h, fine = settings.step_size, None
     try:
@@ -116,8 +116,19 @@ def explicit_path(params: ParameterSet, settings: Settings, system: Truck, budge
         solver["steps_tried"] = tried
         return fail(str(exc))
 
-    estimate = solver["accuracy"]["rms_estimate_rel"] if settings.accuracy_check else None
-    return accepted(params, settings, solver, fine, budget, estimate), False, None
+    check = _check(settings, solver)
+    return accepted(params, settings, solver, fine, budget, check.estimate, check), False, None
+
+
+def _check(settings: Settings, solver: dict) -> AccuracyCheck:
+    """The step-halving check as the run's record: its last comparison (written by
+    `_halving_check` to solver["accuracy"]) passed or not, with its relative RMS estimate;
+    no verdict without the check, or before its first comparison."""
+    last = solver.get("accuracy")
+    if not (settings.accuracy_check and isinstance(last, dict)):
+        return AccuracyCheck(asked=settings.accuracy)
+    return AccuracyCheck(asked=settings.accuracy, reached=last["passed"],
+                         estimate=last.get("rms_estimate_rel"))
 
 
 def _attempts(settings: Settings, system: Truck, budget: Budget, tried: list, diverged: dict):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 
-from firetruck_core import ParameterSet, Response, SolverStats, failed
+from firetruck_core import AccuracyCheck, ParameterSet, Response, SolverStats, failed
 from firetruck_core.metrics import response_metrics
 
 MODEL = "mbs"
@@ -72,7 +72,7 @@ class Budget:
 
 
 def accepted(params: ParameterSet, settings, solver: dict, run, budget: Budget,
-             estimate: float | None) -> Response:
+             estimate: float | None, check: AccuracyCheck) -> Response:
     """The ok Response of the run (time, states, x_m'', RMS) a path accepted, with its
     metrics (`firetruck_core.metrics.response_metrics`).
 
@@ -90,22 +90,26 @@ def accepted(params: ParameterSet, settings, solver: dict, run, budget: Budget,
         Its counts, with the call's wall time, are the Response's stats.
     estimate : float or None
         The run's error estimate (None: unchecked).
+    check : AccuracyCheck
+        The path's accuracy check (`Response.accuracy`).
 
     Returns
     -------
     Response
-        status "ok".
+        status "ok", "uncertain" where the check did not reach the accuracy asked for.
     """
     t, Y, acc, value = run
     response = Response(model=MODEL, kinematics=KINEMATICS, params=params, solver=solver,
                         status="ok", time=t, body_acceleration=acc, states=Y, rms=value,
-                        stats=budget.stats, error_estimate=estimate)
+                        stats=budget.stats, error_estimate=estimate, accuracy=check)
     response.metrics = response_metrics(response, settings.rms_t_start)
     budget.stats.wall_s = budget.elapsed()
     return response
 
 
-def refused(params: ParameterSet, solver: dict, reason: str, budget: Budget) -> Response:
-    """The failed Response of a call, with its `reason` and the counts of `budget`."""
+def refused(params: ParameterSet, solver: dict, reason: str, budget: Budget,
+            check: AccuracyCheck) -> Response:
+    """The failed Response of a call, with its `reason`, the counts of `budget` and what
+    its accuracy `check` recorded before it failed."""
     budget.stats.wall_s = budget.elapsed()
-    return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats)
+    return failed(MODEL, KINEMATICS, params, solver, reason, budget.stats, check)

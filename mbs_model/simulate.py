@@ -48,7 +48,7 @@ every point of the study passes (at 2.5 ms against 5 ms hardly any does); 5 ms a
 
 from __future__ import annotations
 
-from firetruck_core import Drive, ParameterSet, Response, SolverStats, failed
+from firetruck_core import AccuracyCheck, Drive, ParameterSet, Response, SolverStats, failed
 
 from . import error_bars
 from .explicit import explicit_path
@@ -172,7 +172,8 @@ def simulate(params: ParameterSet, settings: Settings | None = None) -> Response
     try:
         Drive.of(params, settings.rear_road, road).check_covers(settings.grid.t_end)
     except ValueError as exc:
-        return failed(MODEL, KINEMATICS, params, settings.solver_record(), str(exc), stats)
+        return failed(MODEL, KINEMATICS, params, settings.solver_record(), str(exc), stats,
+                      AccuracyCheck(asked=settings.accuracy))
     # the largest step any path takes: the explicit check's 2h, the stiff path's first step
     window = window_size(road, params.v_ms, max(2.0 * settings.step_size, settings.stiff_step))
 

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from firetruck_core import ParameterSet, Response, rms_of
+from firetruck_core import AccuracyCheck, ParameterSet, Response, rms_of
 from firetruck_core.metrics import T_START_SLACK
 
 from . import error_bars as bars
@@ -113,15 +113,16 @@ def stiff_path(params: ParameterSet, settings: Settings, system: Truck, budget: 
     stop = path.continuation(deltas, continuation == "DELTA -> 0")
     solver["levels"] = path.levels
     solver["stopped_by"] = stop
+    unchecked = AccuracyCheck(asked=settings.accuracy)  # no verdict: no error bounded
     if not path.levels:
-        return refused(params, solver, f"stiff path: no level solved; {stop}", budget)
+        return refused(params, solver, f"stiff path: no level solved; {stop}", budget, unchecked)
     delta_error, verdict = bars.delta_error([level["rms"] for level in path.levels],
                                             settings.accuracy, continuation == "DELTA -> 0",
                                             path.spring_cores)
     solver["delta_verdict"] = verdict
     if delta_error is None:
         return refused(params, solver, f"stiff path: {verdict}"
-                       + (f"; stopped by {stop}" if stop else ""), budget)
+                       + (f"; stopped by {stop}" if stop else ""), budget, unchecked)
     return path.checked(delta_error)
 
 
@@ -246,12 +247,16 @@ class _StiffPath:
                            f"stiff path: accuracy check failed at DELTA {delta:g}: the step "
                            f"error is not bounded ({step_verdict}; stiff_refinements = "
                            f"{settings.stiff_refinements})"
-                           + (f"; stopped by {step_stop}" if step_stop else ""), self.budget)
+                           + (f"; stopped by {step_stop}" if step_stop else ""), self.budget,
+                           AccuracyCheck(asked=settings.accuracy, reached=False))
         error = delta_error + step_error
+        # a result also when the bounded error exceeds the accuracy: then uncertain
+        check = AccuracyCheck(asked=settings.accuracy, reached=bool(error <= settings.accuracy),
+                              estimate=error)
         solver.update(step_size=h, linear_core=delta, error_estimate=error,
                       error_parts={"delta": delta_error, "step": step_error},
-                      accuracy={"passed": error <= settings.accuracy, "error_estimate": error})
-        return accepted(self.params, settings, solver, final, self.budget, error)
+                      accuracy={"passed": check.reached, "error_estimate": error})
+        return accepted(self.params, settings, solver, final, self.budget, error, check)
 
 
 def _continuation(deltas, first_step, solve, n_steps, budget, accuracy, levels, runs,

@@ -2,12 +2,14 @@
 "ok": in the Response, in the sweep's rows, in the store's row rules and in the reports;
 the SI and the agreement still use its value, with its error estimate as the error bar.
 
-Truth: the models' own records of their checks (`solver["accuracy"]["passed"]` of the MBS,
-the analytic stiff path's estimate against the accuracy asked for), and stores written
-before the status existed, which must read as they did (their checks unchanged).
+Truth: the models' own records of their checks (`Response.accuracy`, an `AccuracyCheck`
+each model fills in: the MBS's `solver["accuracy"]["passed"]`, the analytic stiff path's
+estimate against the accuracy asked for), and stores written before the status existed,
+which must read as they did (their checks unchanged).
 """
 
 import csv
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -21,7 +23,7 @@ from compare.engine.plan import Plan
 from compare.engine.sweep import run_sweep
 from compare.reports import oat as report
 from firetruck_core import OutputGrid, nominal
-from firetruck_core.response import Response
+from firetruck_core.response import AccuracyCheck, Response
 
 from firetruck_core.metrics import METRICS
 
@@ -31,33 +33,35 @@ TRUCK_METRICS = tuple(m for m in METRICS if m != "rms")
 DOCS_STUDY = Path(__file__).resolve().parent.parent / "docs" / "reproduction" / "study"
 
 
-def response(solver, error_estimate=None, status="ok"):
-    return Response("mbs", "exact", nominal(), solver, status, rms=1.0,
-                    error_estimate=error_estimate)
+def response(check, error_estimate=None, status="ok"):
+    return Response("mbs", "exact", nominal(), {}, status, rms=1.0,
+                    error_estimate=error_estimate, accuracy=check)
 
 
 def test_a_failed_accuracy_check_makes_the_response_uncertain():
-    # the MBS records its check; its stiff path returns the result when the check fails
-    r = response({"accuracy": {"passed": False, "error_estimate": 0.18}}, 0.18)
+    """(issue 29: the status follows from the model's own record, `AccuracyCheck`, not from
+    its solver dictionary)"""
+    r = response(AccuracyCheck(1e-6, False, 0.18), 0.18)
     assert r.status == "uncertain" and r.ok and r.uncertain and r.accuracy_reached is False
     assert r.summary()["status"] == "uncertain" and r.summary()["error_estimate"] == 0.18
-    assert response({"accuracy": {"passed": True}}, 1e-6).status == "ok"
-    # the analytic stiff path: the accuracy asked for, and the continuation's estimate
-    assert response({"path": "stiff", "accuracy": 1e-5}, 8.7e-5).status == "uncertain"
-    assert response({"path": "stiff", "accuracy": 1e-5}, 3e-6).status == "ok"
-    # the analytic explicit path has no check (its estimate is a measured worst case)
-    assert response({"path": "explicit", "accuracy": 1e-5}, 1.2e-5).status == "ok"
-    assert response({}, None).status == "ok"
-    assert response({"accuracy": {"passed": False}}, 0.2, status="failed").status == "failed"
+    assert r.summary()["accuracy"] == {"asked": 1e-6, "reached": False, "estimate": 0.18}
+    assert response(AccuracyCheck(1e-6, True, 1e-7), 1e-7).status == "ok"
+    # no check (the analytic explicit path: its estimate is a measured worst case)
+    assert response(AccuracyCheck(1e-5), 1.2e-5).status == "ok"
+    assert response(AccuracyCheck(), None).status == "ok"
+    assert response(AccuracyCheck(1e-6, False), 0.2, status="failed").status == "failed"
+    with pytest.raises(ValueError, match="status 'uncertain' needs an accuracy check"):
+        response(AccuracyCheck(1e-6, True, 1e-7), 1e-7, status="uncertain")
 
 
-def test_a_model_that_fills_in_its_solver_record_later_is_judged_then():
-    """The analytic stiff path makes its response first and sets solver and estimate after."""
-    r = response({}, None)
+def test_a_model_that_completes_its_record_later_is_judged_then():
+    """The analytic stiff path makes each rung's response first and its check after: a new
+    response with the record (`dataclasses.replace`) is judged again."""
+    r = response(AccuracyCheck(1e-5), None)
     assert r.status == "ok"
-    r.solver = {"path": "stiff", "accuracy": 1e-5}
-    r.error_estimate = 1e-3
-    assert r.status == "uncertain"
+    judged = dataclasses.replace(r, error_estimate=1e-3,
+                                 accuracy=AccuracyCheck(1e-5, False, 1e-3))
+    assert judged.status == "uncertain" and r.status == "ok"
 
 
 def test_the_analytic_stiff_path_short_of_its_accuracy_is_uncertain():
@@ -190,8 +194,7 @@ def test_an_uncertain_truck_run_is_still_a_number_to_call(monkeypatch):
 
     def short(model, params, settings):
         r = real(model, params, settings)
-        r.solver = {**r.solver, "accuracy": {"passed": False}}
-        return r
+        return dataclasses.replace(r, accuracy=AccuracyCheck(1e-7, False, r.error_estimate))
 
     monkeypatch.setattr(models, "simulate", short)
     truck = models.Truck("analytic", options={"grid": OutputGrid(t_end=2.0)})

@@ -257,7 +257,7 @@ def _check_store(directory: Path, root: Path, results: tuple[Result, ...]) -> li
     provenance = store.read_provenance(directory)
     rows = store.read_rows(directory, provenance)
     # The MBS's check passes only where its estimate is within the accuracy (both paths);
-    # the analytic model's explicit estimate is not judged (firetruck_core accuracy_reached),
+    # the analytic model's explicit estimate is not judged (its AccuracyCheck has no verdict),
     # and a row does not say which path it took.
     asked = {m: s.get("accuracy") for m, s in provenance.get("settings", {}).items()
              if isinstance(s, dict) and m == "mbs"}
