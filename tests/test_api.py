@@ -39,6 +39,36 @@ def test_each_model_gets_its_own_options_in_a_plan_of_both():
         Plan(models=("mbs",), params=("m",), levels=(50, 51), options={"backend": "scipy"}).settings("mbs")
 
 
+def test_options_not_given_are_left_out_in_one_place(tmp_path):
+    """(issue 29: resolve once) The command line hands over every option, None for one not
+    given; the registry, where models are resolved, leaves those out (`given_options`);
+    the Truck and the plan receive clean options, and a None reaching a Truck is refused.
+    Truth: the model's own defaults, and the source of the three places that dropped them."""
+    import ast
+    from pathlib import Path
+
+    from compare.cli.commands import build_parser
+    from compare.cli.options import model_options
+    from compare.engine import models
+
+    args = build_parser().parse_args(["sweep", "--out", str(tmp_path), "--accuracy", "1e-6"])
+    given = model_options(args)
+    assert given["accuracy"] == 1e-6 and given["rtol"] is None  # not filtered at the CLI
+    truck = models.resolve("analytic", options=given)
+    assert dict(truck.options) == {"accuracy": 1e-6}
+    assert truck.settings() == Settings(accuracy=1e-6)
+    plan = Plan(models=("analytic", "mbs"), params=("m",), levels=(50, 51), options=given)
+    assert plan.options == {"accuracy": 1e-6}
+    assert plan.record()["plan"]["options"] == {"accuracy": 1e-6}
+    assert [dict(plan.model(m).options) for m in ("analytic", "mbs")] == [{"accuracy": 1e-6}] * 2
+    with pytest.raises(ValueError, match="option 'rtol' of model 'analytic' is None: leave it"):
+        compare.Truck("analytic", options={"rtol": None})
+    root = Path(compare.__file__).parent
+    for name in ("cli/options.py", "engine/models.py", "engine/plan.py"):
+        source = ast.unparse(ast.parse((root / name).read_text()))
+        assert "if v is not None" not in source, name
+
+
 def _table(path):
     with open(path, newline="") as f:
         return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]

@@ -130,15 +130,15 @@ def road_option(args):
 
 
 def model_options(args) -> dict:
-    """The model/solver options of the trucks given on the command line (those not given
-    are left out: the model's default). The one place the command line's options are
-    gathered; the model object (compare.engine.models.Truck) is the one that reads them."""
-    given = dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
+    """The model/solver options of the trucks on the command line, None for one not given.
+    The one place the command line's options are gathered; the registry, where the models
+    are resolved, leaves out those not given (compare.engine.trucks.given_options) and the
+    model object (compare.engine.models.Truck) reads them."""
+    return dict(gravity=args.gravity, rear_road=args.rear_road, rms_t_start=args.rms_t_start,
                 road=road_option(args), accuracy=args.accuracy,
                 linear_core=args.linear_core, method=args.solver_method, backend=args.backend,
                 rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
                 max_wall_s=args.max_wall_s)
-    return {k: v for k, v in given.items() if v is not None}
 
 
 def names(text: str | None) -> tuple[str, ...] | None:

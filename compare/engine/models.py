@@ -33,7 +33,7 @@ from firetruck_core.parameters import GROUPS, NAMES, SPEC_BY_NAME, ParameterSet,
 from compare.engine.trucks import (DISTRIBUTIONS, KINEMATICS, MODEL_DEFINING, MODELS,
                                    PACKAGE, SINE_ROAD_PARAMS, TRUCKS, _check_shared_options,
                                    _kinematics_of, _settings, make_settings, modes,
-                                   option_names, options_from_python, own_options, simulate,
+                                   given_options, option_names, own_options, simulate,
                                    truck_outputs_of)
 from compare.engine.protocol import Model, Outcome, checked  # noqa: F401 (re-exported)
 from compare.engine.protocol import evaluate, stored_estimate  # noqa: F401 (re-exported)
@@ -42,7 +42,7 @@ from compare.errors import ArgumentError, ModelError, RunFailed
 
 __all__ = ["DISTRIBUTIONS", "KINEMATICS", "MODEL_CHOICES", "MODELS", "PACKAGE",
            "STUDY_ACCURACY", "TRUCKS", "Truck", "as_user_model", "make_settings",
-           "model_names", "modes", "options_from_python", "resolve", "resolve_all",
+           "given_options", "model_names", "modes", "resolve", "resolve_all",
            "simulate"]
 
 # The names a study's models may be given by: each truck, or both.
@@ -95,11 +95,15 @@ class Truck:
         # stored as tuples, since a ParameterSet does not pickle, and a tuple hashes.
         object.__setattr__(self, "base", tuple(base.to_dict().items()))
         object.__setattr__(self, "kinematics", self.kinematics or KINEMATICS[self.name][0])
-        # The one place an option as given becomes the truck's: None (the default) left
-        # out, a road given as its text read as `--road` reads it.
-        object.__setattr__(self, "options", tuple(sorted(
-            (k, v) for k, v in options_from_python(dict(self.options)).items()
-            if v is not None)))
+        # The options arrive clean (given_options, where the registry resolves a model):
+        # an option left as None would be a Settings field set to nothing.
+        options = dict(self.options)
+        unset = [k for k, v in options.items() if v is None]
+        if unset:
+            raise ModelError(f"option {unset[0]!r} of model {self.name!r} is None: leave it "
+                             "out for the model's default (compare.engine.models.resolve "
+                             "does)")
+        object.__setattr__(self, "options", tuple(sorted(options.items())))
         self.settings()  # bad kinematics or options fail here, naming them
 
     # -- what the engine asks of every model ----------------------------------------------
@@ -397,7 +401,7 @@ def resolve(spec, base=None, kinematics: str | None = None, options: dict | None
     if isinstance(spec, (Truck, UserModel)):
         return spec
     if isinstance(spec, str) and spec in TRUCKS:
-        return Truck(spec, base, kinematics, options or {})
+        return Truck(spec, base, kinematics, given_options(options or {}))
     if isinstance(spec, str):
         if ":" not in spec:
             raise ModelError(f"unknown model {spec!r}; choose from {', '.join(MODELS)} "
@@ -453,7 +457,7 @@ def resolve_all(specs, base=None, kinematics: str | None = None,
     specs = model_names(specs)
     if not specs:
         raise ModelError("a study needs one or more models")
-    options = {k: v for k, v in options_from_python(options or {}).items() if v is not None}
+    options = given_options(options or {})
     if study:
         options = with_study_accuracy(specs, options)
     named = [s for s in specs if isinstance(s, str) and s in TRUCKS]

@@ -95,12 +95,11 @@ class _Models:
     """
 
     def _resolve_models(self) -> None:
+        self.options = models.given_options(self.options)  # the record's: as resolved
         objects, base = models.resolve_all(self.models, self.base, self.kinematics,
                                            self.options)
         self.models = tuple(o.name for o in objects)
         self._objects = {o.name: o for o in objects}
-        self.options = {k: v for k, v in models.options_from_python(self.options).items()
-                        if v is not None}
         self.base = base
         _same_outputs(objects)
 

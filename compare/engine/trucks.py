@@ -58,42 +58,44 @@ def option_names(model: str) -> frozenset[str]:
 
 
 def own_options(model: str, options: dict) -> dict:
-    """The part of `options` that belongs to `model` (None values left out: defaults)."""
+    """The part of `options` (given_options') that belongs to `model`."""
     names = option_names(model)
-    return {k: v for k, v in options.items() if k in names and v is not None}
+    return {k: v for k, v in options.items() if k in names}
 
 
-def options_from_python(options) -> dict:
-    """Settings options as a Python caller gives them: a road may be its text ("sine",
-    "iso8608:C", "csv:FILE"), read as the command line reads `--road`.
+def given_options(options) -> dict:
+    """Settings options as a caller gives them (the command line's, a Python caller's) made
+    clean: the one place an option not given (None) is left out, for the model's default,
+    and a road given as its text ("sine", "iso8608:C", "csv:FILE") is read as `--road`
+    reads it. The registry applies it where models are resolved (`models.resolve`,
+    `models.resolve_all`); everything after receives clean options.
 
     Parameters
     ----------
     options : mapping
-        Settings options.
+        Settings options, None for one not given.
 
     Returns
     -------
     dict
-        The options, a road as a RoadSpec.
+        The options given, a road as a RoadSpec.
 
     Example
     -------
-    >>> options_from_python({"road": "iso8608:C"})["road"].text()
+    >>> given_options({"road": "iso8608:C", "accuracy": None})["road"].text()
     'iso8608:C'
     """
     from firetruck_core.road import parse_road
 
-    options = dict(options)
+    options = {k: v for k, v in dict(options).items() if v is not None}
     if isinstance(options.get("road"), str):
         options["road"] = parse_road(options["road"])
     return options
 
 
 def make_settings(model: str, kinematics: str | None = None, **options):
-    """The model's Settings with the given options (as a `Truck` normalises them: None
-    values left out, a road as its RoadSpec; the Truck is the one path from an option as
-    given to the Settings).
+    """The model's Settings with the given options (clean, as `given_options` makes them;
+    a `Truck` is the one path from an option as given to the Settings).
 
     Strict: an option the model does not take is an error naming it.
     """
