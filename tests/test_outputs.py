@@ -83,11 +83,19 @@ def test_report_says_which_output_it_analysed(swept, capsys):
     assert code == cli.EXIT_OK
     got = json.loads(out)
     assert got["output"] == "peak" and got["uncertain_steps"] is None  # estimates: the RMS's
-    md = (result.directory / "report.md").read_text()
+    # (issue 29: a report of each output) another output than the store's first has its
+    # own files; the default output's keep their names
+    md = (result.directory / "report-peak.md").read_text()
     assert "Output analysed: `peak`" in md and "paper SI worst" not in md
+    assert "](peak.png)" in md and "](si-peak.png)" in md
+    assert json.loads((result.directory / "report-peak.json").read_text())["output"] == "peak"
+    for name in ("peak.png", "si-peak.png"):
+        assert (result.directory / name).read_bytes()[:4] == b"\x89PNG"
     code, out, _ = run(["report", str(result.directory)], capsys)
     assert code == cli.EXIT_OK and "Output analysed: `rms`" in out and "paper SI worst" in out
     assert json.loads((result.directory / "report.json").read_text())["output"] == "rms"
+    assert "](rms.png)" in (result.directory / "report.md").read_text()
+    assert "Output analysed: `peak`" in (result.directory / "report-peak.md").read_text()
 
 
 def test_an_unknown_output_is_refused_naming_the_allowed_ones(swept, capsys, tmp_path):

@@ -115,12 +115,18 @@ def test_a_store_of_three_outputs_has_exactly_its_columns(minimal, tmp_path):
                                          ("flight_time", "s")])
 def test_a_report_for_each_output_speaks_its_words(minimal, tmp_path, output, unit):
     compare.OAT(models=minimal.model, levels=[50, 75, 100]).run(tmp_path / "s")
-    rep, text = compare.write_report(tmp_path / "s", output)["report"], None
-    text = (tmp_path / "s" / "report.md").read_text()
-    data = json.loads((tmp_path / "s" / "report.json").read_text())
-    assert "RMS" not in text and "rms" not in text.replace("rms.png", "")
+    files = compare.write_report(tmp_path / "s", output)["files"]
+    # (issue 29) each output's report has its own files, its figure named by the output
+    suffix = "" if output == "range" else f"-{output}"
+    assert files == [f"report{suffix}.md", f"report{suffix}.json", f"{output}.png",
+                     f"si{suffix}.png"]
+    assert all((tmp_path / "s" / f).is_file() for f in files)
+    text = (tmp_path / "s" / files[0]).read_text()
+    data = json.loads((tmp_path / "s" / files[1]).read_text())
+    assert f"]({output}.png)" in text and f"](si{suffix}.png)" in text
+    assert "RMS" not in text and "rms" not in text
     for truck_word in ("truck", "paper", "kinematics", "x_m"):
-        assert truck_word not in text.lower().replace("rms.png", ""), truck_word
+        assert truck_word not in text.lower(), truck_word
     assert f"`{output}`" in text and f"|{output}(p_i+1) - {output}(p_i)|" in text
     assert data["output"] == output and data["output_unit"] == unit and "paper" not in data
     assert "rms" not in json.dumps(data)
@@ -154,7 +160,7 @@ def test_most_sensitive_says_the_set_it_reaches(minimal, tmp_path):
     line = result.summary()
     assert "set 4 membership 0.000" not in line and "highest set 3" in line, line
     compare.write_report(tmp_path / "s", "flight_time")
-    md = (tmp_path / "s" / "report.md").read_text()
+    md = (tmp_path / "s" / "report-flight_time.md").read_text()
     assert "no step in set 4" in md and "set 4 membership 0.000" not in md
 
 

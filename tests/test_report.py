@@ -126,3 +126,23 @@ def test_report_of_a_directory_that_is_no_store(tmp_path):
     done = run_cli("report", str(tmp_path))
     assert done.returncode == 2
     assert "is not a sweep store" in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_each_output_has_its_own_report_files():
+    """(issue 29) The store's default output keeps report.md, report.json, si.png and its
+    figure named by it (the trucks' rms.png); another output's go to NAME-suffixed files; a
+    name that would be an SI figure's, or that holds a slash, cannot overwrite another
+    file."""
+    from compare.reports import oat
+    from compare.reports.outputs import value_figure
+
+    trucks = ("rms", "rms_wk")
+    assert oat.report_files({"output": "rms", "outputs": trucks}) == \
+        ["report.md", "report.json", "rms.png", "si.png"]
+    assert oat.report_files({"output": "rms_wk", "outputs": trucks}) == \
+        ["report-rms_wk.md", "report-rms_wk.json", "rms_wk.png", "si-rms_wk.png"]
+    mine = ("si", "a/b")
+    assert oat.report_files({"output": "si", "outputs": mine})[2:] == ["output-si.png", "si.png"]
+    assert oat.report_files({"output": "a/b", "outputs": mine}) == \
+        ["report-a_b.md", "report-a_b.json", "a_b.png", "si-a_b.png"]
+    assert value_figure({"output": "si-x", "outputs": mine}) == "output-si-x.png"

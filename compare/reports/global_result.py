@@ -7,7 +7,6 @@ from pathlib import Path
 from compare.analysis import gsa
 from compare.reports import gsa as gsa_report
 from compare.reports import gsa_figures
-from compare.reports import oat as report
 from compare.reports.result_base import StoreResult
 
 
@@ -246,12 +245,13 @@ class GlobalResult(StoreResult):
         return gsa_report.summary_line(self.report, self.report_command())
 
     def write_report(self) -> Path:
-        """Write report.md, report.json and the figures into the store.
+        """Write report.md, report.json and the figures into the store (report-OUTPUT.md
+        ... for an output other than the store's default).
 
         Returns
         -------
         Path
-            report.md's path.
+            The markdown report's path.
         """
-        gsa_report.write(self.directory, self.oat, self.output)
-        return self.directory / report.REPORT_MD
+        rep, _ = gsa_report.write(self.directory, self.oat, self.output)
+        return self.directory / gsa_report.report_files(rep)[0]

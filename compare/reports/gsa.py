@@ -3,7 +3,8 @@ warnings, agreement, OAT beside, figures.
 
 `build(directory, oat=None)` reads the store and computes everything (a plain
 dict); `to_json`, `markdown` and the figures present it; `write(directory)` writes
-report.md, report.json and the figures into the store: the method's own (morris.png:
+report.md, report.json and the figures into the store (for an output other than the store's
+default: report-OUTPUT.md, report-OUTPUT.json, NAME-OUTPUT.png): the method's own (morris.png:
 the mu*-sigma plane; sobol.png, fast.png: S1 and ST bars; delta.png: delta and S1
 bars; pawn.png: the median KS distance with its range over the slices),
 convergence.png (the indices against the number of samples they are computed from)
@@ -33,6 +34,7 @@ from compare.reports.figures import DPI
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports.markdown import number, table as _table
 from compare.reports.oat import REPORT_JSON, REPORT_MD, output_line, runs_line, uncertain_note
+from compare.reports.outputs import report_file
 from compare.reports.oat import build as build_oat
 from compare.reports.outputs import describe, rename_keys
 
@@ -377,10 +379,18 @@ def _oat_section(versus: dict, method: str) -> list[str]:
 
 
 def figure_names(report: dict) -> list[str]:
-    """The figures `write` saves for this report."""
-    return ([FIGURE[report["method"]]]
-            + ([CONVERGENCE_PNG] if has_convergence(report) else [])
-            + ([S2_PNG] if has_s2(report) else []))
+    """The figures `write` saves for this report (the method's, convergence, S2), named for
+    the store's default output; NAME-OUTPUT.png for another (`outputs.report_file`)."""
+    names = ([FIGURE[report["method"]]] + ([CONVERGENCE_PNG] if has_convergence(report) else [])
+             + ([S2_PNG] if has_s2(report) else []))
+    return [report_file(n, report) for n in names]
+
+
+def report_files(report: dict) -> list[str]:
+    """The files `write` writes: report.md, report.json (report-OUTPUT.md, .json for an
+    output other than the store's default) and the figures."""
+    return [report_file(REPORT_MD, report), report_file(REPORT_JSON, report),
+            *figure_names(report)]
 
 
 def markdown(report: dict) -> str:
@@ -422,11 +432,11 @@ def markdown(report: dict) -> str:
             lines += agreement_section(agr, method)
     if report["oat"]:
         lines += _oat_section(report["oat"], method)
-    lines += ["", "## Figures", "", f"![indices]({FIGURE[method]})"]
+    lines += ["", "## Figures", "", f"![indices]({report_file(FIGURE[method], report)})"]
     if has_convergence(report):
-        lines += ["", f"![convergence]({CONVERGENCE_PNG})"]
+        lines += ["", f"![convergence]({report_file(CONVERGENCE_PNG, report)})"]
     if has_s2(report):
-        lines += ["", f"![second-order indices]({S2_PNG})"]
+        lines += ["", f"![second-order indices]({report_file(S2_PNG, report)})"]
     return "\n".join(lines) + "\n"
 
 
@@ -436,15 +446,13 @@ def write(directory, oat=None, output: str | None = None) -> tuple[dict, str]:
     report = build(directory, oat, output)
     text = markdown(report)
     directory = Path(directory)
-    write_text(directory / REPORT_MD, text)
-    write_text(directory / REPORT_JSON,
-               json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
-    save_figure(figure(report), directory / FIGURE[report["method"]], dpi=DPI, close=False)
-    if has_convergence(report):
-        save_figure(convergence_figure(report), directory / CONVERGENCE_PNG, dpi=DPI,
-                    close=False)
-    if has_s2(report):
-        save_figure(s2_figure(report), directory / S2_PNG, dpi=DPI, close=False)
+    md, js, *pngs = report_files(report)
+    write_text(directory / md, text)
+    write_text(directory / js, json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
+    makes = [figure] + [convergence_figure] * has_convergence(report) \
+        + [s2_figure] * has_s2(report)
+    for make, name in zip(makes, pngs):
+        save_figure(make(report), directory / name, dpi=DPI, close=False)
     return report, text
 
 

@@ -2,7 +2,9 @@
 
 `build(directory)` reads the store and computes everything (a plain dict);
 `to_json`, `markdown` and `figures` present it; `write(directory)` writes
-report.md, report.json, rms.png and si.png into the store, each atomically as
+report.md, report.json, rms.png and si.png into the store (for the store's default output;
+`report_files` names those of another: report-OUTPUT.md, report-OUTPUT.json,
+OUTPUT.png, si-OUTPUT.png), each atomically as
 the store's own files (a full disk or an unwritable file: StoreWriteError, the
 previous file intact). A store that a sweep is writing into may be reported:
 the report says so (`in_progress`, the writer's host, pid and start).
@@ -21,8 +23,8 @@ from firetruck_core.files import write_text
 from compare.analysis.agreement import agreement
 from firetruck_core.jsonio import jsonable, text_infinity
 from compare.reports import figures as figures_
-from compare.reports.oat_figures import RMS_PNG, SI_PNG, figures
-from compare.reports.outputs import describe, rename_keys, symbol
+from compare.reports.oat_figures import RMS_PNG, SI_PNG, figure_files, figures  # noqa: F401 (the trucks' names, re-exported)
+from compare.reports.outputs import describe, rename_keys, report_file, symbol
 from compare.reports.markdown import fraction as _f, number as _g, table as _table
 from compare.analysis.sensitivity import (analyze_table, dominant_set, most_sensitive,
                           uncertain_steps)
@@ -278,8 +280,9 @@ def markdown(report: dict) -> str:
     default = report["outputs"][0]
     lines += uncertain_section(report["uncertain"], output,
                                "RMS" if default == "rms" else default, y)
-    lines += ["", "## Figures", "", f"![{y} against parameter value]({RMS_PNG})", "",
-              f"![SI per step with the set thresholds]({SI_PNG})"]
+    value_png, si_png = figure_files(report)
+    lines += ["", "## Figures", "", f"![{y} against parameter value]({value_png})", "",
+              f"![SI per step with the set thresholds]({si_png})"]
     if report["trucks"]:
         lines += ["", f"The paper's numbers: {paper.CITATION}."]
     return "\n".join(lines) + "\n"
@@ -292,11 +295,19 @@ def write(directory, output: str | None = None, *, dpi: float = figures_.DPI,
     report = build(directory, output)
     text = markdown(report)
     directory = Path(directory)
-    write_text(directory / REPORT_MD, text)
-    write_text(directory / REPORT_JSON,
-                       json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
+    md, js = report_files(report)[:2]
+    write_text(directory / md, text)
+    write_text(directory / js, json.dumps(to_json(report), indent=1, allow_nan=False) + "\n")
     figures(report, directory, dpi=dpi, style=style)
     return report, text
+
+
+def report_files(report: dict) -> list[str]:
+    """The files `write` writes for this report: report.md, report.json and the figures
+    for the store's default output; report-OUTPUT.md, report-OUTPUT.json, OUTPUT.png and
+    si-OUTPUT.png for another, so that each output's report has its own."""
+    return [report_file(REPORT_MD, report), report_file(REPORT_JSON, report),
+            *figure_files(report)]
 
 
 

@@ -1,8 +1,9 @@
 """The OAT report's figures: each parameter's output and SI per step, on the caller's Axes.
 
 Panel functions (`rms_panel`, `si_panel`) take `ax=` and return the Axes; `rms_figure` and
-`si_figure` draw every parameter of a study in one Figure; `figures` writes rms.png and
-si.png into a store.
+`si_figure` draw every parameter of a study in one Figure; `figures` writes them into a
+store (`figure_files`: rms.png and si.png for the trucks' default output, OUTPUT.png and
+si-OUTPUT.png for another).
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from firetruck_core.files import save_figure
 from compare.analysis.designs import level_value
 from compare.analysis.sensitivity import THRESHOLDS
 from compare.reports import figures as figures_
-from compare.reports.outputs import unit_of
+from compare.reports.outputs import report_file, unit_of, value_figure
 
-RMS_PNG, SI_PNG = "rms.png", "si.png"
+RMS_PNG, SI_PNG = "rms.png", "si.png"  # the figures of the trucks' default output, rms
 STYLES = ("-", "--", ":", "-.")  # the reference solid, then dashed...: visible where they coincide
 
 
@@ -229,12 +230,20 @@ def si_figure(report: dict, *, percent: bool = False):
                    legend_title=f"sets at SI = {', '.join(f'{t:g}' for t in THRESHOLDS)}")
 
 
+def figure_files(report: dict) -> tuple[str, str]:
+    """The files of the report's two figures: the output against each parameter, named by
+    the output (`outputs.value_figure`: rms.png for the trucks' RMS), and the SI per step,
+    si.png for the store's default output and si-OUTPUT.png for another."""
+    return value_figure(report), report_file(SI_PNG, report)
+
+
 def figures(report: dict, directory, *, dpi: float = figures_.DPI,
             style: str | None = None) -> list[Path]:
-    """Write rms.png and si.png into `directory` (atomically), at `dpi`, in `style`."""
+    """Write the two figures (`figure_files`) into `directory` (atomically), at `dpi`, in
+    `style`."""
     paths = []
     with figures_.styled(style):
-        for name, make in ((RMS_PNG, rms_figure), (SI_PNG, si_figure)):
+        for name, make in zip(figure_files(report), (rms_figure, si_figure)):
             paths.append(Path(directory) / name)
             save_figure(make(report), paths[-1], dpi=dpi, close=False)
     return paths

@@ -89,3 +89,34 @@ def _renamed(key, output: str):
     if key == "rms_rel_diff":
         return f"{output}_rel_diff"
     return key
+
+
+def file_stem(output: str) -> str:
+    """An output's name as a part of a file name: letters, digits, `.`, `_` and `-` kept,
+    anything else (a slash, a blank) `_`."""
+    return "".join(c if c.isascii() and (c.isalnum() or c in "._-") else "_" for c in output)
+
+
+def report_file(name: str, report: dict) -> str:
+    """The file `name` ("report.md", "si.png", "morris.png") of the report of
+    `report["output"]`: as named for the store's default output (its first), and
+    ``STEM-OUTPUT.EXT`` for another, so that a report of each output has its own files.
+
+    Example
+    -------
+    >>> report_file("report.md", {"output": "apex", "outputs": ("range", "apex")})
+    'report-apex.md'
+    >>> report_file("si.png", {"output": "range", "outputs": ("range", "apex")})
+    'si.png'
+    """
+    if report["output"] == report["outputs"][0]:
+        return name
+    stem, dot, ext = name.rpartition(".")
+    return f"{stem}-{file_stem(report['output'])}{dot}{ext}"
+
+
+def value_figure(report: dict) -> str:
+    """The OAT figure of the output against each parameter: named by the output (the
+    trucks' RMS: rms.png), ``output-NAME.png`` where that would be an SI figure's name."""
+    stem = file_stem(report["output"])
+    return f"output-{stem}.png" if stem == "si" or stem.startswith("si-") else f"{stem}.png"

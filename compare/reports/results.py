@@ -152,15 +152,16 @@ class StudyResult(StoreResult):
         return report.summary_line(self.report, self.report_command())
 
     def write_report(self) -> Path:
-        """Write report.md, report.json and the figures into the store.
+        """Write report.md, report.json and the figures into the store (report-OUTPUT.md
+        ... for an output other than the store's default).
 
         Returns
         -------
         Path
-            report.md's path.
+            The markdown report's path.
         """
-        report.write(self.directory, self.output)
-        return self.directory / report.REPORT_MD
+        rep, _ = report.write(self.directory, self.output)
+        return self.directory / report.report_files(rep)[0]
 
 
 def open_result(directory: str | Path, output: str | None = None,
@@ -225,12 +226,10 @@ def write_report(directory: str | Path, output: str | None = None,
     if isinstance(result, GlobalResult):
         rep, text = gsa_report.write(directory, oat, output)
         return {"global": True, "report": rep, "markdown": text,
-                "json": gsa_report.to_json(rep),
-                "files": [report.REPORT_MD, report.REPORT_JSON,
-                          *gsa_report.figure_names(rep)]}
+                "json": gsa_report.to_json(rep), "files": gsa_report.report_files(rep)}
     rep, text = report.write(directory, output, dpi=dpi)
     return {"global": False, "report": rep, "markdown": text, "json": report.to_json(rep),
-            "files": [report.REPORT_MD, report.REPORT_JSON, report.RMS_PNG, report.SI_PNG]}
+            "files": report.report_files(rep)}
 
 
 def compare_stores(directory: str | Path, other: str | Path, output: str | None = None) -> dict:
