@@ -291,7 +291,7 @@ def test_a_report_of_outputs_near_1e308_is_drawn_and_its_si_is_finite(tmp_path, 
     assert "Warning" not in err
     assert json.loads(out)["models"]["models_hostile:huge"]["x"]["si_worst"] == \
         pytest.approx(2.0, rel=1e-12)
-    assert (tmp_path / "rms.png").stat().st_size > 0
+    assert (tmp_path / "output.png").stat().st_size > 0  # named by its output (issue 29)
 
 
 def test_the_figures_of_many_parameters_show_the_most_sensitive_and_say_so(tmp_path, capsys):
@@ -311,7 +311,7 @@ def test_the_figures_of_many_parameters_show_the_most_sensitive_and_say_so(tmp_p
     assert "the 24 most sensitive of 100 parameters" in fig._suptitle.get_text()
     assert "76 left out" in fig._suptitle.get_text()
     assert run(["report", str(tmp_path), "--dpi", "150"], capsys)[0] == cli.EXIT_OK
-    for name in ("rms.png", "si.png"):
+    for name in ("output.png", "si.png"):  # the figure named by its output (issue 29)
         height, width = matplotlib.image.imread(tmp_path / name).shape[:2]
         assert height <= 6 * 2.8 * 150 + 1 and width <= 4 * 3.4 * 150 + 1
 

@@ -265,3 +265,41 @@ def test_an_output_named_as_a_column_of_the_store_is_refused(tmp_path, monkeypat
         assert done.stderr.strip() == ("error: output 'status' has the name of another "
                                        "column of the store; rename it")
         assert not (tmp_path / argv[0]).exists()
+
+
+def test_the_store_reads_of_each_model_whether_its_parameters_are_the_trucks(tmp_path):
+    """(issue 29) The model object's record says whether its parameter set is the trucks'
+    23 (`truck_parameters`); the store reads that, not the model's name, where the record
+    holds it, and a store written before (the committed ones, formats 1-3) as it did.
+    Truth: the records as written, and the committed stores."""
+    from compare import store
+    from compare.engine.plan import Plan
+    from compare.store.record import Study, truck_parameters
+
+    assert models.Truck("analytic").record()["truck_parameters"] is True
+    mine = models.resolve("minimal_model:model")
+    assert mine.record()["truck_parameters"] is False
+    record = Plan(models=("analytic",), params=("m",), levels=(50, 100)).record()
+    assert Study(record).trucks and store.table_of(record).trucks
+    said = json.loads(json.dumps(record))
+    said["settings"]["analytic"]["truck_parameters"] = False  # the record, not the name
+    assert not Study(said).trucks and not store.table_of(said).trucks
+    for old in ("reproduction/study", "global-sensitivity/morris-analytic"):
+        provenance = store.read_provenance(ROOT / "docs" / old)
+        assert "truck_parameters" not in provenance["settings"]["analytic"]
+        assert Study(provenance).trucks and truck_parameters(provenance, "analytic")
+    # a resume of a store written before the field: the same study
+    stored = json.loads(json.dumps(record))
+    del stored["settings"]["analytic"]["truck_parameters"]
+    assert store.difference(stored, record) is None
+    # a field that is no boolean is refused in one line
+    directory = tmp_path / "s"
+    compare.OAT(params=["m"], levels=[50, 100], options={"grid": OutputGrid(t_end=1.0)}).run(
+        directory)
+    prov = json.loads((directory / "provenance.json").read_text())
+    assert prov["settings"]["analytic"]["truck_parameters"] is True
+    prov["settings"]["analytic"]["truck_parameters"] = "yes"
+    (directory / "provenance.json").write_text(json.dumps(prov))
+    with pytest.raises(store.StoreError, match="settings.analytic.truck_parameters is a "
+                                               "string, expected a boolean"):
+        store.read_provenance(directory)

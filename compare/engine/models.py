@@ -306,7 +306,9 @@ class Truck:
         return dict(outcome.values)
 
     def record(self) -> dict:
-        """The settings in the provenance (what makes two runs the same run).
+        """The settings in the provenance (what makes two runs the same run), and what the
+        store reads of the model: `truck_parameters`, its parameter set is the trucks' 23
+        (the store validates it so, and the paper applies to it).
 
         Returns
         -------
@@ -314,7 +316,7 @@ class Truck:
         """
         s = self.settings()
         solver = s.solver_record() if hasattr(s, "solver_record") else jsonable(s)
-        return jsonable({"kinematics": self.kinematics, **solver})
+        return jsonable({"kinematics": self.kinematics, **solver, "truck_parameters": True})
 
 
 # -- resolving models, once, at the edge -----------------------------------------------

@@ -343,7 +343,7 @@ class UserModel:
         declared = {k: dict(v) if isinstance(v, Mapping) else v for k, v in declared.items()
                     if isinstance(v, kinds[k]) and not isinstance(v, bool)}
         sources = sources_record(self._files)
-        return jsonable({"model": self.ref or self.name, **declared,
+        return jsonable({"model": self.ref or self.name, **declared, "truck_parameters": False,
                          **({"sources": sources} if sources else {}),
                          **({"imports": imports_that_matter(self._files)} if sources else {})})
 

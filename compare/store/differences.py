@@ -108,7 +108,7 @@ def _plan_difference(key: str, old, new, what: str | None = None) -> str:
 
 # What a model's record holds since format 4 that older stores lack (not a difference: a
 # store written before the record held them resumes as before).
-ADDED_KEYS = ("sources", "imports")
+ADDED_KEYS = ("sources", "imports", "truck_parameters")
 
 
 def _settings_difference(a: dict, b: dict) -> str | None:

@@ -89,8 +89,29 @@ class Study:
 
     @property
     def trucks(self) -> bool:
-        """Whether every model is one of the trucks (their metrics and the paper apply)."""
-        return all(m in TRUCK_MODELS for m in self.models)
+        """Whether every model's parameter set is the trucks' (their metrics and the paper
+        apply): `truck_parameters`."""
+        return all(truck_parameters(self.record, m) for m in self.models)
+
+
+def truck_parameters(record: dict, model: str) -> bool:
+    """Whether `model`'s parameter set is the trucks' 23, as its record in the store says
+    (``settings[model]["truck_parameters"]``, written by the model object's `record()`); a
+    store written before the records said so (formats 1-3, and format 4 before it): whether
+    the model is named as a truck.
+
+    Example
+    -------
+    >>> truck_parameters({"settings": {"mine:m": {"truck_parameters": False}}}, "mine:m")
+    False
+    >>> truck_parameters({"settings": {"analytic": {}}}, "analytic")
+    True
+    """
+    settings = record.get("settings")
+    said = settings.get(model) if isinstance(settings, dict) else None
+    if isinstance(said, dict) and isinstance(said.get("truck_parameters"), bool):
+        return said["truck_parameters"]
+    return model in TRUCK_MODELS
 
 
 def name_problem(name) -> str | None:
@@ -150,7 +171,7 @@ def validate_provenance(data, path: Path) -> dict:
     values = _validate_parameter_set(data, path, plan)
     if global_design:
         _validate_design(path, data, plan, values)
-    elif all(m in TRUCK_MODELS for m in plan["models"]):
+    elif all(truck_parameters(data, m) for m in plan["models"]):
         _validate_truck_plan(path, plan, values)
     elif list(plan["levels"]) != sorted(set(plan["levels"])) or len(plan["levels"]) < 2:
         raise StoreError(f"{path}: plan.levels must be two or more increasing whole percents")
@@ -209,7 +230,7 @@ def _validate_parameter_set(data: dict, path: Path, plan: dict) -> dict:
     values = _expect(path, "parameter_set.values", pset.get("values"), (dict,), "an object")
     for key in ("name", "citation"):
         _expect(path, f"parameter_set.{key}", pset.get(key), (str,), "a string")
-    trucks = [m in TRUCK_MODELS for m in plan["models"]]
+    trucks = [truck_parameters(data, m) for m in plan["models"]]
     if not plan["models"] or (any(trucks) and not all(trucks)):
         raise StoreError(f"{path}: plan.models must be one or more trucks "
                          f"({', '.join(TRUCK_MODELS)}) or models of one kind of yours")
@@ -225,7 +246,12 @@ def _validate_models(data: dict, path: Path, plan: dict) -> None:
     kinematics = _expect(path, "plan.kinematics", plan["kinematics"], (dict,), "an object")
     settings = _expect(path, "settings", data["settings"], (dict,), "an object")
     for m in plan["models"]:
-        offered = TRUCK_MODELS.get(m, ("",))  # a user's model has none
+        if isinstance(settings.get(m), dict) and "truck_parameters" in settings[m]:
+            _expect(path, f"settings.{m}.truck_parameters", settings[m]["truck_parameters"],
+                    (bool,), "a boolean")
+        # the kinematics a model offers are not in its record: the trucks' by name (a
+        # user's model has none)
+        offered = TRUCK_MODELS.get(m, ("",))
         if kinematics.get(m) not in offered:
             raise StoreError(f"{path}: plan.kinematics of {m!r} is {kinematics.get(m)!r}, "
                              f"expected one of {', '.join(map(repr, offered))}")

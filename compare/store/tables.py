@@ -15,7 +15,6 @@ import json
 import math
 import zlib
 
-from firetruck_core.constants import TRUCK_MODELS
 from firetruck_core.response import STATUSES, WITH_RESULT
 
 
@@ -24,7 +23,7 @@ from compare.analysis.designs import level_value
 
 from .errors import StoreError
 from .record import (FORMAT, FORMAT_2, FORMAT_3, GLOBAL_FORMAT, GLOBAL_FORMAT_1,
-                     GLOBAL_FORMAT_3, is_global)
+                     GLOBAL_FORMAT_3, is_global, truck_parameters)
 
 RESULTS = "results.csv"
 # Formats 1-3 (the stores before the models declared their outputs): the metrics a truck's
@@ -129,8 +128,9 @@ class _Table:
 
     @property
     def trucks(self) -> bool:
-        """Whether a store of formats 1-3 is of the trucks (their metric columns)."""
-        return all(m in TRUCK_MODELS for m in self.record["plan"]["models"])
+        """Whether the store's models are the trucks' parameter set (`record.truck_parameters`;
+        in formats 1-3, their metric columns)."""
+        return all(truck_parameters(self.record, m) for m in self.record["plan"]["models"])
 
     @property
     def outputs(self) -> tuple[str, ...]:
@@ -188,7 +188,7 @@ class _Table:
                 _check_value(row, c, self.output_info[c]["nonnegative"],
                              row["status"] in WITH_RESULT)
             return
-        truck = row["model"] in TRUCK_MODELS
+        truck = truck_parameters(self.record, row["model"])  # formats 1-3: by its name
         _check_outcome(row, self.output, nonnegative=truck)
         for c in self.metric_columns:
             x = row[c]
