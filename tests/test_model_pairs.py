@@ -168,8 +168,9 @@ def test_a_declared_unit_is_recorded_and_a_bare_function_declares_nothing():
     assert declared["units"]["k_s"] == "N/m^s" and declared["output_unit"] == "m/s^2"
     record = user_models.UserModel.load("models_for_tests:linear").record()
     # what it declares (nothing), the SHA-256 of its source and what it imports that matters
+    # (and, issue 29, that its parameter set is not the trucks', for the store to read)
     assert {k: v for k, v in record.items() if k not in ("sources", "imports")} == {
-        "model": "models_for_tests:linear"}
+        "model": "models_for_tests:linear", "truck_parameters": False}
     assert list(record["sources"]) == ["models_for_tests.py"] and record["imports"] == []
 
 
