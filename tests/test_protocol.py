@@ -115,12 +115,18 @@ def test_a_store_of_three_outputs_has_exactly_its_columns(minimal, tmp_path):
                                          ("flight_time", "s")])
 def test_a_report_for_each_output_speaks_its_words(minimal, tmp_path, output, unit):
     compare.OAT(models=minimal.model, levels=[50, 75, 100]).run(tmp_path / "s")
-    rep, text = compare.write_report(tmp_path / "s", output)["report"], None
-    text = (tmp_path / "s" / "report.md").read_text()
-    data = json.loads((tmp_path / "s" / "report.json").read_text())
-    assert "RMS" not in text and "rms" not in text.replace("rms.png", "")
+    files = compare.write_report(tmp_path / "s", output)["files"]
+    # (issue 29) each output's report has its own files, its figure named by the output
+    suffix = "" if output == "range" else f"-{output}"
+    assert files == [f"report{suffix}.md", f"report{suffix}.json", f"{output}.png",
+                     f"si{suffix}.png"]
+    assert all((tmp_path / "s" / f).is_file() for f in files)
+    text = (tmp_path / "s" / files[0]).read_text()
+    data = json.loads((tmp_path / "s" / files[1]).read_text())
+    assert f"]({output}.png)" in text and f"](si{suffix}.png)" in text
+    assert "RMS" not in text and "rms" not in text
     for truck_word in ("truck", "paper", "kinematics", "x_m"):
-        assert truck_word not in text.lower().replace("rms.png", ""), truck_word
+        assert truck_word not in text.lower(), truck_word
     assert f"`{output}`" in text and f"|{output}(p_i+1) - {output}(p_i)|" in text
     assert data["output"] == output and data["output_unit"] == unit and "paper" not in data
     assert "rms" not in json.dumps(data)
@@ -154,7 +160,7 @@ def test_most_sensitive_says_the_set_it_reaches(minimal, tmp_path):
     line = result.summary()
     assert "set 4 membership 0.000" not in line and "highest set 3" in line, line
     compare.write_report(tmp_path / "s", "flight_time")
-    md = (tmp_path / "s" / "report.md").read_text()
+    md = (tmp_path / "s" / "report-flight_time.md").read_text()
     assert "no step in set 4" in md and "set 4 membership 0.000" not in md
 
 
@@ -259,3 +265,41 @@ def test_an_output_named_as_a_column_of_the_store_is_refused(tmp_path, monkeypat
         assert done.stderr.strip() == ("error: output 'status' has the name of another "
                                        "column of the store; rename it")
         assert not (tmp_path / argv[0]).exists()
+
+
+def test_the_store_reads_of_each_model_whether_its_parameters_are_the_trucks(tmp_path):
+    """(issue 29) The model object's record says whether its parameter set is the trucks'
+    23 (`truck_parameters`); the store reads that, not the model's name, where the record
+    holds it, and a store written before (the committed ones, formats 1-3) as it did.
+    Truth: the records as written, and the committed stores."""
+    from compare import store
+    from compare.engine.plan import Plan
+    from compare.store.record import Study, truck_parameters
+
+    assert models.Truck("analytic").record()["truck_parameters"] is True
+    mine = models.resolve("minimal_model:model")
+    assert mine.record()["truck_parameters"] is False
+    record = Plan(models=("analytic",), params=("m",), levels=(50, 100)).record()
+    assert Study(record).trucks and store.table_of(record).trucks
+    said = json.loads(json.dumps(record))
+    said["settings"]["analytic"]["truck_parameters"] = False  # the record, not the name
+    assert not Study(said).trucks and not store.table_of(said).trucks
+    for old in ("reproduction/study", "global-sensitivity/morris-analytic"):
+        provenance = store.read_provenance(ROOT / "docs" / old)
+        assert "truck_parameters" not in provenance["settings"]["analytic"]
+        assert Study(provenance).trucks and truck_parameters(provenance, "analytic")
+    # a resume of a store written before the field: the same study
+    stored = json.loads(json.dumps(record))
+    del stored["settings"]["analytic"]["truck_parameters"]
+    assert store.difference(stored, record) is None
+    # a field that is no boolean is refused in one line
+    directory = tmp_path / "s"
+    compare.OAT(params=["m"], levels=[50, 100], options={"grid": OutputGrid(t_end=1.0)}).run(
+        directory)
+    prov = json.loads((directory / "provenance.json").read_text())
+    assert prov["settings"]["analytic"]["truck_parameters"] is True
+    prov["settings"]["analytic"]["truck_parameters"] = "yes"
+    (directory / "provenance.json").write_text(json.dumps(prov))
+    with pytest.raises(store.StoreError, match="settings.analytic.truck_parameters is a "
+                                               "string, expected a boolean"):
+        store.read_provenance(directory)
