@@ -19,6 +19,7 @@ import numbers
 import time
 
 from compare.analysis.order import observed_order
+from compare.engine.model_rungs import _target
 from compare.engine.rungs import Rung
 
 ORDER_TOL = 0.5  # |p - formal_order|, after Roache: the observed order is an estimate
@@ -26,11 +27,7 @@ LEVELS = (1, 2, 4)
 
 
 # The members the rung reads, through these two functions only (the model protocol's
-# optional members `formal_order` and `refine`).
-def _target(model):
-    return getattr(model, "target", model)
-
-
+# optional members `formal_order` and `refine`), on the model's own object (`_target`).
 def declares_order(model) -> bool:
     """Whether `model` declares either order member (then the rung applies and must run).
 
