@@ -75,3 +75,28 @@ def test_the_tests_readme_names_every_test_file():
     present = {p.name for p in (ROOT / "tests").glob("test_*.py")}
     assert present - named == set(), sorted(present - named)
     assert named - present == set(), sorted(named - present)
+
+
+def test_every_attribute_read_of_an_engine_module_exists():
+    """`models.package(...)` read after `package` moved to `compare.engine.trucks` fails
+    only when the line runs (a regeneration, long after the tests): every `ALIAS.NAME`
+    where ALIAS is a module of compare.engine imported by `from compare.engine import ...`
+    names an attribute the module has (truth: the imported modules)."""
+    import ast
+
+    missing = []
+    for path in sorted((ROOT / "compare").rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        aliases = {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module == "compare.engine":
+                for a in node.names:
+                    aliases[a.asname or a.name] = importlib.import_module(
+                        f"compare.engine.{a.name}")
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id in aliases \
+                    and not hasattr(aliases[node.value.id], node.attr):
+                missing.append(f"{path.relative_to(ROOT)}:{node.lineno} "
+                               f"{node.value.id}.{node.attr}")
+    assert not missing, missing

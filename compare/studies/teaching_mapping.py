@@ -3,7 +3,7 @@ produces it."""
 
 from __future__ import annotations
 
-from compare.engine import models
+from compare.engine import trucks
 
 MAPPING = [
     # (term of the spec's equations, Exudyn item that produces it)
@@ -48,7 +48,7 @@ MAPPING = [
 
 def _output_row() -> tuple[str, str]:
     """How the MBS produces x_m'' with its current default settings (read when generated)."""
-    if getattr(models.package("mbs").Settings(), "end_of_step_accelerations", True):
+    if getattr(trucks.package("mbs").Settings(), "end_of_step_accelerations", True):
         item = ("`SensorNode(Coordinates_tt)` of the body node, with "
                 "`computeEndOfStepAccelerations` (from the state at the sample)")
     else:

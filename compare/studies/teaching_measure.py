@@ -14,7 +14,7 @@ import numpy as np
 
 from firetruck_core import nominal
 
-from compare.engine import models, truck_rungs
+from compare.engine import truck_rungs, trucks
 from compare.engine.provenance import git_revision
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository
@@ -80,7 +80,7 @@ def _code_lines(*names: str) -> int:
 def _inventory() -> list[tuple[str, str, str]]:
     """(item, type, what) of the built Exudyn system with gravity (the loads exist only
     then), read from the system itself; each marker says which items use it."""
-    system = models.package("mbs").truck("symbolic", gravity=True)
+    system = trucks.package("mbs").truck("symbolic", gravity=True)
     system.set_parameters(nominal(), gravity=True)
     mbs = system.mbs
     data = mbs.systemData
@@ -120,7 +120,7 @@ def _inventory() -> list[tuple[str, str, str]]:
 
 def measure() -> dict:
     """Everything the document reports, measured now."""
-    analytic_model, mbs_model = models.package("analytic"), models.package("mbs")
+    analytic_model, mbs_model = trucks.package("analytic"), trucks.package("mbs")
     p = nominal()
     # when and what: read once, before anything is written (a page written makes it dirty)
     out: dict = {"date": f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC",
