@@ -107,7 +107,7 @@ RESULTS = (
         _c("report", f"{_GLOBAL}/pawn-analytic", "--oat", "docs/reproduction/study")),
         stores=(f"{_GLOBAL}/pawn-analytic",)),
     Result("ride", "docs/ride", (_c("ride", "--out", "docs/ride", "--quiet"),),
-           stores=("docs/ride/oat-sine", "docs/ride/oat-iso8608-C")),
+           stores=("docs/ride/oat-sine", "docs/ride/oat-iso8608-C", "docs/ride/comfort")),
     Result("modes-gravity", "docs/modes/gravity.json",
            (_c("modes", "--model", "both", "--gravity", "--json"),),
            stdout="docs/modes/gravity.json"),
