@@ -284,8 +284,8 @@ def test_the_store_reads_of_each_model_whether_its_parameters_are_the_trucks(tmp
     said = json.loads(json.dumps(record))
     said["settings"]["analytic"]["truck_parameters"] = False  # the record, not the name
     assert not Study(said).trucks and not store.table_of(said).trucks
-    for old in ("reproduction/study", "global-sensitivity/morris-analytic"):
-        provenance = store.read_provenance(ROOT / "docs" / old)
+    for old in ("format3-oat", "format3-global"):  # the committed stores of 2026-12-20
+        provenance = store.read_provenance(ROOT / "tests" / "data" / old)
         assert "truck_parameters" not in provenance["settings"]["analytic"]
         assert Study(provenance).trucks and truck_parameters(provenance, "analytic")
     # a resume of a store written before the field: the same study

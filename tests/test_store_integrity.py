@@ -24,6 +24,7 @@ from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.engine import models
+from compare.engine import trucks  # the seam where a Truck runs its package
 from compare.reports import oat as report
 from compare import store
 from compare.engine.plan import Plan
@@ -260,14 +261,14 @@ def test_a_table_without_checks_is_read_only_when_the_provenance_predates_them(t
 
 
 def test_the_error_estimate_is_stored_and_part_of_the_check(tmp_path, monkeypatch):
-    real = models.simulate
+    real = trucks.simulate
 
     def with_estimate(model, params, settings):
         response = real(model, params, settings)
         response.error_estimate = 2.5e-7 if params["m_f"] == nominal()["m_f"] else 1e-5
         return response
 
-    monkeypatch.setattr(models, "simulate", with_estimate)
+    monkeypatch.setattr(trucks, "simulate", with_estimate)
     plan = Plan(params=("m_f",), levels=(99, 100), options=SHORT)
     rows = run_sweep(plan, tmp_path).rows
     assert [r["error_estimate"] for r in rows] == [1e-5, 2.5e-7]
@@ -278,14 +279,14 @@ def test_the_error_estimate_is_stored_and_part_of_the_check(tmp_path, monkeypatc
 
 
 def test_an_unknown_error_estimate_is_an_empty_cell(tmp_path, monkeypatch):
-    real = models.simulate
+    real = trucks.simulate
 
     def nan_estimate(model, params, settings):
         response = real(model, params, settings)
         response.error_estimate = float("nan")  # not a number: unknown, not a poisoned row
         return response
 
-    monkeypatch.setattr(models, "simulate", nan_estimate)
+    monkeypatch.setattr(trucks, "simulate", nan_estimate)
     run_sweep(Plan(params=("m_f",), levels=(99, 100), options=SHORT), tmp_path)
     assert [r["error_estimate"] for r in _rows(tmp_path)] == ["", ""]
     assert len(store.read_rows(tmp_path)) == 2

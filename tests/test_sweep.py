@@ -20,6 +20,7 @@ from firetruck_core.parameters import nominal
 from firetruck_core.response import OutputGrid
 from compare import cli
 from compare.engine import models, sweep
+from compare.engine import trucks  # the seam where a Truck runs its package
 from compare import store
 from compare.engine.plan import Plan
 from compare.cli.parsing import parse_levels, parse_param_names
@@ -130,14 +131,14 @@ def test_a_half_row_is_never_trusted(tmp_path):
 
 
 def test_a_task_that_raises_is_a_failed_row(tmp_path, monkeypatch):
-    real = models.simulate
+    real = trucks.simulate
 
     def flaky(model, params, settings):
         if params["m"] == 0.75 * nominal()["m"]:
             raise RuntimeError("boom at 75 %")
         return real(model, params, settings)
 
-    monkeypatch.setattr(models, "simulate", flaky)
+    monkeypatch.setattr(trucks, "simulate", flaky)
     rows = run_sweep(PLAN, tmp_path).rows
     bad = [r for r in rows if r["status"] == "failed"]
     assert [(r["param"], r["level_pct"]) for r in bad] == [("m", 75)]
@@ -285,7 +286,7 @@ def test_the_mbs_runs_one_task_at_a_time_in_a_thread_pool(tmp_path, monkeypatch)
         from firetruck_core.response import failed
         return failed(model, "exact", params, {}, "not run")
 
-    monkeypatch.setattr(models, "simulate", fake)
+    monkeypatch.setattr(trucks, "simulate", fake)
     with ThreadPoolExecutor(4) as pool:
         compare.OAT(models="mbs", params=["m"], levels=[50, 75, 100, 125]).run(
             tmp_path, executor=pool)

@@ -8,10 +8,8 @@ estimate against the accuracy asked for), and stores written before the status e
 which must read as they did (their checks unchanged).
 """
 
-import csv
 import dataclasses
 import json
-import shutil
 from pathlib import Path
 
 import pytest
@@ -19,8 +17,8 @@ import pytest
 import compare
 from compare import cli, store
 from compare.engine import models
+from compare.engine import trucks  # the seam where a Truck runs its package
 from compare.engine.plan import Plan
-from compare.engine.sweep import run_sweep
 from compare.reports import oat as report
 from firetruck_core import OutputGrid, nominal
 from firetruck_core.response import AccuracyCheck, Response
@@ -31,6 +29,8 @@ from firetruck_core.metrics import METRICS
 TRUCK_METRICS = tuple(m for m in METRICS if m != "rms")
 
 DOCS_STUDY = Path(__file__).resolve().parent.parent / "docs" / "reproduction" / "study"
+# A store of format 3 as the committed study was before its regeneration (a part of its rows)
+FORMAT_3_STUDY = Path(__file__).resolve().parent / "data" / "format3-oat"
 
 
 def response(check, error_estimate=None, status="ok"):
@@ -150,23 +150,19 @@ def test_a_user_model_may_say_uncertain_with_an_estimate(tmp_path):
     assert "uncertain without an error estimate" in rows["reason"][1]
 
 
-def test_stores_written_before_the_status_read_as_before(tmp_path):
-    """The committed MBS study: ok rows whose estimates exceed the accuracy stay ok (their
-    checks are over the status cell as written), and a resume keeps them."""
-    provenance = store.read_provenance(DOCS_STUDY)
-    rows, rejected = store.load_rows(DOCS_STUDY, provenance)
-    assert not rejected and len(rows) == 9200
+def test_stores_written_before_the_status_read_as_before():
+    """A store written before the status "uncertain" existed (tests/data/format3-oat: the
+    provenance of the committed MBS study as it was on 2026-12-20, with its 75 MBS rows whose
+    estimates exceed 1e-2 and 25 analytic rows, cells as written): those rows stay ok
+    (their checks are over the status cell as written), and the study's plan today is the
+    same study (a resume is taken, not refused)."""
+    provenance = store.read_provenance(FORMAT_3_STUDY)
+    rows, rejected = store.load_rows(FORMAT_3_STUDY, provenance)
+    assert not rejected and len(rows) == 100
     assert {r["status"] for r in rows} == {"ok"}
     assert sum(r["model"] == "mbs" and r["error_estimate"] > 1e-2 for r in rows) == 75
-    copy = tmp_path / "study"
-    shutil.copytree(DOCS_STUDY, copy, ignore=shutil.ignore_patterns("*.png", "report.*"))
-    plan = compare.OAT(models="both").plan()  # the study's plan: nothing to run
+    plan = compare.OAT(models="both").plan()
     assert store.difference(provenance, plan.record()) is None
-    sweep = run_sweep(plan, copy)
-    assert sweep.new == 0 and not sweep.rejected
-    with open(copy / store.RESULTS, newline="") as f, \
-            open(DOCS_STUDY / store.RESULTS, newline="") as g:
-        assert list(csv.reader(f)) == list(csv.reader(g))
 
 
 def test_a_truck_result_with_a_non_finite_metric_is_a_failed_run():
@@ -190,13 +186,13 @@ def test_a_truck_result_with_a_non_finite_metric_is_a_failed_run():
 def test_an_uncertain_truck_run_is_still_a_number_to_call(monkeypatch):
     """Called as a bare model (SALib-style), an uncertain run gives its value; a failed one
     raises."""
-    real = models.simulate
+    real = trucks.simulate
 
     def short(model, params, settings):
         r = real(model, params, settings)
         return dataclasses.replace(r, accuracy=AccuracyCheck(1e-7, False, r.error_estimate))
 
-    monkeypatch.setattr(models, "simulate", short)
+    monkeypatch.setattr(trucks, "simulate", short)
     truck = models.Truck("analytic", options={"grid": OutputGrid(t_end=2.0)})
     outcome = truck.evaluate({})
     assert outcome.status == "uncertain" and "accuracy check not passed" in outcome.reason
