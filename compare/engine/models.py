@@ -214,15 +214,30 @@ def _distinct(objects) -> None:
             raise ModelError(f"model {n!r} is given twice; need distinct models")
 
 
+def parameter_mismatch(first, other) -> str | None:
+    """How `other`'s parameters differ from `first`'s, in words (None: the same names).
+
+    Parameters
+    ----------
+    first, other : model objects
+
+    Returns
+    -------
+    str or None
+    """
+    lacks = [p for p in first.parameters if p not in other.parameters]
+    extra = [p for p in other.parameters if p not in first.parameters]
+    if lacks:
+        return f"model {other.name!r} lacks parameter {lacks[0]!r} of {first.name!r}"
+    if extra:
+        return f"model {other.name!r} has parameter {extra[0]!r}, which {first.name!r} lacks"
+    return None
+
+
 def _same_parameters(users) -> None:
-    parameters = users[0].parameters
     for u in users[1:]:
-        lacks = [p for p in parameters if p not in u.parameters]
-        extra = [p for p in u.parameters if p not in parameters]
-        if lacks or extra:
-            which = (f"model {u.name!r} lacks parameter {lacks[0]!r} of {users[0].name!r}"
-                     if lacks else f"model {u.name!r} has parameter {extra[0]!r}, which "
-                     f"{users[0].name!r} lacks")
+        which = parameter_mismatch(users[0], u)
+        if which:
             raise ModelError(f"{which}: the models of one study must have the same "
                              "parameters")
 

@@ -14,7 +14,7 @@ from firetruck_core.jsonio import jsonable, null_nonfinite
 from compare.analysis.problem import ArgumentError
 from compare.engine import model_checks, model_rungs, order_rung, truck_rungs
 from compare.engine.plan import model_names
-from compare.engine.models import as_user_model, resolve
+from compare.engine.models import parameter_mismatch, resolve
 from compare.engine.user_models import UserModel
 
 # The tolerances `--tol RUNG=VALUE` sets, and their defaults (None: the rung's own rule,
@@ -279,14 +279,9 @@ def check_matching(objects: list) -> None:
     ----------
     objects : list of model
     """
-    first = objects[0]
     for o in objects[1:]:
-        lacks = [p for p in first.parameters if p not in o.parameters]
-        extra = [p for p in o.parameters if p not in first.parameters]
-        if lacks or extra:
-            which = (f"model {o.name!r} lacks parameter {lacks[0]!r} of {first.name!r}"
-                     if lacks else f"model {o.name!r} has parameter {extra[0]!r}, which "
-                     f"{first.name!r} lacks")
+        which = parameter_mismatch(objects[0], o)
+        if which:
             raise ValueError(f"{which}: the models verified together must have the same "
                              "parameters")
 
